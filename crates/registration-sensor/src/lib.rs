@@ -1,0 +1,628 @@
+//! A biased 3-D radar on a gyro-stabilised platform (Wang et al. 2013, section 2).
+//!
+//! # The model
+//!
+//! A radar measures range `r`, azimuth `θ` (from true North, clockwise) and elevation `ε` (above the
+//! horizontal) of a target. Two kinds of systematic error corrupt them:
+//!
+//! * **offset biases** of the radar, `β = [Δr, k_r, Δθ, Δε]`: range offset (m), range gain
+//!   (dimensionless), azimuth and elevation offsets (rad);
+//! * **attitude biases** of the stabilised platform, `a = [Δφ, Δη, Δψ]`: yaw, pitch and roll (rad),
+//!   the error of the inertial unit that levels and points the platform.
+//!
+//! The sign convention is *measured = true + bias*. With the target's true position `X_ENU` in the
+//! radar's local ENU frame, the platform frame sees `X_p = T_p2ENUᵀ X_ENU` (eq 6) where
+//! `T_p2ENU = T_Δφ·T_Δη·T_Δψ` (eq 5) with the single rotations of eqs 2–4:
+//!
+//! ```text
+//! T_Δψ = [[cosΔψ, 0, −sinΔψ], [0, 1, 0], [sinΔψ, 0, cosΔψ]]      (roll)
+//! T_Δη = [[1, 0, 0], [0, cosΔη, −sinΔη], [0, sinΔη, cosΔη]]      (pitch)
+//! T_Δφ = [[cosΔφ, sinΔφ, 0], [−sinΔφ, cosΔφ, 0], [0, 0, 1]]      (yaw)
+//! ```
+//!
+//! and, with `(r_t, θ_t, ε_t)` the polar coordinates of `X_p` (eq 1):
+//! `r = (1 + k_r) r_t + Δr + δr`, `θ = θ_t + Δθ + δθ`, `ε = ε_t + Δε + δε`, with zero-mean Gaussian
+//! noise `δ` of known standard deviations ([`MeasurementNoise`]). [`Radar::measure_exact`] is this
+//! forward model without noise, [`Radar::measure`] with noise, [`rectify`] its exact inverse.
+//!
+//! # First order (eqs 9, 10, 15–19)
+//!
+//! To first order `T_p2ENU ≈ I + Δ` with the skew matrix
+//! `Δ = [[0, Δφ, −Δψ], [−Δφ, 0, −Δη], [Δψ, Δη, 0]]` (eq 9), and, with `X_i` the Cartesian
+//! coordinates of the *measured* polar triple and `f` the polar → Cartesian map,
+//! `X_p ≈ X_i + A_i β + C_i w` where
+//! `A_i = −[∂f/∂r, X_i, ∂f/∂θ, ∂f/∂ε]` (the gain column is `−r ∂f/∂r = −X_i`) and
+//! `C_i = [∂f/∂r, ∂f/∂θ, ∂f/∂ε]` (only `C Σ Cᵀ` is used, so its sign is immaterial). The attitude
+//! term is `Δ X_i = M(X_i) a` with `M(X) = [[y, 0, −z], [−x, −z, 0], [0, y, x]]`, and in ECEF
+//! `D_i = T_i M(X_i)` (eq 19 expanded). [`FirstOrder`] holds these blocks for one measurement.
+//!
+//! The identity `T_i A_i(:,3) = −D_i(:,1)` (eq 27) holds exactly: azimuth and yaw biases enter only
+//! through `Δθ − Δφ` (Proposition 1).
+//!
+//! # Proposition 2
+//!
+//! The attitude-induced measurement errors, first order (eq 29 ff., `X` the true ENU position):
+//! `Δr_c = 0`, `Δθ_c = −Δφ + (y z Δψ − x z Δη)/(x² + y²)`, `Δε_c = −(x Δψ + y Δη)/√(x² + y²)`.
+//! [`proposition2_first_order`] gives them, [`attitude_induced_errors_exact`] the exact values
+//! through the rotation.
+//!
+//! # Misprints in the paper
+//!
+//! * Eq 7 (the entries of `T_p2ENU`): entry (3,1) repeats entry (2,1), and entry (3,2) is labelled
+//!   (2,3), which then appears twice. This crate builds `T_p2ENU` from the product of eq 5.
+//! * The noise unit of the simulation, "0·5W", is garbled in the text (degrees or arc-minutes).
+//!
+//! # Units
+//!
+//! Radians and metres inside; degree constructors and accessors are named `*_deg`.
+
+use nalgebra::{Matrix3, Matrix3x4, Vector3};
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
+use registration_frames::{Ecef, EnuFrame, polar_jacobian, polar_to_cartesian, wrap_pi, wrap_two_pi};
+use std::f64::consts::FRAC_PI_2;
+
+pub use registration_frames;
+
+/// Errors of this crate.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SensorError {
+    /// A value that must be finite is NaN or infinite.
+    #[error("{field} must be finite, got {value}")]
+    NonFinite {
+        /// Which input.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A standard deviation below zero.
+    #[error("{field} must be >= 0, got {value}")]
+    NegativeSigma {
+        /// Which standard deviation.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A range below zero.
+    #[error("range must be >= 0 m, got {range_m} m")]
+    NegativeRange {
+        /// The value given, metres.
+        range_m: f64,
+    },
+    /// An elevation outside \[−90°, 90°\].
+    #[error("elevation must be within [-90°, 90°], got {elevation_deg}°")]
+    ElevationOutOfRange {
+        /// The value given, degrees.
+        elevation_deg: f64,
+    },
+    /// A range gain at or below −1 (it would make ranges non-positive).
+    #[error("range gain must be > -1, got {range_gain}")]
+    RangeGainOutOfRange {
+        /// The value given.
+        range_gain: f64,
+    },
+}
+
+fn finite(field: &'static str, value: f64) -> Result<f64, SensorError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(SensorError::NonFinite { field, value })
+    }
+}
+
+/// Offset biases of one radar, `β = [Δr, k_r, Δθ, Δε]`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct OffsetBiases {
+    range_m: f64,
+    range_gain: f64,
+    azimuth_rad: f64,
+    elevation_rad: f64,
+}
+
+impl OffsetBiases {
+    /// From metres, dimensionless gain and radians. Refuses non-finite values and gains ≤ −1.
+    pub fn new(range_m: f64, range_gain: f64, azimuth_rad: f64, elevation_rad: f64) -> Result<Self, SensorError> {
+        finite("range offset", range_m)?;
+        finite("range gain", range_gain)?;
+        finite("azimuth offset", azimuth_rad)?;
+        finite("elevation offset", elevation_rad)?;
+        if range_gain <= -1.0 {
+            return Err(SensorError::RangeGainOutOfRange { range_gain });
+        }
+        Ok(Self {
+            range_m,
+            range_gain,
+            azimuth_rad,
+            elevation_rad,
+        })
+    }
+    /// From metres, dimensionless gain and degrees.
+    pub fn from_degrees(range_m: f64, range_gain: f64, azimuth_deg: f64, elevation_deg: f64) -> Result<Self, SensorError> {
+        Self::new(range_m, range_gain, azimuth_deg.to_radians(), elevation_deg.to_radians())
+    }
+    /// Range offset `Δr`, metres.
+    pub fn range_m(&self) -> f64 {
+        self.range_m
+    }
+    /// Range gain `k_r`.
+    pub fn range_gain(&self) -> f64 {
+        self.range_gain
+    }
+    /// Azimuth offset `Δθ`, radians.
+    pub fn azimuth_rad(&self) -> f64 {
+        self.azimuth_rad
+    }
+    /// Elevation offset `Δε`, radians.
+    pub fn elevation_rad(&self) -> f64 {
+        self.elevation_rad
+    }
+    /// `[Δr, k_r, Δθ, Δε]`.
+    pub fn to_array(&self) -> [f64; 4] {
+        [self.range_m, self.range_gain, self.azimuth_rad, self.elevation_rad]
+    }
+}
+
+/// Attitude biases of a stabilised platform, `a = [Δφ, Δη, Δψ]` (yaw, pitch, roll).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AttitudeBiases {
+    yaw_rad: f64,
+    pitch_rad: f64,
+    roll_rad: f64,
+}
+
+impl AttitudeBiases {
+    /// From radians; refuses non-finite values.
+    pub fn new(yaw_rad: f64, pitch_rad: f64, roll_rad: f64) -> Result<Self, SensorError> {
+        Ok(Self {
+            yaw_rad: finite("yaw", yaw_rad)?,
+            pitch_rad: finite("pitch", pitch_rad)?,
+            roll_rad: finite("roll", roll_rad)?,
+        })
+    }
+    /// From degrees.
+    pub fn from_degrees(yaw_deg: f64, pitch_deg: f64, roll_deg: f64) -> Result<Self, SensorError> {
+        Self::new(yaw_deg.to_radians(), pitch_deg.to_radians(), roll_deg.to_radians())
+    }
+    /// Yaw `Δφ`, radians.
+    pub fn yaw_rad(&self) -> f64 {
+        self.yaw_rad
+    }
+    /// Pitch `Δη`, radians.
+    pub fn pitch_rad(&self) -> f64 {
+        self.pitch_rad
+    }
+    /// Roll `Δψ`, radians.
+    pub fn roll_rad(&self) -> f64 {
+        self.roll_rad
+    }
+    /// `[Δφ, Δη, Δψ]`.
+    pub fn to_array(&self) -> [f64; 3] {
+        [self.yaw_rad, self.pitch_rad, self.roll_rad]
+    }
+    /// The same biases multiplied by `s` (used by the second-order checks).
+    pub fn scaled(&self, s: f64) -> Self {
+        Self {
+            yaw_rad: self.yaw_rad * s,
+            pitch_rad: self.pitch_rad * s,
+            roll_rad: self.roll_rad * s,
+        }
+    }
+
+    /// The exact platform → ENU rotation `T_p2ENU = T_Δφ·T_Δη·T_Δψ` (eq 5).
+    pub fn platform_to_enu(&self) -> Matrix3<f64> {
+        let (sf, cf) = self.yaw_rad.sin_cos();
+        let (se, ce) = self.pitch_rad.sin_cos();
+        let (ss, cs) = self.roll_rad.sin_cos();
+        let yaw = Matrix3::new(cf, sf, 0.0, -sf, cf, 0.0, 0.0, 0.0, 1.0);
+        let pitch = Matrix3::new(1.0, 0.0, 0.0, 0.0, ce, -se, 0.0, se, ce);
+        let roll = Matrix3::new(cs, 0.0, -ss, 0.0, 1.0, 0.0, ss, 0.0, cs);
+        yaw * pitch * roll
+    }
+
+    /// The first-order skew matrix `Δ` of eq 9, `T_p2ENU ≈ I + Δ`.
+    pub fn skew(&self) -> Matrix3<f64> {
+        let (f, e, s) = (self.yaw_rad, self.pitch_rad, self.roll_rad);
+        Matrix3::new(0.0, f, -s, -f, 0.0, -e, s, e, 0.0)
+    }
+}
+
+/// Standard deviations of the random measurement errors `δ = [δr, δθ, δε]`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MeasurementNoise {
+    range_m: f64,
+    azimuth_rad: f64,
+    elevation_rad: f64,
+}
+
+impl MeasurementNoise {
+    /// From metres and radians; refuses non-finite and negative values.
+    pub fn new(range_m: f64, azimuth_rad: f64, elevation_rad: f64) -> Result<Self, SensorError> {
+        for (field, v) in [
+            ("range sigma", range_m),
+            ("azimuth sigma", azimuth_rad),
+            ("elevation sigma", elevation_rad),
+        ] {
+            finite(field, v)?;
+            if v < 0.0 {
+                return Err(SensorError::NegativeSigma { field, value: v });
+            }
+        }
+        Ok(Self {
+            range_m,
+            azimuth_rad,
+            elevation_rad,
+        })
+    }
+    /// From metres and degrees.
+    pub fn from_degrees(range_m: f64, azimuth_deg: f64, elevation_deg: f64) -> Result<Self, SensorError> {
+        Self::new(range_m, azimuth_deg.to_radians(), elevation_deg.to_radians())
+    }
+    /// σ of range, metres.
+    pub fn range_m(&self) -> f64 {
+        self.range_m
+    }
+    /// σ of azimuth, radians.
+    pub fn azimuth_rad(&self) -> f64 {
+        self.azimuth_rad
+    }
+    /// σ of elevation, radians.
+    pub fn elevation_rad(&self) -> f64 {
+        self.elevation_rad
+    }
+    /// `Σ = diag(σ_r², σ_θ², σ_ε²)`.
+    pub fn covariance(&self) -> Matrix3<f64> {
+        Matrix3::from_diagonal(&Vector3::new(
+            self.range_m * self.range_m,
+            self.azimuth_rad * self.azimuth_rad,
+            self.elevation_rad * self.elevation_rad,
+        ))
+    }
+}
+
+/// One polar measurement (plot): range (m), azimuth (rad, \[0, 2π)), elevation (rad).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement {
+    range_m: f64,
+    azimuth_rad: f64,
+    elevation_rad: f64,
+}
+
+impl Measurement {
+    /// From metres and radians. Refuses non-finite values, negative range and
+    /// `|elevation| > 90°`; wraps the azimuth into \[0, 2π).
+    pub fn new(range_m: f64, azimuth_rad: f64, elevation_rad: f64) -> Result<Self, SensorError> {
+        finite("range", range_m)?;
+        finite("azimuth", azimuth_rad)?;
+        finite("elevation", elevation_rad)?;
+        if range_m < 0.0 {
+            return Err(SensorError::NegativeRange { range_m });
+        }
+        if elevation_rad.abs() > FRAC_PI_2 {
+            return Err(SensorError::ElevationOutOfRange {
+                elevation_deg: elevation_rad.to_degrees(),
+            });
+        }
+        Ok(Self {
+            range_m,
+            azimuth_rad: wrap_two_pi(azimuth_rad),
+            elevation_rad,
+        })
+    }
+    /// From metres and degrees.
+    pub fn from_degrees(range_m: f64, azimuth_deg: f64, elevation_deg: f64) -> Result<Self, SensorError> {
+        finite("elevation", elevation_deg)?;
+        if elevation_deg.abs() > 90.0 {
+            return Err(SensorError::ElevationOutOfRange { elevation_deg });
+        }
+        Self::new(
+            range_m,
+            azimuth_deg.to_radians(),
+            elevation_deg.to_radians().clamp(-FRAC_PI_2, FRAC_PI_2),
+        )
+    }
+    /// Range, metres.
+    pub fn range_m(&self) -> f64 {
+        self.range_m
+    }
+    /// Azimuth, radians in \[0, 2π).
+    pub fn azimuth_rad(&self) -> f64 {
+        self.azimuth_rad
+    }
+    /// Elevation, radians.
+    pub fn elevation_rad(&self) -> f64 {
+        self.elevation_rad
+    }
+    /// Azimuth, degrees in \[0°, 360°).
+    pub fn azimuth_deg(&self) -> f64 {
+        self.azimuth_rad.to_degrees()
+    }
+    /// Elevation, degrees.
+    pub fn elevation_deg(&self) -> f64 {
+        self.elevation_rad.to_degrees()
+    }
+    /// `X_i`: the Cartesian coordinates of the measured polar triple (no correction).
+    pub fn cartesian(&self) -> Vector3<f64> {
+        polar_to_cartesian(self.range_m, self.azimuth_rad, self.elevation_rad)
+    }
+    /// The azimuth residual `self − other`, wrapped into (−π, π\].
+    pub fn azimuth_residual_rad(&self, other_rad: f64) -> f64 {
+        wrap_pi(self.azimuth_rad - other_rad)
+    }
+}
+
+/// A radar with its biases and noise, on a stabilised platform.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Radar {
+    /// Offset biases of the radar.
+    pub offset: OffsetBiases,
+    /// Attitude biases of its platform.
+    pub attitude: AttitudeBiases,
+    /// Random measurement error standard deviations.
+    pub noise: MeasurementNoise,
+}
+
+impl Radar {
+    /// The noise-free measurement of a target at `target_enu_m` in the radar's ENU frame.
+    ///
+    /// Fails only if the biased elevation leaves \[−90°, 90°\].
+    pub fn measure_exact(&self, target_enu_m: &Vector3<f64>) -> Result<Measurement, SensorError> {
+        self.measure_with_errors(target_enu_m, [0.0; 3])
+    }
+
+    /// A noisy measurement; the noise is drawn from `rng` (three standard normal draws, in the
+    /// order range, azimuth, elevation).
+    pub fn measure<R: Rng + ?Sized>(&self, target_enu_m: &Vector3<f64>, rng: &mut R) -> Result<Measurement, SensorError> {
+        let d: [f64; 3] = [
+            StandardNormal.sample(rng),
+            StandardNormal.sample(rng),
+            StandardNormal.sample(rng),
+        ];
+        self.measure_with_errors(
+            target_enu_m,
+            [
+                d[0] * self.noise.range_m,
+                d[1] * self.noise.azimuth_rad,
+                d[2] * self.noise.elevation_rad,
+            ],
+        )
+    }
+
+    /// A noisy measurement of a target given in ECEF, the radar's site given as its ENU frame.
+    pub fn measure_ecef<R: Rng + ?Sized>(&self, site: &EnuFrame, target: &Ecef, rng: &mut R) -> Result<Measurement, SensorError> {
+        self.measure(&site.point_from_ecef(target).xyz(), rng)
+    }
+
+    /// The forward model with given random errors `[δr, δθ, δε]`.
+    pub fn measure_with_errors(&self, target_enu_m: &Vector3<f64>, errors: [f64; 3]) -> Result<Measurement, SensorError> {
+        let xp = self.attitude.platform_to_enu().tr_mul(target_enu_m);
+        let (rt, tt, et) = cartesian_to_polar(&xp);
+        let o = &self.offset;
+        let elevation = et + o.elevation_rad + errors[2];
+        if elevation.abs() > FRAC_PI_2 {
+            return Err(SensorError::ElevationOutOfRange {
+                elevation_deg: elevation.to_degrees(),
+            });
+        }
+        Measurement::new(
+            ((1.0 + o.range_gain) * rt + o.range_m + errors[0]).max(0.0),
+            tt + o.azimuth_rad + errors[1],
+            elevation,
+        )
+    }
+}
+
+/// `(r, θ, ε)` of a Cartesian ENU vector, without the zenith special case of
+/// [`registration_frames::Polar`] (the azimuth is not wrapped).
+#[inline]
+fn cartesian_to_polar(v: &Vector3<f64>) -> (f64, f64, f64) {
+    let rho = v.x.hypot(v.y);
+    (v.norm(), v.x.atan2(v.y), v.z.atan2(rho))
+}
+
+/// The exact inverse of the forward model ("rectification"): a measurement and bias values → the
+/// target's position in the radar's ENU frame, `T_p2ENU · f((r − Δr)/(1 + k_r), θ − Δθ, ε − Δε)`.
+///
+/// With noise-free data and the true biases it returns the true position.
+pub fn rectify(m: &Measurement, offset: &OffsetBiases, attitude: &AttitudeBiases) -> Vector3<f64> {
+    let xp = remove_offsets(m, offset);
+    attitude.platform_to_enu() * xp
+}
+
+/// The paper's rectification (section 3, Fig 10): the azimuth is corrected by the merged estimate
+/// `azimuth_minus_yaw_rad = Δθ − Δφ`, yaw is set to zero, and pitch and roll are applied if given
+/// (`None`: as OBEM, which does not estimate them).
+pub fn rectify_merged(
+    m: &Measurement,
+    range_m: f64,
+    range_gain: f64,
+    azimuth_minus_yaw_rad: f64,
+    elevation_rad: f64,
+    pitch_roll_rad: Option<(f64, f64)>,
+) -> Vector3<f64> {
+    let offset = OffsetBiases {
+        range_m,
+        range_gain,
+        azimuth_rad: azimuth_minus_yaw_rad,
+        elevation_rad,
+    };
+    let xp = remove_offsets(m, &offset);
+    match pitch_roll_rad {
+        None => xp,
+        Some((pitch_rad, roll_rad)) => {
+            AttitudeBiases {
+                yaw_rad: 0.0,
+                pitch_rad,
+                roll_rad,
+            }
+            .platform_to_enu()
+                * xp
+        }
+    }
+}
+
+/// The ECEF position of a rectified measurement.
+pub fn rectify_ecef(site: &EnuFrame, m: &Measurement, offset: &OffsetBiases, attitude: &AttitudeBiases) -> Ecef {
+    site.point(rectify(m, offset, attitude)).to_ecef()
+}
+
+fn remove_offsets(m: &Measurement, o: &OffsetBiases) -> Vector3<f64> {
+    polar_to_cartesian(
+        (m.range_m - o.range_m) / (1.0 + o.range_gain),
+        m.azimuth_rad - o.azimuth_rad,
+        m.elevation_rad - o.elevation_rad,
+    )
+}
+
+/// `M(X) = [[y, 0, −z], [−x, −z, 0], [0, y, x]]`, so that `Δ X = M(X) a` with `a = [Δφ, Δη, Δψ]`.
+#[inline]
+pub fn attitude_matrix(x: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(x.y, 0.0, -x.z, -x.x, -x.z, 0.0, 0.0, x.y, x.x)
+}
+
+/// The first-order blocks of one measurement in its radar's local frame (eqs 10, 15–19).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FirstOrder {
+    /// `X_i`, Cartesian coordinates of the measured polar triple, metres.
+    pub x: Vector3<f64>,
+    /// `A_i = −[∂f/∂r, X_i, ∂f/∂θ, ∂f/∂ε]`, columns for `[Δr, k_r, Δθ, Δε]`.
+    pub a: Matrix3x4<f64>,
+    /// `C_i = [∂f/∂r, ∂f/∂θ, ∂f/∂ε]`.
+    pub c: Matrix3<f64>,
+    /// `M(X_i)`, columns for `[Δφ, Δη, Δψ]`.
+    pub m: Matrix3<f64>,
+}
+
+impl FirstOrder {
+    /// The blocks at measurement `meas`.
+    pub fn at(meas: &Measurement) -> Self {
+        let j = polar_jacobian(meas.range_m, meas.azimuth_rad, meas.elevation_rad);
+        // The range column of j times r is X_i itself: reuse it rather than a second sin/cos.
+        let x = j.column(0) * meas.range_m;
+        let mut a = Matrix3x4::zeros();
+        a.set_column(0, &-j.column(0));
+        a.set_column(1, &-x);
+        a.set_column(2, &-j.column(1));
+        a.set_column(3, &-j.column(2));
+        Self {
+            x,
+            a,
+            c: j,
+            m: attitude_matrix(&x),
+        }
+    }
+
+    /// The blocks rotated into ECEF by the radar's ENU → ECEF rotation `T`.
+    pub fn in_ecef(&self, t: &Matrix3<f64>) -> FirstOrderEcef {
+        FirstOrderEcef {
+            tx: t * self.x,
+            ta: t * self.a,
+            tc: t * self.c,
+            d: t * self.m,
+        }
+    }
+}
+
+/// [`FirstOrder`] blocks multiplied by the ENU → ECEF rotation `T_i`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FirstOrderEcef {
+    /// `T_i X_i`.
+    pub tx: Vector3<f64>,
+    /// `T_i A_i`.
+    pub ta: Matrix3x4<f64>,
+    /// `T_i C_i`.
+    pub tc: Matrix3<f64>,
+    /// `D_i = T_i M(X_i)`.
+    pub d: Matrix3<f64>,
+}
+
+/// Errors of a polar measurement: range (m), azimuth (rad, wrapped into (−π, π\]), elevation (rad).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PolarError {
+    /// Range error, metres.
+    pub range_m: f64,
+    /// Azimuth error, radians.
+    pub azimuth_rad: f64,
+    /// Elevation error, radians.
+    pub elevation_rad: f64,
+}
+
+/// Proposition 2, first order: the measurement errors that attitude biases `a` cause for a target
+/// at true ENU position `x` (eq 29 ff.). Undefined at the zenith (`x = y = 0`).
+pub fn proposition2_first_order(x: &Vector3<f64>, a: &AttitudeBiases) -> PolarError {
+    let rho2 = x.x * x.x + x.y * x.y;
+    PolarError {
+        range_m: 0.0,
+        azimuth_rad: -a.yaw_rad + (x.y * x.z * a.roll_rad - x.x * x.z * a.pitch_rad) / rho2,
+        elevation_rad: -(x.x * a.roll_rad + x.y * a.pitch_rad) / rho2.sqrt(),
+    }
+}
+
+/// The exact measurement errors that attitude biases `a` cause for a target at true ENU position
+/// `x`: polar coordinates of `T_p2ENUᵀ x` minus those of `x`, azimuth wrapped.
+pub fn attitude_induced_errors_exact(x: &Vector3<f64>, a: &AttitudeBiases) -> PolarError {
+    let xp = a.platform_to_enu().tr_mul(x);
+    let (r0, t0, e0) = cartesian_to_polar(x);
+    let (r1, t1, e1) = cartesian_to_polar(&xp);
+    PolarError {
+        range_m: r1 - r0,
+        azimuth_rad: wrap_pi(t1 - t0),
+        elevation_rad: e1 - e0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_inputs_are_typed_errors() {
+        assert!(matches!(
+            Measurement::new(f64::NAN, 0.0, 0.0),
+            Err(SensorError::NonFinite { field: "range", .. })
+        ));
+        assert!(matches!(Measurement::new(-1.0, 0.0, 0.0), Err(SensorError::NegativeRange { .. })));
+        assert!(matches!(
+            Measurement::from_degrees(1.0, 0.0, 90.5),
+            Err(SensorError::ElevationOutOfRange { .. })
+        ));
+        assert!(matches!(
+            MeasurementNoise::new(1.0, -0.1, 0.0),
+            Err(SensorError::NegativeSigma {
+                field: "azimuth sigma",
+                ..
+            })
+        ));
+        assert!(matches!(
+            OffsetBiases::new(0.0, -1.0, 0.0, 0.0),
+            Err(SensorError::RangeGainOutOfRange { .. })
+        ));
+        assert!(AttitudeBiases::new(0.0, f64::INFINITY, 0.0).is_err());
+        assert!(OffsetBiases::new(f64::NAN, 0.0, 0.0, 0.0).is_err());
+    }
+
+    #[test]
+    fn single_rotations_have_the_papers_signs() {
+        let d = 0.1f64;
+        let t = AttitudeBiases::new(d, 0.0, 0.0).unwrap().platform_to_enu();
+        assert!((t[(0, 1)] - d.sin()).abs() < 1e-15 && (t[(1, 0)] + d.sin()).abs() < 1e-15);
+        let t = AttitudeBiases::new(0.0, d, 0.0).unwrap().platform_to_enu();
+        assert!((t[(1, 2)] + d.sin()).abs() < 1e-15 && (t[(2, 1)] - d.sin()).abs() < 1e-15);
+        let t = AttitudeBiases::new(0.0, 0.0, d).unwrap().platform_to_enu();
+        assert!((t[(0, 2)] + d.sin()).abs() < 1e-15 && (t[(2, 0)] - d.sin()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn north_crossing_azimuth_is_wrapped() {
+        let radar = Radar {
+            offset: OffsetBiases::from_degrees(0.0, 0.0, 2.0, 0.0).unwrap(),
+            ..Radar::default()
+        };
+        // True azimuth 359°: measured 1°, not 361°.
+        let target = polar_to_cartesian(1e4, 359f64.to_radians(), 0.0);
+        let m = radar.measure_exact(&target).unwrap();
+        assert!((m.azimuth_deg() - 1.0).abs() < 1e-9);
+        assert!((m.azimuth_residual_rad(359f64.to_radians()).to_degrees() - 2.0).abs() < 1e-9);
+    }
+}
