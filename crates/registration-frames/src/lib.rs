@@ -539,14 +539,20 @@ mod tests {
         assert_eq!(g.lat_rad(), FRAC_PI_2);
         assert_eq!(g.lon_rad(), 0.0);
         assert!((g.height_m() - 1234.5).abs() < 1e-6);
-        let g = Ecef::new(0.0, 0.0, -wgs84::B_M).unwrap().to_geodetic().unwrap();
+        let g = Ecef::new(0.0, 0.0, -wgs84::B_M)
+            .unwrap()
+            .to_geodetic()
+            .unwrap();
         assert_eq!(g.lat_rad(), -FRAC_PI_2);
         assert!(g.height_m().abs() < 1e-6);
     }
 
     #[test]
     fn negative_zero_y_gives_plus_180() {
-        let g = Ecef::new(-wgs84::A_M, -0.0, 0.0).unwrap().to_geodetic().unwrap();
+        let g = Ecef::new(-wgs84::A_M, -0.0, 0.0)
+            .unwrap()
+            .to_geodetic()
+            .unwrap();
         assert_eq!(g.lon_deg(), 180.0);
     }
 }

@@ -38,7 +38,11 @@ impl Polar {
     }
 
     /// From degrees (azimuth and elevation), range in metres.
-    pub fn from_degrees(range_m: f64, azimuth_deg: f64, elevation_deg: f64) -> Result<Self, FrameError> {
+    pub fn from_degrees(
+        range_m: f64,
+        azimuth_deg: f64,
+        elevation_deg: f64,
+    ) -> Result<Self, FrameError> {
         finite("elevation", elevation_deg)?;
         if elevation_deg.abs() > 90.0 {
             return Err(FrameError::ElevationOutOfRange { elevation_deg });
@@ -137,7 +141,10 @@ mod tests {
         let p = Polar::from_cartesian(&Vector3::new(0.0, 0.0, 5.0));
         assert_eq!((p.azimuth_rad(), p.elevation_rad()), (0.0, FRAC_PI_2));
         let p = Polar::from_cartesian(&Vector3::zeros());
-        assert_eq!((p.range_m(), p.azimuth_rad(), p.elevation_rad()), (0.0, 0.0, 0.0));
+        assert_eq!(
+            (p.range_m(), p.azimuth_rad(), p.elevation_rad()),
+            (0.0, 0.0, 0.0)
+        );
     }
 
     #[test]
@@ -150,12 +157,20 @@ mod tests {
 
     #[test]
     fn bad_polar_refused() {
-        assert!(matches!(Polar::new(-1.0, 0.0, 0.0), Err(FrameError::NegativeRange { .. })));
+        assert!(matches!(
+            Polar::new(-1.0, 0.0, 0.0),
+            Err(FrameError::NegativeRange { .. })
+        ));
         assert!(matches!(
             Polar::from_degrees(1.0, 0.0, 91.0),
             Err(FrameError::ElevationOutOfRange { .. })
         ));
-        assert!(matches!(Polar::new(f64::NAN, 0.0, 0.0), Err(FrameError::NonFinite { .. })));
-        assert!((Polar::from_degrees(1.0, -90.0, 0.0).unwrap().azimuth_deg() - 270.0).abs() < 1e-12);
+        assert!(matches!(
+            Polar::new(f64::NAN, 0.0, 0.0),
+            Err(FrameError::NonFinite { .. })
+        ));
+        assert!(
+            (Polar::from_degrees(1.0, -90.0, 0.0).unwrap().azimuth_deg() - 270.0).abs() < 1e-12
+        );
     }
 }

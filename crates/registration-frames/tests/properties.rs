@@ -5,7 +5,11 @@ use proptest::prelude::*;
 use registration_frames::{EnuFrame, Geodetic, Polar, polar_jacobian, polar_to_cartesian};
 
 fn geodetic() -> impl Strategy<Value = Geodetic> {
-    (-90.0f64..=90.0, -180.0f64..=180.0, -11_000.0f64..40_000_000.0)
+    (
+        -90.0f64..=90.0,
+        -180.0f64..=180.0,
+        -11_000.0f64..40_000_000.0,
+    )
         .prop_map(|(lat, lon, h)| Geodetic::from_degrees(lat, lon, h).unwrap())
 }
 

@@ -59,7 +59,9 @@
 use nalgebra::{Matrix3, Matrix3x4, Vector3};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
-use registration_frames::{Ecef, EnuFrame, polar_jacobian, polar_to_cartesian, wrap_pi, wrap_two_pi};
+use registration_frames::{
+    Ecef, EnuFrame, polar_jacobian, polar_to_cartesian, wrap_pi, wrap_two_pi,
+};
 use std::f64::consts::FRAC_PI_2;
 
 pub use registration_frames;
@@ -123,7 +125,12 @@ pub struct OffsetBiases {
 
 impl OffsetBiases {
     /// From metres, dimensionless gain and radians. Refuses non-finite values and gains ≤ −1.
-    pub fn new(range_m: f64, range_gain: f64, azimuth_rad: f64, elevation_rad: f64) -> Result<Self, SensorError> {
+    pub fn new(
+        range_m: f64,
+        range_gain: f64,
+        azimuth_rad: f64,
+        elevation_rad: f64,
+    ) -> Result<Self, SensorError> {
         finite("range offset", range_m)?;
         finite("range gain", range_gain)?;
         finite("azimuth offset", azimuth_rad)?;
@@ -139,8 +146,18 @@ impl OffsetBiases {
         })
     }
     /// From metres, dimensionless gain and degrees.
-    pub fn from_degrees(range_m: f64, range_gain: f64, azimuth_deg: f64, elevation_deg: f64) -> Result<Self, SensorError> {
-        Self::new(range_m, range_gain, azimuth_deg.to_radians(), elevation_deg.to_radians())
+    pub fn from_degrees(
+        range_m: f64,
+        range_gain: f64,
+        azimuth_deg: f64,
+        elevation_deg: f64,
+    ) -> Result<Self, SensorError> {
+        Self::new(
+            range_m,
+            range_gain,
+            azimuth_deg.to_radians(),
+            elevation_deg.to_radians(),
+        )
     }
     /// Range offset `Δr`, metres.
     pub fn range_m(&self) -> f64 {
@@ -160,7 +177,12 @@ impl OffsetBiases {
     }
     /// `[Δr, k_r, Δθ, Δε]`.
     pub fn to_array(&self) -> [f64; 4] {
-        [self.range_m, self.range_gain, self.azimuth_rad, self.elevation_rad]
+        [
+            self.range_m,
+            self.range_gain,
+            self.azimuth_rad,
+            self.elevation_rad,
+        ]
     }
 }
 
@@ -183,7 +205,11 @@ impl AttitudeBiases {
     }
     /// From degrees.
     pub fn from_degrees(yaw_deg: f64, pitch_deg: f64, roll_deg: f64) -> Result<Self, SensorError> {
-        Self::new(yaw_deg.to_radians(), pitch_deg.to_radians(), roll_deg.to_radians())
+        Self::new(
+            yaw_deg.to_radians(),
+            pitch_deg.to_radians(),
+            roll_deg.to_radians(),
+        )
     }
     /// Yaw `Δφ`, radians.
     pub fn yaw_rad(&self) -> f64 {
@@ -256,8 +282,16 @@ impl MeasurementNoise {
         })
     }
     /// From metres and degrees.
-    pub fn from_degrees(range_m: f64, azimuth_deg: f64, elevation_deg: f64) -> Result<Self, SensorError> {
-        Self::new(range_m, azimuth_deg.to_radians(), elevation_deg.to_radians())
+    pub fn from_degrees(
+        range_m: f64,
+        azimuth_deg: f64,
+        elevation_deg: f64,
+    ) -> Result<Self, SensorError> {
+        Self::new(
+            range_m,
+            azimuth_deg.to_radians(),
+            elevation_deg.to_radians(),
+        )
     }
     /// σ of range, metres.
     pub fn range_m(&self) -> f64 {
@@ -311,7 +345,11 @@ impl Measurement {
         })
     }
     /// From metres and degrees.
-    pub fn from_degrees(range_m: f64, azimuth_deg: f64, elevation_deg: f64) -> Result<Self, SensorError> {
+    pub fn from_degrees(
+        range_m: f64,
+        azimuth_deg: f64,
+        elevation_deg: f64,
+    ) -> Result<Self, SensorError> {
         finite("elevation", elevation_deg)?;
         if elevation_deg.abs() > 90.0 {
             return Err(SensorError::ElevationOutOfRange { elevation_deg });
@@ -373,7 +411,11 @@ impl Radar {
 
     /// A noisy measurement; the noise is drawn from `rng` (three standard normal draws, in the
     /// order range, azimuth, elevation).
-    pub fn measure<R: Rng + ?Sized>(&self, target_enu_m: &Vector3<f64>, rng: &mut R) -> Result<Measurement, SensorError> {
+    pub fn measure<R: Rng + ?Sized>(
+        &self,
+        target_enu_m: &Vector3<f64>,
+        rng: &mut R,
+    ) -> Result<Measurement, SensorError> {
         let d: [f64; 3] = [
             StandardNormal.sample(rng),
             StandardNormal.sample(rng),
@@ -390,12 +432,21 @@ impl Radar {
     }
 
     /// A noisy measurement of a target given in ECEF, the radar's site given as its ENU frame.
-    pub fn measure_ecef<R: Rng + ?Sized>(&self, site: &EnuFrame, target: &Ecef, rng: &mut R) -> Result<Measurement, SensorError> {
+    pub fn measure_ecef<R: Rng + ?Sized>(
+        &self,
+        site: &EnuFrame,
+        target: &Ecef,
+        rng: &mut R,
+    ) -> Result<Measurement, SensorError> {
         self.measure(&site.point_from_ecef(target).xyz(), rng)
     }
 
     /// The forward model with given random errors `[δr, δθ, δε]`.
-    pub fn measure_with_errors(&self, target_enu_m: &Vector3<f64>, errors: [f64; 3]) -> Result<Measurement, SensorError> {
+    pub fn measure_with_errors(
+        &self,
+        target_enu_m: &Vector3<f64>,
+        errors: [f64; 3],
+    ) -> Result<Measurement, SensorError> {
         let xp = self.attitude.platform_to_enu().tr_mul(target_enu_m);
         let (rt, tt, et) = cartesian_to_polar(&xp);
         let o = &self.offset;
@@ -463,7 +514,12 @@ pub fn rectify_merged(
 }
 
 /// The ECEF position of a rectified measurement.
-pub fn rectify_ecef(site: &EnuFrame, m: &Measurement, offset: &OffsetBiases, attitude: &AttitudeBiases) -> Ecef {
+pub fn rectify_ecef(
+    site: &EnuFrame,
+    m: &Measurement,
+    offset: &OffsetBiases,
+    attitude: &AttitudeBiases,
+) -> Ecef {
     site.point(rectify(m, offset, attitude)).to_ecef()
 }
 
@@ -582,7 +638,10 @@ mod tests {
             Measurement::new(f64::NAN, 0.0, 0.0),
             Err(SensorError::NonFinite { field: "range", .. })
         ));
-        assert!(matches!(Measurement::new(-1.0, 0.0, 0.0), Err(SensorError::NegativeRange { .. })));
+        assert!(matches!(
+            Measurement::new(-1.0, 0.0, 0.0),
+            Err(SensorError::NegativeRange { .. })
+        ));
         assert!(matches!(
             Measurement::from_degrees(1.0, 0.0, 90.5),
             Err(SensorError::ElevationOutOfRange { .. })

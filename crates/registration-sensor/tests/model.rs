@@ -17,17 +17,24 @@ fn offsets() -> impl Strategy<Value = OffsetBiases> {
 }
 
 fn attitude(max_deg: f64) -> impl Strategy<Value = AttitudeBiases> {
-    prop::array::uniform3(-max_deg..max_deg).prop_map(|[y, p, r]| AttitudeBiases::from_degrees(y, p, r).unwrap())
+    prop::array::uniform3(-max_deg..max_deg)
+        .prop_map(|[y, p, r]| AttitudeBiases::from_degrees(y, p, r).unwrap())
 }
 
 fn rotation() -> impl Strategy<Value = Matrix3<f64>> {
     (-80.0f64..80.0, -180.0f64..180.0).prop_map(|(lat, lon)| {
-        Geodetic::from_degrees(lat, lon, 0.0).unwrap().enu_to_ecef_rotation()
+        Geodetic::from_degrees(lat, lon, 0.0)
+            .unwrap()
+            .enu_to_ecef_rotation()
     })
 }
 
 fn radar(o: OffsetBiases, a: AttitudeBiases) -> Radar {
-    Radar { offset: o, attitude: a, noise: MeasurementNoise::default() }
+    Radar {
+        offset: o,
+        attitude: a,
+        noise: MeasurementNoise::default(),
+    }
 }
 
 /// Cartesian coordinates in the platform frame after removing offset biases `beta` and noise `w`.
@@ -39,9 +46,17 @@ fn platform_point(m: &Measurement, beta: [f64; 4], w: [f64; 3]) -> Vector3<f64> 
     )
 }
 
-fn assert_close(name: &str, analytic: Vector3<f64>, fd: Vector3<f64>, scale: f64) -> Result<(), TestCaseError> {
+fn assert_close(
+    name: &str,
+    analytic: Vector3<f64>,
+    fd: Vector3<f64>,
+    scale: f64,
+) -> Result<(), TestCaseError> {
     let err = (analytic - fd).norm();
-    prop_assert!(err <= 1e-6 * scale.max(analytic.norm()), "{name}: analytic {analytic:?} vs fd {fd:?} (err {err})");
+    prop_assert!(
+        err <= 1e-6 * scale.max(analytic.norm()),
+        "{name}: analytic {analytic:?} vs fd {fd:?} (err {err})"
+    );
     Ok(())
 }
 
@@ -163,7 +178,10 @@ fn proposition_2_azimuth_shrinks_as_square_on_paper_geometry() {
     for s in [1.0, 0.5, 0.25, 0.125] {
         let e = attitude_induced_errors_exact(&x, &a.scaled(s));
         let l = proposition2_first_order(&x, &a.scaled(s));
-        let r = [(e.azimuth_rad - l.azimuth_rad).abs(), (e.elevation_rad - l.elevation_rad).abs()];
+        let r = [
+            (e.azimuth_rad - l.azimuth_rad).abs(),
+            (e.elevation_rad - l.elevation_rad).abs(),
+        ];
         assert!(l.azimuth_rad.abs() > 1e3 * r[0]);
         if let Some(p) = previous {
             for k in 0..2 {
@@ -218,7 +236,26 @@ fn paper_rectification_with_true_merged_values_is_first_order_close() {
     assert!((back - x).norm() < 1e-6);
     let a = AttitudeBiases::from_degrees(2.0, 1.0, 1.0).unwrap();
     let m = radar(o, a).measure_exact(&x).unwrap();
-    let back = rectify_merged(&m, 300.0, 0.01, o.azimuth_rad() - a.yaw_rad(), o.elevation_rad(), Some((a.pitch_rad(), a.roll_rad())));
-    let without = rectify_merged(&m, 300.0, 0.01, o.azimuth_rad() - a.yaw_rad(), o.elevation_rad(), None);
-    assert!((back - x).norm() < 0.02 * (without - x).norm(), "{} vs {}", (back - x).norm(), (without - x).norm());
+    let back = rectify_merged(
+        &m,
+        300.0,
+        0.01,
+        o.azimuth_rad() - a.yaw_rad(),
+        o.elevation_rad(),
+        Some((a.pitch_rad(), a.roll_rad())),
+    );
+    let without = rectify_merged(
+        &m,
+        300.0,
+        0.01,
+        o.azimuth_rad() - a.yaw_rad(),
+        o.elevation_rad(),
+        None,
+    );
+    assert!(
+        (back - x).norm() < 0.02 * (without - x).norm(),
+        "{} vs {}",
+        (back - x).norm(),
+        (without - x).norm()
+    );
 }

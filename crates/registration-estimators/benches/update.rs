@@ -1,0 +1,67 @@
+//! One registration update: build `Z`, `H`, `R` from two measurements, then the filter update.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::Vector3;
+use registration_estimators::{
+    BiasModel, PairBlocks, PriorSigmas, RadarObservation, RegistrationFilter,
+};
+use registration_frames::{EnuFrame, Geodetic};
+use registration_sensor::{AttitudeBiases, Measurement, MeasurementNoise, OffsetBiases, Radar};
+use std::hint::black_box;
+
+fn inputs() -> (Vec<[Measurement; 2]>, [EnuFrame; 2], MeasurementNoise) {
+    let sites = [
+        EnuFrame::at(Geodetic::from_degrees(40.0, 116.0, 10.0).unwrap()),
+        EnuFrame::at(Geodetic::from_degrees(40.75, 115.34, 10.0).unwrap()),
+    ];
+    let noise = MeasurementNoise::from_degrees(50.0, 0.5, 0.5).unwrap();
+    let radar = Radar {
+        offset: OffsetBiases::from_degrees(300.0, 0.01, 2.0, 2.0).unwrap(),
+        attitude: AttitudeBiases::from_degrees(2.0, 1.0, 1.0).unwrap(),
+        noise,
+    };
+    let pairs = (0..64)
+        .map(|k| {
+            let p = sites[0].point(Vector3::new(
+                60e3 - 850.0 * k as f64,
+                30e3 + 150.0 * k as f64,
+                5e3 + 5.0 * k as f64,
+            ));
+            [0, 1].map(|i| radar.measure_exact(&p.in_frame(&sites[i]).xyz()).unwrap())
+        })
+        .collect();
+    (pairs, sites, noise)
+}
+
+fn bench_model<const N: usize>(c: &mut Criterion, model: BiasModel) {
+    let (pairs, sites, noise) = inputs();
+    let mut f = RegistrationFilter::<N>::new(&model, &PriorSigmas::default()).unwrap();
+    let mut k = 0usize;
+    c.bench_function(&format!("update_{}", model.name()), |b| {
+        b.iter(|| {
+            k = (k + 1) & 63;
+            let m = black_box(&pairs[k]);
+            let o1 = RadarObservation {
+                measurement: m[0],
+                site: &sites[0],
+                noise,
+            };
+            let o2 = RadarObservation {
+                measurement: m[1],
+                site: &sites[1],
+                noise,
+            };
+            let blocks = PairBlocks::new(&o1, &o2);
+            black_box(f.update(&blocks).unwrap())
+        })
+    });
+}
+
+fn updates(c: &mut Criterion) {
+    bench_model::<8>(c, BiasModel::obem());
+    bench_model::<12>(c, BiasModel::merged());
+    bench_model::<14>(c, BiasModel::aam());
+}
+
+criterion_group!(benches, updates);
+criterion_main!(benches);

@@ -1,0 +1,296 @@
+//! The constant-state Kalman filter and its registration wrapper.
+
+use crate::{BiasModel, Component, FilterError, PairBlocks, PriorSigmas, TrueBiases};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+/// How the Joseph-form covariance update `P⁺ = (I−KH)P(I−KH)ᵀ + KRKᵀ` is evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CovarianceUpdate {
+    /// The products as written: two `N×N×N` matrix products.
+    Joseph,
+    /// The same polynomial in `K` expanded as `P − K(HP) − (K(HP))ᵀ + KSKᵀ` (`S = HPHᵀ + R`):
+    /// algebraically identical to the Joseph form for any gain, so it keeps its insensitivity to
+    /// errors in `K`, at `O(N²)` cost. The default; both are symmetrised and checked.
+    #[default]
+    JosephExpanded,
+}
+
+/// What one measurement update did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UpdateInfo {
+    /// Innovation `ν = Z − Hx̂⁻`, metres.
+    pub innovation: Vector3<f64>,
+    /// Normalised innovation squared `νᵀS⁻¹ν` (χ² with 3 degrees of freedom when consistent).
+    pub nis: f64,
+}
+
+/// A linear Kalman filter for a constant state of dimension `N` with 3-D measurements.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KalmanFilter<const N: usize> {
+    x: SVector<f64, N>,
+    p: SMatrix<f64, N, N>,
+    form: CovarianceUpdate,
+    updates: usize,
+}
+
+impl<const N: usize> KalmanFilter<N> {
+    /// A filter with prior mean `x0` and covariance `p0` (symmetric positive definite).
+    pub fn new(x0: SVector<f64, N>, p0: SMatrix<f64, N, N>) -> Result<Self, FilterError> {
+        if p0.cholesky().is_none() {
+            return Err(FilterError::NotPositiveDefinite {
+                which: "state",
+                update: 0,
+            });
+        }
+        Ok(Self {
+            x: x0,
+            p: p0,
+            form: CovarianceUpdate::default(),
+            updates: 0,
+        })
+    }
+
+    /// Chooses the evaluation of the covariance update.
+    pub fn with_covariance_update(mut self, form: CovarianceUpdate) -> Self {
+        self.form = form;
+        self
+    }
+
+    /// The state estimate.
+    pub fn state(&self) -> &SVector<f64, N> {
+        &self.x
+    }
+    /// The state covariance.
+    pub fn covariance(&self) -> &SMatrix<f64, N, N> {
+        &self.p
+    }
+    /// Number of updates so far.
+    pub fn updates(&self) -> usize {
+        self.updates
+    }
+
+    /// One measurement update with `z = H x + v`, `v ~ N(0, R)`.
+    pub fn update(
+        &mut self,
+        z: &Vector3<f64>,
+        h: &SMatrix<f64, 3, N>,
+        r: &Matrix3<f64>,
+    ) -> Result<UpdateInfo, FilterError> {
+        let innovation = z - h * self.x;
+        let hp = h * self.p; // 3×N
+        let s = hp * h.transpose() + r;
+        let fail = |which| FilterError::NotPositiveDefinite {
+            which,
+            update: self.updates,
+        };
+        let chol = s.cholesky().ok_or_else(|| fail("innovation"))?;
+        // K = P Hᵀ S⁻¹ = (S⁻¹ H P)ᵀ, P symmetric.
+        let k = chol.solve(&hp).transpose(); // N×3
+        let nis = innovation.dot(&chol.solve(&innovation));
+        self.x += k * innovation;
+        let mut p = match self.form {
+            CovarianceUpdate::Joseph => {
+                let l = SMatrix::<f64, N, N>::identity() - k * h;
+                l * self.p * l.transpose() + k * r * k.transpose()
+            }
+            CovarianceUpdate::JosephExpanded => {
+                let khp = k * hp;
+                self.p - khp - khp.transpose() + k * s * k.transpose()
+            }
+        };
+        // Symmetrise: the two halves differ only by round-off.
+        for i in 0..N {
+            for j in 0..i {
+                let m = 0.5 * (p[(i, j)] + p[(j, i)]);
+                p[(i, j)] = m;
+                p[(j, i)] = m;
+            }
+        }
+        if p.cholesky().is_none() {
+            return Err(fail("state"));
+        }
+        self.p = p;
+        self.updates += 1;
+        Ok(UpdateInfo { innovation, nis })
+    }
+
+    /// Normalised estimation error squared `(x̂ − x)ᵀP⁻¹(x̂ − x)` against a true state
+    /// (χ² with `N` degrees of freedom when the filter is consistent).
+    pub fn nees(&self, truth: &SVector<f64, N>) -> f64 {
+        let e = self.x - truth;
+        match self.p.cholesky() {
+            Some(c) => e.dot(&c.solve(&e)),
+            None => f64::INFINITY,
+        }
+    }
+}
+
+/// One component's estimate with its 1σ, in the component's display unit (m, 1, or degrees).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// The component.
+    pub component: Component,
+    /// The estimate, display unit.
+    pub value: f64,
+    /// Its standard deviation, display unit.
+    pub sigma: f64,
+}
+
+/// A Kalman filter on a bias model of `N` components.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RegistrationFilter<const N: usize> {
+    kf: KalmanFilter<N>,
+    components: [Component; N],
+    columns: [usize; N],
+    name: String,
+}
+
+impl<const N: usize> RegistrationFilter<N> {
+    /// A filter on `model` with zero prior mean and the prior standard deviations `prior`.
+    pub fn new(model: &BiasModel, prior: &PriorSigmas) -> Result<Self, FilterError> {
+        if model.len() != N {
+            return Err(FilterError::DimensionMismatch {
+                model: model.name().to_string(),
+                components: model.len(),
+                states: N,
+            });
+        }
+        let components: [Component; N] = std::array::from_fn(|i| model.components()[i]);
+        let mut p0 = SMatrix::<f64, N, N>::zeros();
+        for (i, c) in components.iter().enumerate() {
+            let s = c.prior_sigma(prior);
+            if !(s.is_finite() && s > 0.0) {
+                return Err(FilterError::InvalidPrior {
+                    component: c.symbol(),
+                    value: s,
+                });
+            }
+            p0[(i, i)] = s * s;
+        }
+        Ok(Self {
+            kf: KalmanFilter::new(SVector::zeros(), p0)?,
+            columns: components.map(|c| c.column()),
+            components,
+            name: model.name().to_string(),
+        })
+    }
+
+    /// The model's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    /// The state components.
+    pub fn components(&self) -> &[Component; N] {
+        &self.components
+    }
+    /// The underlying filter.
+    pub fn filter(&self) -> &KalmanFilter<N> {
+        &self.kf
+    }
+    /// Chooses the evaluation of the covariance update.
+    pub fn with_covariance_update(mut self, form: CovarianceUpdate) -> Self {
+        self.kf = self.kf.with_covariance_update(form);
+        self
+    }
+
+    /// `H` of this model for one pair.
+    pub fn h(&self, blocks: &PairBlocks) -> SMatrix<f64, 3, N> {
+        blocks.h(&self.columns)
+    }
+
+    /// One update with a synchronous pair.
+    pub fn update(&mut self, blocks: &PairBlocks) -> Result<UpdateInfo, FilterError> {
+        let h = blocks.h(&self.columns);
+        self.kf.update(&blocks.z, &h, &blocks.r)
+    }
+
+    /// The estimate of component `i` (m, 1, rad).
+    pub fn value(&self, i: usize) -> f64 {
+        self.kf.state()[i]
+    }
+    /// The estimate of the first component of kind `c`, if the model has it (m, 1, rad).
+    pub fn get(&self, c: Component) -> Option<f64> {
+        self.components
+            .iter()
+            .position(|k| *k == c)
+            .map(|i| self.value(i))
+    }
+
+    /// Every component's estimate and 1σ in display units.
+    pub fn estimates(&self) -> Vec<Estimate> {
+        self.components
+            .iter()
+            .enumerate()
+            .map(|(i, c)| Estimate {
+                component: *c,
+                value: c.unit().display(self.kf.state()[i]),
+                sigma: c.unit().display(self.kf.covariance()[(i, i)].sqrt()),
+            })
+            .collect()
+    }
+
+    /// NEES against the true biases.
+    pub fn nees(&self, truth: &[TrueBiases; 2]) -> f64 {
+        let t = SVector::<f64, N>::from_fn(|i, _| self.components[i].true_value(truth));
+        self.kf.nees(&t)
+    }
+
+    /// The state covariance (m, 1, rad).
+    pub fn covariance_matrix(&self) -> Vec<Vec<f64>> {
+        let p = self.kf.covariance();
+        (0..N)
+            .map(|i| (0..N).map(|j| p[(i, j)]).collect())
+            .collect()
+    }
+}
+
+macro_rules! any_filter {
+    ($($n:literal => $v:ident),* $(,)?) => {
+        /// A [`RegistrationFilter`] whose size is chosen at run time (1 to 14 states), for models
+        /// read from configuration files.
+        #[derive(Debug, Clone, PartialEq)]
+        #[allow(missing_docs, clippy::large_enum_variant)]
+        pub enum AnyRegistrationFilter { $($v(RegistrationFilter<$n>)),* }
+
+        impl AnyRegistrationFilter {
+            /// A filter for `model` (1 to 14 components).
+            pub fn new(model: &BiasModel, prior: &PriorSigmas) -> Result<Self, FilterError> {
+                match model.len() {
+                    $($n => Ok(Self::$v(RegistrationFilter::<$n>::new(model, prior)?)),)*
+                    n => Err(FilterError::InvalidModel(format!("{n} components, 1 to 14 allowed"))),
+                }
+            }
+            /// One update with a synchronous pair.
+            pub fn update(&mut self, blocks: &PairBlocks) -> Result<UpdateInfo, FilterError> {
+                match self { $(Self::$v(f) => f.update(blocks)),* }
+            }
+            /// Every component's estimate and 1σ in display units.
+            pub fn estimates(&self) -> Vec<Estimate> {
+                match self { $(Self::$v(f) => f.estimates()),* }
+            }
+            /// The state covariance (m, 1, rad), row by row.
+            pub fn covariance_matrix(&self) -> Vec<Vec<f64>> {
+                match self { $(Self::$v(f) => f.covariance_matrix()),* }
+            }
+            /// Estimates (m, 1, rad) in state order.
+            pub fn values(&self) -> Vec<f64> {
+                match self { $(Self::$v(f) => f.filter().state().iter().copied().collect()),* }
+            }
+            /// The state components.
+            pub fn components(&self) -> Vec<Component> {
+                match self { $(Self::$v(f) => f.components().to_vec()),* }
+            }
+            /// NEES against the true biases.
+            pub fn nees(&self, truth: &[TrueBiases; 2]) -> f64 {
+                match self { $(Self::$v(f) => f.nees(truth)),* }
+            }
+            /// Number of updates so far.
+            pub fn updates(&self) -> usize {
+                match self { $(Self::$v(f) => f.filter().updates()),* }
+            }
+        }
+    };
+}
+
+any_filter!(1 => S1, 2 => S2, 3 => S3, 4 => S4, 5 => S5, 6 => S6, 7 => S7, 8 => S8, 9 => S9,
+            10 => S10, 11 => S11, 12 => S12, 13 => S13, 14 => S14);

@@ -1,0 +1,99 @@
+//! Bias estimators for two-radar registration (Wang et al. 2013, sections 2.3–2.5).
+//!
+//! # The registration equation (eqs 14–18)
+//!
+//! Two radars on moving platforms measure the same target at the same time. With `X_is` the ECEF
+//! position of radar `i`, `T_i` its ENU → ECEF rotation and `X_i` the Cartesian coordinates of its
+//! raw measurement (see `registration-sensor`), the first-order model gives
+//!
+//! ```text
+//! Z = X_2s − X_1s + T_2X_2 − T_1X_1
+//!   = T_1A_1β_1 − T_2A_2β_2 + D_1a_1 − D_2a_2 + (T_1C_1w_1 − T_2C_2w_2),
+//! R = T_1C_1Σ_1C_1ᵀT_1ᵀ + T_2C_2Σ_2C_2ᵀT_2ᵀ.
+//! ```
+//!
+//! [`PairBlocks::new`] builds `Z`, `R` and the fourteen columns `[T_1A_1, −T_2A_2, D_1, −D_2]`
+//! for one synchronous pair.
+//!
+//! # Bias models are layouts
+//!
+//! A model is a list of named [`Component`]s; each names the column of the fourteen it uses and how
+//! its true value follows from the physical biases. So
+//!
+//! * **AAM** (14 states, eq 20): `[Δr1, k1, Δθ1, Δε1, Δr2, k2, Δθ2, Δε2, Δφ1, Δη1, Δψ1, Δφ2, Δη2, Δψ2]`;
+//! * **OBEM** (8 states, eqs 46–49): `[Δr1, k1, Δθ1−Δφ1, Δε1, Δr2, k2, Δθ2−Δφ2, Δε2]`, `H = [T_1A_1, −T_2A_2]`;
+//! * **merged** (12 states): OBEM plus the pitch and roll of both platforms;
+//!
+//! and any other model (roll only, offsets only, ...) is another list ([`BiasModel::custom`]).
+//!
+//! # The filter
+//!
+//! The biases are constant (`β(k+1) = β(k)`, eqs 20, 49): a linear Kalman filter with no
+//! prediction step ([`KalmanFilter`], [`RegistrationFilter`]). The covariance update is the Joseph
+//! form `P⁺ = (I−KH)P(I−KH)ᵀ + KRKᵀ`, valid for any gain and so insensitive to round-off in `K`
+//! ([`CovarianceUpdate`] chooses how it is evaluated); it is symmetrised and checked positive
+//! definite by a Cholesky factorisation after every update ([`FilterError::NotPositiveDefinite`]).
+//! The paper gives no prior; [`PriorSigmas::default`] is this project's (1σ 500 m, 0.02, 3°).
+//!
+//! # Observability (Proposition 1, eqs 21–23)
+//!
+//! For a constant state the observability Gramian is `M = Σ_k H_kᵀH_k` (optionally weighted as the
+//! Fisher information `Σ H_kᵀR_k⁻¹H_k`). [`Gramian`] accumulates it and [`Gramian::report`]
+//! gives its eigenvalues, numerical rank, condition number and null space in terms of component
+//! names. For AAM the null space is spanned by `Δθ1 + Δφ1` and `Δθ2 + Δφ2`: because
+//! `T_iA_i(:,3) = −D_i(:,1)` (eq 27), azimuth and yaw biases only enter as `Δθ_i − Δφ_i`.
+//!
+//! # Units
+//!
+//! Inside: metres and radians. [`Estimate`] reports each component in its display unit (metres,
+//! dimensionless, or degrees).
+
+mod filter;
+mod model;
+mod observability;
+mod registration;
+
+pub use filter::{
+    AnyRegistrationFilter, CovarianceUpdate, Estimate, KalmanFilter, RegistrationFilter, UpdateInfo,
+};
+pub use model::{BiasModel, Component, ComponentKind, PriorSigmas, TrueBiases, Unit};
+pub use observability::{Gramian, NullDirection, ObservabilityReport, RANK_TOLERANCE};
+pub use registration::{FULL_COLUMNS, PairBlocks, RadarObservation};
+
+/// Errors of this crate.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FilterError {
+    /// The state covariance (or the innovation covariance) lost positive definiteness.
+    #[error("{which} covariance is not positive definite after update {update}")]
+    NotPositiveDefinite {
+        /// `"state"` or `"innovation"`.
+        which: &'static str,
+        /// Number of updates done before the failure.
+        update: usize,
+    },
+    /// A model's size does not match the filter's state dimension.
+    #[error("model '{model}' has {components} components, the filter has {states} states")]
+    DimensionMismatch {
+        /// The model's name.
+        model: String,
+        /// Its number of components.
+        components: usize,
+        /// The filter's dimension.
+        states: usize,
+    },
+    /// A model lists the same component twice, or none.
+    #[error("invalid model: {0}")]
+    InvalidModel(String),
+    /// A prior standard deviation that is not finite and positive.
+    #[error("prior sigma of {component} must be finite and > 0, got {value}")]
+    InvalidPrior {
+        /// The component's name.
+        component: String,
+        /// The value given.
+        value: f64,
+    },
+    /// The eigen-decomposition of the Gramian failed to converge.
+    #[error("eigen-decomposition failed: {0}")]
+    Eigen(String),
+}

@@ -1,0 +1,257 @@
+//! The observability Gramian of a bias model (Proposition 1, eqs 21–23).
+//!
+//! # Reading the report
+//!
+//! The Gramian `M = Σ_k H_kᵀH_k` mixes units (metres, range gain × range, angles × range), so its
+//! raw eigenvalues say more about units than about observability. The report therefore works on
+//! the Jacobi-scaled Gramian `D^{-1/2} M D^{-1/2}` (`D = diag M`, unit diagonal), whose
+//! eigenvalues are unit-free: a direction is unobservable when its eigenvalue is below
+//! [`RANK_TOLERANCE`] times the largest. Null directions are mapped back to the original
+//! components and written as sparse combinations: `Δθ1 + Δφ1` means that adding the same amount
+//! to `Δθ1` and to `Δφ1` changes no measurement.
+
+use crate::{BiasModel, Component, FilterError, PairBlocks};
+use faer::{Mat, Side};
+use nalgebra::Matrix3;
+
+/// Relative eigenvalue tolerance of the numerical rank (scaled Gramian): `λ ≤ 1e-12 · λ_max`
+/// counts as zero. Exact null directions sit near 1e-16 (round-off); four nearly degenerate
+/// target positions can give genuine but weak directions near 1e-11.
+pub const RANK_TOLERANCE: f64 = 1e-12;
+
+/// An accumulating observability Gramian for one bias model.
+#[derive(Debug, Clone)]
+pub struct Gramian {
+    model: BiasModel,
+    weighted: bool,
+    m: Vec<f64>,
+    count: usize,
+    first_full_rank_at: Option<usize>,
+    track: bool,
+}
+
+/// One unobservable direction, as a combination of components.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NullDirection {
+    /// Coefficients (largest magnitude 1), components with |coefficient| < 1e-6 left out.
+    pub coefficients: Vec<(Component, f64)>,
+    /// A readable form, e.g. `Δθ1 + Δφ1`.
+    pub label: String,
+}
+
+/// What [`Gramian::report`] found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObservabilityReport {
+    /// The model's name.
+    pub model: String,
+    /// The components, in state order.
+    pub components: Vec<Component>,
+    /// Number of `H_k` accumulated.
+    pub measurements: usize,
+    /// Whether the Gramian is weighted by `R_k⁻¹` (Fisher information).
+    pub weighted: bool,
+    /// Eigenvalues of the scaled Gramian, ascending.
+    pub eigenvalues: Vec<f64>,
+    /// Numerical rank.
+    pub rank: usize,
+    /// The relative tolerance used for the rank.
+    pub tolerance: f64,
+    /// `λ_max / λ_min` of the scaled Gramian (infinite when singular to the last bit).
+    pub condition_number: f64,
+    /// A sparse basis of the null space.
+    pub null_space: Vec<NullDirection>,
+    /// The smallest number of measurements after which the Gramian was positive definite (when
+    /// tracked, see [`Gramian::tracking_rank`]).
+    pub first_full_rank_at: Option<usize>,
+}
+
+impl ObservabilityReport {
+    /// Whether every component is observable.
+    pub fn is_full_rank(&self) -> bool {
+        self.rank == self.components.len()
+    }
+}
+
+impl Gramian {
+    /// An empty Gramian for `model`; `weighted` uses `H_kᵀR_k⁻¹H_k`.
+    pub fn new(model: &BiasModel, weighted: bool) -> Self {
+        let n = model.len();
+        Self {
+            model: model.clone(),
+            weighted,
+            m: vec![0.0; n * n],
+            count: 0,
+            first_full_rank_at: None,
+            track: false,
+        }
+    }
+
+    /// Also find the first measurement count at which the Gramian is positive definite (one
+    /// eigen-decomposition per added pair until then).
+    pub fn tracking_rank(mut self) -> Self {
+        self.track = true;
+        self
+    }
+
+    /// Adds one pair's `H` (and `R`).
+    pub fn add(&mut self, blocks: &PairBlocks) -> Result<(), FilterError> {
+        let n = self.model.len();
+        let cols: Vec<usize> = self.model.components().iter().map(|c| c.column()).collect();
+        let w = if self.weighted {
+            blocks.r.try_inverse().unwrap_or_else(Matrix3::zeros)
+        } else {
+            Matrix3::identity()
+        };
+        for i in 0..n {
+            let hi = blocks.columns.column(cols[i]);
+            let whi = w * hi;
+            for (j, cj) in cols.iter().enumerate() {
+                self.m[i * n + j] += blocks.columns.column(*cj).dot(&whi);
+            }
+        }
+        self.count += 1;
+        if self.track && self.first_full_rank_at.is_none() && self.count >= 1 {
+            let (eig, _) = self.scaled_eigen()?;
+            if rank(&eig) == n {
+                self.first_full_rank_at = Some(self.count);
+            }
+        }
+        Ok(())
+    }
+
+    /// The raw Gramian, row-major `n×n`.
+    pub fn matrix(&self) -> &[f64] {
+        &self.m
+    }
+
+    /// Eigenvalues (ascending) and eigenvectors (columns, in original coordinates, not normalised)
+    /// of the Jacobi-scaled Gramian.
+    fn scaled_eigen(&self) -> Result<(Vec<f64>, Mat<f64>), FilterError> {
+        let n = self.model.len();
+        let scale: Vec<f64> = (0..n)
+            .map(|i| {
+                let d = self.m[i * n + i];
+                if d > 0.0 { 1.0 / d.sqrt() } else { 1.0 }
+            })
+            .collect();
+        let a = Mat::<f64>::from_fn(n, n, |i, j| self.m[i * n + j] * scale[i] * scale[j]);
+        let evd = a
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|e| FilterError::Eigen(format!("{e:?}")))?;
+        let values: Vec<f64> = evd.S().column_vector().iter().copied().collect();
+        let u = evd.U();
+        let vectors = Mat::<f64>::from_fn(n, n, |i, j| u[(i, j)] * scale[i]);
+        Ok((values, vectors))
+    }
+
+    /// The report: eigenvalues, rank, condition number and named null space.
+    pub fn report(&self) -> Result<ObservabilityReport, FilterError> {
+        let n = self.model.len();
+        let (eig, vecs) = self.scaled_eigen()?;
+        let r = rank(&eig);
+        let max = eig.last().copied().unwrap_or(0.0);
+        let min = eig.first().copied().unwrap_or(0.0);
+        let condition_number = if min > 0.0 { max / min } else { f64::INFINITY };
+        // Null basis: eigenvectors of the n − r smallest eigenvalues, reduced to a sparse form.
+        let k = n - r;
+        let mut basis: Vec<Vec<f64>> = (0..k)
+            .map(|j| (0..n).map(|i| vecs[(i, j)]).collect())
+            .collect();
+        reduced_row_echelon(&mut basis);
+        let null_space = basis
+            .into_iter()
+            .map(|v| {
+                let big = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                let coefficients: Vec<(Component, f64)> = v
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, x)| x.abs() / big >= 1e-6)
+                    .map(|(i, x)| (self.model.components()[i], x / big))
+                    .collect();
+                NullDirection {
+                    label: label(&coefficients),
+                    coefficients,
+                }
+            })
+            .collect();
+        Ok(ObservabilityReport {
+            model: self.model.name().to_string(),
+            components: self.model.components().to_vec(),
+            measurements: self.count,
+            weighted: self.weighted,
+            eigenvalues: eig,
+            rank: r,
+            tolerance: RANK_TOLERANCE,
+            condition_number,
+            null_space,
+            first_full_rank_at: self.first_full_rank_at,
+        })
+    }
+}
+
+fn rank(eig: &[f64]) -> usize {
+    let max = eig.iter().fold(0.0f64, |m, x| m.max(*x));
+    if max <= 0.0 {
+        return 0;
+    }
+    eig.iter().filter(|&&l| l > RANK_TOLERANCE * max).count()
+}
+
+/// Gauss-Jordan elimination of the rows (a basis of the null space), so that each basis vector
+/// has a leading 1 where the others have 0: `e3 + e9`, `e7 + e12` rather than rotations of them.
+fn reduced_row_echelon(rows: &mut [Vec<f64>]) {
+    let k = rows.len();
+    if k == 0 {
+        return;
+    }
+    let n = rows[0].len();
+    let mut lead = 0;
+    for col in 0..n {
+        if lead == k {
+            break;
+        }
+        let (best, val) = (lead..k)
+            .map(|r| (r, rows[r][col].abs()))
+            .fold((lead, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+        if val < 1e-8 {
+            continue;
+        }
+        rows.swap(lead, best);
+        let p = rows[lead][col];
+        for x in rows[lead].iter_mut() {
+            *x /= p;
+        }
+        for r in 0..k {
+            if r != lead {
+                let f = rows[r][col];
+                if f != 0.0 {
+                    let pivot_row = rows[lead].clone();
+                    for (x, p) in rows[r].iter_mut().zip(&pivot_row) {
+                        *x -= f * p;
+                    }
+                }
+            }
+        }
+        lead += 1;
+    }
+}
+
+fn label(coefficients: &[(Component, f64)]) -> String {
+    let mut s = String::new();
+    for (i, (c, x)) in coefficients.iter().enumerate() {
+        let mag = x.abs();
+        let sign = if *x < 0.0 { "−" } else { "+" };
+        if i == 0 {
+            if *x < 0.0 {
+                s.push('−');
+            }
+        } else {
+            s.push_str(&format!(" {sign} "));
+        }
+        if (mag - 1.0).abs() > 1e-6 {
+            s.push_str(&format!("{mag:.4}·"));
+        }
+        s.push_str(&c.symbol());
+    }
+    s
+}

@@ -1,0 +1,223 @@
+//! The Kalman filter against batch least squares, its two covariance forms, and its errors.
+
+mod common;
+
+use common::*;
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
+use rand::SeedableRng;
+use registration_estimators::*;
+use registration_sensor::MeasurementNoise;
+
+#[test]
+fn filter_equals_batch_information_solution() {
+    let (o, a) = paper_biases();
+    let scene = random_scene(
+        3,
+        50,
+        o,
+        a,
+        MeasurementNoise::from_degrees(50.0, 0.5, 0.5).unwrap(),
+    );
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+    let pairs = scene.pairs(Some(&mut rng));
+    let model = BiasModel::merged();
+    let prior = PriorSigmas::default();
+    let mut f = RegistrationFilter::<12>::new(&model, &prior).unwrap();
+    let mut info = DMatrix::<f64>::zeros(12, 12);
+    let mut rhs = DVector::<f64>::zeros(12);
+    for (i, c) in model.components().iter().enumerate() {
+        info[(i, i)] = 1.0 / c.prior_sigma(&prior).powi(2);
+    }
+    for b in &pairs {
+        f.update(b).unwrap();
+        let h = f.h(b);
+        let h = DMatrix::from_column_slice(3, 12, h.as_slice());
+        let rinv = DMatrix::from_column_slice(3, 3, b.r.try_inverse().unwrap().as_slice());
+        info += h.transpose() * &rinv * &h;
+        rhs += h.transpose() * &rinv * DVector::from_column_slice(b.z.as_slice());
+    }
+    let cov = info.clone().try_inverse().unwrap();
+    let x = &cov * rhs;
+    for i in 0..12 {
+        let s = cov[(i, i)].sqrt();
+        assert!(
+            (f.value(i) - x[i]).abs() < 1e-6 * s,
+            "state {i}: {} vs {}",
+            f.value(i),
+            x[i]
+        );
+        let p = f.filter().covariance()[(i, i)];
+        assert!(
+            (p - cov[(i, i)]).abs() < 1e-6 * cov[(i, i)],
+            "variance {i}: {p} vs {}",
+            cov[(i, i)]
+        );
+    }
+}
+
+#[test]
+fn joseph_forms_agree() {
+    let (o, a) = paper_biases();
+    let scene = random_scene(
+        9,
+        200,
+        o,
+        a,
+        MeasurementNoise::from_degrees(50.0, 0.5, 0.5).unwrap(),
+    );
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1);
+    let pairs = scene.pairs(Some(&mut rng));
+    let mut f1 = RegistrationFilter::<14>::new(&BiasModel::aam(), &PriorSigmas::default())
+        .unwrap()
+        .with_covariance_update(CovarianceUpdate::Joseph);
+    let mut f2 = RegistrationFilter::<14>::new(&BiasModel::aam(), &PriorSigmas::default()).unwrap();
+    for b in &pairs {
+        f1.update(b).unwrap();
+        f2.update(b).unwrap();
+    }
+    for i in 0..14 {
+        let s = f1.filter().covariance()[(i, i)].sqrt();
+        assert!((f1.value(i) - f2.value(i)).abs() < 1e-6 * s);
+        for j in 0..14 {
+            let (p, q) = (
+                f1.filter().covariance()[(i, j)],
+                f2.filter().covariance()[(i, j)],
+            );
+            let scale =
+                (f1.filter().covariance()[(i, i)] * f1.filter().covariance()[(j, j)]).sqrt();
+            assert!((p - q).abs() < 1e-6 * scale, "P[{i},{j}]: {p} vs {q}");
+        }
+    }
+}
+
+#[test]
+fn nis_and_nees_are_chi_square_on_average() {
+    // With a model that matches the data (OBEM, no pitch or roll) and small biases, NIS averages 3.
+    let (o, _) = paper_biases();
+    let a = [registration_sensor::AttitudeBiases::from_degrees(2.0, 0.0, 0.0).unwrap(); 2];
+    let (mut nis, mut n, mut nees) = (0.0, 0, 0.0);
+    for seed in 0..20 {
+        let scene = random_scene(
+            seed,
+            100,
+            o.map(|x| {
+                registration_sensor::OffsetBiases::new(
+                    x.range_m() * 0.1,
+                    x.range_gain() * 0.1,
+                    x.azimuth_rad() * 0.1,
+                    x.elevation_rad() * 0.1,
+                )
+                .unwrap()
+            }),
+            a.map(|x| x.scaled(0.1)),
+            MeasurementNoise::from_degrees(20.0, 0.05, 0.05).unwrap(),
+        );
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed + 1000);
+        let mut f =
+            RegistrationFilter::<8>::new(&BiasModel::obem(), &PriorSigmas::default()).unwrap();
+        for (k, b) in scene.pairs(Some(&mut rng)).iter().enumerate() {
+            let info = f.update(b).unwrap();
+            // The first updates see a prior far wider than the true biases: NIS well below 3.
+            if k >= 20 {
+                nis += info.nis;
+                n += 1;
+            }
+        }
+        nees += f.nees(&scene.truth());
+    }
+    let nis = nis / n as f64;
+    let nees = nees / 20.0;
+    assert!((nis - 3.0).abs() < 0.2, "average NIS {nis}");
+    assert!(
+        (4.0..13.0).contains(&nees),
+        "average NEES {nees} (8 states)"
+    );
+}
+
+#[test]
+fn errors_are_typed() {
+    let bad = SMatrix::<f64, 2, 2>::new(1.0, 2.0, 2.0, 1.0);
+    assert!(matches!(
+        KalmanFilter::new(SVector::zeros(), bad),
+        Err(FilterError::NotPositiveDefinite { .. })
+    ));
+    assert!(matches!(
+        RegistrationFilter::<8>::new(&BiasModel::aam(), &PriorSigmas::default()),
+        Err(FilterError::DimensionMismatch { .. })
+    ));
+    let prior = PriorSigmas {
+        range_m: -1.0,
+        ..PriorSigmas::default()
+    };
+    assert!(matches!(
+        RegistrationFilter::<8>::new(&BiasModel::obem(), &prior),
+        Err(FilterError::InvalidPrior { .. })
+    ));
+    let c = Component::new(ComponentKind::Roll, 0);
+    assert!(matches!(
+        BiasModel::custom("x", vec![c, c]),
+        Err(FilterError::InvalidModel(_))
+    ));
+    assert!(BiasModel::custom("x", vec![]).is_err());
+    // A singular innovation covariance (no noise, H = 0) is an error, not a panic.
+    let mut f = KalmanFilter::<1>::new(SVector::zeros(), SMatrix::identity()).unwrap();
+    let r = f.update(
+        &nalgebra::Vector3::zeros(),
+        &SMatrix::zeros(),
+        &nalgebra::Matrix3::zeros(),
+    );
+    assert!(matches!(
+        r,
+        Err(FilterError::NotPositiveDefinite {
+            which: "innovation",
+            ..
+        })
+    ));
+}
+
+#[test]
+fn runtime_sized_filter_matches_static() {
+    let (o, a) = paper_biases();
+    let scene = random_scene(
+        4,
+        30,
+        o,
+        a,
+        MeasurementNoise::from_degrees(50.0, 0.5, 0.5).unwrap(),
+    );
+    let pairs = scene.pairs::<rand_pcg::Pcg64Mcg>(None);
+    let roll_only = BiasModel::custom(
+        "roll",
+        vec![
+            Component::new(ComponentKind::Roll, 0),
+            Component::new(ComponentKind::Roll, 1),
+        ],
+    )
+    .unwrap();
+    for model in [BiasModel::obem(), roll_only] {
+        let mut any = AnyRegistrationFilter::new(&model, &PriorSigmas::default()).unwrap();
+        for b in &pairs {
+            any.update(b).unwrap();
+        }
+        assert_eq!(any.components(), model.components());
+        assert_eq!(any.updates(), 30);
+    }
+    let mut any = AnyRegistrationFilter::new(&BiasModel::obem(), &PriorSigmas::default()).unwrap();
+    let mut st = RegistrationFilter::<8>::new(&BiasModel::obem(), &PriorSigmas::default()).unwrap();
+    for b in &pairs {
+        any.update(b).unwrap();
+        st.update(b).unwrap();
+    }
+    assert_eq!(
+        any.values(),
+        st.filter().state().iter().copied().collect::<Vec<_>>()
+    );
+    assert_eq!(
+        Component::from_key("azimuth_minus_yaw_2_deg"),
+        Some(Component::new(ComponentKind::AzimuthMinusYaw, 1))
+    );
+    assert_eq!(
+        Component::from_key("range_offset_1"),
+        Some(Component::new(ComponentKind::RangeOffset, 0))
+    );
+}
