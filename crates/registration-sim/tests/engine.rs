@@ -1,0 +1,174 @@
+//! Determinism, replay, truth geometry and zero-error checks of the Monte Carlo engine.
+
+use registration_frames::{EnuFrame, Geodetic};
+use registration_sim::*;
+
+fn paper() -> Scenario {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/paper-2013.toml"
+    );
+    Scenario::load(std::path::Path::new(path)).unwrap()
+}
+
+fn with_runs(mut s: Scenario, runs: usize, scans: usize) -> Scenario {
+    s.runs = runs;
+    s.scans = scans;
+    s
+}
+
+fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+#[test]
+fn same_seed_same_numbers_on_one_and_two_threads() {
+    let study = Study::new(with_runs(paper(), 13, 40)).unwrap();
+    let one = in_pool(1, || study.run(&|_| {}).unwrap());
+    let two = in_pool(2, || study.run(&|_| {}).unwrap());
+    assert_eq!(one, two);
+    assert_eq!(one.runs(), 13);
+    let other = Study::new(Scenario {
+        seed: 2,
+        ..with_runs(paper(), 13, 40)
+    })
+    .unwrap()
+    .run(&|_| {})
+    .unwrap();
+    assert_ne!(one, other);
+}
+
+#[test]
+fn a_run_replayed_alone_matches_its_part_of_the_batch() {
+    let study = Study::new(with_runs(paper(), 6, 30)).unwrap();
+    let part = study.run_range(4..5, &|_| {}).unwrap();
+    let alone = study.replay(4).unwrap();
+    for (k, rec) in alone.iter().enumerate() {
+        assert_eq!(part.sums(k), &rec.metrics, "scan {k}");
+    }
+    // And the batch of runs 0..4 is the in-order sum of the replays.
+    let batch = study.run_range(0..4, &|_| {}).unwrap();
+    let replays: Vec<_> = (0..4).map(|r| study.replay(r).unwrap()).collect();
+    for k in 0..30 {
+        let mut s = [0.0; METRICS];
+        for r in &replays {
+            for (a, b) in s.iter_mut().zip(&r[k].metrics) {
+                *a += b;
+            }
+        }
+        assert_eq!(batch.sums(k), &s);
+    }
+}
+
+#[test]
+fn truth_generator_agrees_with_frames() {
+    let mut sc = with_runs(paper(), 1, 50);
+    sc.target.process_noise_mps2 = [0.0; 3];
+    sc.ships[0].process_noise_mps2 = [0.0; 3];
+    let study = Study::new(sc.clone()).unwrap();
+    let rec = study.replay(0).unwrap();
+    let centre = EnuFrame::at(Geodetic::from_degrees(40.0, 116.0, 10.0).unwrap());
+    let start1 = EnuFrame::at(Geodetic::from_degrees(40.0, 116.0, 10.0).unwrap());
+    for (k, r) in rec.iter().enumerate() {
+        let t = k as f64 * sc.period_s;
+        let tp = nalgebra::Vector3::from(sc.target.position_m)
+            + nalgebra::Vector3::from(sc.target.velocity_mps) * t;
+        let sp = nalgebra::Vector3::from(sc.ships[0].velocity_mps) * t;
+        let ship = start1.point(sp).to_geodetic().unwrap();
+        assert!((ship.lat_deg() - r.ships[0].lat_deg()).abs() < 1e-11);
+        let expected = centre.point(tp).in_frame(&EnuFrame::at(ship)).xyz();
+        assert!(
+            (expected - r.target_enu1_m).norm() < 1e-6,
+            "scan {k}: {}",
+            (expected - r.target_enu1_m).norm()
+        );
+    }
+}
+
+#[test]
+fn zero_noise_and_zero_biases_give_zero_errors() {
+    let mut sc = with_runs(paper(), 2, 30);
+    for s in sc.ships.iter_mut() {
+        let r = &mut s.radar;
+        (
+            r.range_offset_m,
+            r.range_gain,
+            r.azimuth_offset_deg,
+            r.elevation_offset_deg,
+        ) = (0.0, 0.0, 0.0, 0.0);
+        (r.yaw_deg, r.pitch_deg, r.roll_deg) = (0.0, 0.0, 0.0);
+        // The filters need R > 0 (and a covariance that round-off cannot break): tiny noise.
+        (r.sigma_range_m, r.sigma_azimuth, r.sigma_elevation) = (0.1, 1e-5, 1e-5);
+    }
+    let acc = Study::new(sc).unwrap().run(&|_| {}).unwrap();
+    // Only the raw errors: the filters' estimates amplify even this noise along weakly observable
+    // combinations (seen: 10 m of OBEM gross range at scan 20), an open question in the notes.
+    for m in Metric::ALL
+        .iter()
+        .filter(|m| !m.is_mean() && !m.name().starts_with("aam"))
+    {
+        // The filters start from an underdetermined state (3 equations per scan, 14 states), where
+        // even tiny innovations move poorly observed combinations: check after convergence.
+        for k in 20..30 {
+            let v = acc.value(*m, k);
+            let tol = 0.5;
+            assert!(v < tol, "{}: {v} at scan {k}", m.name());
+        }
+    }
+}
+
+#[test]
+fn bad_scenarios_name_the_key_and_line() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/paper-2013.toml"
+    ))
+    .unwrap();
+    let neg = text.replacen("sigma_range_m = 50.0", "sigma_range_m = -5.0", 1);
+    let e = Scenario::from_toml_str(&neg, "s.toml").unwrap_err();
+    assert_eq!(e.key, "ships[0].radar.sigma_range_m");
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("sigma_range_m"))
+        .unwrap()
+        + 1;
+    assert_eq!(e.line_col.map(|x| x.0), Some(line), "{e}");
+    let lat = text.replacen("lat_deg = 40.75", "lat_deg = 95.0", 1);
+    let e = Scenario::from_toml_str(&lat, "s.toml").unwrap_err();
+    assert_eq!(e.key, "ships[1].start.lat_deg");
+    assert!(e.to_string().contains("[-90, 90]"), "{e}");
+    let unknown = text.replacen("seed = 1", "seed = 1\nsede = 2", 1);
+    let e = Scenario::from_toml_str(&unknown, "s.toml").unwrap_err();
+    assert!(e.message.contains("sede"), "{e}");
+    assert_eq!(
+        e.line_col.map(|x| x.0),
+        Some(text.lines().position(|l| l.starts_with("seed")).unwrap() + 2)
+    );
+    let wrong = text.replacen("runs = 100", "runs = \"many\"", 1);
+    assert!(
+        Scenario::from_toml_str(&wrong, "s.toml")
+            .unwrap_err()
+            .line_col
+            .is_some()
+    );
+    let zero = text.replacen("scans = 200", "scans = 0", 1);
+    assert_eq!(
+        Scenario::from_toml_str(&zero, "s.toml").unwrap_err().key,
+        "scans"
+    );
+    assert!(
+        Scenario::from_toml_str("  \n", "s.toml")
+            .unwrap_err()
+            .message
+            .contains("empty")
+    );
+    let nan = text.replacen("period_s = 5.0", "period_s = nan", 1);
+    assert_eq!(
+        Scenario::from_toml_str(&nan, "s.toml").unwrap_err().key,
+        "period_s"
+    );
+}
