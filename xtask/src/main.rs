@@ -111,7 +111,7 @@ fn reproduce(sc: Scenario, out: &Path) -> Res<()> {
         indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} runs, {elapsed}")?
             .progress_chars("=> "),
     );
-    bar.set_message(format!("{}", sc.name));
+    bar.set_message(sc.name.clone());
     let t = Instant::now();
     let acc = study.run(&|n| bar.set_position(n as u64))?;
     let study_s = t.elapsed().as_secs_f64();
@@ -351,12 +351,15 @@ fn write_all(sc: &Scenario, r: &Results, out: &Path) -> Res<()> {
 }
 
 /// The figures: file stem, title, y label, curves (metric, legend, series style).
-fn figures() -> Vec<(
+/// A figure: file stem, title, y label, curves (metric, legend, series style).
+type Figure = (
     &'static str,
     &'static str,
     &'static str,
     Vec<(Metric, &'static str, plot::Style)>,
-)> {
+);
+
+fn figures() -> Vec<Figure> {
     use Metric::*;
     use plot::Style::*;
     vec![
@@ -470,8 +473,8 @@ fn write_into(sc: &Scenario, r: &Results, dir: &Path) -> Res<()> {
             csv.push_str(m.name());
         }
         csv.push('\n');
-        for k in 0..acc.scans() {
-            csv.push_str(&format!("{},{}", k + 1, times[k]));
+        for (k, t) in times.iter().enumerate() {
+            csv.push_str(&format!("{},{t}", k + 1));
             for (m, _, _) in &curves {
                 csv.push_str(&format!(",{}", acc.value(*m, k)));
             }
