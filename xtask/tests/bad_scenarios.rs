@@ -3,7 +3,11 @@
 use std::process::Command;
 
 fn paper() -> String {
-    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/paper-2013.toml")).unwrap()
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenarios/paper-2013.toml"
+    ))
+    .unwrap()
 }
 
 fn run_bad(name: &str, text: &str) -> (i32, String, std::path::PathBuf) {
@@ -33,7 +37,10 @@ fn unknown_key() {
     let t = paper().replacen("seed = 1", "seed = 1\nsede = 2", 1);
     let (code, err, file) = run_bad("unknown", &t);
     assert_eq!(code, 2);
-    assert!(err.contains(&file.display().to_string()) && err.contains("sede"), "{err}");
+    assert!(
+        err.contains(&file.display().to_string()) && err.contains("sede"),
+        "{err}"
+    );
     assert!(err.contains(&format!(":{}:", line_of(&t, "sede"))), "{err}");
 }
 
@@ -50,8 +57,14 @@ fn negative_sigma() {
     let t = paper().replacen("sigma_range_m = 50.0", "sigma_range_m = -5.0", 1);
     let (code, err, _) = run_bad("sigma", &t);
     assert_eq!(code, 2);
-    assert!(err.contains("ships[0].radar.sigma_range_m") && err.contains(">= 0"), "{err}");
-    assert!(err.contains(&format!(":{}:", line_of(&t, "sigma_range_m"))), "{err}");
+    assert!(
+        err.contains("ships[0].radar.sigma_range_m") && err.contains(">= 0"),
+        "{err}"
+    );
+    assert!(
+        err.contains(&format!(":{}:", line_of(&t, "sigma_range_m"))),
+        "{err}"
+    );
 }
 
 #[test]
@@ -59,7 +72,10 @@ fn latitude_95() {
     let t = paper().replacen("lat_deg = 40.75", "lat_deg = 95.0", 1);
     let (code, err, _) = run_bad("lat", &t);
     assert_eq!(code, 2);
-    assert!(err.contains("ships[1].start.lat_deg") && err.contains("[-90, 90]"), "{err}");
+    assert!(
+        err.contains("ships[1].start.lat_deg") && err.contains("[-90, 90]"),
+        "{err}"
+    );
 }
 
 #[test]
