@@ -188,3 +188,61 @@ fn first_order_model_error_is_second_order_in_the_biases() {
     let (r1, r2, r3) = (residual(1.0), residual(0.5), residual(0.25));
     assert!(r1 / r2 > 3.5 && r2 / r3 > 3.5, "residuals {r1} {r2} {r3}");
 }
+
+/// With exact positions (no bias, no noise), a common rotation of both platforms about the
+/// baseline changes no measurement to first order: `Z` changes by `ω × (T_1X_1 − T_2X_2) = ω × b`,
+/// zero for `ω ∥ b`. The merged model (yaw is in its merged azimuth) then has one null direction,
+/// and AAM a third one. With biased measurements the direction is "observable" only through the
+/// errors in `X_i`, so its estimates follow the model error, not the data.
+#[test]
+fn proposition_1_rotation_about_the_baseline_is_unobservable_with_exact_positions() {
+    let zero_o = [OffsetBiases::default(); 2];
+    let zero_a = [AttitudeBiases::default(); 2];
+    for seed in 200..220 {
+        let scene = random_scene(seed, 30, zero_o, zero_a, noise());
+        let b = scene.sites[1].origin_ecef().vector() - scene.sites[0].origin_ecef().vector();
+        let b = b / b.norm();
+        let w = [0, 1].map(|i| scene.sites[i].enu_to_ecef_rotation().transpose() * b);
+        // [Δr1, k1, Δθ1−Δφ1, Δε1, Δr2, k2, Δθ2−Δφ2, Δε2, Δη1, Δψ1, Δη2, Δψ2]; ω = (Δη, −Δψ, −Δφ).
+        let predicted = [
+            0.0, 0.0, w[0].z, 0.0, 0.0, 0.0, w[1].z, 0.0, w[0].x, -w[0].y, w[1].x, -w[1].y,
+        ];
+        let pairs = scene.pairs::<rand_pcg::Pcg64Mcg>(None);
+        let mut g = Gramian::new(&BiasModel::merged(), false);
+        let mut g_aam = Gramian::new(&BiasModel::aam(), false);
+        for p in &pairs {
+            g.add(p).unwrap();
+            g_aam.add(p).unwrap();
+        }
+        let rep = g.report().unwrap();
+        assert_eq!(rep.rank, 11, "seed {seed}: {:?}", rep.eigenvalues);
+        let mut v = [0.0; 12];
+        for (c, x) in &rep.null_space[0].coefficients {
+            let i = BiasModel::merged()
+                .components()
+                .iter()
+                .position(|k| k == c)
+                .unwrap();
+            v[i] = *x;
+        }
+        let dot: f64 = v.iter().zip(&predicted).map(|(a, b)| a * b).sum();
+        let norms = v.iter().map(|x| x * x).sum::<f64>().sqrt()
+            * predicted.iter().map(|x| x * x).sum::<f64>().sqrt();
+        assert!(
+            (dot / norms).abs() > 0.999_999,
+            "seed {seed}: cosine {}",
+            dot / norms
+        );
+        assert_eq!(g_aam.report().unwrap().rank, 11, "seed {seed}");
+    }
+    // With the paper's 2° biases in the measurements the same direction looks observable, but only
+    // weakly: the smallest scaled eigenvalue is far below the next one (seen: 134 times).
+    let (o, a) = paper_biases();
+    let scene = random_scene(200, 30, o, a, noise());
+    let mut g = Gramian::new(&BiasModel::merged(), false);
+    for p in scene.pairs::<rand_pcg::Pcg64Mcg>(None) {
+        g.add(&p).unwrap();
+    }
+    let e = g.report().unwrap().eigenvalues;
+    assert!(e[0] < 0.05 * e[1], "eigenvalues {e:?}");
+}
