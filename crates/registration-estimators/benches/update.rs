@@ -57,7 +57,30 @@ fn bench_model<const N: usize>(c: &mut Criterion, model: BiasModel) {
     });
 }
 
+fn blocks_only(c: &mut Criterion) {
+    let (pairs, sites, noise) = inputs();
+    let mut k = 0usize;
+    c.bench_function("pair_blocks", |b| {
+        b.iter(|| {
+            k = (k + 1) & 63;
+            let m = black_box(&pairs[k]);
+            let o1 = RadarObservation {
+                measurement: m[0],
+                site: &sites[0],
+                noise,
+            };
+            let o2 = RadarObservation {
+                measurement: m[1],
+                site: &sites[1],
+                noise,
+            };
+            black_box(PairBlocks::new(&o1, &o2))
+        })
+    });
+}
+
 fn updates(c: &mut Criterion) {
+    blocks_only(c);
     bench_model::<8>(c, BiasModel::obem());
     bench_model::<12>(c, BiasModel::merged());
     bench_model::<14>(c, BiasModel::aam());

@@ -15,6 +15,62 @@ pub enum CovarianceUpdate {
     JosephExpanded,
 }
 
+fn symmetrise<const N: usize>(p: &mut SMatrix<f64, N, N>) {
+    for i in 0..N {
+        for j in 0..i {
+            let m = 0.5 * (p[(i, j)] + p[(j, i)]);
+            p[(i, j)] = m;
+            p[(j, i)] = m;
+        }
+    }
+}
+
+/// Whether a symmetric matrix is positive definite: an `LDLᵀ` factorisation (no square roots,
+/// one division per column, about `N³/3` multiply-adds, no allocation) whose pivots must all be
+/// > 0.
+fn positive_definite<const N: usize>(p: &SMatrix<f64, N, N>) -> bool {
+    // l[i][k] holds L(i,k)·D(k) while row i is being built; d[k] the pivots.
+    let mut l = [[0.0f64; N]; N];
+    let mut inv_d = [0.0f64; N];
+    for j in 0..N {
+        let mut dj = p[(j, j)];
+        for k in 0..j {
+            dj -= l[j][k] * l[j][k] * inv_d[k];
+        }
+        if !(dj > 0.0 && dj.is_finite()) {
+            return false;
+        }
+        inv_d[j] = 1.0 / dj;
+        for i in (j + 1)..N {
+            let mut v = p[(i, j)];
+            for k in 0..j {
+                v -= l[i][k] * l[j][k] * inv_d[k];
+            }
+            l[i][j] = v;
+        }
+    }
+    true
+}
+
+/// Inverse of a symmetric 3×3 matrix if it is positive definite (Sylvester's criterion on the
+/// leading minors, then the adjugate).
+fn spd_inverse3(s: &Matrix3<f64>) -> Option<Matrix3<f64>> {
+    let (a, b, c) = (s[(0, 0)], s[(0, 1)], s[(0, 2)]);
+    let (e, f, i) = (s[(1, 1)], s[(1, 2)], s[(2, 2)]);
+    let m11 = e * i - f * f;
+    let m12 = c * f - b * i;
+    let m13 = b * f - c * e;
+    let det = a * m11 + b * m12 + c * m13;
+    if !(a > 0.0 && a * e - b * b > 0.0 && det > 0.0 && det.is_finite()) {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let m22 = a * i - c * c;
+    let m23 = b * c - a * f;
+    let m33 = a * e - b * b;
+    Some(Matrix3::new(m11, m12, m13, m12, m22, m23, m13, m23, m33) * inv)
+}
+
 /// What one measurement update did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UpdateInfo {
@@ -83,30 +139,41 @@ impl<const N: usize> KalmanFilter<N> {
             which,
             update: self.updates,
         };
-        let chol = s.cholesky().ok_or_else(|| fail("innovation"))?;
-        // K = P Hᵀ S⁻¹ = (S⁻¹ H P)ᵀ, P symmetric.
-        let k = chol.solve(&hp).transpose(); // N×3
-        let nis = innovation.dot(&chol.solve(&innovation));
+        let s_inv = spd_inverse3(&s).ok_or_else(|| fail("innovation"))?;
+        // K = P Hᵀ S⁻¹ = (HP)ᵀ S⁻¹, P symmetric.
+        let k = hp.transpose() * s_inv; // N×3
+        let nis = innovation.dot(&(s_inv * innovation));
         self.x += k * innovation;
-        let mut p = match self.form {
+        let p = match self.form {
             CovarianceUpdate::Joseph => {
                 let l = SMatrix::<f64, N, N>::identity() - k * h;
-                l * self.p * l.transpose() + k * r * k.transpose()
+                let mut p = l * self.p * l.transpose() + k * r * k.transpose();
+                symmetrise(&mut p);
+                p
             }
             CovarianceUpdate::JosephExpanded => {
-                let khp = k * hp;
-                self.p - khp - khp.transpose() + k * s * k.transpose()
+                // P − K(HP) − (K(HP))ᵀ + KSKᵀ = P − (K(HP))ᵀ + K(SKᵀ − HP), the upper triangle
+                // only (the result is symmetric), then mirrored.
+                let d = s * k.transpose() - hp; // 3×N
+                let mut p = self.p;
+                for j in 0..N {
+                    for i in 0..=j {
+                        let mut acc = 0.0;
+                        for c in 0..3 {
+                            acc += k[(i, c)] * d[(c, j)] - k[(j, c)] * hp[(c, i)];
+                        }
+                        p[(i, j)] += acc;
+                    }
+                }
+                for j in 0..N {
+                    for i in (j + 1)..N {
+                        p[(i, j)] = p[(j, i)];
+                    }
+                }
+                p
             }
         };
-        // Symmetrise: the two halves differ only by round-off.
-        for i in 0..N {
-            for j in 0..i {
-                let m = 0.5 * (p[(i, j)] + p[(j, i)]);
-                p[(i, j)] = m;
-                p[(j, i)] = m;
-            }
-        }
-        if p.cholesky().is_none() {
+        if !positive_definite(&p) {
             return Err(fail("state"));
         }
         self.p = p;
