@@ -152,15 +152,18 @@ impl<const N: usize> KalmanFilter<N> {
                 p
             }
             CovarianceUpdate::JosephExpanded => {
-                // P − K(HP) − (K(HP))ᵀ + KSKᵀ = P − (K(HP))ᵀ + K(SKᵀ − HP), the upper triangle
-                // only (the result is symmetric), then mirrored.
-                let d = s * k.transpose() - hp; // 3×N
+                // P − K(HP) − (K(HP))ᵀ + K(SKᵀ), each term symmetrised, on the upper triangle,
+                // then mirrored. (Regrouping through KSKᵀ = K(HP), true only for the exact gain,
+                // or leaving KSKᵀ unsymmetrised was seen to lose positive definiteness sooner.)
+                let g = s * k.transpose(); // 3×N
                 let mut p = self.p;
                 for j in 0..N {
                     for i in 0..=j {
                         let mut acc = 0.0;
                         for c in 0..3 {
-                            acc += k[(i, c)] * d[(c, j)] - k[(j, c)] * hp[(c, i)];
+                            acc += 0.5 * (k[(i, c)] * g[(c, j)] + k[(j, c)] * g[(c, i)])
+                                - k[(i, c)] * hp[(c, j)]
+                                - k[(j, c)] * hp[(c, i)];
                         }
                         p[(i, j)] += acc;
                     }
@@ -361,3 +364,27 @@ macro_rules! any_filter {
 
 any_filter!(1 => S1, 2 => S2, 3 => S3, 4 => S4, 5 => S5, 6 => S6, 7 => S7, 8 => S8, 9 => S9,
             10 => S10, 11 => S11, 12 => S12, 13 => S13, 14 => S14);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn positive_definite_check_and_spd_inverse() {
+        let a = Matrix3::new(4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0);
+        assert!(positive_definite(&a));
+        let inv = spd_inverse3(&a).unwrap();
+        assert!((inv * a - Matrix3::identity()).abs().max() < 1e-14);
+        let indefinite = Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+        assert!(!positive_definite(&indefinite));
+        assert!(spd_inverse3(&indefinite).is_none());
+        let semidefinite = Matrix3::new(1.0, 1.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+        assert!(!positive_definite(&semidefinite));
+        assert!(!positive_definite(&SMatrix::<f64, 2, 2>::new(
+            f64::NAN,
+            0.0,
+            0.0,
+            1.0
+        )));
+    }
+}

@@ -156,10 +156,12 @@ impl Metric {
     }
 }
 
-/// Per-scan sums over runs: squared errors (mean for NEES).
+/// Per-scan sums over runs: squared errors (mean for NEES), with the number of runs that had a
+/// pair of plots at each scan.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Accumulator {
     sums: Vec<[f64; METRICS]>,
+    counts: Vec<usize>,
     runs: usize,
 }
 
@@ -167,6 +169,7 @@ impl Accumulator {
     fn new(scans: usize) -> Self {
         Self {
             sums: vec![[0.0; METRICS]; scans],
+            counts: vec![0; scans],
             runs: 0,
         }
     }
@@ -176,7 +179,25 @@ impl Accumulator {
                 *x += y;
             }
         }
+        for (a, b) in self.counts.iter_mut().zip(&other.counts) {
+            *a += b;
+        }
         self.runs += other.runs;
+    }
+    fn push(&mut self, scan: usize, metrics: &[f64; METRICS]) {
+        for (x, y) in self.sums[scan].iter_mut().zip(metrics) {
+            *x += y;
+        }
+        self.counts[scan] += 1;
+    }
+    /// Number of runs that contributed to `scan` (fewer than [`Accumulator::runs`] when a radar
+    /// could not report the target at that scan in some runs, see [`Study`]).
+    pub fn count(&self, scan: usize) -> usize {
+        self.counts[scan]
+    }
+    /// Pairs that could not be formed over all runs and scans.
+    pub fn dropped_pairs(&self) -> usize {
+        self.counts.iter().map(|c| self.runs - c).sum()
     }
     /// Number of runs accumulated.
     pub fn runs(&self) -> usize {
@@ -192,7 +213,7 @@ impl Accumulator {
     }
     /// The RMSE (or mean, for NEES) of `metric` at `scan`, in display units (m, degrees).
     pub fn value(&self, metric: Metric, scan: usize) -> f64 {
-        let mean = self.sums[scan][metric as usize] / self.runs as f64;
+        let mean = self.sums[scan][metric as usize] / self.counts[scan] as f64;
         let v = if metric.is_mean() { mean } else { mean.sqrt() };
         if metric.is_angle() { v.to_degrees() } else { v }
     }
@@ -234,6 +255,8 @@ pub struct Study {
 /// One scan of one run, for replay and inspection.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScanRecord {
+    /// Scan index.
+    pub scan: usize,
     /// Squared errors (and NEES) of this scan, internal units.
     pub metrics: [f64; METRICS],
     /// The two radars' measurements.
@@ -315,11 +338,7 @@ impl Study {
                 .map(|block| {
                     let mut acc = Accumulator::new(scans);
                     for run in block.clone() {
-                        self.simulate(run, |k, m| {
-                            for (x, y) in acc.sums[k].iter_mut().zip(&m.metrics) {
-                                *x += y;
-                            }
-                        })?;
+                        self.simulate(run, |k, m| acc.push(k, &m.metrics))?;
                         acc.runs += 1;
                         progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
                     }
@@ -333,7 +352,7 @@ impl Study {
         Ok(total)
     }
 
-    /// Replays one run alone, scan by scan.
+    /// Replays one run alone, scan by scan (scans without a pair of plots are absent).
     pub fn replay(&self, run: usize) -> Result<Vec<ScanRecord>, SimError> {
         let mut out = Vec::with_capacity(self.scenario.scans);
         self.simulate(run, |_, r| out.push(r.clone()))?;
@@ -386,15 +405,22 @@ impl Study {
             let sites = geo.map(EnuFrame::at);
             let target_ecef = self.centre.point(target.p).to_ecef();
             let truth_enu = [0, 1].map(|i| sites[i].point_from_ecef(&target_ecef).xyz());
-            let mut meas = [None, None];
-            for i in 0..2 {
-                meas[i] = Some(
-                    self.radars[i]
-                        .measure(&truth_enu[i], &mut rng)
-                        .map_err(|source| SimError::Sensor { run, scan, source })?,
-                );
+            // Both radars always draw their noise, so that the random stream does not depend on
+            // whether a plot could be formed.
+            let drawn = [0, 1].map(|i| self.radars[i].measure(&truth_enu[i], &mut rng));
+            let mut meas = Vec::with_capacity(2);
+            for d in drawn {
+                match d {
+                    Ok(m) => meas.push(m),
+                    // Beyond the zenith (the biased elevation passes 90°) no radar reports the
+                    // plot: the pair is dropped, the filters hold, the scan is not counted.
+                    Err(SensorError::ElevationOutOfRange { .. }) => {}
+                    Err(source) => return Err(SimError::Sensor { run, scan, source }),
+                }
             }
-            let meas = meas.map(|m| m.expect("filled"));
+            let Ok(meas): Result<[Measurement; 2], _> = meas.try_into() else {
+                continue;
+            };
             let obs = [0, 1].map(|i| RadarObservation {
                 measurement: meas[i],
                 site: &sites[i],
@@ -472,6 +498,7 @@ impl Study {
             m[Metric::NeesAam as usize] = aam.filter().nees(&aam_truth.into());
             m[Metric::NeesObem as usize] = obem.filter().nees(&obem_truth.into());
             let record = ScanRecord {
+                scan,
                 metrics: m,
                 measurements: meas,
                 ships: geo,

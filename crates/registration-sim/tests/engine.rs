@@ -47,8 +47,9 @@ fn a_run_replayed_alone_matches_its_part_of_the_batch() {
     let study = Study::new(with_runs(paper(), 6, 30)).unwrap();
     let part = study.run_range(4..5, &|_| {}).unwrap();
     let alone = study.replay(4).unwrap();
-    for (k, rec) in alone.iter().enumerate() {
-        assert_eq!(part.sums(k), &rec.metrics, "scan {k}");
+    assert_eq!(alone.len(), 30);
+    for rec in &alone {
+        assert_eq!(part.sums(rec.scan), &rec.metrics, "scan {}", rec.scan);
     }
     // And the batch of runs 0..4 is the in-order sum of the replays.
     let batch = study.run_range(0..4, &|_| {}).unwrap();
@@ -71,6 +72,7 @@ fn truth_generator_agrees_with_frames() {
     sc.ships[0].process_noise_mps2 = [0.0; 3];
     let study = Study::new(sc.clone()).unwrap();
     let rec = study.replay(0).unwrap();
+    assert_eq!(rec.len(), 50);
     let centre = EnuFrame::at(Geodetic::from_degrees(40.0, 116.0, 10.0).unwrap());
     let start1 = EnuFrame::at(Geodetic::from_degrees(40.0, 116.0, 10.0).unwrap());
     for (k, r) in rec.iter().enumerate() {
@@ -165,5 +167,29 @@ fn bad_scenarios_name_the_key_and_line() {
     assert_eq!(
         Scenario::from_toml_str(&nan, "s.toml").unwrap_err().key,
         "period_s"
+    );
+}
+
+#[test]
+fn plots_beyond_the_zenith_are_dropped_and_counted() {
+    // A target passing right over ship 1: with a +2° elevation bias, its plots near the zenith
+    // would have an elevation above 90°, which no radar reports.
+    let mut sc = with_runs(paper(), 4, 40);
+    sc.target.position_m = [-2000.0, 0.0, 8000.0];
+    sc.target.velocity_mps = [100.0, 0.0, 0.0];
+    sc.target.process_noise_mps2 = [0.0; 3];
+    let study = Study::new(sc).unwrap();
+    let acc = study.run(&|_| {}).unwrap();
+    assert!(acc.dropped_pairs() > 0);
+    let short: Vec<usize> = (0..40).filter(|k| acc.count(*k) < 4).collect();
+    assert!(!short.is_empty() && short.len() < 40, "{short:?}");
+    for m in Metric::ALL {
+        for k in (0..40).filter(|k| acc.count(*k) > 0) {
+            assert!(acc.value(*m, k).is_finite(), "{} at {k}", m.name());
+        }
+    }
+    assert_eq!(
+        study.replay(0).unwrap().len(),
+        40 - (0..40).filter(|k| acc.count(*k) == 0).count()
     );
 }
