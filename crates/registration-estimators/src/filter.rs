@@ -152,18 +152,17 @@ impl<const N: usize> KalmanFilter<N> {
                 p
             }
             CovarianceUpdate::JosephExpanded => {
-                // P − K(HP) − (K(HP))ᵀ + K(SKᵀ), each term symmetrised, on the upper triangle,
-                // then mirrored. (Regrouping through KSKᵀ = K(HP), true only for the exact gain,
-                // or leaving KSKᵀ unsymmetrised was seen to lose positive definiteness sooner.)
-                let g = s * k.transpose(); // 3×N
+                // P − K(HP) − (K(HP))ᵀ + ½(K(SKᵀ) + (K(SKᵀ))ᵀ) = P + KE + (KE)ᵀ with
+                // E = ½SKᵀ − HP: every term kept and symmetric by construction; the upper
+                // triangle is computed, then mirrored. (Regrouping through KSKᵀ = K(HP), true
+                // only for the exact gain, was seen to lose positive definiteness sooner.)
+                let e = (s * k.transpose()) * 0.5 - hp; // 3×N
                 let mut p = self.p;
                 for j in 0..N {
                     for i in 0..=j {
                         let mut acc = 0.0;
                         for c in 0..3 {
-                            acc += 0.5 * (k[(i, c)] * g[(c, j)] + k[(j, c)] * g[(c, i)])
-                                - k[(i, c)] * hp[(c, j)]
-                                - k[(j, c)] * hp[(c, i)];
+                            acc += k[(i, c)] * e[(c, j)] + k[(j, c)] * e[(c, i)];
                         }
                         p[(i, j)] += acc;
                     }
