@@ -293,23 +293,27 @@ impl Ecef {
         if lon <= -PI {
             lon = PI;
         }
-        // Parametric latitude guess, then Bowring's update until it stops changing.
-        let mut beta = z.atan2((1.0 - F) * p);
-        let mut lat = 0.0;
+        // Parametric latitude β (as sin, cos) guessed from the sphere, then Bowring's update.
+        // β follows from the latitude without trigonometry: tan β = (1 − f) tan L.
+        let (mut sb, mut cb) = {
+            let n = z.hypot((1.0 - F) * p);
+            (z / n, (1.0 - F) * p / n)
+        };
+        let mut lat = f64::NAN;
+        let (mut sl, mut cl) = (0.0, 0.0);
         for _ in 0..ECEF_TO_GEODETIC_MAX_ITERATIONS {
-            let (sb, cb) = beta.sin_cos();
-            lat = (z + EP2 * B_M * sb * sb * sb).atan2(p - E2 * A_M * cb * cb * cb);
-            let (sl, cl) = lat.sin_cos();
-            let next = ((1.0 - F) * sl).atan2(cl);
-            let step = (next - beta).abs();
-            beta = next;
-            if step <= 1e-15 {
-                let (sb, cb) = beta.sin_cos();
-                lat = (z + EP2 * B_M * sb * sb * sb).atan2(p - E2 * A_M * cb * cb * cb);
+            let next = (z + EP2 * B_M * sb * sb * sb).atan2(p - E2 * A_M * cb * cb * cb);
+            let step = (next - lat).abs();
+            lat = next;
+            (sl, cl) = lat.sin_cos();
+            // Convergence is at least linear with ratio < 1e-2 (cubic near the surface): a step
+            // below 1e-14 rad leaves an error far below it.
+            if step <= 1e-14 {
                 break;
             }
+            let n = cl.hypot((1.0 - F) * sl);
+            (sb, cb) = ((1.0 - F) * sl / n, cl / n);
         }
-        let (sl, cl) = lat.sin_cos();
         let height_m = p * cl + z * sl - A_M * (1.0 - E2 * sl * sl).sqrt();
         Ok(Geodetic {
             lat_rad: lat,
