@@ -8,7 +8,7 @@ use registration_estimators::{
 };
 use registration_frames::EnuFrame;
 use registration_sensor::{
-    AttitudeBiases, attitude_induced_errors_exact, proposition2_first_order,
+    AttitudeBiases, Radar, attitude_induced_errors_exact, proposition2_first_order,
 };
 use registration_sim::{Accumulator, Metric, Scenario, Study};
 use serde_json::json;
@@ -101,6 +101,9 @@ struct Results {
     null_directions: Vec<String>,
     merged_condition: f64,
     merged_first_full_rank: Option<usize>,
+    exact_merged_rank: usize,
+    exact_merged_eigen: [f64; 2],
+    merged_eigen: [f64; 2],
     prop2: Vec<(String, f64, f64, f64)>,
 }
 
@@ -145,9 +148,23 @@ fn reproduce(sc: Scenario, out: &Path) -> Res<()> {
     }
     let aam_rep = g_aam.report()?;
     let merged_rep = g_merged.report()?;
+    // The same geometry with exact positions (bias- and noise-free plots): what the geometry
+    // itself can separate, without help from errors in the measured positions.
+    let mut g_exact = Gramian::new(&BiasModel::merged(), true);
+    for (k, rec) in run0.iter().enumerate() {
+        let o = [0, 1].map(|i| RadarObservation {
+            measurement: Radar::default()
+                .measure_exact(&rec.target_enu_m[i])
+                .expect("above the horizon"),
+            site: &sites[k][i],
+            noise: radars[i].noise,
+        });
+        g_exact.add(&PairBlocks::new(&o[0], &o[1]))?;
+    }
+    let exact_rep = g_exact.report()?;
 
     // Proposition 2 on this scenario: the target's first position seen by radar 1.
-    let x = run0[0].target_enu1_m;
+    let x = run0[0].target_enu_m[0];
     let a = radars[0].attitude;
     let prop2 = prop2_rows(&x, &a);
 
@@ -159,6 +176,9 @@ fn reproduce(sc: Scenario, out: &Path) -> Res<()> {
         null_directions: aam_rep.null_space.iter().map(|d| d.label.clone()).collect(),
         merged_condition: merged_rep.condition_number,
         merged_first_full_rank: merged_rep.first_full_rank_at,
+        exact_merged_rank: exact_rep.rank,
+        exact_merged_eigen: [exact_rep.eigenvalues[0], exact_rep.eigenvalues[1]],
+        merged_eigen: [merged_rep.eigenvalues[0], merged_rep.eigenvalues[1]],
         prop2,
     };
     write_all(&sc, &results, out)
@@ -519,7 +539,8 @@ fn write_into(sc: &Scenario, r: &Results, dir: &Path) -> Res<()> {
             }
         },
         "claims": claims.iter().map(|c| json!({"id": c.id, "statement": c.statement, "holds": c.holds, "evidence": c.evidence})).collect::<Vec<_>>(),
-        "propositions": {"aam_gramian_null_directions": r.null_directions, "merged_gramian_condition": r.merged_condition},
+        "propositions": {"aam_gramian_null_directions": r.null_directions, "merged_gramian_condition": r.merged_condition,
+                         "merged_gramian_rank_exact_positions": r.exact_merged_rank, "merged_smallest_eigenvalues_exact_positions": r.exact_merged_eigen},
         "timing": {"study_s": r.study_s, "aam_update_ns": r.aam_update_ns, "obem_update_ns": r.obem_update_ns}
     });
     std::fs::write(
@@ -578,6 +599,15 @@ fn report(sc: &Scenario, r: &Results, claims: &[Claim], figs: &[(&str, &str)]) -
         r.null_directions.iter().map(|d| format!("`{d}`")).collect::<Vec<_>>().join(", "),
         r.merged_first_full_rank.map_or("never".to_string(), |n| n.to_string()),
         r.merged_condition
+    ));
+    s.push_str(&format!(
+        "With exact positions (the same geometry, bias- and noise-free plots) the merged Gramian has rank {} of 12 \
+         and its two smallest scaled eigenvalues are {:.2e} and {:.2e} (with the measured plots: {:.2e} and {:.2e}). \
+         A common rotation of both platforms about the baseline moves both plots of every pair alike: it is seen \
+         only through changes of the baseline's direction (here the ships sail in parallel, so only through their \
+         process noise) and through the errors in the measured positions, so AAM's pitch and roll estimates follow \
+         model error more than data (claim 3).\n\n",
+        r.exact_merged_rank, r.exact_merged_eigen[0], r.exact_merged_eigen[1], r.merged_eigen[0], r.merged_eigen[1]
     ));
     s.push_str("## Proposition 2 (attitude-induced errors) on this scenario\n\nTarget at its first position seen by radar 1, radar 1's attitude biases.\n\n| error | exact | first order | residual ratio when the biases are halved |\n|---|---|---|---|\n");
     for (name, e, l, ratio) in &r.prop2 {

@@ -263,8 +263,8 @@ pub struct ScanRecord {
     pub measurements: [Measurement; 2],
     /// The ships' geodetic positions.
     pub ships: [Geodetic; 2],
-    /// The target's true position in radar 1's ENU frame, metres.
-    pub target_enu1_m: Vector3<f64>,
+    /// The target's true position in each radar's ENU frame, metres.
+    pub target_enu_m: [Vector3<f64>; 2],
     /// The AAM estimate (m, 1, rad), in `BiasModel::aam()` order.
     pub aam: [f64; 14],
     /// The OBEM estimate (m, 1, rad), in `BiasModel::obem()` order.
@@ -502,7 +502,7 @@ impl Study {
                 metrics: m,
                 measurements: meas,
                 ships: geo,
-                target_enu1_m: truth_enu[0],
+                target_enu_m: truth_enu,
                 aam: std::array::from_fn(|i| aam.value(i)),
                 obem: std::array::from_fn(|i| obem.value(i)),
             };

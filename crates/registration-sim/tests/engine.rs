@@ -84,9 +84,9 @@ fn truth_generator_agrees_with_frames() {
         assert!((ship.lat_deg() - r.ships[0].lat_deg()).abs() < 1e-11);
         let expected = centre.point(tp).in_frame(&EnuFrame::at(ship)).xyz();
         assert!(
-            (expected - r.target_enu1_m).norm() < 1e-6,
+            (expected - r.target_enu_m[0]).norm() < 1e-6,
             "scan {k}: {}",
-            (expected - r.target_enu1_m).norm()
+            (expected - r.target_enu_m[0]).norm()
         );
     }
 }
