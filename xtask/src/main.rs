@@ -190,17 +190,21 @@ fn time_updates<const N: usize>(
     pairs: usize,
     blocks: &dyn Fn(usize) -> PairBlocks,
 ) -> Res<f64> {
-    // Build Z, H, R and update, as in the study; repeat so that the total is well above the clock.
-    let repeats = (20_000 / pairs.max(1)).max(1);
-    let t = Instant::now();
+    // Build Z, H, R and update, as in the study; repeat so that each sample is well above the
+    // clock, and keep the fastest of seven samples (robust to other load on the machine).
+    let repeats = (5_000 / pairs.max(1)).max(1);
     let mut sink = 0.0;
-    for _ in 0..repeats {
-        let mut f = RegistrationFilter::<N>::new(model, prior)?;
-        for k in 0..pairs {
-            sink += f.update(&blocks(k))?.nis;
+    let mut ns = f64::INFINITY;
+    for _ in 0..7 {
+        let t = Instant::now();
+        for _ in 0..repeats {
+            let mut f = RegistrationFilter::<N>::new(model, prior)?;
+            for k in 0..pairs {
+                sink += f.update(&blocks(k))?.nis;
+            }
         }
+        ns = ns.min(t.elapsed().as_secs_f64() * 1e9 / (repeats * pairs) as f64);
     }
-    let ns = t.elapsed().as_secs_f64() * 1e9 / (repeats * pairs) as f64;
     std::hint::black_box(sink);
     Ok(ns)
 }
