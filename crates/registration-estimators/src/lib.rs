@@ -43,6 +43,13 @@
 //! names. For AAM the null space is spanned by `Δθ1 + Δφ1` and `Δθ2 + Δφ2`: because
 //! `T_iA_i(:,3) = −D_i(:,1)` (eq 27), azimuth and yaw biases only enter as `Δθ_i − Δφ_i`.
 //!
+//! Beyond the paper: a common rotation `ω` of both platforms changes `Z` by `ω × b`, `b` the
+//! baseline, so a rotation about the baseline is unobservable to first order when `H` is built
+//! from exact positions and the baseline keeps its direction. The merged model's Gramian is then
+//! singular (and AAM's has a third null direction); with real plots it is positive definite only
+//! through the errors in the measured positions and the baseline's turning, so its pitch and roll
+//! are weakly determined.
+//!
 //! # Units
 //!
 //! Inside: metres and radians. [`Estimate`] reports each component in its display unit (metres,

@@ -15,7 +15,9 @@
 //!   whether it is run alone or in a batch, on any number of threads. Draw order per scan: ship
 //!   1 noise, ship 2 noise, target noise (3 normals each), then radar 1 and radar 2 measurement
 //!   noise.
-//! * Both filters (AAM, 14 states; OBEM, 8 states) are updated with every pair.
+//! * Both filters (AAM, 14 states; OBEM, 8 states) are updated with every pair. A plot whose
+//!   biased elevation would pass the zenith cannot be reported: that pair is dropped (the filters
+//!   hold) and the scan is not counted for that run ([`Accumulator::count`]).
 //!
 //! # Metrics (MODEL.md, "What the figures show")
 //!
