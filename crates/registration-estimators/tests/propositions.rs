@@ -114,7 +114,7 @@ fn small_biases() -> ([OffsetBiases; 2], [AttitudeBiases; 2]) {
     )
 }
 
-fn assert_recovers<const N: usize>(model: BiasModel, scene: &Scene) {
+fn assert_recovers<const N: usize>(model: BiasModel, scene: &Scene, pitch_roll_tolerance: f64) {
     let mut f = RegistrationFilter::<N>::new(&model, &PriorSigmas::default()).unwrap();
     for b in scene.pairs::<rand_pcg::Pcg64Mcg>(None) {
         f.update(&b).unwrap();
@@ -125,7 +125,7 @@ fn assert_recovers<const N: usize>(model: BiasModel, scene: &Scene) {
         let e = f.value(i);
         // Pitch and roll of the merged model: see the note on `noise_free_small_biases...`.
         let tolerance = if matches!(c.kind, ComponentKind::Pitch | ComponentKind::Roll) {
-            0.25
+            pitch_roll_tolerance
         } else {
             0.01
         };
@@ -139,22 +139,24 @@ fn assert_recovers<const N: usize>(model: BiasModel, scene: &Scene) {
     }
 }
 
-/// OBEM recovers every state within 1%, the merged model its offsets within 1% but pitch and roll
-/// only within 25% (seen: up to 12%). A common rotation of both platforms about the baseline is
-/// observable only weakly (through the difference of the two ENU frames), so the second-order
-/// model error is amplified along it; the error then scales like the bias, not its square.
+/// OBEM recovers every state within 1%. The merged model recovers every state within 1% when the
+/// baseline turns (radar 2 sails around radar 1); with a fixed baseline its pitch and roll only
+/// within 25% (seen: up to 12%): a common rotation of both platforms about a fixed baseline is
+/// unobservable to first order (see `proposition_1_rotation_about_the_baseline...`), so the
+/// second-order model error is amplified along it, and the error scales like the bias.
 #[test]
 fn noise_free_small_biases_are_recovered_within_one_percent() {
     let (o, a) = small_biases();
     // OBEM's model assumes no pitch or roll.
     let yaw_only = a.map(|x| AttitudeBiases::new(x.yaw_rad(), 0.0, 0.0).unwrap());
-    let mut noise = MeasurementNoise::from_degrees(1.0, 0.001, 0.001).unwrap();
+    let noise = MeasurementNoise::from_degrees(1.0, 0.001, 0.001).unwrap();
     for seed in [1, 2, 3] {
         let scene = random_scene(seed, 200, o, yaw_only, noise);
-        assert_recovers::<8>(BiasModel::obem(), &scene);
+        assert_recovers::<8>(BiasModel::obem(), &scene, 0.01);
         let scene = random_scene(seed, 200, o, a, noise);
-        assert_recovers::<12>(BiasModel::merged(), &scene);
-        noise = MeasurementNoise::from_degrees(1.0, 0.001, 0.001).unwrap();
+        assert_recovers::<12>(BiasModel::merged(), &scene, 0.25);
+        let scene = turning_baseline_scene(seed, 200, o, a, noise);
+        assert_recovers::<12>(BiasModel::merged(), &scene, 0.01);
     }
 }
 

@@ -9,6 +9,8 @@ use registration_sensor::{AttitudeBiases, MeasurementNoise, OffsetBiases, Radar}
 
 pub struct Scene {
     pub sites: [EnuFrame; 2],
+    /// When set, radar 2's site for each target (a moving ship whose baseline turns).
+    pub sites2: Option<Vec<EnuFrame>>,
     pub radars: [Radar; 2],
     pub targets: Vec<Vector3<f64>>,
 }
@@ -26,23 +28,29 @@ impl Scene {
         let mut rng = rng;
         self.targets
             .iter()
-            .map(|x1| {
+            .enumerate()
+            .map(|(k, x1)| {
                 let target = self.sites[0].point(*x1);
+                let sites = [
+                    self.sites[0],
+                    self.sites2.as_ref().map_or(self.sites[1], |s| s[k]),
+                ];
                 let obs: Vec<_> = (0..2)
                     .map(|i| {
-                        let x = target.in_frame(&self.sites[i]).xyz();
+                        let x = target.in_frame(&sites[i]).xyz();
                         let m = match rng.as_deref_mut() {
                             Some(r) => self.radars[i].measure(&x, r).unwrap(),
                             None => self.radars[i].measure_exact(&x).unwrap(),
                         };
-                        RadarObservation {
-                            measurement: m,
-                            site: &self.sites[i],
-                            noise: self.radars[i].noise,
-                        }
+                        (m, sites[i])
                     })
                     .collect();
-                PairBlocks::new(&obs[0], &obs[1])
+                let o = [0, 1].map(|i| RadarObservation {
+                    measurement: obs[i].0,
+                    site: &obs[i].1,
+                    noise: self.radars[i].noise,
+                });
+                PairBlocks::new(&o[0], &o[1])
             })
             .collect()
     }
@@ -96,7 +104,33 @@ pub fn random_scene_spread(
         sites,
         radars,
         targets,
+        sites2: None,
     }
+}
+
+/// As [`random_scene`], but radar 2 sails around radar 1 at 100 km, its bearing turning through
+/// 120° over the targets, so that the baseline changes direction.
+pub fn turning_baseline_scene(
+    seed: u64,
+    n: usize,
+    offsets: [OffsetBiases; 2],
+    attitude: [AttitudeBiases; 2],
+    noise: MeasurementNoise,
+) -> Scene {
+    let mut s = random_scene(seed, n, offsets, attitude, noise);
+    let sites2 = (0..n)
+        .map(|k| {
+            let bearing = (30.0 + 120.0 * k as f64 / n as f64).to_radians();
+            let p = s.sites[0].point(Vector3::new(
+                100e3 * bearing.sin(),
+                100e3 * bearing.cos(),
+                0.0,
+            ));
+            EnuFrame::at(p.to_geodetic().unwrap())
+        })
+        .collect();
+    s.sites2 = Some(sites2);
+    s
 }
 
 /// The paper's biases for both radars: 300 m, 0.01, 2°, 2°; attitude 2°, 1°, 1°.
