@@ -98,6 +98,16 @@ where
     chart
         .configure_mesh()
         .x_desc("time (s)")
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| {
+            if y_max >= 20.0 {
+                format!("{v:.0}")
+            } else if y_max >= 2.0 {
+                format!("{v:.1}")
+            } else {
+                format!("{v:.2}")
+            }
+        })
         .y_desc(ylabel)
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
