@@ -60,7 +60,7 @@ use nalgebra::{Matrix3, Matrix3x4, Vector3};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use registration_frames::{
-    Ecef, EnuFrame, polar_jacobian, polar_to_cartesian, wrap_pi, wrap_two_pi,
+    Ecef, EnuFrame, FrameError, Polar, polar_jacobian, polar_to_cartesian, wrap_pi,
 };
 use std::f64::consts::FRAC_PI_2;
 
@@ -316,32 +316,37 @@ impl MeasurementNoise {
 }
 
 /// One polar measurement (plot): range (m), azimuth (rad, \[0, 2π)), elevation (rad).
+///
+/// A validated [`Polar`] triple: the checks and the azimuth wrapping are those of
+/// `registration-frames`, reported as [`SensorError`]s.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Measurement {
-    range_m: f64,
-    azimuth_rad: f64,
-    elevation_rad: f64,
+    polar: Polar,
+}
+
+impl From<FrameError> for SensorError {
+    fn from(e: FrameError) -> Self {
+        match e {
+            FrameError::NonFinite { field, value } => SensorError::NonFinite { field, value },
+            FrameError::NegativeRange { range_m } => SensorError::NegativeRange { range_m },
+            FrameError::ElevationOutOfRange { elevation_deg } => {
+                SensorError::ElevationOutOfRange { elevation_deg }
+            }
+            // Polar construction raises no other frame error.
+            _ => SensorError::NonFinite {
+                field: "measurement",
+                value: f64::NAN,
+            },
+        }
+    }
 }
 
 impl Measurement {
     /// From metres and radians. Refuses non-finite values, negative range and
     /// `|elevation| > 90°`; wraps the azimuth into \[0, 2π).
     pub fn new(range_m: f64, azimuth_rad: f64, elevation_rad: f64) -> Result<Self, SensorError> {
-        finite("range", range_m)?;
-        finite("azimuth", azimuth_rad)?;
-        finite("elevation", elevation_rad)?;
-        if range_m < 0.0 {
-            return Err(SensorError::NegativeRange { range_m });
-        }
-        if elevation_rad.abs() > FRAC_PI_2 {
-            return Err(SensorError::ElevationOutOfRange {
-                elevation_deg: elevation_rad.to_degrees(),
-            });
-        }
         Ok(Self {
-            range_m,
-            azimuth_rad: wrap_two_pi(azimuth_rad),
-            elevation_rad,
+            polar: Polar::new(range_m, azimuth_rad, elevation_rad)?,
         })
     }
     /// From metres and degrees.
@@ -350,43 +355,41 @@ impl Measurement {
         azimuth_deg: f64,
         elevation_deg: f64,
     ) -> Result<Self, SensorError> {
-        finite("elevation", elevation_deg)?;
-        if elevation_deg.abs() > 90.0 {
-            return Err(SensorError::ElevationOutOfRange { elevation_deg });
-        }
-        Self::new(
-            range_m,
-            azimuth_deg.to_radians(),
-            elevation_deg.to_radians().clamp(-FRAC_PI_2, FRAC_PI_2),
-        )
+        Ok(Self {
+            polar: Polar::from_degrees(range_m, azimuth_deg, elevation_deg)?,
+        })
+    }
+    /// The measurement as frame-crate polar coordinates.
+    pub fn polar(&self) -> Polar {
+        self.polar
     }
     /// Range, metres.
     pub fn range_m(&self) -> f64 {
-        self.range_m
+        self.polar.range_m()
     }
     /// Azimuth, radians in \[0, 2π).
     pub fn azimuth_rad(&self) -> f64 {
-        self.azimuth_rad
+        self.polar.azimuth_rad()
     }
     /// Elevation, radians.
     pub fn elevation_rad(&self) -> f64 {
-        self.elevation_rad
+        self.polar.elevation_rad()
     }
     /// Azimuth, degrees in \[0°, 360°).
     pub fn azimuth_deg(&self) -> f64 {
-        self.azimuth_rad.to_degrees()
+        self.polar.azimuth_deg()
     }
     /// Elevation, degrees.
     pub fn elevation_deg(&self) -> f64 {
-        self.elevation_rad.to_degrees()
+        self.polar.elevation_deg()
     }
     /// `X_i`: the Cartesian coordinates of the measured polar triple (no correction).
     pub fn cartesian(&self) -> Vector3<f64> {
-        polar_to_cartesian(self.range_m, self.azimuth_rad, self.elevation_rad)
+        self.polar.to_cartesian()
     }
     /// The azimuth residual `self − other`, wrapped into (−π, π\].
     pub fn azimuth_residual_rad(&self, other_rad: f64) -> f64 {
-        wrap_pi(self.azimuth_rad - other_rad)
+        wrap_pi(self.azimuth_rad() - other_rad)
     }
 }
 
@@ -525,9 +528,9 @@ pub fn rectify_ecef(
 
 fn remove_offsets(m: &Measurement, o: &OffsetBiases) -> Vector3<f64> {
     polar_to_cartesian(
-        (m.range_m - o.range_m) / (1.0 + o.range_gain),
-        m.azimuth_rad - o.azimuth_rad,
-        m.elevation_rad - o.elevation_rad,
+        (m.range_m() - o.range_m) / (1.0 + o.range_gain),
+        m.azimuth_rad() - o.azimuth_rad,
+        m.elevation_rad() - o.elevation_rad,
     )
 }
 
@@ -553,9 +556,9 @@ pub struct FirstOrder {
 impl FirstOrder {
     /// The blocks at measurement `meas`.
     pub fn at(meas: &Measurement) -> Self {
-        let j = polar_jacobian(meas.range_m, meas.azimuth_rad, meas.elevation_rad);
+        let j = polar_jacobian(meas.range_m(), meas.azimuth_rad(), meas.elevation_rad());
         // The range column of j times r is X_i itself: reuse it rather than a second sin/cos.
-        let x = j.column(0) * meas.range_m;
+        let x = j.column(0) * meas.range_m();
         let mut a = Matrix3x4::zeros();
         a.set_column(0, &-j.column(0));
         a.set_column(1, &-x);
