@@ -33,6 +33,15 @@ fn inputs() -> (Vec<[Measurement; 2]>, [EnuFrame; 2], MeasurementNoise) {
     (pairs, sites, noise)
 }
 
+fn blocks(m: &[Measurement; 2], sites: &[EnuFrame; 2], noise: MeasurementNoise) -> PairBlocks {
+    let o = [0, 1].map(|i| RadarObservation {
+        measurement: m[i],
+        site: &sites[i],
+        noise,
+    });
+    PairBlocks::new(&o[0], &o[1])
+}
+
 fn bench_model<const N: usize>(c: &mut Criterion, model: BiasModel) {
     let (pairs, sites, noise) = inputs();
     let mut f = RegistrationFilter::<N>::new(&model, &PriorSigmas::default()).unwrap();
@@ -40,18 +49,7 @@ fn bench_model<const N: usize>(c: &mut Criterion, model: BiasModel) {
     c.bench_function(&format!("update_{}", model.name()), |b| {
         b.iter(|| {
             k = (k + 1) & 63;
-            let m = black_box(&pairs[k]);
-            let o1 = RadarObservation {
-                measurement: m[0],
-                site: &sites[0],
-                noise,
-            };
-            let o2 = RadarObservation {
-                measurement: m[1],
-                site: &sites[1],
-                noise,
-            };
-            let blocks = PairBlocks::new(&o1, &o2);
+            let blocks = blocks(black_box(&pairs[k]), &sites, noise);
             black_box(f.update(&blocks).unwrap())
         })
     });
@@ -63,18 +61,7 @@ fn blocks_only(c: &mut Criterion) {
     c.bench_function("pair_blocks", |b| {
         b.iter(|| {
             k = (k + 1) & 63;
-            let m = black_box(&pairs[k]);
-            let o1 = RadarObservation {
-                measurement: m[0],
-                site: &sites[0],
-                noise,
-            };
-            let o2 = RadarObservation {
-                measurement: m[1],
-                site: &sites[1],
-                noise,
-            };
-            black_box(PairBlocks::new(&o1, &o2))
+            black_box(blocks(black_box(&pairs[k]), &sites, noise))
         })
     });
 }
