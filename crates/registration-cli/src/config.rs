@@ -1,0 +1,463 @@
+//! The configuration of `estimate` and `observability` (TOML).
+//!
+//! ```toml
+//! model = "obem"                 # "obem", "aam", "merged", or a list of component keys
+//! pairing_tolerance_s = 0.5      # plots of the two radars closer in time than this are a pair
+//! prior_range_m = 500.0          # prior 1σ (zero mean); these three are optional (defaults shown)
+//! prior_range_gain = 0.02
+//! prior_angle_deg = 3.0
+//!
+//! [radar1]
+//! plots = "radar1_plots.csv"     # paths relative to this file
+//! navigation = "ship1_nav.csv"   # or: site = { lat_deg = 40.0, lon_deg = 116.0, height_m = 10.0 }
+//! sigma_range_m = 50.0
+//! sigma_azimuth_deg = 0.5
+//! sigma_elevation_deg = 0.5
+//!
+//! [radar2]
+//! # ... the same keys
+//! ```
+//!
+//! Unknown keys are refused. Errors name the file, line, column and key.
+
+use crate::error::{InputError, line_col};
+use registration_estimators::{BiasModel, Component, PriorSigmas};
+use registration_frames::Geodetic;
+use registration_sensor::MeasurementNoise;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// Default prior 1σ of range offsets, metres.
+pub const DEFAULT_PRIOR_RANGE_M: f64 = 500.0;
+/// Default prior 1σ of range gains.
+pub const DEFAULT_PRIOR_RANGE_GAIN: f64 = 0.02;
+/// Default prior 1σ of every angle, degrees.
+pub const DEFAULT_PRIOR_ANGLE_DEG: f64 = 3.0;
+
+/// The model as written: a layout name or a list of component keys.
+#[derive(Debug, Clone)]
+enum ModelSpec {
+    Name(String),
+    Components(Vec<Spanned<String>>),
+}
+
+impl<'de> Deserialize<'de> for ModelSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = ModelSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "a model name (\"obem\", \"aam\", \"merged\") or a list of component keys \
+                     such as [\"range_offset_1_m\", \"elevation_2_deg\"]",
+                )
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<ModelSpec, E> {
+                Ok(ModelSpec::Name(v.to_string()))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<ModelSpec, A::Error> {
+                let mut keys = Vec::new();
+                while let Some(k) = seq.next_element::<Spanned<String>>()? {
+                    keys.push(k);
+                }
+                Ok(ModelSpec::Components(keys))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSite {
+    lat_deg: f64,
+    lon_deg: f64,
+    height_m: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRadar {
+    plots: Spanned<String>,
+    navigation: Option<Spanned<String>>,
+    site: Option<Spanned<RawSite>>,
+    sigma_range_m: Spanned<f64>,
+    sigma_azimuth_deg: Spanned<f64>,
+    sigma_elevation_deg: Spanned<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawConfig {
+    model: Spanned<ModelSpec>,
+    pairing_tolerance_s: Spanned<f64>,
+    prior_range_m: Option<Spanned<f64>>,
+    prior_range_gain: Option<Spanned<f64>>,
+    prior_angle_deg: Option<Spanned<f64>>,
+    radar1: RawRadar,
+    radar2: RawRadar,
+}
+
+/// Where a radar is.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SiteInput {
+    /// On a ship: its navigation file.
+    Navigation {
+        /// The path to open.
+        path: PathBuf,
+        /// The name used in messages.
+        file: String,
+    },
+    /// On a fixed site.
+    Fixed(Geodetic),
+}
+
+/// One radar's inputs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RadarInput {
+    /// The plot file's path.
+    pub plots: PathBuf,
+    /// Its name in messages.
+    pub plots_file: String,
+    /// Where the radar is.
+    pub site: SiteInput,
+    /// The measurement noise σ.
+    pub noise: MeasurementNoise,
+}
+
+/// A validated configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EstimateConfig {
+    /// The configuration file's name in messages.
+    pub file: String,
+    /// The bias model to estimate.
+    pub model: BiasModel,
+    /// Pairing tolerance, seconds.
+    pub pairing_tolerance_s: f64,
+    /// Prior 1σ (zero mean).
+    pub prior: PriorSigmas,
+    /// Radar 1 and radar 2.
+    pub radars: [RadarInput; 2],
+    tolerance_at: (u64, u64),
+}
+
+fn at(
+    file: &str,
+    text: &str,
+    span: std::ops::Range<usize>,
+    key: &str,
+    message: String,
+) -> InputError {
+    let (l, c) = line_col(text, span.start);
+    let mut e = InputError::at(file, l, message).key(key);
+    e.col = Some(c);
+    e
+}
+
+impl EstimateConfig {
+    /// Reads and validates a configuration file.
+    pub fn load(path: &Path) -> Result<Self, InputError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| InputError::file(&file, format!("cannot read the file: {e}")))?;
+        let dir = path.parent().unwrap_or(Path::new(""));
+        Self::from_toml_str(&text, &file, dir)
+    }
+
+    /// Parses and validates configuration text; `file` names it in errors, relative paths are
+    /// resolved against `dir`.
+    pub fn from_toml_str(text: &str, file: &str, dir: &Path) -> Result<Self, InputError> {
+        if text.trim().is_empty() {
+            return Err(InputError::at(
+                file,
+                1,
+                "the file is empty; a configuration needs model, pairing_tolerance_s, [radar1] \
+                 and [radar2] (see `radar-registration estimate --help`)",
+            ));
+        }
+        let raw: RawConfig = toml::from_str(text).map_err(|e| {
+            let message = e.message().trim().to_string();
+            match e.span() {
+                Some(s) => {
+                    let (l, c) = line_col(text, s.start);
+                    let mut err = InputError::at(file, l, message);
+                    err.col = Some(c);
+                    err
+                }
+                None => InputError::file(file, message),
+            }
+        })?;
+        let bad = |span: std::ops::Range<usize>, key: &str, message: String| {
+            at(file, text, span, key, message)
+        };
+
+        let model = match raw.model.get_ref() {
+            ModelSpec::Name(name) => BiasModel::by_name(name).ok_or_else(|| {
+                bad(
+                    raw.model.span(),
+                    "model",
+                    format!(
+                        "unknown model `{name}`: use \"obem\", \"aam\", \"merged\", or a list of \
+                         component keys such as [\"range_offset_1_m\", \"azimuth_minus_yaw_1_deg\"]"
+                    ),
+                )
+            })?,
+            ModelSpec::Components(keys) => {
+                let mut components = Vec::with_capacity(keys.len());
+                for k in keys {
+                    let c = Component::from_key(k.get_ref()).ok_or_else(|| {
+                        bad(
+                            k.span(),
+                            "model",
+                            format!(
+                                "unknown component `{}`; components are range_offset_N_m, \
+                                 range_gain_N, azimuth_N_deg, elevation_N_deg, \
+                                 azimuth_minus_yaw_N_deg, yaw_N_deg, pitch_N_deg, roll_N_deg \
+                                 with N = 1 or 2 (the unit suffix may be left out)",
+                                k.get_ref()
+                            ),
+                        )
+                    })?;
+                    components.push(c);
+                }
+                BiasModel::custom("custom", components)
+                    .map_err(|e| bad(raw.model.span(), "model", e.to_string()))?
+            }
+        };
+
+        let tol = &raw.pairing_tolerance_s;
+        if !(tol.get_ref().is_finite() && *tol.get_ref() >= 0.0) {
+            return Err(bad(
+                tol.span(),
+                "pairing_tolerance_s",
+                format!("must be a finite number >= 0 s, got {}", tol.get_ref()),
+            ));
+        }
+        let prior_value = |v: &Option<Spanned<f64>>, key: &str, default: f64| match v {
+            None => Ok(default),
+            Some(s) if s.get_ref().is_finite() && *s.get_ref() > 0.0 => Ok(*s.get_ref()),
+            Some(s) => Err(bad(
+                s.span(),
+                key,
+                format!("a prior 1σ must be finite and > 0, got {}", s.get_ref()),
+            )),
+        };
+        let prior = PriorSigmas {
+            range_m: prior_value(&raw.prior_range_m, "prior_range_m", DEFAULT_PRIOR_RANGE_M)?,
+            range_gain: prior_value(
+                &raw.prior_range_gain,
+                "prior_range_gain",
+                DEFAULT_PRIOR_RANGE_GAIN,
+            )?,
+            angle_rad: prior_value(
+                &raw.prior_angle_deg,
+                "prior_angle_deg",
+                DEFAULT_PRIOR_ANGLE_DEG,
+            )?
+            .to_radians(),
+        };
+
+        let radar = |r: &RawRadar, name: &str| -> Result<RadarInput, InputError> {
+            let resolve = |s: &Spanned<String>, key: &str| {
+                if s.get_ref().trim().is_empty() {
+                    return Err(bad(
+                        s.span(),
+                        &format!("{name}.{key}"),
+                        "empty file name".into(),
+                    ));
+                }
+                let p = dir.join(s.get_ref());
+                Ok((p.clone(), p.display().to_string()))
+            };
+            let (plots, plots_file) = resolve(&r.plots, "plots")?;
+            let site = match (&r.navigation, &r.site) {
+                (Some(n), None) => {
+                    let (path, file) = resolve(n, "navigation")?;
+                    SiteInput::Navigation { path, file }
+                }
+                (None, Some(s)) => {
+                    let g = s.get_ref();
+                    let geo =
+                        Geodetic::from_degrees(g.lat_deg, g.lon_deg, g.height_m).map_err(|e| {
+                            bad(
+                                s.span(),
+                                &format!("{name}.site"),
+                                format!("invalid site: {e}"),
+                            )
+                        })?;
+                    SiteInput::Fixed(geo)
+                }
+                (Some(n), Some(_)) => {
+                    return Err(bad(
+                        n.span(),
+                        &format!("{name}.navigation"),
+                        "give either `navigation` (a ship's navigation file) or `site` (a fixed \
+                         site), not both"
+                            .into(),
+                    ));
+                }
+                (None, None) => {
+                    return Err(bad(
+                        r.plots.span(),
+                        name,
+                        format!(
+                            "[{name}] needs `navigation = \"FILE.csv\"` (a ship) or \
+                             `site = {{ lat_deg = .., lon_deg = .., height_m = .. }}` (a fixed site)"
+                        ),
+                    ));
+                }
+            };
+            let mut sig = [0.0; 3];
+            for (k, (key, v)) in [
+                ("sigma_range_m", &r.sigma_range_m),
+                ("sigma_azimuth_deg", &r.sigma_azimuth_deg),
+                ("sigma_elevation_deg", &r.sigma_elevation_deg),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                let x = *v.get_ref();
+                if !(x.is_finite() && x > 0.0) {
+                    return Err(bad(
+                        v.span(),
+                        &format!("{name}.{key}"),
+                        format!("a noise σ must be finite and > 0, got {x}"),
+                    ));
+                }
+                sig[k] = x;
+            }
+            let noise = MeasurementNoise::from_degrees(sig[0], sig[1], sig[2])
+                .map_err(|e| bad(r.sigma_range_m.span(), name, e.to_string()))?;
+            Ok(RadarInput {
+                plots,
+                plots_file,
+                site,
+                noise,
+            })
+        };
+        let radars = [radar(&raw.radar1, "radar1")?, radar(&raw.radar2, "radar2")?];
+        Ok(Self {
+            file: file.to_string(),
+            model,
+            pairing_tolerance_s: *tol.get_ref(),
+            prior,
+            radars,
+            tolerance_at: line_col(text, tol.span().start),
+        })
+    }
+
+    /// An error about the pairing tolerance (e.g. no pairs within it), at its line.
+    pub fn tolerance_error(&self, message: String) -> InputError {
+        let mut e =
+            InputError::at(&self.file, self.tolerance_at.0, message).key("pairing_tolerance_s");
+        e.col = Some(self.tolerance_at.1);
+        e
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = r#"
+model = "obem"
+pairing_tolerance_s = 0.5
+
+[radar1]
+plots = "radar1_plots.csv"
+navigation = "ship1_nav.csv"
+sigma_range_m = 50.0
+sigma_azimuth_deg = 0.5
+sigma_elevation_deg = 0.5
+
+[radar2]
+plots = "radar2_plots.csv"
+site = { lat_deg = 40.75, lon_deg = 115.34, height_m = 10 }
+sigma_range_m = 50
+sigma_azimuth_deg = 0.5
+sigma_elevation_deg = 0.5
+"#;
+
+    fn parse(text: &str) -> Result<EstimateConfig, InputError> {
+        EstimateConfig::from_toml_str(text, "rec/estimate.toml", Path::new("rec"))
+    }
+
+    #[test]
+    fn good_config_resolves_paths_and_defaults() {
+        let c = parse(GOOD).unwrap();
+        assert_eq!(c.model.name(), "obem");
+        assert_eq!(c.radars[0].plots, Path::new("rec/radar1_plots.csv"));
+        assert!(matches!(c.radars[1].site, SiteInput::Fixed(_)));
+        assert_eq!(c.prior, PriorSigmas::default());
+        assert!((c.radars[0].noise.azimuth_rad() - 0.5f64.to_radians()).abs() < 1e-15);
+        let e = c.tolerance_error("no pairs".into());
+        assert_eq!(
+            e.to_string(),
+            "rec/estimate.toml:3:23: key `pairing_tolerance_s`: no pairs"
+        );
+    }
+
+    #[test]
+    fn component_lists() {
+        let c = parse(&GOOD.replace(
+            "model = \"obem\"",
+            "model = [\"range_offset_1_m\", \"elevation_2\", \"roll_1_deg\"]",
+        ))
+        .unwrap();
+        assert_eq!(c.model.len(), 3);
+        assert_eq!(c.model.components()[1].key(), "elevation_2_deg");
+        let e = parse(&GOOD.replace(
+            "model = \"obem\"",
+            "model = [\"range_offset_1_m\", \"bogus_1\"]",
+        ))
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("rec/estimate.toml:2:30: key `model`: unknown component `bogus_1`"),
+            "{e}"
+        );
+        let e = parse(&GOOD.replace("model = \"obem\"", "model = [\"roll_1\", \"roll_1_deg\"]"))
+            .unwrap_err();
+        assert!(e.message.contains("twice"), "{e}");
+        let e = parse(&GOOD.replace("\"obem\"", "\"obm\"")).unwrap_err();
+        assert!(e.message.contains("unknown model `obm`"), "{e}");
+        let e = parse(&GOOD.replace("\"obem\"", "3")).unwrap_err();
+        assert!(e.message.contains("a model name"), "{e}");
+    }
+
+    #[test]
+    fn bad_keys_and_values_are_located() {
+        let e = parse(&GOOD.replace("sigma_range_m = 50.0", "sigma_range_m = 50.0\ncolour = 1"))
+            .unwrap_err();
+        assert_eq!(e.line, Some(9), "{e}");
+        assert!(e.message.contains("unknown field `colour`"), "{e}");
+        let e = parse(&GOOD.replace("pairing_tolerance_s = 0.5", "pairing_tolerance = 0.5"))
+            .unwrap_err();
+        assert!(e.message.contains("pairing_tolerance"), "{e}");
+        let e = parse(&GOOD.replace("sigma_range_m = 50.0", "sigma_range_m = -5.0")).unwrap_err();
+        assert_eq!(e.line, Some(8), "{e}");
+        assert!(e.to_string().contains("key `radar1.sigma_range_m`"), "{e}");
+        let e = parse(&GOOD.replace("lat_deg = 40.75", "lat_deg = 95.0")).unwrap_err();
+        assert!(e.to_string().contains("key `radar2.site`"), "{e}");
+        let e = parse(&GOOD.replace(
+            "navigation = \"ship1_nav.csv\"",
+            "navigation = \"a.csv\"\nsite = { lat_deg = 1.0, lon_deg = 2.0, height_m = 0.0 }",
+        ))
+        .unwrap_err();
+        assert!(e.message.contains("not both"), "{e}");
+        let e = parse(&GOOD.replace("navigation = \"ship1_nav.csv\"", "")).unwrap_err();
+        assert!(e.to_string().contains("key `radar1`"), "{e}");
+        let e = parse(&GOOD.replace("prior_angle_deg", "x").replace(
+            "pairing_tolerance_s = 0.5",
+            "pairing_tolerance_s = 0.5\nprior_angle_deg = 0.0",
+        ))
+        .unwrap_err();
+        assert!(e.to_string().contains("key `prior_angle_deg`"), "{e}");
+        let e = parse("").unwrap_err();
+        assert!(e.message.contains("empty"), "{e}");
+    }
+}

@@ -1,0 +1,51 @@
+//! `radar-registration`: the biases of two radars from their recordings.
+//!
+//! For the engineer with two radars' recorded plots (and their ships' navigation) who wants the
+//! radars' offset and attitude biases (Wang et al. 2013; see `registration-estimators`). The
+//! binary has three commands:
+//!
+//! * `simulate --scenario FILE --out DIR [--seed S]`: one run of a scenario written as a recording
+//!   ([`simulate`]), with a ready `estimate.toml` and the true biases in `truth.toml`;
+//! * `estimate --config FILE --out DIR`: pairs the radars' plots by time, interpolates the ships'
+//!   navigation, runs the Kalman filter of the configured bias model and writes `biases.toml`,
+//!   the rectified plots and the estimate history figure ([`estimate`], [`config`]);
+//! * `observability --config FILE`: which combinations of biases the recording's geometry can and
+//!   cannot separate ([`observe`]).
+//!
+//! # Formats
+//!
+//! CSV with a header row, columns in any order, extra columns ignored with a notice
+//! ([`csvio`]): plots `time_s,range_m,azimuth_deg,elevation_deg` (azimuth from North, clockwise,
+//! \[0°, 360°)), navigation `time_s,lat_deg,lon_deg,height_m`. Times increase strictly.
+//!
+//! # Streaming
+//!
+//! Inputs are read as streams, twice: a cheap validation pass over every file first
+//! ([`recording::survey`]), so that bad input is refused before any estimation and before
+//! anything is written, then the estimation pass, then the rectification pass. Memory does not
+//! grow with the input: the pairing keeps one plot of look-ahead per radar ([`pairing`]), the
+//! navigation two fixes ([`nav`]), the figure at most [`estimate::MAX_HISTORY`] points. Each
+//! radar's files are parsed on their own thread ([`stream`]).
+//!
+//! # Errors
+//!
+//! Bad input gives an error naming the file, line and column or key, exit code
+//! [`error::EXIT_BAD_INPUT`] (2), and no output. Output folders are written atomically
+//! ([`output`]).
+
+pub mod config;
+pub mod csvio;
+pub mod error;
+pub mod estimate;
+pub mod figure;
+pub mod nav;
+pub mod observe;
+pub mod output;
+pub mod pairing;
+pub mod recording;
+pub mod simulate;
+pub mod stream;
+pub mod text;
+pub mod ui;
+
+pub use error::{Error, InputError};

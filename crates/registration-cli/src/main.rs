@@ -1,0 +1,150 @@
+//! `radar-registration`: estimate two radars' biases from recorded plots and navigation.
+//! Run `radar-registration --help`.
+
+use clap::{Parser, Subcommand};
+use registration_cli::error::Error;
+use registration_cli::ui::Ui;
+use registration_cli::{estimate, observe, simulate};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+const MAIN_HELP: &str = "\
+Example session:
+  radar-registration simulate --scenario scenarios/paper-2013.toml --out rec
+  radar-registration observability --config rec/estimate.toml
+  radar-registration estimate --config rec/estimate.toml --out rec-result
+
+Exit codes: 0 success, 2 bad input or usage (nothing written), 1 other failure.";
+
+const SIMULATE_HELP: &str = "\
+Writes into DIR: radar1_plots.csv, radar2_plots.csv (time_s,range_m,azimuth_deg,elevation_deg),
+ship1_nav.csv, ship2_nav.csv (time_s,lat_deg,lon_deg,height_m) at the scan times t = k·period_s,
+estimate.toml (a configuration for `estimate`) and truth.toml (the true biases). The output folder
+is written atomically; a folder holding other files is refused.
+
+Example:
+  radar-registration simulate --scenario scenarios/paper-2013.toml --out rec --seed 7
+  radar-registration estimate --config rec/estimate.toml --out rec-result";
+
+const ESTIMATE_HELP: &str = "\
+The configuration (TOML; unknown keys are refused; paths relative to it):
+
+  model = \"obem\"              # \"obem\", \"aam\", \"merged\", or a list of component keys, e.g.
+                              # [\"range_offset_1_m\", \"azimuth_minus_yaw_1_deg\", \"elevation_2_deg\"]
+  pairing_tolerance_s = 0.5   # plots of the two radars this close in time form a pair
+  prior_range_m = 500.0       # prior 1σ, zero mean (optional; defaults shown)
+  prior_range_gain = 0.02
+  prior_angle_deg = 3.0
+  [radar1]
+  plots = \"radar1_plots.csv\"  # time_s,range_m,azimuth_deg,elevation_deg (any column order)
+  navigation = \"ship1_nav.csv\" # time_s,lat_deg,lon_deg,height_m; or, for a fixed radar:
+                              # site = { lat_deg = 40.0, lon_deg = 116.0, height_m = 10.0 }
+  sigma_range_m = 50.0        # measurement noise 1σ
+  sigma_azimuth_deg = 0.5
+  sigma_elevation_deg = 0.5
+  [radar2]                    # the same keys
+
+The whole recording is checked first; bad input is reported with file and line, exit code 2, and
+nothing is written. Pairs must be near-simultaneous: the target's motion between the two plots of
+a pair is not compensated. Writes into DIR (atomically): biases.toml, rectified_radar1.csv,
+rectified_radar2.csv, estimates.svg, estimates.png.
+
+Example:
+  radar-registration estimate --config rec/estimate.toml --out rec-result";
+
+const OBSERVABILITY_HELP: &str = "\
+Prints the Fisher-information Gramian report of the configured model over the recording's pairs:
+rank, condition number, eigenvalues, the combinations of biases the data cannot separate (null
+directions, by name), the weakest observable directions, and each component's expected 1σ.
+
+Example:
+  radar-registration observability --config rec/estimate.toml";
+
+/// Estimate the range, azimuth, elevation and platform attitude biases of two radars that watch
+/// the same target (Wang et al. 2013), from their recorded plots and navigation.
+#[derive(Parser)]
+#[command(name = "radar-registration", version, after_help = MAIN_HELP)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate one run of a scenario and write it as a recording, with its true biases.
+    #[command(after_help = SIMULATE_HELP)]
+    Simulate {
+        /// Scenario file (TOML), e.g. scenarios/paper-2013.toml.
+        #[arg(long, value_name = "FILE")]
+        scenario: PathBuf,
+        /// Output folder (must not hold other files).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Seed of the noise (default: the scenario's). Run index 0.
+        #[arg(long, value_name = "S")]
+        seed: Option<u64>,
+        /// Model written into the generated estimate.toml.
+        #[arg(long, value_name = "NAME", default_value = "obem",
+              value_parser = ["obem", "aam", "merged"])]
+        model: String,
+    },
+    /// Estimate the biases from a recording: biases.toml, rectified plots, figure.
+    #[command(after_help = ESTIMATE_HELP)]
+    Estimate {
+        /// Configuration file (TOML) naming the recording.
+        #[arg(long, value_name = "FILE")]
+        config: PathBuf,
+        /// Output folder (written atomically; must not hold other files).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+    /// Report which combinations of biases the recording can and cannot separate.
+    #[command(after_help = OBSERVABILITY_HELP)]
+    Observability {
+        /// Configuration file (TOML) naming the recording.
+        #[arg(long, value_name = "FILE")]
+        config: PathBuf,
+    },
+}
+
+fn run(cli: Cli) -> Result<(), Error> {
+    let ui = Ui::detect();
+    match cli.command {
+        Command::Simulate {
+            scenario,
+            out,
+            seed,
+            model,
+        } => {
+            let s = simulate::run(&scenario, &out, seed, &model)?;
+            eprintln!(
+                "simulated {} (seed {}): {} scans; wrote {}",
+                s.scenario.name,
+                s.scenario.seed,
+                s.scans,
+                out.display()
+            );
+        }
+        Command::Estimate { config, out } => {
+            let o = estimate::run(&config, &out, &ui)?;
+            print!("{}", estimate::summary(&o));
+            eprintln!("wrote {}", out.display());
+        }
+        Command::Observability { config } => {
+            let (cfg, o) = observe::run(&config, &ui)?;
+            print!("{}", observe::text(&cfg, &o));
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}

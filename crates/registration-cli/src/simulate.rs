@@ -1,0 +1,198 @@
+//! `simulate`: one run of a scenario written as a recording (the formats `estimate` reads), with
+//! a ready configuration and the true biases.
+
+use crate::error::{Error, InputError};
+use crate::output;
+use crate::text::toml_float;
+use registration_sim::{RadarSpec, Scenario, ScenarioError, SimError, Study};
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+
+/// The files `simulate` writes.
+pub const OUTPUT_FILES: [&str; 6] = [
+    "radar1_plots.csv",
+    "radar2_plots.csv",
+    "ship1_nav.csv",
+    "ship2_nav.csv",
+    "estimate.toml",
+    "truth.toml",
+];
+
+/// What `simulate` did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Simulated {
+    /// The scenario (with the seed used).
+    pub scenario: Scenario,
+    /// Number of scans written.
+    pub scans: usize,
+}
+
+/// A scenario error as an input error (file, line, column, key).
+pub fn scenario_error(e: ScenarioError) -> InputError {
+    InputError {
+        file: e.file,
+        line: e.line_col.map(|(l, _)| l as u64),
+        col: e.line_col.map(|(_, c)| c as u64),
+        subject: (!e.key.is_empty()).then_some(crate::error::Subject::Key(e.key)),
+        message: e.message,
+    }
+}
+
+fn sim_error(file: &str, e: SimError) -> Error {
+    match e {
+        SimError::Scenario(s) => scenario_error(s).into(),
+        SimError::Filter { .. } => Error::Failure(format!("{file}: {e}")),
+        other => {
+            InputError::file(file, format!("the scenario cannot be simulated: {other}")).into()
+        }
+    }
+}
+
+/// Runs `simulate --scenario FILE --out DIR [--seed S]`; `model` is written into `estimate.toml`.
+pub fn run(
+    scenario: &Path,
+    out: &Path,
+    seed: Option<u64>,
+    model: &str,
+) -> Result<Simulated, Error> {
+    let file = scenario.display().to_string();
+    let mut sc = Scenario::load(scenario).map_err(scenario_error)?;
+    if let Some(s) = seed {
+        sc.seed = s;
+    }
+    output::check_target(out, &OUTPUT_FILES)?;
+    let study = Study::new(sc.clone()).map_err(|e| sim_error(&file, e))?;
+    let records = study.replay(0).map_err(|e| sim_error(&file, e))?;
+    output::write_atomically(out, &OUTPUT_FILES, |dir| {
+        let open =
+            |name: &str| -> Result<(std::path::PathBuf, std::io::BufWriter<std::fs::File>), Error> {
+                let p = dir.join(name);
+                let f = std::fs::File::create(&p).map_err(|e| Error::write(&p, e))?;
+                Ok((p, std::io::BufWriter::new(f)))
+            };
+        for i in 0..2 {
+            let (pp, mut plots) = open(OUTPUT_FILES[i])?;
+            let (np, mut nav) = open(OUTPUT_FILES[2 + i])?;
+            let perr = |e: std::io::Error| Error::write(&pp, e);
+            let nerr = |e: std::io::Error| Error::write(&np, e);
+            writeln!(plots, "time_s,range_m,azimuth_deg,elevation_deg").map_err(perr)?;
+            writeln!(nav, "time_s,lat_deg,lon_deg,height_m").map_err(nerr)?;
+            for (k, r) in records.iter().enumerate() {
+                let t = k as f64 * sc.period_s;
+                let m = &r.measurements[i];
+                writeln!(
+                    plots,
+                    "{t},{},{},{}",
+                    m.range_m(),
+                    m.azimuth_deg(),
+                    m.elevation_deg()
+                )
+                .map_err(perr)?;
+                let g = &r.ships[i];
+                writeln!(nav, "{t},{},{},{}", g.lat_deg(), g.lon_deg(), g.height_m())
+                    .map_err(nerr)?;
+            }
+            plots.flush().map_err(perr)?;
+            nav.flush().map_err(nerr)?;
+        }
+        let cfg = dir.join("estimate.toml");
+        std::fs::write(&cfg, estimate_toml(&sc, model)).map_err(|e| Error::write(&cfg, e))?;
+        let truth = dir.join("truth.toml");
+        std::fs::write(&truth, truth_toml(&sc)).map_err(|e| Error::write(&truth, e))?;
+        Ok(())
+    })?;
+    Ok(Simulated {
+        scans: records.len(),
+        scenario: sc,
+    })
+}
+
+fn one_line(s: &str) -> String {
+    s.replace(['\n', '\r'], " ")
+}
+
+fn toml_string(s: &str) -> String {
+    toml::Value::String(s.to_string()).to_string()
+}
+
+/// The `estimate.toml` written next to a simulated recording.
+pub fn estimate_toml(sc: &Scenario, model: &str) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# radar-registration estimate configuration, written by `radar-registration simulate`"
+    );
+    let _ = writeln!(
+        s,
+        "# for scenario {} (seed {}, run 0). Run:\n#   radar-registration estimate --config estimate.toml --out DIR",
+        one_line(&sc.name),
+        sc.seed
+    );
+    let _ = writeln!(
+        s,
+        "model = {}  # \"obem\", \"aam\", \"merged\", or a list of component keys",
+        toml_string(model)
+    );
+    let _ = writeln!(
+        s,
+        "pairing_tolerance_s = {}  # the radars are synchronous: a quarter of the period",
+        toml_float(sc.period_s / 4.0)
+    );
+    let e = &sc.estimator;
+    let _ = writeln!(s, "prior_range_m = {}", toml_float(e.prior_range_m));
+    let _ = writeln!(s, "prior_range_gain = {}", toml_float(e.prior_range_gain));
+    let _ = writeln!(s, "prior_angle_deg = {}", toml_float(e.prior_angle_deg));
+    for (i, ship) in sc.ships.iter().enumerate() {
+        let r = &ship.radar;
+        let u = r.angle_noise_unit.degrees();
+        let _ = writeln!(s, "\n[radar{}]  # {}", i + 1, one_line(&ship.name));
+        let _ = writeln!(s, "plots = \"radar{}_plots.csv\"", i + 1);
+        let _ = writeln!(s, "navigation = \"ship{}_nav.csv\"", i + 1);
+        let _ = writeln!(s, "sigma_range_m = {}", toml_float(r.sigma_range_m));
+        let _ = writeln!(s, "sigma_azimuth_deg = {}", toml_float(r.sigma_azimuth * u));
+        let _ = writeln!(
+            s,
+            "sigma_elevation_deg = {}",
+            toml_float(r.sigma_elevation * u)
+        );
+    }
+    s
+}
+
+fn truth_section(s: &mut String, name: &str, r: &RadarSpec) {
+    let _ = writeln!(s, "\n[{name}]");
+    for (k, v) in [
+        ("range_offset_m", r.range_offset_m),
+        ("range_gain", r.range_gain),
+        ("azimuth_offset_deg", r.azimuth_offset_deg),
+        ("elevation_offset_deg", r.elevation_offset_deg),
+        ("yaw_deg", r.yaw_deg),
+        ("pitch_deg", r.pitch_deg),
+        ("roll_deg", r.roll_deg),
+        ("azimuth_minus_yaw_deg", r.azimuth_offset_deg - r.yaw_deg),
+    ] {
+        let _ = writeln!(s, "{k} = {}", toml_float(v));
+    }
+}
+
+/// The `truth.toml` of a simulated recording: each radar's true biases, units in the key names.
+pub fn truth_toml(sc: &Scenario) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# The true biases of the simulated recording (measured = true + bias)."
+    );
+    let _ = writeln!(s, "scenario = {}", toml_string(&sc.name));
+    if i64::try_from(sc.seed).is_ok() {
+        let _ = writeln!(s, "seed = {}", sc.seed);
+    } else {
+        let _ = writeln!(s, "seed = \"{}\"  # beyond TOML's integer range", sc.seed);
+    }
+    let _ = writeln!(s, "run = 0");
+    let _ = writeln!(s, "scans = {}", sc.scans);
+    let _ = writeln!(s, "period_s = {}", toml_float(sc.period_s));
+    truth_section(&mut s, "radar1", &sc.ships[0].radar);
+    truth_section(&mut s, "radar2", &sc.ships[1].radar);
+    s
+}

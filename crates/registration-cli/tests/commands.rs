@@ -1,0 +1,192 @@
+//! `observability`, `--help`, and `simulate`'s outputs.
+
+mod common;
+use common::*;
+
+fn recording(dir: &std::path::Path, model: &str) -> std::path::PathBuf {
+    let scenario = write(dir, "paper.toml", &paper_scenario());
+    simulate(dir, &scenario, 1, model)
+}
+
+fn observability(config: &std::path::Path) -> String {
+    ok(&["observability", "--config", config.to_str().unwrap()])
+}
+
+#[test]
+fn observability_names_what_aam_cannot_separate() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = recording(dir.path(), "aam");
+    let text = observability(&rec.join("estimate.toml"));
+    assert!(
+        text.contains("model `aam` (14 components) over 200 plot pairs"),
+        "{text}"
+    );
+    assert!(text.contains("rank: 12 of 14"), "{text}");
+    assert!(text.contains("condition number: inf"), "{text}");
+    assert!(text.contains("CANNOT separate"), "{text}");
+    assert!(text.contains("\n  Δθ1 + Δφ1\n"), "{text}");
+    assert!(text.contains("\n  Δθ2 + Δφ2\n"), "{text}");
+}
+
+#[test]
+fn observability_of_obem_and_merged() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = recording(dir.path(), "obem");
+    let text = observability(&rec.join("estimate.toml"));
+    assert!(text.contains("rank: 8 of 8"), "{text}");
+    assert!(text.contains("positive definite from 3 pairs on"), "{text}");
+    assert!(text.contains("null directions: none"), "{text}");
+    // The expected 1σ is what `estimate` then reports.
+    let res = dir.path().join("res");
+    ok(&[
+        "estimate",
+        "--config",
+        rec.join("estimate.toml").to_str().unwrap(),
+        "--out",
+        res.to_str().unwrap(),
+    ]);
+    let b = toml_file(&res.join("biases.toml"));
+    let sigma = b["estimates"]["elevation_1_deg"]["sigma"]
+        .as_float()
+        .unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.contains("elevation_1_deg"))
+        .expect("elevation_1 line");
+    let expected: f64 = line
+        .split_whitespace()
+        .nth(3)
+        .unwrap()
+        .trim_end_matches('°')
+        .parse()
+        .unwrap();
+    assert!(
+        (expected - sigma).abs() <= 0.006 * sigma,
+        "{expected} vs {sigma}"
+    );
+
+    // Merged: full rank, and the least determined combination is the common rotation of both
+    // platforms (pitch and roll of both).
+    let config = std::fs::read_to_string(rec.join("estimate.toml"))
+        .unwrap()
+        .replacen("model = \"obem\"", "model = \"merged\"", 1);
+    let merged = write(&rec, "merged.toml", &config);
+    let text = observability(&merged);
+    assert!(text.contains("rank: 12 of 12"), "{text}");
+    let weakest = text
+        .lines()
+        .skip_while(|l| !l.starts_with("least determined"))
+        .nth(2)
+        .expect("a least determined combination");
+    for s in ["Δη1", "Δψ1", "Δη2", "Δψ2"] {
+        assert!(weakest.contains(s), "{weakest}");
+    }
+}
+
+#[test]
+fn every_command_has_help_with_an_example() {
+    let top = ok(&["--help"]);
+    assert!(top.contains("Example session"), "{top}");
+    for c in ["simulate", "estimate", "observability"] {
+        assert!(top.contains(c), "{top}");
+        let h = ok(&[c, "--help"]);
+        assert!(h.contains("Example:"), "{c}: {h}");
+        assert!(
+            h.contains(&format!("radar-registration {c} --")),
+            "{c}: {h}"
+        );
+    }
+    let e = ok(&["estimate", "--help"]);
+    for key in [
+        "pairing_tolerance_s",
+        "sigma_azimuth_deg",
+        "site = {",
+        "prior_angle_deg",
+    ] {
+        assert!(e.contains(key), "{e}");
+    }
+    // Usage errors exit with 2 as well.
+    let o = run(&["estimate", "--config"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = run(&[
+        "simulate",
+        "--scenario",
+        "x.toml",
+        "--out",
+        "y",
+        "--model",
+        "bogus",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn simulate_writes_a_recording_ready_for_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = set(&paper_scenario(), "scans", "12");
+    let scenario = write(dir.path(), "s.toml", &text);
+    let rec = simulate(dir.path(), &scenario, 9, "merged");
+    assert_eq!(
+        listing(&rec),
+        [
+            "estimate.toml",
+            "radar1_plots.csv",
+            "radar2_plots.csv",
+            "ship1_nav.csv",
+            "ship2_nav.csv",
+            "truth.toml"
+        ]
+    );
+    let truth = toml_file(&rec.join("truth.toml"));
+    assert_eq!(truth["seed"].as_integer(), Some(9));
+    for r in ["radar1", "radar2"] {
+        for (k, v) in [
+            ("range_offset_m", 300.0),
+            ("range_gain", 0.01),
+            ("azimuth_offset_deg", 2.0),
+            ("elevation_offset_deg", 2.0),
+            ("yaw_deg", 2.0),
+            ("pitch_deg", 1.0),
+            ("roll_deg", 1.0),
+            ("azimuth_minus_yaw_deg", 0.0),
+        ] {
+            assert_eq!(truth[r][k].as_float(), Some(v), "{r}.{k}");
+        }
+    }
+    let config = toml_file(&rec.join("estimate.toml"));
+    assert_eq!(config["model"].as_str(), Some("merged"));
+    assert_eq!(config["radar2"]["sigma_azimuth_deg"].as_float(), Some(0.5));
+    let plots = std::fs::read_to_string(rec.join("radar1_plots.csv")).unwrap();
+    let times: Vec<f64> = plots
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(times, (0..12).map(|k| k as f64 * 5.0).collect::<Vec<_>>());
+    let nav = std::fs::read_to_string(rec.join("ship2_nav.csv")).unwrap();
+    assert_eq!(nav.lines().count(), 13);
+    assert!(
+        nav.starts_with("time_s,lat_deg,lon_deg,height_m\n0,40.75,115.34,"),
+        "{nav}"
+    );
+    // The same seed gives the same recording; another seed another.
+    let again = dir.path().join("again");
+    ok(&[
+        "simulate",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+        "--seed",
+        "9",
+    ]);
+    assert_eq!(
+        std::fs::read(rec.join("radar2_plots.csv")).unwrap(),
+        std::fs::read(again.join("radar2_plots.csv")).unwrap()
+    );
+    let other = simulate(dir.path(), &scenario, 10, "obem");
+    assert_ne!(
+        std::fs::read(rec.join("radar2_plots.csv")).unwrap(),
+        std::fs::read(other.join("radar2_plots.csv")).unwrap()
+    );
+}

@@ -1,0 +1,148 @@
+//! Helpers shared by the integration tests: run the binary, write scenarios, read results.
+#![allow(dead_code)]
+
+use registration_estimators::{Component, ComponentKind};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The binary under test.
+pub const BIN: &str = env!("CARGO_BIN_EXE_radar-registration");
+
+/// Runs the binary with `args`, progress bars off (stderr is a pipe).
+pub fn run(args: &[&str]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .output()
+        .expect("run radar-registration")
+}
+
+/// Runs and asserts success, returning stdout.
+pub fn ok(args: &[&str]) -> String {
+    let o = run(args);
+    assert!(
+        o.status.success(),
+        "{args:?} failed ({:?}):\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The paper's scenario text.
+pub fn paper_scenario() -> String {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-2013.toml");
+    std::fs::read_to_string(p).expect("scenarios/paper-2013.toml")
+}
+
+/// Replaces every `key = old` line of a TOML text by `key = new` (asserting one exists).
+pub fn set(text: &str, key: &str, new: &str) -> String {
+    let mut found = false;
+    let out: Vec<String> = text
+        .lines()
+        .map(|l| {
+            let t = l.trim_start();
+            if t.starts_with(&format!("{key} ")) || t.starts_with(&format!("{key}=")) {
+                found = true;
+                format!("{key} = {new}")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    assert!(found, "no key {key}");
+    out.join("\n") + "\n"
+}
+
+/// Writes `text` as `name` in `dir` and returns the path.
+pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// `simulate` into `dir/rec` and returns that folder.
+pub fn simulate(dir: &Path, scenario: &Path, seed: u64, model: &str) -> PathBuf {
+    let rec = dir.join(format!("rec-{seed}"));
+    ok(&[
+        "simulate",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--out",
+        rec.to_str().unwrap(),
+        "--seed",
+        &seed.to_string(),
+        "--model",
+        model,
+    ]);
+    rec
+}
+
+pub fn toml_file(p: &Path) -> toml::Table {
+    let text = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    toml::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// One estimated component: key, value and σ (display units), true value.
+#[derive(Debug, Clone)]
+pub struct Check {
+    pub key: String,
+    pub value: f64,
+    pub sigma: f64,
+    pub truth: f64,
+}
+
+impl Check {
+    pub fn z(&self) -> f64 {
+        (self.value - self.truth) / self.sigma
+    }
+}
+
+fn truth_key(c: &Component) -> &'static str {
+    match c.kind {
+        ComponentKind::RangeOffset => "range_offset_m",
+        ComponentKind::RangeGain => "range_gain",
+        ComponentKind::Azimuth => "azimuth_offset_deg",
+        ComponentKind::Elevation => "elevation_offset_deg",
+        ComponentKind::AzimuthMinusYaw => "azimuth_minus_yaw_deg",
+        ComponentKind::Yaw => "yaw_deg",
+        ComponentKind::Pitch => "pitch_deg",
+        ComponentKind::Roll => "roll_deg",
+    }
+}
+
+/// Compares `biases.toml` in `result` with `truth.toml` in `rec`.
+pub fn checks(rec: &Path, result: &Path) -> Vec<Check> {
+    let truth = toml_file(&rec.join("truth.toml"));
+    let biases = toml_file(&result.join("biases.toml"));
+    let est = biases["estimates"].as_table().expect("[estimates]");
+    est.iter()
+        .map(|(key, v)| {
+            let c = Component::from_key(key).unwrap_or_else(|| panic!("component {key}"));
+            let radar = format!("radar{}", c.radar + 1);
+            let t = truth[&radar][truth_key(&c)].as_float().expect("true value");
+            Check {
+                key: key.clone(),
+                value: v["value"].as_float().unwrap(),
+                sigma: v["sigma"].as_float().unwrap(),
+                truth: t,
+            }
+        })
+        .collect()
+}
+
+/// Files in a folder, sorted.
+pub fn listing(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .map(|d| {
+            d.flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
