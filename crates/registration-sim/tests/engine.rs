@@ -93,7 +93,7 @@ fn truth_generator_agrees_with_frames() {
 
 #[test]
 fn zero_noise_and_zero_biases_give_zero_errors() {
-    let mut sc = with_runs(paper(), 2, 30);
+    let mut sc = with_runs(paper(), 2, 200);
     for s in sc.ships.iter_mut() {
         let r = &mut s.radar;
         (
@@ -103,19 +103,24 @@ fn zero_noise_and_zero_biases_give_zero_errors() {
             r.elevation_offset_deg,
         ) = (0.0, 0.0, 0.0, 0.0);
         (r.yaw_deg, r.pitch_deg, r.roll_deg) = (0.0, 0.0, 0.0);
-        // The filters need R > 0 (and a covariance that round-off cannot break): tiny noise.
+        // The filters need R > 0 (and a covariance that round-off cannot break): tiny noise,
+        // 0.1 m and 1e-5° (2 cm across at 100 km).
         (r.sigma_range_m, r.sigma_azimuth, r.sigma_elevation) = (0.1, 1e-5, 1e-5);
     }
     let acc = Study::new(sc).unwrap().run(&|_| {}).unwrap();
-    // Only the raw errors: the filters' estimates amplify even this noise along weakly observable
-    // combinations (seen: 10 m of OBEM gross range at scan 20), an open question in the notes.
-    for m in Metric::ALL.iter().filter(|m| m.name().starts_with("raw")) {
-        for k in 0..30 {
+    for m in Metric::ALL.iter().filter(|m| !m.is_mean()) {
+        // Raw errors are the noise from the first scan; the estimates need the geometry to
+        // develop first (after 20 scans the weakly observed combinations still carry metres).
+        let from = if m.name().starts_with("raw") { 0 } else { 100 };
+        for k in from..200 {
             let v = acc.value(*m, k);
-            let tol = 0.5;
+            let tol = if m.is_angle() { 5e-3 } else { 2.0 };
             assert!(v < tol, "{}: {v} at scan {k}", m.name());
         }
     }
+    // And both filters stay consistent: NEES near the state dimension.
+    assert!(acc.value(Metric::NeesObem, 199) < 3.0 * 8.0);
+    assert!(acc.value(Metric::NeesAam, 199) < 3.0 * 14.0);
 }
 
 #[test]
