@@ -162,16 +162,8 @@ pub fn estimate_toml(sc: &Scenario, model: &str) -> String {
 
 fn truth_section(s: &mut String, name: &str, r: &RadarSpec) {
     let _ = writeln!(s, "\n[{name}]");
-    for (k, v) in [
-        ("range_offset_m", r.range_offset_m),
-        ("range_gain", r.range_gain),
-        ("azimuth_offset_deg", r.azimuth_offset_deg),
-        ("elevation_offset_deg", r.elevation_offset_deg),
-        ("yaw_deg", r.yaw_deg),
-        ("pitch_deg", r.pitch_deg),
-        ("roll_deg", r.roll_deg),
-        ("azimuth_minus_yaw_deg", r.azimuth_offset_deg - r.yaw_deg),
-    ] {
+    let merged = ("azimuth_minus_yaw_deg", r.azimuth_offset_deg - r.yaw_deg);
+    for (k, v) in r.bias_fields().into_iter().chain([merged]) {
         let _ = writeln!(s, "{k} = {}", toml_float(v));
     }
 }

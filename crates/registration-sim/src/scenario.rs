@@ -67,6 +67,19 @@ pub struct RadarSpec {
 }
 
 impl RadarSpec {
+    /// The seven biases with their scenario keys: offsets (m, 1, degrees) then attitude (degrees).
+    pub fn bias_fields(&self) -> [(&'static str, f64); 7] {
+        [
+            ("range_offset_m", self.range_offset_m),
+            ("range_gain", self.range_gain),
+            ("azimuth_offset_deg", self.azimuth_offset_deg),
+            ("elevation_offset_deg", self.elevation_offset_deg),
+            ("yaw_deg", self.yaw_deg),
+            ("pitch_deg", self.pitch_deg),
+            ("roll_deg", self.roll_deg),
+        ]
+    }
+
     /// The sensor model.
     pub fn radar(&self) -> Radar {
         let u = self.angle_noise_unit.degrees();
@@ -476,15 +489,7 @@ impl Scenario {
                 p.push(Key(k));
                 p
             };
-            for (k, v) in [
-                ("range_offset_m", r.range_offset_m),
-                ("range_gain", r.range_gain),
-                ("azimuth_offset_deg", r.azimuth_offset_deg),
-                ("elevation_offset_deg", r.elevation_offset_deg),
-                ("yaw_deg", r.yaw_deg),
-                ("pitch_deg", r.pitch_deg),
-                ("roll_deg", r.roll_deg),
-            ] {
+            for (k, v) in r.bias_fields() {
                 finite_or(&mut bad, rp(k), v);
             }
             if r.range_gain.is_finite() && r.range_gain <= -1.0 {
