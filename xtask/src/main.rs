@@ -38,7 +38,7 @@ enum Command {
         /// Override the seed.
         #[arg(long)]
         seed: Option<u64>,
-        /// Output folder [default: target/reproduce-paper/<scenario name>].
+        /// Output folder [default: target/reproduce-paper/NAME, NAME the scenario's name].
         #[arg(long)]
         out: Option<PathBuf>,
     },
