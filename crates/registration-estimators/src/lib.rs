@@ -50,6 +50,46 @@
 //! through the errors in the measured positions and the baseline's turning, so its pitch and roll
 //! are weakly determined.
 //!
+//! # Example
+//!
+//! ```
+//! use registration_estimators::{BiasModel, Gramian, PairBlocks, PriorSigmas, RadarObservation, RegistrationFilter};
+//! use registration_frames::{EnuFrame, Geodetic};
+//! use registration_sensor::{AttitudeBiases, MeasurementNoise, OffsetBiases, Radar};
+//!
+//! let sites = [
+//!     EnuFrame::at(Geodetic::from_degrees(40.0, 116.0, 10.0)?),
+//!     EnuFrame::at(Geodetic::from_degrees(40.75, 115.34, 10.0)?),
+//! ];
+//! let noise = MeasurementNoise::from_degrees(50.0, 0.5, 0.5).unwrap();
+//! let radar = Radar {
+//!     offset: OffsetBiases::from_degrees(300.0, 0.01, 2.0, 2.0).unwrap(),
+//!     attitude: AttitudeBiases::from_degrees(2.0, 0.0, 0.0).unwrap(),
+//!     noise,
+//! };
+//! let mut obem = RegistrationFilter::<8>::new(&BiasModel::obem(), &PriorSigmas::default()).unwrap();
+//! let mut gramian = Gramian::new(&BiasModel::aam(), true);
+//! for k in 0..50 {
+//!     // One target seen by both radars (noise-free here).
+//!     let target = sites[0].point([60e3 - 850.0 * k as f64, 30e3, 5e3].into());
+//!     let obs = [0, 1].map(|i| RadarObservation {
+//!         measurement: radar.measure_exact(&target.in_frame(&sites[i]).xyz()).unwrap(),
+//!         site: &sites[i],
+//!         noise,
+//!     });
+//!     let blocks = PairBlocks::new(&obs[0], &obs[1]);
+//!     obem.update(&blocks).unwrap();
+//!     gramian.add(&blocks).unwrap();
+//! }
+//! for e in obem.estimates() {
+//!     println!("{:10} {:>12.4} ± {:.4}", e.component.symbol(), e.value, e.sigma);
+//! }
+//! let report = gramian.report().unwrap();
+//! let nulls: Vec<_> = report.null_space.iter().map(|d| d.label.as_str()).collect();
+//! assert_eq!(nulls, ["Δθ1 + Δφ1", "Δθ2 + Δφ2"]);
+//! # Ok::<(), registration_frames::FrameError>(())
+//! ```
+//!
 //! # Units
 //!
 //! Inside: metres and radians. [`Estimate`] reports each component in its display unit (metres,
@@ -64,7 +104,9 @@ pub use filter::{
     AnyRegistrationFilter, CovarianceUpdate, Estimate, KalmanFilter, RegistrationFilter, UpdateInfo,
 };
 pub use model::{BiasModel, Component, ComponentKind, PriorSigmas, TrueBiases, Unit};
-pub use observability::{Gramian, NullDirection, ObservabilityReport, RANK_TOLERANCE};
+pub use observability::{
+    Gramian, NULL_COEFFICIENT_TOLERANCE, NullDirection, ObservabilityReport, RANK_TOLERANCE,
+};
 pub use registration::{FULL_COLUMNS, PairBlocks, RadarObservation};
 
 /// Errors of this crate.

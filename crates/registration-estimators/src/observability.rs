@@ -19,6 +19,10 @@ use nalgebra::Matrix3;
 /// target positions can give genuine but weak directions near 1e-11.
 pub const RANK_TOLERANCE: f64 = 1e-12;
 
+/// Coefficients of a null direction below this fraction of its largest one (in the scaled
+/// coordinates) are round-off and set to zero.
+pub const NULL_COEFFICIENT_TOLERANCE: f64 = 1e-6;
+
 /// An accumulating observability Gramian for one bias model.
 #[derive(Debug, Clone)]
 pub struct Gramian {
@@ -33,7 +37,8 @@ pub struct Gramian {
 /// One unobservable direction, as a combination of components.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NullDirection {
-    /// Coefficients (largest magnitude 1), components with |coefficient| < 1e-6 left out.
+    /// Coefficients in the components' units (largest magnitude 1); components whose scaled
+    /// coefficient is below [`NULL_COEFFICIENT_TOLERANCE`] are left out.
     pub coefficients: Vec<(Component, f64)>,
     /// A readable form, e.g. `Δθ1 + Δφ1`.
     pub label: String,
@@ -111,7 +116,7 @@ impl Gramian {
         }
         self.count += 1;
         if self.track && self.first_full_rank_at.is_none() && self.count >= 1 {
-            let (eig, _) = self.scaled_eigen()?;
+            let (eig, _, _) = self.scaled_eigen()?;
             if rank(&eig) == n {
                 self.first_full_rank_at = Some(self.count);
             }
@@ -124,9 +129,9 @@ impl Gramian {
         &self.m
     }
 
-    /// Eigenvalues (ascending) and eigenvectors (columns, in original coordinates, not normalised)
-    /// of the Jacobi-scaled Gramian.
-    fn scaled_eigen(&self) -> Result<(Vec<f64>, Mat<f64>), FilterError> {
+    /// Eigenvalues (ascending) and unit eigenvectors (columns) of the Jacobi-scaled Gramian, and
+    /// the scale `D^{-1/2}` that maps scaled vectors back to the components' units.
+    fn scaled_eigen(&self) -> Result<(Vec<f64>, Mat<f64>, Vec<f64>), FilterError> {
         let n = self.model.len();
         let scale: Vec<f64> = (0..n)
             .map(|i| {
@@ -139,33 +144,46 @@ impl Gramian {
             .self_adjoint_eigen(Side::Lower)
             .map_err(|e| FilterError::Eigen(format!("{e:?}")))?;
         let values: Vec<f64> = evd.S().column_vector().iter().copied().collect();
-        let u = evd.U();
-        let vectors = Mat::<f64>::from_fn(n, n, |i, j| u[(i, j)] * scale[i]);
-        Ok((values, vectors))
+        Ok((values, evd.U().to_owned(), scale))
     }
 
     /// The report: eigenvalues, rank, condition number and named null space.
     pub fn report(&self) -> Result<ObservabilityReport, FilterError> {
         let n = self.model.len();
-        let (eig, vecs) = self.scaled_eigen()?;
+        let (eig, vecs, scale) = self.scaled_eigen()?;
         let r = rank(&eig);
         let max = eig.last().copied().unwrap_or(0.0);
         let min = eig.first().copied().unwrap_or(0.0);
         let condition_number = if min > 0.0 { max / min } else { f64::INFINITY };
         // Null basis: eigenvectors of the n − r smallest eigenvalues, reduced to a sparse form.
         let k = n - r;
+        // Reduce and threshold in the scaled (unit-free) coordinates, where "small" means the
+        // same for every component; only then map back to metres, gains and radians.
         let mut basis: Vec<Vec<f64>> = (0..k)
             .map(|j| (0..n).map(|i| vecs[(i, j)]).collect())
             .collect();
+        let clean = |rows: &mut [Vec<f64>]| {
+            for row in rows.iter_mut() {
+                let big = row.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                for x in row.iter_mut() {
+                    if x.abs() < NULL_COEFFICIENT_TOLERANCE * big {
+                        *x = 0.0;
+                    }
+                }
+            }
+        };
+        clean(&mut basis);
         reduced_row_echelon(&mut basis);
+        clean(&mut basis);
         let null_space = basis
             .into_iter()
-            .map(|v| {
+            .map(|u| {
+                let v: Vec<f64> = u.iter().zip(&scale).map(|(x, s)| x * s).collect();
                 let big = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
                 let coefficients: Vec<(Component, f64)> = v
                     .iter()
                     .enumerate()
-                    .filter(|(_, x)| x.abs() / big >= 1e-6)
+                    .filter(|(_, x)| **x != 0.0)
                     .map(|(i, x)| (self.model.components()[i], x / big))
                     .collect();
                 NullDirection {
