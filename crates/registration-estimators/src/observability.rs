@@ -23,6 +23,9 @@ pub const RANK_TOLERANCE: f64 = 1e-12;
 /// coordinates) are round-off and set to zero.
 pub const NULL_COEFFICIENT_TOLERANCE: f64 = 1e-6;
 
+/// Eigenvalues, eigenvectors (columns) and the scale `D^{-1/2}` of the Jacobi-scaled Gramian.
+type ScaledEigen = (Vec<f64>, Mat<f64>, Vec<f64>);
+
 /// An accumulating observability Gramian for one bias model.
 #[derive(Debug, Clone)]
 pub struct Gramian {
@@ -131,7 +134,7 @@ impl Gramian {
 
     /// Eigenvalues (ascending) and unit eigenvectors (columns) of the Jacobi-scaled Gramian, and
     /// the scale `D^{-1/2}` that maps scaled vectors back to the components' units.
-    fn scaled_eigen(&self) -> Result<(Vec<f64>, Mat<f64>, Vec<f64>), FilterError> {
+    fn scaled_eigen(&self) -> Result<ScaledEigen, FilterError> {
         let n = self.model.len();
         let scale: Vec<f64> = (0..n)
             .map(|i| {
