@@ -126,7 +126,7 @@ fn reproduce(sc: Scenario, out: &Path) -> Res<()> {
 
     // Geometry of run 0, for the update timings and the observability checks.
     let run0 = study.replay(0)?;
-    let radars = [sc.ships[0].radar.radar(), sc.ships[1].radar.radar()];
+    let radars = *study.radars();
     let sites: Vec<[EnuFrame; 2]> = run0.iter().map(|r| r.ships.map(EnuFrame::at)).collect();
     let blocks = |k: usize| {
         let o = [0, 1].map(|i| RadarObservation {

@@ -195,7 +195,7 @@ fn the_cli_estimate_is_the_in_process_filters() {
         let mut sc = Scenario::load(&scenario).unwrap();
         sc.seed = 5;
         let study = Study::new(sc.clone()).unwrap();
-        let noise = [0, 1].map(|i| sc.ships[i].radar.radar().noise);
+        let noise = [0, 1].map(|i| sc.ships[i].radar.radar().unwrap().noise);
         let bias_model = BiasModel::by_name(model).unwrap();
         let mut f = AnyRegistrationFilter::new(&bias_model, &sc.estimator.prior()).unwrap();
         for r in study.replay(0).unwrap() {

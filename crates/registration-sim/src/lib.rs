@@ -281,21 +281,34 @@ impl Study {
     /// Validates the scenario and prepares the study.
     pub fn new(scenario: Scenario) -> Result<Self, SimError> {
         scenario.validate()?;
-        let radars = [
-            scenario.ships[0].radar.radar(),
-            scenario.ships[1].radar.radar(),
-        ];
+        // Validated above: these conversions cannot fail, but report rather than panic.
+        let bad = |message: String| {
+            SimError::Scenario(ScenarioError {
+                file: "<memory>".into(),
+                key: String::new(),
+                line_col: None,
+                message,
+            })
+        };
+        let mut radars = [Radar::default(); 2];
+        let mut ship_frames =
+            [EnuFrame::at(Geodetic::from_degrees(0.0, 0.0, 0.0).expect("constant")); 2];
+        for i in 0..2 {
+            radars[i] = scenario.ships[i]
+                .radar
+                .radar()
+                .map_err(|e| bad(e.to_string()))?;
+            let s = scenario.ships[i].start;
+            ship_frames[i] = EnuFrame::at(
+                Geodetic::from_degrees(s.lat_deg, s.lon_deg, s.height_m)
+                    .map_err(|e| bad(e.to_string()))?,
+            );
+        }
         let truth = radars.map(|r| TrueBiases {
             offset: r.offset,
             attitude: r.attitude,
         });
-        let ship_frames = [0, 1].map(|i| {
-            let s = scenario.ships[i].start;
-            EnuFrame::at(
-                Geodetic::from_degrees(s.lat_deg, s.lon_deg, s.height_m).expect("validated"),
-            )
-        });
-        let centre = EnuFrame::at(scenario.fusion_centre());
+        let centre = EnuFrame::at(scenario.fusion_centre().map_err(|e| bad(e.to_string()))?);
         Ok(Self {
             scenario,
             radars,
@@ -308,6 +321,10 @@ impl Study {
     /// The scenario.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
+    }
+    /// Both radars' sensor models (biases and noise).
+    pub fn radars(&self) -> &[Radar; 2] {
+        &self.radars
     }
     /// The true biases of both radars.
     pub fn truth(&self) -> &[TrueBiases; 2] {

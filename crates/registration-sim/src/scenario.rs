@@ -1,8 +1,8 @@
 //! Scenario files (TOML): types, loading and validation with file, key, line and column.
 
 use registration_estimators::PriorSigmas;
-use registration_frames::Geodetic;
-use registration_sensor::{AttitudeBiases, MeasurementNoise, OffsetBiases, Radar};
+use registration_frames::{FrameError, Geodetic};
+use registration_sensor::{AttitudeBiases, MeasurementNoise, OffsetBiases, Radar, SensorError};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -80,26 +80,23 @@ impl RadarSpec {
         ]
     }
 
-    /// The sensor model.
-    pub fn radar(&self) -> Radar {
+    /// The sensor model; fails on values that [`Scenario::validate`] refuses.
+    pub fn radar(&self) -> Result<Radar, SensorError> {
         let u = self.angle_noise_unit.degrees();
-        Radar {
+        Ok(Radar {
             offset: OffsetBiases::from_degrees(
                 self.range_offset_m,
                 self.range_gain,
                 self.azimuth_offset_deg,
                 self.elevation_offset_deg,
-            )
-            .expect("validated"),
-            attitude: AttitudeBiases::from_degrees(self.yaw_deg, self.pitch_deg, self.roll_deg)
-                .expect("validated"),
+            )?,
+            attitude: AttitudeBiases::from_degrees(self.yaw_deg, self.pitch_deg, self.roll_deg)?,
             noise: MeasurementNoise::from_degrees(
                 self.sigma_range_m,
                 self.sigma_azimuth * u,
                 self.sigma_elevation * u,
-            )
-            .expect("validated"),
-        }
+            )?,
+        })
     }
 }
 
@@ -350,10 +347,19 @@ impl Scenario {
         }
     }
 
-    /// The fusion centre (the target frame's origin).
-    pub fn fusion_centre(&self) -> Geodetic {
-        let g = self.fusion_centre.unwrap_or(self.ships[0].start);
-        Geodetic::from_degrees(g.lat_deg, g.lon_deg, g.height_m).expect("validated")
+    /// The fusion centre (the target frame's origin); fails on values that
+    /// [`Scenario::validate`] refuses.
+    pub fn fusion_centre(&self) -> Result<Geodetic, FrameError> {
+        let g = match (self.fusion_centre, self.ships.first()) {
+            (Some(g), _) => g,
+            (None, Some(s)) => s.start,
+            (None, None) => GeodeticDeg {
+                lat_deg: f64::NAN,
+                lon_deg: 0.0,
+                height_m: 0.0,
+            },
+        };
+        Geodetic::from_degrees(g.lat_deg, g.lon_deg, g.height_m)
     }
 
     fn problems(&self) -> Vec<Problem> {
