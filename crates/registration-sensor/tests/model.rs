@@ -259,3 +259,18 @@ fn paper_rectification_with_true_merged_values_is_first_order_close() {
         (without - x).norm()
     );
 }
+
+#[test]
+fn ecef_forward_then_inverse_is_identity() {
+    use rand::SeedableRng;
+    let site =
+        registration_frames::EnuFrame::at(Geodetic::from_degrees(40.0, 116.0, 10.0).unwrap());
+    let target = site.point(Vector3::new(60e3, 30e3, 5e3)).to_ecef();
+    let o = OffsetBiases::from_degrees(300.0, 0.01, 2.0, 2.0).unwrap();
+    let a = AttitudeBiases::from_degrees(2.0, 1.0, 1.0).unwrap();
+    let radar = radar(o, a); // no noise
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1);
+    let m = radar.measure_ecef(&site, &target, &mut rng).unwrap();
+    let back = rectify_ecef(&site, &m, &o, &a);
+    assert!((back.vector() - target.vector()).norm() < 1e-6);
+}
