@@ -564,7 +564,7 @@ fn report(sc: &Scenario, r: &Results, claims: &[Claim], figs: &[(&str, &str)]) -
     ));
     s.push_str(&format!(
         "{} Monte Carlo runs × {} scans (T = {} s), seed {}. Both radars: Δr = {} m, k = {}, Δθ = {}°, Δε = {}°; \
-         platforms: yaw {}°, pitch {}°, roll {}°; noise σ_r = {} m, σ_θ = {} {:?}, σ_ε = {} {:?}. Prior 1σ: {} m, {}, {}°.\n\n",
+         platforms: yaw {}°, pitch {}°, roll {}°; noise σ_r = {} m, σ_θ = {} {}, σ_ε = {} {}. Prior 1σ: {} m, {}, {}°.\n\n",
         acc.runs(),
         acc.scans(),
         sc.period_s,
@@ -578,9 +578,9 @@ fn report(sc: &Scenario, r: &Results, claims: &[Claim], figs: &[(&str, &str)]) -
         sc.ships[0].radar.roll_deg,
         sc.ships[0].radar.sigma_range_m,
         sc.ships[0].radar.sigma_azimuth,
-        sc.ships[0].radar.angle_noise_unit,
+        sc.ships[0].radar.angle_noise_unit.name(),
         sc.ships[0].radar.sigma_elevation,
-        sc.ships[0].radar.angle_noise_unit,
+        sc.ships[0].radar.angle_noise_unit.name(),
         sc.estimator.prior_range_m,
         sc.estimator.prior_range_gain,
         sc.estimator.prior_angle_deg,

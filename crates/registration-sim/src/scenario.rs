@@ -29,6 +29,13 @@ pub enum AngleUnit {
 }
 
 impl AngleUnit {
+    /// The unit's name as written in scenario files and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            AngleUnit::Deg => "deg",
+            AngleUnit::Arcmin => "arcmin",
+        }
+    }
     /// Degrees per unit.
     pub fn degrees(self) -> f64 {
         match self {
