@@ -1,7 +1,11 @@
 //! The constant-state Kalman filter and its registration wrapper.
 
-use crate::{BiasModel, Component, FilterError, PairBlocks, PriorSigmas, TrueBiases};
+use crate::{
+    BiasModel, Component, ComponentKind, FilterError, Linearisation, PairBlocks, PriorSigmas,
+    RadarObservation, TrueBiases, fused_linearisation_points,
+};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use registration_sensor::{AttitudeBiases, OffsetBiases};
 
 /// How the Joseph-form covariance update `P⁺ = (I−KH)P(I−KH)ᵀ + KRKᵀ` is evaluated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -194,6 +198,28 @@ impl<const N: usize> KalmanFilter<N> {
     }
 }
 
+/// A state as bias values per radar: what is not estimated is zero, a merged azimuth-minus-yaw is
+/// the azimuth offset with yaw zero. Values the sensor model refuses (a gain ≤ −1) give zero.
+pub fn biases_of(components: &[Component], values: &[f64]) -> [TrueBiases; 2] {
+    let mut v = [[0.0f64; 7]; 2]; // Δr, k, Δθ, Δε, Δφ, Δη, Δψ
+    for (c, x) in components.iter().zip(values) {
+        let slot = match c.kind {
+            ComponentKind::RangeOffset => 0,
+            ComponentKind::RangeGain => 1,
+            ComponentKind::Azimuth | ComponentKind::AzimuthMinusYaw => 2,
+            ComponentKind::Elevation => 3,
+            ComponentKind::Yaw => 4,
+            ComponentKind::Pitch => 5,
+            ComponentKind::Roll => 6,
+        };
+        v[c.radar.min(1)][slot] = *x;
+    }
+    v.map(|b| TrueBiases {
+        offset: OffsetBiases::new(b[0], b[1], b[2], b[3]).unwrap_or_default(),
+        attitude: AttitudeBiases::new(b[4], b[5], b[6]).unwrap_or_default(),
+    })
+}
+
 /// One component's estimate with its 1σ, in the component's display unit (m, 1, or degrees).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Estimate {
@@ -273,6 +299,29 @@ impl<const N: usize> RegistrationFilter<N> {
         self.kf.update(&blocks.z, &h, &blocks.r)
     }
 
+    /// One update with the two radars' observations, linearised as `lin` says
+    /// ([`Linearisation::Fused`] rectifies with the current estimate).
+    pub fn update_observations(
+        &mut self,
+        radar1: &RadarObservation<'_>,
+        radar2: &RadarObservation<'_>,
+        lin: Linearisation,
+    ) -> Result<UpdateInfo, FilterError> {
+        let blocks = match lin {
+            Linearisation::Measured => PairBlocks::new(radar1, radar2),
+            Linearisation::Fused => {
+                let at = fused_linearisation_points(radar1, radar2, &self.current_biases());
+                PairBlocks::linearised_at(radar1, radar2, &at[0], &at[1])
+            }
+        };
+        self.update(&blocks)
+    }
+
+    /// The current estimate as bias values per radar (see [`biases_of`]).
+    pub fn current_biases(&self) -> [TrueBiases; 2] {
+        biases_of(&self.components, self.kf.state().as_slice())
+    }
+
     /// The estimate of component `i` (m, 1, rad).
     pub fn value(&self, i: usize) -> f64 {
         self.kf.state()[i]
@@ -332,6 +381,19 @@ macro_rules! any_filter {
             /// One update with a synchronous pair.
             pub fn update(&mut self, blocks: &PairBlocks) -> Result<UpdateInfo, FilterError> {
                 match self { $(Self::$v(f) => f.update(blocks)),* }
+            }
+            /// One update with the two radars' observations, linearised as `lin` says.
+            pub fn update_observations(
+                &mut self,
+                radar1: &RadarObservation<'_>,
+                radar2: &RadarObservation<'_>,
+                lin: Linearisation,
+            ) -> Result<UpdateInfo, FilterError> {
+                match self { $(Self::$v(f) => f.update_observations(radar1, radar2, lin)),* }
+            }
+            /// The current estimate as bias values per radar.
+            pub fn current_biases(&self) -> [TrueBiases; 2] {
+                match self { $(Self::$v(f) => f.current_biases()),* }
             }
             /// Every component's estimate and 1σ in display units.
             pub fn estimates(&self) -> Vec<Estimate> {

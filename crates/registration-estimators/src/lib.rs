@@ -101,13 +101,16 @@ mod observability;
 mod registration;
 
 pub use filter::{
-    AnyRegistrationFilter, CovarianceUpdate, Estimate, KalmanFilter, RegistrationFilter, UpdateInfo,
+    AnyRegistrationFilter, CovarianceUpdate, Estimate, KalmanFilter, RegistrationFilter,
+    UpdateInfo, biases_of,
 };
 pub use model::{BiasModel, Component, ComponentKind, PriorSigmas, TrueBiases, Unit};
 pub use observability::{
     Gramian, NULL_COEFFICIENT_TOLERANCE, NullDirection, ObservabilityReport, RANK_TOLERANCE,
 };
-pub use registration::{FULL_COLUMNS, PairBlocks, RadarObservation};
+pub use registration::{
+    FULL_COLUMNS, Linearisation, PairBlocks, RadarObservation, fused_linearisation_points,
+};
 
 /// Errors of this crate.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

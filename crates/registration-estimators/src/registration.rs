@@ -1,8 +1,10 @@
 //! The registration equation for one synchronous pair (eqs 14–18).
 
 use nalgebra::{Matrix3, SMatrix, Vector3};
-use registration_frames::EnuFrame;
-use registration_sensor::{FirstOrder, Measurement, MeasurementNoise};
+use registration_frames::{Ecef, EnuFrame};
+use registration_sensor::{
+    FirstOrder, FirstOrderEcef, Measurement, MeasurementNoise, Radar, rectify,
+};
 
 /// Number of columns of the full first-order model `[T_1A_1, −T_2A_2, D_1, −D_2]`.
 pub const FULL_COLUMNS: usize = 14;
@@ -37,9 +39,39 @@ impl PairBlocks {
         let t2 = radar2.site.enu_to_ecef_rotation();
         let b1 = FirstOrder::at(&radar1.measurement).in_ecef(&t1);
         let b2 = FirstOrder::at(&radar2.measurement).in_ecef(&t2);
+        Self::assemble(radar1, radar2, &b1, &b2, b1.tx, b2.tx)
+    }
+
+    /// As [`PairBlocks::new`], with the Jacobians (`A`, `C`, `M`) evaluated at other polar
+    /// triples than the measurements (`Z` always uses the measurements). The paper linearises at
+    /// the measurements; their noise then enters both `H` and `Z`, and a noise-free or smoothed
+    /// linearisation point removes that correlation (an errors-in-variables bias).
+    pub fn linearised_at(
+        radar1: &RadarObservation<'_>,
+        radar2: &RadarObservation<'_>,
+        at1: &Measurement,
+        at2: &Measurement,
+    ) -> Self {
+        let t1 = radar1.site.enu_to_ecef_rotation();
+        let t2 = radar2.site.enu_to_ecef_rotation();
+        let b1 = FirstOrder::at(at1).in_ecef(&t1);
+        let b2 = FirstOrder::at(at2).in_ecef(&t2);
+        let x1 = t1 * radar1.measurement.cartesian();
+        let x2 = t2 * radar2.measurement.cartesian();
+        Self::assemble(radar1, radar2, &b1, &b2, x1, x2)
+    }
+
+    fn assemble(
+        radar1: &RadarObservation<'_>,
+        radar2: &RadarObservation<'_>,
+        b1: &FirstOrderEcef,
+        b2: &FirstOrderEcef,
+        tx1: Vector3<f64>,
+        tx2: Vector3<f64>,
+    ) -> Self {
         // Difference the site positions first: both are ~6.4e6 m, their difference is small.
-        let z = (radar2.site.origin_ecef().vector() - radar1.site.origin_ecef().vector())
-            + (b2.tx - b1.tx);
+        let z =
+            (radar2.site.origin_ecef().vector() - radar1.site.origin_ecef().vector()) + (tx2 - tx1);
         let mut columns = SMatrix::<f64, 3, FULL_COLUMNS>::zeros();
         columns.fixed_view_mut::<3, 4>(0, 0).copy_from(&b1.ta);
         columns.fixed_view_mut::<3, 4>(0, 4).copy_from(&-b2.ta);
@@ -64,4 +96,67 @@ fn weighted_gram(tc: &Matrix3<f64>, noise: &MeasurementNoise) -> Matrix3<f64> {
         scaled.column_mut(j).scale_mut(*sj);
     }
     scaled * scaled.transpose()
+}
+
+/// Where the first-order model of a pair is linearised.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Linearisation {
+    /// At the measurements, as the paper does (eqs 15–19). Their noise then enters both `H` and
+    /// `Z`, which biases the estimates of weakly observable states at large noise.
+    #[default]
+    Measured,
+    /// At the noise-reduced plots predicted from the information-weighted fusion of both plots,
+    /// each rectified with the current bias estimate ([`fused_linearisation_points`]).
+    Fused,
+}
+
+/// The linearisation points of [`Linearisation::Fused`]: both plots rectified with `biases`
+/// (exact inverse model), fused in ECEF with weights `(T_iC_iΣ_iC_iᵀT_iᵀ)⁻¹`, and the fused point
+/// measured again, noise-free, by each biased radar. Falls back to the measurements where that is
+/// not possible (singular weights, a predicted elevation beyond 90°).
+pub fn fused_linearisation_points(
+    radar1: &RadarObservation<'_>,
+    radar2: &RadarObservation<'_>,
+    biases: &[crate::TrueBiases; 2],
+) -> [Measurement; 2] {
+    let obs = [radar1, radar2];
+    let measured = [radar1.measurement, radar2.measurement];
+    let mut info = [Matrix3::zeros(); 2];
+    let mut weighted = Vector3::zeros();
+    for i in 0..2 {
+        let o = obs[i];
+        let t = o.site.enu_to_ecef_rotation();
+        let tc = t * FirstOrder::at(&o.measurement).c;
+        let Some(w) = weighted_gram(&tc, &o.noise).try_inverse() else {
+            return measured;
+        };
+        let p = o
+            .site
+            .point(rectify(
+                &o.measurement,
+                &biases[i].offset,
+                &biases[i].attitude,
+            ))
+            .to_ecef()
+            .vector();
+        info[i] = w;
+        weighted += w * p;
+    }
+    let Some(cov) = (info[0] + info[1]).try_inverse() else {
+        return measured;
+    };
+    let fused = Ecef::from_vector(cov * weighted);
+    let mut out = measured;
+    for i in 0..2 {
+        let radar = Radar {
+            offset: biases[i].offset,
+            attitude: biases[i].attitude,
+            noise: obs[i].noise,
+        };
+        match radar.measure_exact(&obs[i].site.point_from_ecef(&fused).xyz()) {
+            Ok(m) => out[i] = m,
+            Err(_) => return measured,
+        }
+    }
+    out
 }
