@@ -6,6 +6,7 @@
 //! prior_range_m = 500.0          # prior 1σ (zero mean); these three are optional (defaults shown)
 //! prior_range_gain = 0.02
 //! prior_angle_deg = 3.0
+//! linearisation = "fused"        # optional: "fused" (default) or "measured" (the paper's)
 //!
 //! [radar1]
 //! plots = "radar1_plots.csv"     # paths relative to this file
@@ -21,7 +22,7 @@
 //! Unknown keys are refused. Errors name the file, line, column and key.
 
 use crate::error::{InputError, line_col};
-use registration_estimators::{BiasModel, Component, PriorSigmas};
+use registration_estimators::{BiasModel, Component, Linearisation, PriorSigmas};
 use registration_frames::Geodetic;
 use registration_sensor::MeasurementNoise;
 use serde::Deserialize;
@@ -98,6 +99,7 @@ struct RawConfig {
     prior_range_m: Option<Spanned<f64>>,
     prior_range_gain: Option<Spanned<f64>>,
     prior_angle_deg: Option<Spanned<f64>>,
+    linearisation: Option<Spanned<String>>,
     radar1: RawRadar,
     radar2: RawRadar,
 }
@@ -142,6 +144,9 @@ pub struct EstimateConfig {
     pub prior: PriorSigmas,
     /// Radar 1 and radar 2.
     pub radars: [RadarInput; 2],
+    /// Where the first-order model is linearised: at the fused, rectified plots by default
+    /// (consistent at large noise), or at the measurements as in the paper.
+    pub linearisation: Linearisation,
     tolerance_at: (u64, u64),
 }
 
@@ -340,12 +345,27 @@ impl EstimateConfig {
             })
         };
         let radars = [radar(&raw.radar1, "radar1")?, radar(&raw.radar2, "radar2")?];
+        let linearisation = match &raw.linearisation {
+            None => Linearisation::Fused,
+            Some(l) => match l.get_ref().as_str() {
+                "fused" => Linearisation::Fused,
+                "measured" => Linearisation::Measured,
+                other => {
+                    return Err(bad(
+                        l.span(),
+                        "linearisation",
+                        format!("unknown linearisation `{other}`: use \"fused\" or \"measured\""),
+                    ));
+                }
+            },
+        };
         Ok(Self {
             file: file.to_string(),
             model,
             pairing_tolerance_s: *tol.get_ref(),
             prior,
             radars,
+            linearisation,
             tolerance_at: line_col(text, tol.span().start),
         })
     }

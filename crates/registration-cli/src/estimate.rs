@@ -14,8 +14,7 @@ use crate::recording::{self, Located, Survey};
 use crate::text::{push_fixed, toml_float};
 use crate::ui::Ui;
 use registration_estimators::{
-    AnyRegistrationFilter, BiasModel, Component, ComponentKind, Estimate, PairBlocks,
-    RadarObservation,
+    AnyRegistrationFilter, BiasModel, Component, ComponentKind, Estimate, RadarObservation,
 };
 use registration_frames::Polar;
 use registration_sensor::{AttitudeBiases, OffsetBiases, rectify};
@@ -196,12 +195,14 @@ pub fn estimate(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Outcom
                 site: &b.frame,
                 noise: noise[1],
             };
-            let info = filter.update(&PairBlocks::new(&o1, &o2)).map_err(|e| {
-                Error::Failure(format!(
-                    "the filter failed at the pair {}:{} / {}:{}: {e}",
-                    files[0], a.plot.line, files[1], b.plot.line
-                ))
-            })?;
+            let info = filter
+                .update_observations(&o1, &o2, cfg.linearisation)
+                .map_err(|e| {
+                    Error::Failure(format!(
+                        "the filter failed at the pair {}:{} / {}:{}: {e}",
+                        files[0], a.plot.line, files[1], b.plot.line
+                    ))
+                })?;
             nis_sum += info.nis;
             if k.is_multiple_of(stride) || k + 1 == survey.pairs {
                 history.push(a.plot.time_s, &filter.estimates());

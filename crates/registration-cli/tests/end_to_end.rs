@@ -8,12 +8,12 @@
 //!   seed 18's elevations (3.26σ, 3.23σ, one event: both radars' elevations are correlated). For a
 //!   perfectly calibrated filter 0.86 of 320 checks are expected beyond 3σ, so the test asks for at
 //!   most 1% beyond 3σ and none beyond 3.5σ, and a calibrated spread (mean (e/σ)² per component).
-//! * merged on the full paper-2013: range offsets and elevations within 3σ; range gains (up to
-//!   4.4σ), Δθ1−Δφ1 (3.9σ) and pitch 1 (3.8σ) are not, with mean errors of +1.5 to +1.9σ: a
-//!   first-order model error driven by the 0.5° noise (it stays with 10× smaller biases and goes
-//!   with 10× smaller noise, see `merged_is_consistent_where_the_first_order_model_holds`),
-//!   amplified along the weakly observable common rotation of both platforms about the baseline.
-//!   Those components are printed, not asserted.
+//! * merged on the full paper-2013, linearised at the measurements (the paper's way): range offsets
+//!   and elevations within 3σ, but range gains up to 4.4σ, Δθ1−Δφ1 3.9σ and pitch 1 3.8σ, with
+//!   mean errors of +1.5 to +1.9σ: the plots' noise enters both H and Z (it stays with 10× smaller
+//!   biases and goes with 10× smaller noise, see
+//!   `merged_is_consistent_where_the_first_order_model_holds`). With the default fused
+//!   linearisation (`Linearisation::Fused`) every component is within 3σ, and that is asserted.
 
 mod common;
 use common::*;
@@ -131,16 +131,14 @@ fn merged_on_the_full_scenario() {
     print("merged, paper-2013", seeds, &t);
     println!("beyond 3σ: {:?}", beyond(&results, 3.0));
     assert_eq!(t.len(), 12);
+    // With the default fused linearisation every component is within 3σ (linearised at the
+    // measurements, as the paper does, range gains reached 4.4σ: see the module docs).
     for (k, (worst, seed, mean_sq)) in &t {
-        // Range gains, azimuth-minus-yaw, pitch and roll: measured and printed, not asserted (see
-        // the module docs).
-        if k.starts_with("range_offset") || k.starts_with("elevation") {
-            assert!(*worst <= 3.0, "{k}: |error| = {worst:.2}σ at seed {seed}");
-            assert!(
-                (0.3..=2.3).contains(mean_sq),
-                "{k}: mean (error/σ)² = {mean_sq:.2}"
-            );
-        }
+        assert!(*worst <= 3.0, "{k}: |error| = {worst:.2}σ at seed {seed}");
+        assert!(
+            (0.3..=2.0).contains(mean_sq),
+            "{k}: mean (error/σ)² = {mean_sq:.2}"
+        );
     }
 }
 
@@ -177,7 +175,9 @@ fn merged_is_consistent_where_the_first_order_model_holds() {
 /// measurements and ship positions: the CSV round trip, pairing and navigation add nothing.
 #[test]
 fn the_cli_estimate_is_the_in_process_filters() {
-    use registration_estimators::{AnyRegistrationFilter, BiasModel, PairBlocks, RadarObservation};
+    use registration_estimators::{
+        AnyRegistrationFilter, BiasModel, Linearisation, RadarObservation,
+    };
     use registration_frames::EnuFrame;
     use registration_sim::{Scenario, Study};
     let dir = tempfile::tempdir().unwrap();
@@ -205,7 +205,9 @@ fn the_cli_estimate_is_the_in_process_filters() {
                 site: &sites[i],
                 noise: noise[i],
             });
-            f.update(&PairBlocks::new(&o[0], &o[1])).unwrap();
+            // The CLI's default linearisation.
+            f.update_observations(&o[0], &o[1], Linearisation::Fused)
+                .unwrap();
         }
         let biases = toml_file(&res.join("biases.toml"));
         for e in f.estimates() {
