@@ -65,7 +65,10 @@ proptest! {
 
     #[test]
     fn a_and_c_match_central_differences(x in target(), o in offsets(), a in attitude(5.0)) {
-        let m = radar(o, a).measure_exact(&x).unwrap();
+        // Biased elevations past 90° cannot be reported (up to 80° + 5° + 5° here).
+        let Ok(m) = radar(o, a).measure_exact(&x) else {
+            return Err(TestCaseError::reject("beyond the zenith"));
+        };
         let fo = FirstOrder::at(&m);
         prop_assert!((fo.x - m.cartesian()).norm() < 1e-9 * m.range_m());
         let steps = [1.0, 1e-6, 1e-7, 1e-7];
@@ -90,7 +93,10 @@ proptest! {
 
     #[test]
     fn d_matches_central_differences(x in target(), o in offsets(), a in attitude(5.0), t in rotation()) {
-        let m = radar(o, a).measure_exact(&x).unwrap();
+        // Biased elevations past 90° cannot be reported (up to 80° + 5° + 5° here).
+        let Ok(m) = radar(o, a).measure_exact(&x) else {
+            return Err(TestCaseError::reject("beyond the zenith"));
+        };
         let fo = FirstOrder::at(&m);
         let e = fo.in_ecef(&t);
         let h = 1e-7;
@@ -112,7 +118,10 @@ proptest! {
                                          lat in 0.0f64..80.0, south in any::<bool>(), lon in -180.0f64..180.0) {
         let lat = if south { -lat } else { lat };
         let t = Geodetic::from_degrees(lat, lon, 0.0).unwrap().enu_to_ecef_rotation();
-        let m = radar(o, a).measure_exact(&x).unwrap();
+        // Biased elevations past 90° cannot be reported (up to 80° + 5° + 5° here).
+        let Ok(m) = radar(o, a).measure_exact(&x) else {
+            return Err(TestCaseError::reject("beyond the zenith"));
+        };
         let e = FirstOrder::at(&m).in_ecef(&t);
         let diff = (e.ta.column(2) + e.d.column(0)).norm();
         prop_assert!(diff <= 1e-12 * m.range_m(), "T A(:,3) + D(:,1) = {diff}");
@@ -120,7 +129,10 @@ proptest! {
 
     #[test]
     fn forward_then_inverse_is_identity(x in target(), o in offsets(), a in attitude(5.0)) {
-        let m = radar(o, a).measure_exact(&x).unwrap();
+        // Biased elevations past 90° cannot be reported (up to 80° + 5° + 5° here).
+        let Ok(m) = radar(o, a).measure_exact(&x) else {
+            return Err(TestCaseError::reject("beyond the zenith"));
+        };
         let back = rectify(&m, &o, &a);
         prop_assert!((back - x).norm() < 1e-6, "round trip off by {} m", (back - x).norm());
     }
