@@ -6,7 +6,7 @@
 //! prior_range_m = 500.0          # prior 1σ (zero mean); these three are optional (defaults shown)
 //! prior_range_gain = 0.02
 //! prior_angle_deg = 3.0
-//! linearisation = "fused"        # optional: "fused" (default) or "measured" (the paper's)
+//! linearisation = "fused"        # optional: "fused" (default), "iterated" or "measured" (the paper's)
 //!
 //! [radar1]
 //! plots = "radar1_plots.csv"     # paths relative to this file
@@ -350,11 +350,14 @@ impl EstimateConfig {
             Some(l) => match l.get_ref().as_str() {
                 "fused" => Linearisation::Fused,
                 "measured" => Linearisation::Measured,
+                "iterated" => Linearisation::Iterated,
                 other => {
                     return Err(bad(
                         l.span(),
                         "linearisation",
-                        format!("unknown linearisation `{other}`: use \"fused\" or \"measured\""),
+                        format!(
+                            "unknown linearisation `{other}`: use \"fused\", \"iterated\" or \"measured\""
+                        ),
                     ));
                 }
             },

@@ -14,7 +14,8 @@ use crate::recording::{self, Located, Survey};
 use crate::text::{push_fixed, toml_float};
 use crate::ui::Ui;
 use registration_estimators::{
-    AnyRegistrationFilter, BiasModel, Component, ComponentKind, Estimate, RadarObservation,
+    AnyRegistrationFilter, BiasModel, Component, ComponentKind, Estimate, Linearisation,
+    RadarObservation, TrueBiases,
 };
 use registration_frames::Polar;
 use registration_sensor::{AttitudeBiases, OffsetBiases, rectify};
@@ -170,8 +171,37 @@ pub fn run(config: &Path, out: &Path, ui: &Ui) -> Result<Outcome, Error> {
     Ok(outcome)
 }
 
-/// Pass 2: the filter over every pair.
+/// Pass 2: the filter over every pair. With `linearisation = "iterated"` the pairs are read twice:
+/// once relinearising as the estimate goes, then again linearised at that pass's final estimate
+/// (a Gauss-Newton step), which avoids the poor early linearisations of a single pass.
 pub fn estimate(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Outcome, Error> {
+    if cfg.linearisation == Linearisation::Iterated {
+        let (_, first) = run_pass(
+            cfg,
+            survey,
+            ui,
+            Linearisation::Iterated,
+            "estimating, pass 1 of 2",
+        )?;
+        let (outcome, _) = run_pass(
+            cfg,
+            survey,
+            ui,
+            Linearisation::At(first),
+            "estimating, pass 2 of 2",
+        )?;
+        return Ok(outcome);
+    }
+    Ok(run_pass(cfg, survey, ui, cfg.linearisation, "estimating")?.0)
+}
+
+fn run_pass(
+    cfg: &EstimateConfig,
+    survey: &Survey,
+    ui: &Ui,
+    lin: Linearisation,
+    label: &str,
+) -> Result<(Outcome, [TrueBiases; 2]), Error> {
     let mut filter = AnyRegistrationFilter::new(&cfg.model, &cfg.prior)
         .map_err(|e| Error::Failure(format!("cannot set up the filter: {e}")))?;
     let stride = survey.pairs.div_ceil(MAX_HISTORY).max(1);
@@ -179,45 +209,38 @@ pub fn estimate(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Outcom
     let noise = [cfg.radars[0].noise, cfg.radars[1].noise];
     let files = [&cfg.radars[0].plots_file, &cfg.radars[1].plots_file];
     let mut nis_sum = 0.0;
-    recording::for_each_pair(
-        cfg,
-        survey,
-        ui,
-        "estimating",
-        |k, a: &Located, b: &Located| {
-            let o1 = RadarObservation {
-                measurement: a.plot.measurement,
-                site: &a.frame,
-                noise: noise[0],
-            };
-            let o2 = RadarObservation {
-                measurement: b.plot.measurement,
-                site: &b.frame,
-                noise: noise[1],
-            };
-            let info = filter
-                .update_observations(&o1, &o2, cfg.linearisation)
-                .map_err(|e| {
-                    Error::Failure(format!(
-                        "the filter failed at the pair {}:{} / {}:{}: {e}",
-                        files[0], a.plot.line, files[1], b.plot.line
-                    ))
-                })?;
-            nis_sum += info.nis;
-            if k.is_multiple_of(stride) || k + 1 == survey.pairs {
-                history.push(a.plot.time_s, &filter.estimates());
-            }
-            Ok(())
-        },
-    )?;
-    Ok(Outcome {
+    recording::for_each_pair(cfg, survey, ui, label, |k, a: &Located, b: &Located| {
+        let o1 = RadarObservation {
+            measurement: a.plot.measurement,
+            site: &a.frame,
+            noise: noise[0],
+        };
+        let o2 = RadarObservation {
+            measurement: b.plot.measurement,
+            site: &b.frame,
+            noise: noise[1],
+        };
+        let info = filter.update_observations(&o1, &o2, lin).map_err(|e| {
+            Error::Failure(format!(
+                "the filter failed at the pair {}:{} / {}:{}: {e}",
+                files[0], a.plot.line, files[1], b.plot.line
+            ))
+        })?;
+        nis_sum += info.nis;
+        if k.is_multiple_of(stride) || k + 1 == survey.pairs {
+            history.push(a.plot.time_s, &filter.estimates());
+        }
+        Ok(())
+    })?;
+    let outcome = Outcome {
         survey: survey.clone(),
         model: cfg.model.clone(),
         estimates: filter.estimates(),
         covariance: filter.covariance_matrix(),
         mean_nis: nis_sum / filter.updates().max(1) as f64,
         history,
-    })
+    };
+    Ok((outcome, filter.current_biases()))
 }
 
 fn unit_name(c: &Component) -> &'static str {

@@ -220,6 +220,37 @@ pub fn biases_of(components: &[Component], values: &[f64]) -> [TrueBiases; 2] {
     })
 }
 
+/// Blocks of the exact model linearised at `b`, with the Jacobians at the fused plots and `Z̃`
+/// from the measured ones.
+fn relinearised(
+    radar1: &RadarObservation<'_>,
+    radar2: &RadarObservation<'_>,
+    b: &[TrueBiases; 2],
+) -> PairBlocks {
+    let at = fused_linearisation_points(radar1, radar2, b);
+    let fused = [0, 1].map(|i| RadarObservation {
+        measurement: at[i],
+        ..*[radar1, radar2][i]
+    });
+    let mut blocks = PairBlocks::at_estimate(&fused[0], &fused[1], b);
+    let measured = PairBlocks::at_estimate(radar1, radar2, b);
+    blocks.z = measured.z + (blocks.columns - measured.columns) * full_state(b);
+    blocks
+}
+
+fn full_state(b: &[TrueBiases; 2]) -> nalgebra::SVector<f64, { crate::FULL_COLUMNS }> {
+    let mut v = nalgebra::SVector::<f64, { crate::FULL_COLUMNS }>::zeros();
+    for i in 0..2 {
+        for (k, x) in b[i].offset.to_array().iter().enumerate() {
+            v[4 * i + k] = *x;
+        }
+        for (k, x) in b[i].attitude.to_array().iter().enumerate() {
+            v[8 + 3 * i + k] = *x;
+        }
+    }
+    v
+}
+
 /// One component's estimate with its 1σ, in the component's display unit (m, 1, or degrees).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Estimate {
@@ -313,6 +344,8 @@ impl<const N: usize> RegistrationFilter<N> {
                 let at = fused_linearisation_points(radar1, radar2, &self.current_biases());
                 PairBlocks::linearised_at(radar1, radar2, &at[0], &at[1])
             }
+            Linearisation::Iterated => relinearised(radar1, radar2, &self.current_biases()),
+            Linearisation::At(b) => relinearised(radar1, radar2, &b),
         };
         self.update(&blocks)
     }

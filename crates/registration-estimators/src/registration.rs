@@ -4,6 +4,7 @@ use nalgebra::{Matrix3, SMatrix, Vector3};
 use registration_frames::{Ecef, EnuFrame};
 use registration_sensor::{
     FirstOrder, FirstOrderEcef, Measurement, MeasurementNoise, Radar, rectify,
+    rectify_with_jacobian,
 };
 
 /// Number of columns of the full first-order model `[T_1A_1, −T_2A_2, D_1, −D_2]`.
@@ -61,6 +62,41 @@ impl PairBlocks {
         Self::assemble(radar1, radar2, &b1, &b2, x1, x2)
     }
 
+    /// The blocks of an iterated (relinearised) filter: the exact rectification of both plots and
+    /// its Jacobians at the bias values `biases` (the current estimate), as the pseudo-measurement
+    /// `Z̃ = H̃ b − F(b)` with `F(b) = X_1s + T_1 g_1(b_1) − X_2s − T_2 g_2(b_2)` and `H̃ = ∂F/∂b`,
+    /// so that `Z̃ = H̃ β` to first order around `b` rather than around zero. At `b = 0` these are
+    /// the paper's blocks.
+    pub fn at_estimate(
+        radar1: &RadarObservation<'_>,
+        radar2: &RadarObservation<'_>,
+        biases: &[crate::TrueBiases; 2],
+    ) -> Self {
+        let obs = [radar1, radar2];
+        let mut columns = SMatrix::<f64, 3, FULL_COLUMNS>::zeros();
+        let mut f = radar1.site.origin_ecef().vector() - radar2.site.origin_ecef().vector();
+        let mut b_full = [0.0; FULL_COLUMNS];
+        let mut r = Matrix3::zeros();
+        for i in 0..2 {
+            let o = obs[i];
+            let t = o.site.enu_to_ecef_rotation();
+            let j = rectify_with_jacobian(&o.measurement, &biases[i].offset, &biases[i].attitude);
+            let sign = if i == 0 { 1.0 } else { -1.0 };
+            f += t * j.x * sign;
+            columns
+                .fixed_view_mut::<3, 4>(0, 4 * i)
+                .copy_from(&(t * j.offsets * sign));
+            columns
+                .fixed_view_mut::<3, 3>(0, 8 + 3 * i)
+                .copy_from(&(t * j.attitude * sign));
+            b_full[4 * i..4 * i + 4].copy_from_slice(&biases[i].offset.to_array());
+            b_full[8 + 3 * i..11 + 3 * i].copy_from_slice(&biases[i].attitude.to_array());
+            r += weighted_gram(&(t * j.measurement), &o.noise);
+        }
+        let z = columns * nalgebra::SVector::<f64, FULL_COLUMNS>::from(b_full) - f;
+        Self { z, columns, r }
+    }
+
     fn assemble(
         radar1: &RadarObservation<'_>,
         radar2: &RadarObservation<'_>,
@@ -99,7 +135,7 @@ fn weighted_gram(tc: &Matrix3<f64>, noise: &MeasurementNoise) -> Matrix3<f64> {
 }
 
 /// Where the first-order model of a pair is linearised.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum Linearisation {
     /// At the measurements, as the paper does (eqs 15–19). Their noise then enters both `H` and
     /// `Z`, which biases the estimates of weakly observable states at large noise.
@@ -108,6 +144,14 @@ pub enum Linearisation {
     /// At the noise-reduced plots predicted from the information-weighted fusion of both plots,
     /// each rectified with the current bias estimate ([`fused_linearisation_points`]).
     Fused,
+    /// Both: relinearised at the current estimate on the exact model
+    /// ([`PairBlocks::at_estimate`]), with the Jacobians taken at the fused plots. Removes the
+    /// first-order model's truncation at large biases, which shows on long recordings.
+    Iterated,
+    /// As `Iterated`, but at fixed bias values: a second pass over the data, linearised at the
+    /// first pass's final estimate (a Gauss-Newton step), avoids the early, poor linearisations
+    /// of a single pass.
+    At([crate::TrueBiases; 2]),
 }
 
 /// The linearisation points of [`Linearisation::Fused`]: both plots rectified with `biases`

@@ -221,3 +221,96 @@ fn runtime_sized_filter_matches_static() {
         Some(Component::new(ComponentKind::RangeOffset, 0))
     );
 }
+
+#[test]
+fn blocks_at_the_estimate_are_the_exact_model_linearised_there() {
+    use registration_sensor::{AttitudeBiases, OffsetBiases};
+    let (o, a) = paper_biases();
+    let scene = random_scene(
+        8,
+        10,
+        o,
+        a,
+        MeasurementNoise::from_degrees(50.0, 0.5, 0.5).unwrap(),
+    );
+    let zero = [TrueBiases::default(); 2];
+    let b = [
+        TrueBiases {
+            offset: OffsetBiases::from_degrees(250.0, 0.008, 1.5, 2.5).unwrap(),
+            attitude: AttitudeBiases::from_degrees(1.0, 0.5, 1.5).unwrap(),
+        },
+        TrueBiases {
+            offset: OffsetBiases::from_degrees(320.0, 0.012, 2.5, 1.5).unwrap(),
+            attitude: AttitudeBiases::from_degrees(2.5, 1.5, 0.5).unwrap(),
+        },
+    ];
+    let full = |b: &[TrueBiases; 2]| {
+        let mut v = nalgebra::SVector::<f64, 14>::zeros();
+        for i in 0..2 {
+            for k in 0..4 {
+                v[4 * i + k] = b[i].offset.to_array()[k];
+            }
+            for k in 0..3 {
+                v[8 + 3 * i + k] = b[i].attitude.to_array()[k];
+            }
+        }
+        v
+    };
+    let from_full = |v: &nalgebra::SVector<f64, 14>| {
+        [0, 1].map(|i| TrueBiases {
+            offset: OffsetBiases::new(v[4 * i], v[4 * i + 1], v[4 * i + 2], v[4 * i + 3]).unwrap(),
+            attitude: AttitudeBiases::new(v[8 + 3 * i], v[9 + 3 * i], v[10 + 3 * i]).unwrap(),
+        })
+    };
+    for (k, x1) in scene.targets.iter().enumerate() {
+        let _ = k;
+        let target = scene.sites[0].point(*x1);
+        let m = [0, 1].map(|i| {
+            scene.radars[i]
+                .measure_exact(&target.in_frame(&scene.sites[i]).xyz())
+                .unwrap()
+        });
+        let o = [0, 1].map(|i| RadarObservation {
+            measurement: m[i],
+            site: &scene.sites[i],
+            noise: scene.radars[i].noise,
+        });
+        // At zero bias: the paper's blocks.
+        let (p, q) = (
+            PairBlocks::at_estimate(&o[0], &o[1], &zero),
+            PairBlocks::new(&o[0], &o[1]),
+        );
+        assert!(
+            (p.z - q.z).norm() < 1e-6
+                && (p.columns - q.columns).abs().max() < 1e-6
+                && (p.r - q.r).abs().max() < 1e-6 * q.r.abs().max()
+        );
+        // Elsewhere: F(b) = H̃ b − Z̃ and its central differences equal H̃.
+        let f = |b: &[TrueBiases; 2]| {
+            let blk = PairBlocks::at_estimate(&o[0], &o[1], b);
+            blk.columns * full(b) - blk.z
+        };
+        let blk = PairBlocks::at_estimate(&o[0], &o[1], &b);
+        let steps = [
+            1.0, 1e-6, 1e-7, 1e-7, 1.0, 1e-6, 1e-7, 1e-7, 1e-7, 1e-7, 1e-7, 1e-7, 1e-7, 1e-7,
+        ];
+        for j in 0..14 {
+            let mut up = full(&b);
+            let mut down = full(&b);
+            up[j] += steps[j];
+            down[j] -= steps[j];
+            let fd = (f(&from_full(&up)) - f(&from_full(&down))) / (2.0 * steps[j]);
+            let err = (fd - blk.columns.column(j)).norm();
+            assert!(
+                err <= 1e-5 * blk.columns.column(j).norm().max(1.0),
+                "column {j}: {err}"
+            );
+        }
+        // And the exact model holds at the truth: F(β) is zero for noise-free plots.
+        assert!(
+            f(&scene.truth()).norm() < 1e-6,
+            "F(truth) = {}",
+            f(&scene.truth()).norm()
+        );
+    }
+}

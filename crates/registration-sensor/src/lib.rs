@@ -247,6 +247,25 @@ impl AttitudeBiases {
         yaw * pitch * roll
     }
 
+    /// The derivatives of [`AttitudeBiases::platform_to_enu`] with respect to yaw, pitch and
+    /// roll at these biases.
+    pub fn platform_to_enu_derivatives(&self) -> [Matrix3<f64>; 3] {
+        let (sf, cf) = self.yaw_rad.sin_cos();
+        let (se, ce) = self.pitch_rad.sin_cos();
+        let (ss, cs) = self.roll_rad.sin_cos();
+        let yaw = Matrix3::new(cf, sf, 0.0, -sf, cf, 0.0, 0.0, 0.0, 1.0);
+        let pitch = Matrix3::new(1.0, 0.0, 0.0, 0.0, ce, -se, 0.0, se, ce);
+        let roll = Matrix3::new(cs, 0.0, -ss, 0.0, 1.0, 0.0, ss, 0.0, cs);
+        let d_yaw = Matrix3::new(-sf, cf, 0.0, -cf, -sf, 0.0, 0.0, 0.0, 0.0);
+        let d_pitch = Matrix3::new(0.0, 0.0, 0.0, 0.0, -se, -ce, 0.0, ce, -se);
+        let d_roll = Matrix3::new(-ss, 0.0, -cs, 0.0, 0.0, 0.0, cs, 0.0, -ss);
+        [
+            d_yaw * pitch * roll,
+            yaw * d_pitch * roll,
+            yaw * pitch * d_roll,
+        ]
+    }
+
     /// The first-order skew matrix `Δ` of eq 9, `T_p2ENU ≈ I + Δ`.
     pub fn skew(&self) -> Matrix3<f64> {
         let (f, e, s) = (self.yaw_rad, self.pitch_rad, self.roll_rad);
@@ -482,6 +501,51 @@ fn cartesian_to_polar(v: &Vector3<f64>) -> (f64, f64, f64) {
 pub fn rectify(m: &Measurement, offset: &OffsetBiases, attitude: &AttitudeBiases) -> Vector3<f64> {
     let xp = remove_offsets(m, offset);
     attitude.platform_to_enu() * xp
+}
+
+/// [`rectify`] and its exact Jacobians at the given bias values (for filters that relinearise at
+/// their estimate rather than at zero bias).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RectifyJacobian {
+    /// The rectified position in the radar's ENU frame, metres.
+    pub x: Vector3<f64>,
+    /// Derivatives with respect to `[Δr, k_r, Δθ, Δε]`.
+    pub offsets: Matrix3x4<f64>,
+    /// Derivatives with respect to `[Δφ, Δη, Δψ]`.
+    pub attitude: Matrix3<f64>,
+    /// Derivatives with respect to the measured `[r, θ, ε]`.
+    pub measurement: Matrix3<f64>,
+}
+
+/// [`rectify`] with its exact Jacobians (see [`RectifyJacobian`]).
+pub fn rectify_with_jacobian(
+    m: &Measurement,
+    offset: &OffsetBiases,
+    attitude: &AttitudeBiases,
+) -> RectifyJacobian {
+    let g = 1.0 + offset.range_gain;
+    let rho = (m.range_m() - offset.range_m) / g;
+    let theta = m.azimuth_rad() - offset.azimuth_rad;
+    let eps = m.elevation_rad() - offset.elevation_rad;
+    let j = polar_jacobian(rho, theta, eps);
+    let xp = j.column(0) * rho;
+    let t = attitude.platform_to_enu();
+    let tj = t * j;
+    let mut offsets = Matrix3x4::zeros();
+    offsets.set_column(0, &(tj.column(0) * (-1.0 / g)));
+    offsets.set_column(1, &(tj.column(0) * (-rho / g)));
+    offsets.set_column(2, &-tj.column(1));
+    offsets.set_column(3, &-tj.column(2));
+    let d = attitude.platform_to_enu_derivatives();
+    let att = Matrix3::from_columns(&[d[0] * xp, d[1] * xp, d[2] * xp]);
+    let mut meas = tj;
+    meas.column_mut(0).scale_mut(1.0 / g);
+    RectifyJacobian {
+        x: t * xp,
+        offsets,
+        attitude: att,
+        measurement: meas,
+    }
 }
 
 /// The paper's rectification (section 3, Fig 10): the azimuth is corrected by the merged estimate

@@ -286,3 +286,50 @@ fn ecef_forward_then_inverse_is_identity() {
     let back = rectify_ecef(&site, &m, &o, &a);
     assert!((back.vector() - target.vector()).norm() < 1e-6);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(500))]
+
+    #[test]
+    fn rectify_jacobians_match_central_differences(x in target(), o in offsets(), a in attitude(5.0)) {
+        let Ok(m) = radar(o, a).measure_exact(&x) else {
+            return Err(TestCaseError::reject("beyond the zenith"));
+        };
+        let j = rectify_with_jacobian(&m, &o, &a);
+        prop_assert!((j.x - rectify(&m, &o, &a)).norm() < 1e-9);
+        let ob = o.to_array();
+        let steps = [1.0, 1e-6, 1e-7, 1e-7];
+        for (col, h) in steps.iter().enumerate() {
+            let shifted = |d: f64| {
+                let mut b = ob;
+                b[col] += d;
+                rectify(&m, &OffsetBiases::new(b[0], b[1], b[2], b[3]).unwrap(), &a)
+            };
+            let fd = (shifted(*h) - shifted(-*h)) / (2.0 * h);
+            assert_close(&format!("offset column {col}"), j.offsets.column(col).into(), fd, m.range_m() * 1e-6)?;
+        }
+        let ab = a.to_array();
+        for col in 0..3 {
+            let shifted = |d: f64| {
+                let mut b = ab;
+                b[col] += d;
+                rectify(&m, &o, &AttitudeBiases::new(b[0], b[1], b[2]).unwrap())
+            };
+            let fd = (shifted(1e-7) - shifted(-1e-7)) / 2e-7;
+            assert_close(&format!("attitude column {col}"), j.attitude.column(col).into(), fd, m.range_m() * 1e-6)?;
+        }
+        for (col, h) in [1.0, 1e-7, 1e-7].iter().enumerate() {
+            let shifted = |d: f64| {
+                let mut v = [m.range_m(), m.azimuth_rad(), m.elevation_rad()];
+                v[col] += d;
+                // Raw polar values: the elevation may pass 90° here without harm.
+                let mm = Measurement::new(v[0], v[1], v[2].clamp(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2)).unwrap();
+                rectify(&mm, &o, &a)
+            };
+            if m.elevation_rad().abs() < 1.5 {
+                let fd = (shifted(*h) - shifted(-*h)) / (2.0 * h);
+                assert_close(&format!("measurement column {col}"), j.measurement.column(col).into(), fd, m.range_m() * 1e-6)?;
+            }
+        }
+    }
+}
