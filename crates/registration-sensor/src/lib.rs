@@ -236,29 +236,35 @@ impl AttitudeBiases {
         }
     }
 
-    /// The exact platform → ENU rotation `T_p2ENU = T_Δφ·T_Δη·T_Δψ` (eq 5).
-    pub fn platform_to_enu(&self) -> Matrix3<f64> {
+    /// The single rotations `T_Δφ`, `T_Δη`, `T_Δψ` (eqs 2–4) and their derivatives.
+    fn single_rotations(&self) -> ([Matrix3<f64>; 3], [Matrix3<f64>; 3]) {
         let (sf, cf) = self.yaw_rad.sin_cos();
         let (se, ce) = self.pitch_rad.sin_cos();
         let (ss, cs) = self.roll_rad.sin_cos();
-        let yaw = Matrix3::new(cf, sf, 0.0, -sf, cf, 0.0, 0.0, 0.0, 1.0);
-        let pitch = Matrix3::new(1.0, 0.0, 0.0, 0.0, ce, -se, 0.0, se, ce);
-        let roll = Matrix3::new(cs, 0.0, -ss, 0.0, 1.0, 0.0, ss, 0.0, cs);
+        (
+            [
+                Matrix3::new(cf, sf, 0.0, -sf, cf, 0.0, 0.0, 0.0, 1.0),
+                Matrix3::new(1.0, 0.0, 0.0, 0.0, ce, -se, 0.0, se, ce),
+                Matrix3::new(cs, 0.0, -ss, 0.0, 1.0, 0.0, ss, 0.0, cs),
+            ],
+            [
+                Matrix3::new(-sf, cf, 0.0, -cf, -sf, 0.0, 0.0, 0.0, 0.0),
+                Matrix3::new(0.0, 0.0, 0.0, 0.0, -se, -ce, 0.0, ce, -se),
+                Matrix3::new(-ss, 0.0, -cs, 0.0, 0.0, 0.0, cs, 0.0, -ss),
+            ],
+        )
+    }
+
+    /// The exact platform → ENU rotation `T_p2ENU = T_Δφ·T_Δη·T_Δψ` (eq 5).
+    pub fn platform_to_enu(&self) -> Matrix3<f64> {
+        let ([yaw, pitch, roll], _) = self.single_rotations();
         yaw * pitch * roll
     }
 
     /// The derivatives of [`AttitudeBiases::platform_to_enu`] with respect to yaw, pitch and
     /// roll at these biases.
     pub fn platform_to_enu_derivatives(&self) -> [Matrix3<f64>; 3] {
-        let (sf, cf) = self.yaw_rad.sin_cos();
-        let (se, ce) = self.pitch_rad.sin_cos();
-        let (ss, cs) = self.roll_rad.sin_cos();
-        let yaw = Matrix3::new(cf, sf, 0.0, -sf, cf, 0.0, 0.0, 0.0, 1.0);
-        let pitch = Matrix3::new(1.0, 0.0, 0.0, 0.0, ce, -se, 0.0, se, ce);
-        let roll = Matrix3::new(cs, 0.0, -ss, 0.0, 1.0, 0.0, ss, 0.0, cs);
-        let d_yaw = Matrix3::new(-sf, cf, 0.0, -cf, -sf, 0.0, 0.0, 0.0, 0.0);
-        let d_pitch = Matrix3::new(0.0, 0.0, 0.0, 0.0, -se, -ce, 0.0, ce, -se);
-        let d_roll = Matrix3::new(-ss, 0.0, -cs, 0.0, 0.0, 0.0, cs, 0.0, -ss);
+        let ([yaw, pitch, roll], [d_yaw, d_pitch, d_roll]) = self.single_rotations();
         [
             d_yaw * pitch * roll,
             yaw * d_pitch * roll,
