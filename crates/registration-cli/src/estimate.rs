@@ -14,8 +14,7 @@ use crate::recording::{self, Located, Survey};
 use crate::text::{push_fixed, toml_float};
 use crate::ui::Ui;
 use registration_estimators::{
-    AnyRegistrationFilter, BiasModel, Component, ComponentKind, Estimate, Linearisation,
-    RadarObservation, TrueBiases,
+    AnyRegistrationFilter, BiasModel, Component, ComponentKind, Estimate, Linearisation, TrueBiases,
 };
 use registration_frames::Polar;
 use registration_sensor::{AttitudeBiases, OffsetBiases, rectify};
@@ -210,16 +209,7 @@ fn run_pass(
     let files = [&cfg.radars[0].plots_file, &cfg.radars[1].plots_file];
     let mut nis_sum = 0.0;
     recording::for_each_pair(cfg, survey, ui, label, |k, a: &Located, b: &Located| {
-        let o1 = RadarObservation {
-            measurement: a.plot.measurement,
-            site: &a.frame,
-            noise: noise[0],
-        };
-        let o2 = RadarObservation {
-            measurement: b.plot.measurement,
-            site: &b.frame,
-            noise: noise[1],
-        };
+        let (o1, o2) = (a.observation(noise[0]), b.observation(noise[1]));
         let info = filter.update_observations(&o1, &o2, lin).map_err(|e| {
             Error::Failure(format!(
                 "the filter failed at the pair {}:{} / {}:{}: {e}",

@@ -11,9 +11,7 @@ use crate::error::Error;
 use crate::recording::{self, Survey};
 use crate::ui::Ui;
 use nalgebra::{DMatrix, SymmetricEigen};
-use registration_estimators::{
-    Component, Gramian, ObservabilityReport, PairBlocks, RadarObservation, Unit,
-};
+use registration_estimators::{Component, Gramian, ObservabilityReport, PairBlocks, Unit};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -50,16 +48,7 @@ pub fn run(config: &Path, ui: &Ui) -> Result<(EstimateConfig, Observability), Er
     let mut early = Gramian::new(&cfg.model, true).tracking_rank();
     let noise = [cfg.radars[0].noise, cfg.radars[1].noise];
     recording::for_each_pair(&cfg, &survey, ui, "gramian", |k, a, b| {
-        let o1 = RadarObservation {
-            measurement: a.plot.measurement,
-            site: &a.frame,
-            noise: noise[0],
-        };
-        let o2 = RadarObservation {
-            measurement: b.plot.measurement,
-            site: &b.frame,
-            noise: noise[1],
-        };
+        let (o1, o2) = (a.observation(noise[0]), b.observation(noise[1]));
         let blocks = PairBlocks::new(&o1, &o2);
         all.add(&blocks).map_err(fail)?;
         if k < TRACK_PAIRS {

@@ -15,7 +15,9 @@ use crate::pairing::{Paired, Pairer, Timed};
 use crate::stream;
 use crate::ui::{PROGRESS_MIN_BYTES, Ui};
 use indicatif::ProgressBar;
+use registration_estimators::RadarObservation;
 use registration_frames::EnuFrame;
+use registration_sensor::MeasurementNoise;
 
 /// Rows between progress updates.
 const PROGRESS_EVERY: u64 = 8192;
@@ -272,6 +274,17 @@ pub struct Located {
     pub plot: Plot,
     /// The radar's local ENU frame at `plot.time_s`.
     pub frame: EnuFrame,
+}
+
+impl Located {
+    /// The plot as the estimators' observation, with the radar's noise σ.
+    pub fn observation(&self, noise: MeasurementNoise) -> RadarObservation<'_> {
+        RadarObservation {
+            measurement: self.plot.measurement,
+            site: &self.frame,
+            noise,
+        }
+    }
 }
 
 impl Timed for Located {
