@@ -485,24 +485,19 @@ impl Study {
                 o(K::Elevation, 0),
                 None,
             );
-            let merged_az = a(K::Azimuth, 0) - a(K::Yaw, 0);
-            let aam_pr = Some((a(K::Pitch, 0), a(K::Roll, 0)));
-            let aam_x = rectify_merged(
-                m1,
-                a(K::RangeOffset, 0),
-                a(K::RangeGain, 0),
-                merged_az,
-                a(K::Elevation, 0),
-                aam_pr,
-            );
-            let aam_np = rectify_merged(
-                m1,
-                a(K::RangeOffset, 0),
-                a(K::RangeGain, 0),
-                merged_az,
-                a(K::Elevation, 0),
-                None,
-            );
+            // AAM's rectification (yaw folded into azimuth), with or without its pitch and roll.
+            let aam_rectified = |pitch_roll| {
+                rectify_merged(
+                    m1,
+                    a(K::RangeOffset, 0),
+                    a(K::RangeGain, 0),
+                    a(K::Azimuth, 0) - a(K::Yaw, 0),
+                    a(K::Elevation, 0),
+                    pitch_roll,
+                )
+            };
+            let aam_x = aam_rectified(Some((a(K::Pitch, 0), a(K::Roll, 0))));
+            let aam_np = aam_rectified(None);
             for (base, x) in [
                 (Metric::RawX, raw),
                 (Metric::ObemX, obem_x),

@@ -65,18 +65,7 @@ pub fn random_scene(
     attitude: [AttitudeBiases; 2],
     noise: MeasurementNoise,
 ) -> Scene {
-    random_scene_spread(seed, n, offsets, attitude, noise, 0.9)
-}
-
-/// As [`random_scene`], site 2 within `spread_deg` of site 1 in latitude and longitude.
-pub fn random_scene_spread(
-    seed: u64,
-    n: usize,
-    offsets: [OffsetBiases; 2],
-    attitude: [AttitudeBiases; 2],
-    noise: MeasurementNoise,
-    spread_deg: f64,
-) -> Scene {
+    let spread_deg = 0.9;
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
     let lat = rng.random_range(-70.0..70.0);
     let lon = rng.random_range(-180.0..180.0);
