@@ -1,11 +1,7 @@
 //! The constant-state Kalman filter and its registration wrapper.
 
-use crate::{
-    BiasModel, Component, ComponentKind, FilterError, Linearisation, PairBlocks, PriorSigmas,
-    RadarObservation, TrueBiases, fused_linearisation_points,
-};
+use crate::{BiasModel, Component, FilterError, PairBlocks, PriorSigmas, TrueBiases};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
-use registration_sensor::{AttitudeBiases, OffsetBiases};
 
 /// How the Joseph-form covariance update `P⁺ = (I−KH)P(I−KH)ᵀ + KRKᵀ` is evaluated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -198,59 +194,6 @@ impl<const N: usize> KalmanFilter<N> {
     }
 }
 
-/// A state as bias values per radar: what is not estimated is zero, a merged azimuth-minus-yaw is
-/// the azimuth offset with yaw zero. Values the sensor model refuses (a gain ≤ −1) give zero.
-pub fn biases_of(components: &[Component], values: &[f64]) -> [TrueBiases; 2] {
-    let mut v = [[0.0f64; 7]; 2]; // Δr, k, Δθ, Δε, Δφ, Δη, Δψ
-    for (c, x) in components.iter().zip(values) {
-        let slot = match c.kind {
-            ComponentKind::RangeOffset => 0,
-            ComponentKind::RangeGain => 1,
-            ComponentKind::Azimuth | ComponentKind::AzimuthMinusYaw => 2,
-            ComponentKind::Elevation => 3,
-            ComponentKind::Yaw => 4,
-            ComponentKind::Pitch => 5,
-            ComponentKind::Roll => 6,
-        };
-        v[c.radar.min(1)][slot] = *x;
-    }
-    v.map(|b| TrueBiases {
-        offset: OffsetBiases::new(b[0], b[1], b[2], b[3]).unwrap_or_default(),
-        attitude: AttitudeBiases::new(b[4], b[5], b[6]).unwrap_or_default(),
-    })
-}
-
-/// Blocks of the exact model linearised at `b`, with the Jacobians at the fused plots and `Z̃`
-/// from the measured ones.
-fn relinearised(
-    radar1: &RadarObservation<'_>,
-    radar2: &RadarObservation<'_>,
-    b: &[TrueBiases; 2],
-) -> PairBlocks {
-    let at = fused_linearisation_points(radar1, radar2, b);
-    let fused = [0, 1].map(|i| RadarObservation {
-        measurement: at[i],
-        ..*[radar1, radar2][i]
-    });
-    let mut blocks = PairBlocks::at_estimate(&fused[0], &fused[1], b);
-    let measured = PairBlocks::at_estimate(radar1, radar2, b);
-    blocks.z = measured.z + (blocks.columns - measured.columns) * full_state(b);
-    blocks
-}
-
-fn full_state(b: &[TrueBiases; 2]) -> nalgebra::SVector<f64, { crate::FULL_COLUMNS }> {
-    let mut v = nalgebra::SVector::<f64, { crate::FULL_COLUMNS }>::zeros();
-    for i in 0..2 {
-        for (k, x) in b[i].offset.to_array().iter().enumerate() {
-            v[4 * i + k] = *x;
-        }
-        for (k, x) in b[i].attitude.to_array().iter().enumerate() {
-            v[8 + 3 * i + k] = *x;
-        }
-    }
-    v
-}
-
 /// One component's estimate with its 1σ, in the component's display unit (m, 1, or degrees).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Estimate {
@@ -262,7 +205,9 @@ pub struct Estimate {
     pub sigma: f64,
 }
 
-/// A Kalman filter on a bias model of `N` components.
+/// A Kalman filter on a two-radar bias model of `N` components, updated with the paper's pair
+/// blocks ([`PairBlocks`]); sizes fixed at compile time (the benches' and the propositions'
+/// filter). Models of any size and any number of radars: [`crate::BiasFilter`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct RegistrationFilter<const N: usize> {
     kf: KalmanFilter<N>,
@@ -295,7 +240,7 @@ impl<const N: usize> RegistrationFilter<N> {
         }
         Ok(Self {
             kf: KalmanFilter::new(SVector::zeros(), p0)?,
-            columns: components.map(|c| c.column()),
+            columns: components.map(|c| c.pair_column()),
             components,
             name: model.name().to_string(),
         })
@@ -330,31 +275,6 @@ impl<const N: usize> RegistrationFilter<N> {
         self.kf.update(&blocks.z, &h, &blocks.r)
     }
 
-    /// One update with the two radars' observations, linearised as `lin` says
-    /// ([`Linearisation::Fused`] rectifies with the current estimate).
-    pub fn update_observations(
-        &mut self,
-        radar1: &RadarObservation<'_>,
-        radar2: &RadarObservation<'_>,
-        lin: Linearisation,
-    ) -> Result<UpdateInfo, FilterError> {
-        let blocks = match lin {
-            Linearisation::Measured => PairBlocks::new(radar1, radar2),
-            Linearisation::Fused => {
-                let at = fused_linearisation_points(radar1, radar2, &self.current_biases());
-                PairBlocks::linearised_at(radar1, radar2, &at[0], &at[1])
-            }
-            Linearisation::Iterated => relinearised(radar1, radar2, &self.current_biases()),
-            Linearisation::At(b) => relinearised(radar1, radar2, &b),
-        };
-        self.update(&blocks)
-    }
-
-    /// The current estimate as bias values per radar (see [`biases_of`]).
-    pub fn current_biases(&self) -> [TrueBiases; 2] {
-        biases_of(&self.components, self.kf.state().as_slice())
-    }
-
     /// The estimate of component `i` (m, 1, rad).
     pub fn value(&self, i: usize) -> f64 {
         self.kf.state()[i]
@@ -380,8 +300,8 @@ impl<const N: usize> RegistrationFilter<N> {
             .collect()
     }
 
-    /// NEES against the true biases.
-    pub fn nees(&self, truth: &[TrueBiases; 2]) -> f64 {
+    /// NEES against the true biases of both radars.
+    pub fn nees(&self, truth: &[TrueBiases]) -> f64 {
         let t = SVector::<f64, N>::from_fn(|i, _| self.components[i].true_value(truth));
         self.kf.nees(&t)
     }
@@ -394,70 +314,6 @@ impl<const N: usize> RegistrationFilter<N> {
             .collect()
     }
 }
-
-macro_rules! any_filter {
-    ($($n:literal => $v:ident),* $(,)?) => {
-        /// A [`RegistrationFilter`] whose size is chosen at run time (1 to 14 states), for models
-        /// read from configuration files.
-        #[derive(Debug, Clone, PartialEq)]
-        #[allow(missing_docs, clippy::large_enum_variant)]
-        pub enum AnyRegistrationFilter { $($v(RegistrationFilter<$n>)),* }
-
-        impl AnyRegistrationFilter {
-            /// A filter for `model` (1 to 14 components).
-            pub fn new(model: &BiasModel, prior: &PriorSigmas) -> Result<Self, FilterError> {
-                match model.len() {
-                    $($n => Ok(Self::$v(RegistrationFilter::<$n>::new(model, prior)?)),)*
-                    n => Err(FilterError::InvalidModel(format!("{n} components, 1 to 14 allowed"))),
-                }
-            }
-            /// One update with a synchronous pair.
-            pub fn update(&mut self, blocks: &PairBlocks) -> Result<UpdateInfo, FilterError> {
-                match self { $(Self::$v(f) => f.update(blocks)),* }
-            }
-            /// One update with the two radars' observations, linearised as `lin` says.
-            pub fn update_observations(
-                &mut self,
-                radar1: &RadarObservation<'_>,
-                radar2: &RadarObservation<'_>,
-                lin: Linearisation,
-            ) -> Result<UpdateInfo, FilterError> {
-                match self { $(Self::$v(f) => f.update_observations(radar1, radar2, lin)),* }
-            }
-            /// The current estimate as bias values per radar.
-            pub fn current_biases(&self) -> [TrueBiases; 2] {
-                match self { $(Self::$v(f) => f.current_biases()),* }
-            }
-            /// Every component's estimate and 1σ in display units.
-            pub fn estimates(&self) -> Vec<Estimate> {
-                match self { $(Self::$v(f) => f.estimates()),* }
-            }
-            /// The state covariance (m, 1, rad), row by row.
-            pub fn covariance_matrix(&self) -> Vec<Vec<f64>> {
-                match self { $(Self::$v(f) => f.covariance_matrix()),* }
-            }
-            /// Estimates (m, 1, rad) in state order.
-            pub fn values(&self) -> Vec<f64> {
-                match self { $(Self::$v(f) => f.filter().state().iter().copied().collect()),* }
-            }
-            /// The state components.
-            pub fn components(&self) -> Vec<Component> {
-                match self { $(Self::$v(f) => f.components().to_vec()),* }
-            }
-            /// NEES against the true biases.
-            pub fn nees(&self, truth: &[TrueBiases; 2]) -> f64 {
-                match self { $(Self::$v(f) => f.nees(truth)),* }
-            }
-            /// Number of updates so far.
-            pub fn updates(&self) -> usize {
-                match self { $(Self::$v(f) => f.filter().updates()),* }
-            }
-        }
-    };
-}
-
-any_filter!(1 => S1, 2 => S2, 3 => S3, 4 => S4, 5 => S5, 6 => S6, 7 => S7, 8 => S8, 9 => S9,
-            10 => S10, 11 => S11, 12 => S12, 13 => S13, 14 => S14);
 
 #[cfg(test)]
 mod tests {

@@ -1,4 +1,4 @@
-//! Bias estimators for two-radar registration (Wang et al. 2013, sections 2.3–2.5).
+//! Bias estimators for multi-radar registration (Wang et al. 2013, sections 2.3–2.5).
 //!
 //! # The registration equation (eqs 14–18)
 //!
@@ -15,10 +15,33 @@
 //! [`PairBlocks::new`] builds `Z`, `R` and the fourteen columns `[T_1A_1, −T_2A_2, D_1, −D_2]`
 //! for one synchronous pair.
 //!
+//! # Any number of radars
+//!
+//! With `k ≥ 2` radars seeing one target at one epoch ([`Epoch`]: the target's track id and one
+//! [`Sighting`] per radar), every radar is differenced against the first, which eliminates the
+//! target position exactly; the reference's noise is shared by every difference, so `R` has
+//! off-diagonal blocks ([`Observation`], module docs there). For two radars this is the paper's
+//! `Z`, `H`, `R`. Observations of different tracks are independent epochs.
+//!
+//! # Components, defined once
+//!
+//! A component is a kind and a radar ([`Component`]). Each kind's key (`<kind>_<radar>_<unit>`,
+//! radars numbered from 1), symbol, unit, Jacobian column, true value and correction are in one
+//! table ([`KindSpec`]); a model's columns follow from the radars it names, and a model with two
+//! components on one bias of one radar, or naming a radar the data lack, is refused.
+//!
+//! # Estimators
+//!
+//! [`Estimator`] is what every estimator reports (state, covariance, estimates with 1σ, NEES,
+//! corrections); [`RecursiveEstimator`] is updated epoch by epoch ([`BiasFilter`], the Kalman
+//! filter on any model with a run-time state size); [`BatchEstimator`] sees a whole recording
+//! through an [`EpochSource`] that it may replay ([`KalmanBatch`]: one pass, or two with the
+//! iterated linearisation).
+//!
 //! # Bias models are layouts
 //!
-//! A model is a list of named [`Component`]s; each names the column of the fourteen it uses and how
-//! its true value follows from the physical biases. So
+//! A model is a list of named [`Component`]s; each names the column it uses and how its true value
+//! follows from the physical biases. For two radars:
 //!
 //! * **AAM** (14 states, eq 20): `[Δr1, k1, Δθ1, Δε1, Δr2, k2, Δθ2, Δε2, Δφ1, Δη1, Δψ1, Δφ2, Δη2, Δψ2]`;
 //! * **OBEM** (8 states, eqs 46–49): `[Δr1, k1, Δθ1−Δφ1, Δε1, Δr2, k2, Δθ2−Δφ2, Δε2]`, `H = [T_1A_1, −T_2A_2]`;
@@ -95,22 +118,28 @@
 //! Inside: metres and radians. [`Estimate`] reports each component in its display unit (metres,
 //! dimensionless, or degrees).
 
+mod dynamic;
+mod estimator;
 mod filter;
 mod model;
 mod observability;
+mod observation;
 mod registration;
 
-pub use filter::{
-    AnyRegistrationFilter, CovarianceUpdate, Estimate, KalmanFilter, RegistrationFilter,
-    UpdateInfo, biases_of,
+pub use dynamic::{BiasFilter, DynKalmanFilter, Update, nees};
+pub use estimator::{
+    BatchEstimator, EpochSource, Estimator, KalmanBatch, RecursiveEstimator, Solution, Step,
 };
-pub use model::{BiasModel, Component, ComponentKind, PriorSigmas, TrueBiases, Unit};
+pub use filter::{CovarianceUpdate, Estimate, KalmanFilter, RegistrationFilter, UpdateInfo};
+pub use model::{
+    BiasModel, Component, ComponentKind, KindSpec, PHYSICAL_PER_RADAR, Physical, PriorSigmas,
+    TrueBiases, Unit, biases_of, corrections_of, physical_key,
+};
 pub use observability::{
     Gramian, NULL_COEFFICIENT_TOLERANCE, NullDirection, ObservabilityReport, RANK_TOLERANCE,
 };
-pub use registration::{
-    FULL_COLUMNS, Linearisation, PairBlocks, RadarObservation, fused_linearisation_points,
-};
+pub use observation::{Epoch, Linearisation, Observation, RadarBlock, Sighting, fused_points};
+pub use registration::{FULL_COLUMNS, PairBlocks, RadarObservation};
 
 /// Errors of this crate.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -145,6 +174,34 @@ pub enum FilterError {
         /// The value given.
         value: f64,
     },
+    /// A non-finite value in a filter's input.
+    #[error("non-finite value in {what} at update {update}")]
+    NonFiniteInput {
+        /// `"z"`, `"H"`, `"R"` or `"x0"`.
+        what: &'static str,
+        /// Number of updates done before.
+        update: usize,
+    },
+    /// An estimate left the domain of the sensor model (e.g. a range gain ≤ −1), so the exact
+    /// model cannot be evaluated there and plots cannot be rectified with it.
+    #[error("radar {radar}: the estimate is outside the sensor model: {message}")]
+    OutsideModel {
+        /// Radar number, from 1.
+        radar: usize,
+        /// What the sensor model refused.
+        message: String,
+    },
+    /// A model component or a plot names a radar the data do not have.
+    #[error("{component} names a radar beyond the data's {radars} radars")]
+    UnknownRadar {
+        /// The component's key (or the plot).
+        component: String,
+        /// Number of radars of the data.
+        radars: usize,
+    },
+    /// An epoch that cannot be used (fewer than two radars, a radar twice, sizes that differ).
+    #[error("invalid observation: {0}")]
+    InvalidObservation(String),
     /// The eigen-decomposition of the Gramian failed to converge.
     #[error("eigen-decomposition failed: {0}")]
     Eigen(String),

@@ -1,7 +1,51 @@
-//! Named state components and bias models (layouts).
+//! Named state components and bias models (layouts), for any number of radars.
+//!
+//! Every fact about a component kind — its key, symbol, unit, Jacobian column, true value, the
+//! bias values it stands for in the exact model and how its estimate corrects a plot — is in one
+//! table, [`KindSpec::of`]. Everything else (keys, columns, truth, corrections, parsing) reads it.
 
 use crate::FilterError;
 use registration_sensor::{AttitudeBiases, OffsetBiases};
+
+/// One of the seven physical biases of a radar and its platform, in the order of the columns of
+/// one radar's first-order block `[T A, D]`: `[Δr, k_r, Δθ, Δε, Δφ, Δη, Δψ]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Physical {
+    /// Range offset `Δr`, metres.
+    RangeOffset = 0,
+    /// Range gain `k_r`.
+    RangeGain = 1,
+    /// Azimuth offset `Δθ`, radians.
+    Azimuth = 2,
+    /// Elevation offset `Δε`, radians.
+    Elevation = 3,
+    /// Platform yaw `Δφ`, radians.
+    Yaw = 4,
+    /// Platform pitch `Δη`, radians.
+    Pitch = 5,
+    /// Platform roll `Δψ`, radians.
+    Roll = 6,
+}
+
+/// Number of physical biases per radar (columns of one radar's first-order block).
+pub const PHYSICAL_PER_RADAR: usize = 7;
+
+impl Physical {
+    /// All seven, in column order.
+    pub const ALL: [Physical; PHYSICAL_PER_RADAR] = [
+        Physical::RangeOffset,
+        Physical::RangeGain,
+        Physical::Azimuth,
+        Physical::Elevation,
+        Physical::Yaw,
+        Physical::Pitch,
+        Physical::Roll,
+    ];
+    /// The value of this bias in `t`, internal units (m, 1, rad).
+    pub fn value(self, t: &TrueBiases) -> f64 {
+        t.to_array()[self as usize]
+    }
+}
 
 /// What a state component is, independent of which radar it belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -58,119 +102,271 @@ impl Unit {
             Unit::Degrees => "_deg",
         }
     }
+    /// The display unit's short name: `m`, `1` or `deg`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Unit::Metres => "m",
+            Unit::Dimensionless => "1",
+            Unit::Degrees => "deg",
+        }
+    }
+    /// The internal unit's short name: `m`, `1` or `rad`.
+    pub fn internal_name(self) -> &'static str {
+        match self {
+            Unit::Degrees => "rad",
+            u => u.name(),
+        }
+    }
 }
 
-/// One state component: a kind, for radar (or platform) 0 or 1.
+/// Which prior standard deviation of [`PriorSigmas`] applies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PriorClass {
+    Range,
+    Gain,
+    Angle,
+}
+
+/// The one definition of a component kind.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KindSpec {
+    /// The kind.
+    pub kind: ComponentKind,
+    /// The key's base, e.g. `azimuth_minus_yaw` (the key is `<base>_<radar>_<unit>`).
+    pub base: &'static str,
+    /// The paper's symbol with `#` for the radar number, e.g. `Δθ#−Δφ#`.
+    pub symbol: &'static str,
+    /// Display unit.
+    pub unit: Unit,
+    /// The column of the radar's first-order block `[T A, D]` that the component multiplies.
+    pub column: Physical,
+    /// The physical biases it accounts for (a merged `Δθ − Δφ` accounts for azimuth and yaw): a
+    /// model may not hold two components that account for the same bias of one radar.
+    pub covers: &'static [Physical],
+    /// Its true value as a combination of the radar's physical biases.
+    pub truth: &'static [(Physical, f64)],
+    /// The physical bias its value sets when the exact model is evaluated at an estimate.
+    pub state: Physical,
+    /// How the estimate enters the biases that rectify a plot: each `(bias, c)` adds `c × value`.
+    /// Yaw is folded into the azimuth (`Δθ − Δφ`, eq 46) because only their difference is
+    /// observable (Proposition 1).
+    pub correction: &'static [(Physical, f64)],
+    prior: PriorClass,
+}
+
+use Physical as P;
+
+const KINDS: [KindSpec; 8] = [
+    KindSpec {
+        kind: ComponentKind::RangeOffset,
+        base: "range_offset",
+        symbol: "Δr#",
+        unit: Unit::Metres,
+        column: P::RangeOffset,
+        covers: &[P::RangeOffset],
+        truth: &[(P::RangeOffset, 1.0)],
+        state: P::RangeOffset,
+        correction: &[(P::RangeOffset, 1.0)],
+        prior: PriorClass::Range,
+    },
+    KindSpec {
+        kind: ComponentKind::RangeGain,
+        base: "range_gain",
+        symbol: "k#",
+        unit: Unit::Dimensionless,
+        column: P::RangeGain,
+        covers: &[P::RangeGain],
+        truth: &[(P::RangeGain, 1.0)],
+        state: P::RangeGain,
+        correction: &[(P::RangeGain, 1.0)],
+        prior: PriorClass::Gain,
+    },
+    KindSpec {
+        kind: ComponentKind::Azimuth,
+        base: "azimuth",
+        symbol: "Δθ#",
+        unit: Unit::Degrees,
+        column: P::Azimuth,
+        covers: &[P::Azimuth],
+        truth: &[(P::Azimuth, 1.0)],
+        state: P::Azimuth,
+        correction: &[(P::Azimuth, 1.0)],
+        prior: PriorClass::Angle,
+    },
+    KindSpec {
+        kind: ComponentKind::Elevation,
+        base: "elevation",
+        symbol: "Δε#",
+        unit: Unit::Degrees,
+        column: P::Elevation,
+        covers: &[P::Elevation],
+        truth: &[(P::Elevation, 1.0)],
+        state: P::Elevation,
+        correction: &[(P::Elevation, 1.0)],
+        prior: PriorClass::Angle,
+    },
+    KindSpec {
+        kind: ComponentKind::AzimuthMinusYaw,
+        base: "azimuth_minus_yaw",
+        symbol: "Δθ#−Δφ#",
+        unit: Unit::Degrees,
+        column: P::Azimuth,
+        covers: &[P::Azimuth, P::Yaw],
+        truth: &[(P::Azimuth, 1.0), (P::Yaw, -1.0)],
+        state: P::Azimuth,
+        correction: &[(P::Azimuth, 1.0)],
+        prior: PriorClass::Angle,
+    },
+    KindSpec {
+        kind: ComponentKind::Yaw,
+        base: "yaw",
+        symbol: "Δφ#",
+        unit: Unit::Degrees,
+        column: P::Yaw,
+        covers: &[P::Yaw],
+        truth: &[(P::Yaw, 1.0)],
+        state: P::Yaw,
+        correction: &[(P::Azimuth, -1.0)],
+        prior: PriorClass::Angle,
+    },
+    KindSpec {
+        kind: ComponentKind::Pitch,
+        base: "pitch",
+        symbol: "Δη#",
+        unit: Unit::Degrees,
+        column: P::Pitch,
+        covers: &[P::Pitch],
+        truth: &[(P::Pitch, 1.0)],
+        state: P::Pitch,
+        correction: &[(P::Pitch, 1.0)],
+        prior: PriorClass::Angle,
+    },
+    KindSpec {
+        kind: ComponentKind::Roll,
+        base: "roll",
+        symbol: "Δψ#",
+        unit: Unit::Degrees,
+        column: P::Roll,
+        covers: &[P::Roll],
+        truth: &[(P::Roll, 1.0)],
+        state: P::Roll,
+        correction: &[(P::Roll, 1.0)],
+        prior: PriorClass::Angle,
+    },
+];
+
+impl KindSpec {
+    /// The definition of `kind`.
+    pub fn of(kind: ComponentKind) -> &'static KindSpec {
+        KINDS
+            .iter()
+            .find(|s| s.kind == kind)
+            .expect("every kind is in the table")
+    }
+    /// Every kind's definition.
+    pub fn all() -> &'static [KindSpec] {
+        &KINDS
+    }
+}
+
+impl ComponentKind {
+    /// Its definition.
+    pub fn spec(self) -> &'static KindSpec {
+        KindSpec::of(self)
+    }
+}
+
+/// One state component: a kind, for radar (or platform) `radar` (0-based; keys and symbols
+/// number radars from 1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Component {
     /// What it is.
     pub kind: ComponentKind,
-    /// Radar index: 0 for radar 1, 1 for radar 2.
+    /// Radar index: 0 for radar 1, 1 for radar 2, ...
     pub radar: usize,
 }
 
 impl Component {
-    /// A component of radar `radar` (0 or 1).
+    /// A component of radar `radar` (0-based).
     pub const fn new(kind: ComponentKind, radar: usize) -> Self {
         Self { kind, radar }
     }
 
-    /// Index of the column of `[T_1A_1, −T_2A_2, D_1, −D_2]` that this component multiplies.
+    /// Its kind's definition.
+    pub fn spec(&self) -> &'static KindSpec {
+        self.kind.spec()
+    }
+
+    /// Column of the all-radar first-order matrix `[G_1, G_2, …]` (`G_i = [T_iA_i, D_i]`, seven
+    /// columns per radar, see [`Physical`]) that this component multiplies.
     pub fn column(&self) -> usize {
-        let r = self.radar;
-        match self.kind {
-            ComponentKind::RangeOffset => 4 * r,
-            ComponentKind::RangeGain => 4 * r + 1,
-            ComponentKind::Azimuth | ComponentKind::AzimuthMinusYaw => 4 * r + 2,
-            ComponentKind::Elevation => 4 * r + 3,
-            ComponentKind::Yaw => 8 + 3 * r,
-            ComponentKind::Pitch => 9 + 3 * r,
-            ComponentKind::Roll => 10 + 3 * r,
+        PHYSICAL_PER_RADAR * self.radar + self.spec().column as usize
+    }
+
+    /// Index of the column of the two-radar layout `[T_1A_1, −T_2A_2, D_1, −D_2]` of
+    /// [`crate::PairBlocks`] (radars 1 and 2 only).
+    pub fn pair_column(&self) -> usize {
+        let slot = self.spec().column as usize;
+        if slot < 4 {
+            4 * self.radar + slot
+        } else {
+            8 + 3 * self.radar + slot - 4
         }
     }
 
     /// The paper's symbol, e.g. `Δr1`, `Δθ2−Δφ2`.
     pub fn symbol(&self) -> String {
-        let n = self.radar + 1;
-        match self.kind {
-            ComponentKind::RangeOffset => format!("Δr{n}"),
-            ComponentKind::RangeGain => format!("k{n}"),
-            ComponentKind::Azimuth => format!("Δθ{n}"),
-            ComponentKind::Elevation => format!("Δε{n}"),
-            ComponentKind::AzimuthMinusYaw => format!("Δθ{n}−Δφ{n}"),
-            ComponentKind::Yaw => format!("Δφ{n}"),
-            ComponentKind::Pitch => format!("Δη{n}"),
-            ComponentKind::Roll => format!("Δψ{n}"),
-        }
+        self.spec()
+            .symbol
+            .replace('#', &(self.radar + 1).to_string())
     }
 
     /// An ASCII key with unit suffix, e.g. `azimuth_minus_yaw_1_deg`, used in files.
     pub fn key(&self) -> String {
-        let base = match self.kind {
-            ComponentKind::RangeOffset => "range_offset",
-            ComponentKind::RangeGain => "range_gain",
-            ComponentKind::Azimuth => "azimuth",
-            ComponentKind::Elevation => "elevation",
-            ComponentKind::AzimuthMinusYaw => "azimuth_minus_yaw",
-            ComponentKind::Yaw => "yaw",
-            ComponentKind::Pitch => "pitch",
-            ComponentKind::Roll => "roll",
-        };
-        format!("{base}_{}{}", self.radar + 1, self.unit().suffix())
+        let s = self.spec();
+        format!("{}_{}{}", s.base, self.radar + 1, s.unit.suffix())
     }
 
     /// The unit this component is reported in.
     pub fn unit(&self) -> Unit {
-        match self.kind {
-            ComponentKind::RangeOffset => Unit::Metres,
-            ComponentKind::RangeGain => Unit::Dimensionless,
-            _ => Unit::Degrees,
-        }
+        self.spec().unit
     }
 
-    /// The component's true value (m, 1, rad) given both radars' true biases.
-    pub fn true_value(&self, truth: &[TrueBiases; 2]) -> f64 {
-        let t = &truth[self.radar];
-        match self.kind {
-            ComponentKind::RangeOffset => t.offset.range_m(),
-            ComponentKind::RangeGain => t.offset.range_gain(),
-            ComponentKind::Azimuth => t.offset.azimuth_rad(),
-            ComponentKind::Elevation => t.offset.elevation_rad(),
-            ComponentKind::AzimuthMinusYaw => t.offset.azimuth_rad() - t.attitude.yaw_rad(),
-            ComponentKind::Yaw => t.attitude.yaw_rad(),
-            ComponentKind::Pitch => t.attitude.pitch_rad(),
-            ComponentKind::Roll => t.attitude.roll_rad(),
-        }
+    /// The component's true value (m, 1, rad) given every radar's true biases (indexed by radar).
+    /// A radar index beyond `truth` counts as zero biases.
+    pub fn true_value(&self, truth: &[TrueBiases]) -> f64 {
+        let t = truth.get(self.radar).copied().unwrap_or_default();
+        self.spec().truth.iter().map(|(p, c)| c * p.value(&t)).sum()
     }
 
     /// Its prior standard deviation (m, 1, rad).
     pub fn prior_sigma(&self, prior: &PriorSigmas) -> f64 {
-        match self.kind {
-            ComponentKind::RangeOffset => prior.range_m,
-            ComponentKind::RangeGain => prior.range_gain,
-            _ => prior.angle_rad,
+        match self.spec().prior {
+            PriorClass::Range => prior.range_m,
+            PriorClass::Gain => prior.range_gain,
+            PriorClass::Angle => prior.angle_rad,
         }
     }
 
-    /// Parses a key as written by [`Component::key`], or without its unit suffix
-    /// (`elevation_2`).
+    /// Parses a key as written by [`Component::key`] (`elevation_2_deg`), or without its unit
+    /// suffix (`elevation_2`). Radars are numbered from 1.
     pub fn from_key(key: &str) -> Option<Self> {
-        (0..2)
-            .flat_map(|r| ALL_KINDS.iter().map(move |k| Component::new(*k, r)))
-            .find(|c| c.key() == key || c.key().trim_end_matches(c.unit().suffix()) == key)
+        KINDS.iter().find_map(|s| {
+            let rest = key.strip_prefix(s.base)?.strip_prefix('_')?;
+            let digits = rest.strip_suffix(s.unit.suffix()).unwrap_or(rest);
+            if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+                return None;
+            }
+            let n: usize = digits.parse().ok()?;
+            (n >= 1 && !digits.starts_with('0')).then(|| Component::new(s.kind, n - 1))
+        })
+    }
+
+    /// Whether estimating this component accounts for the physical bias `p` of radar `radar`.
+    pub fn covers(&self, radar: usize, p: Physical) -> bool {
+        self.radar == radar && self.spec().covers.contains(&p)
     }
 }
-
-const ALL_KINDS: [ComponentKind; 8] = [
-    ComponentKind::RangeOffset,
-    ComponentKind::RangeGain,
-    ComponentKind::Azimuth,
-    ComponentKind::Elevation,
-    ComponentKind::AzimuthMinusYaw,
-    ComponentKind::Yaw,
-    ComponentKind::Pitch,
-    ComponentKind::Roll,
-];
 
 /// The true biases of one radar and its platform (for metrics and tests).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -179,6 +375,70 @@ pub struct TrueBiases {
     pub offset: OffsetBiases,
     /// Attitude biases of the platform.
     pub attitude: AttitudeBiases,
+}
+
+impl TrueBiases {
+    /// `[Δr, k_r, Δθ, Δε, Δφ, Δη, Δψ]` (m, 1, rad), in [`Physical`] order.
+    pub fn to_array(&self) -> [f64; PHYSICAL_PER_RADAR] {
+        let o = self.offset.to_array();
+        let a = self.attitude.to_array();
+        [o[0], o[1], o[2], o[3], a[0], a[1], a[2]]
+    }
+    /// From `[Δr, k_r, Δθ, Δε, Δφ, Δη, Δψ]`; `radar` (0-based) names the radar in the error.
+    pub fn from_array(v: [f64; PHYSICAL_PER_RADAR], radar: usize) -> Result<Self, FilterError> {
+        let err = |e: registration_sensor::SensorError| FilterError::OutsideModel {
+            radar: radar + 1,
+            message: e.to_string(),
+        };
+        Ok(Self {
+            offset: OffsetBiases::new(v[0], v[1], v[2], v[3]).map_err(err)?,
+            attitude: AttitudeBiases::new(v[4], v[5], v[6]).map_err(err)?,
+        })
+    }
+}
+
+/// Bias values per radar (`radars` of them) from a state: what the model does not estimate is
+/// zero, a merged `Δθ − Δφ` is the azimuth offset with yaw zero. This is the point at which the
+/// exact model is evaluated ([`crate::Linearisation::Iterated`]). A value the sensor model
+/// refuses (a range gain ≤ −1) is an error ([`FilterError::OutsideModel`]).
+pub fn biases_of(
+    components: &[Component],
+    values: &[f64],
+    radars: usize,
+) -> Result<Vec<TrueBiases>, FilterError> {
+    let mut v = vec![[0.0f64; PHYSICAL_PER_RADAR]; radars];
+    for (c, x) in components.iter().zip(values) {
+        if let Some(r) = v.get_mut(c.radar) {
+            r[c.spec().state as usize] = *x;
+        }
+    }
+    v.into_iter()
+        .enumerate()
+        .map(|(r, b)| TrueBiases::from_array(b, r))
+        .collect()
+}
+
+/// The biases that rectify each radar's plots (`radars` of them) from a model's estimates: each
+/// component's [`KindSpec::correction`] (yaw folded into the azimuth, so an AAM estimate
+/// rectifies with `Δθ − Δφ` as OBEM's does, as in the paper's Fig 10); what the model does not
+/// estimate is zero. A gain ≤ −1 is an error naming the radar.
+pub fn corrections_of(
+    components: &[Component],
+    values: &[f64],
+    radars: usize,
+) -> Result<Vec<TrueBiases>, FilterError> {
+    let mut v = vec![[0.0f64; PHYSICAL_PER_RADAR]; radars];
+    for (c, x) in components.iter().zip(values) {
+        if let Some(r) = v.get_mut(c.radar) {
+            for (p, k) in c.spec().correction {
+                r[*p as usize] += k * x;
+            }
+        }
+    }
+    v.into_iter()
+        .enumerate()
+        .map(|(r, b)| TrueBiases::from_array(b, r))
+        .collect()
 }
 
 /// Prior 1σ of the bias state (the prior mean is zero).
@@ -203,7 +463,7 @@ impl Default for PriorSigmas {
     }
 }
 
-/// A bias model: a name and an ordered list of state components.
+/// A bias model: a name and an ordered list of state components of one or more radars.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BiasModel {
     name: String,
@@ -222,13 +482,15 @@ fn offsets(r: usize, azimuth: ComponentKind) -> [Component; 4] {
 }
 
 impl BiasModel {
-    /// The All Augmented Model, 14 states, in the order of MODEL.md.
+    /// The All Augmented Model of two radars, 14 states, in the order of MODEL.md.
     pub fn aam() -> Self {
-        let mut c: Vec<Component> = offsets(0, K::Azimuth)
-            .into_iter()
-            .chain(offsets(1, K::Azimuth))
-            .collect();
-        for r in 0..2 {
+        Self::aam_for(2)
+    }
+    /// The All Augmented Model of `radars` radars: every radar's offsets, then every platform's
+    /// yaw, pitch and roll (`7 × radars` states).
+    pub fn aam_for(radars: usize) -> Self {
+        let mut c: Vec<Component> = (0..radars).flat_map(|r| offsets(r, K::Azimuth)).collect();
+        for r in 0..radars {
             c.extend([K::Yaw, K::Pitch, K::Roll].map(|k| Component::new(k, r)));
         }
         Self {
@@ -237,39 +499,52 @@ impl BiasModel {
         }
     }
 
-    /// The Optimized Bias Estimation Model, 8 states (eq 46).
+    /// The Optimized Bias Estimation Model of two radars, 8 states (eq 46).
     pub fn obem() -> Self {
+        Self::obem_for(2)
+    }
+    /// OBEM of `radars` radars: `[Δr, k, Δθ−Δφ, Δε]` of each (`4 × radars` states).
+    pub fn obem_for(radars: usize) -> Self {
         Self {
             name: "obem".into(),
-            components: offsets(0, K::AzimuthMinusYaw)
-                .into_iter()
-                .chain(offsets(1, K::AzimuthMinusYaw))
+            components: (0..radars)
+                .flat_map(|r| offsets(r, K::AzimuthMinusYaw))
                 .collect(),
         }
     }
 
     /// AAM with azimuth and yaw merged: OBEM plus pitch and roll of both platforms (12 states).
     pub fn merged() -> Self {
-        let mut m = Self::obem();
+        Self::merged_for(2)
+    }
+    /// The merged model of `radars` radars: OBEM, then every platform's pitch and roll
+    /// (`6 × radars` states).
+    pub fn merged_for(radars: usize) -> Self {
+        let mut m = Self::obem_for(radars);
         m.name = "merged".into();
-        for r in 0..2 {
+        for r in 0..radars {
             m.components
                 .extend([K::Pitch, K::Roll].map(|k| Component::new(k, r)));
         }
         m
     }
 
-    /// A model by name: `aam`, `obem` or `merged`.
+    /// A model of two radars by name: `aam`, `obem` or `merged`.
     pub fn by_name(name: &str) -> Option<Self> {
+        Self::by_name_for(name, 2)
+    }
+    /// A model of `radars` radars by name: `aam`, `obem` or `merged`.
+    pub fn by_name_for(name: &str, radars: usize) -> Option<Self> {
         match name {
-            "aam" => Some(Self::aam()),
-            "obem" => Some(Self::obem()),
-            "merged" => Some(Self::merged()),
+            "aam" => Some(Self::aam_for(radars)),
+            "obem" => Some(Self::obem_for(radars)),
+            "merged" => Some(Self::merged_for(radars)),
             _ => None,
         }
     }
 
-    /// Any other model. Refuses an empty list and repeated components.
+    /// Any other model. Refuses an empty list, a repeated component, and two components of one
+    /// radar that account for the same bias (e.g. `Δθ1` with `Δθ1−Δφ1`, which share a column).
     pub fn custom(
         name: impl Into<String>,
         components: Vec<Component>,
@@ -277,30 +552,38 @@ impl BiasModel {
         if components.is_empty() {
             return Err(FilterError::InvalidModel("no components".into()));
         }
-        if components.len() > crate::FULL_COLUMNS {
-            return Err(FilterError::InvalidModel(format!(
-                "{} components, at most 14",
-                components.len()
-            )));
-        }
         for (i, c) in components.iter().enumerate() {
-            if c.radar > 1 {
-                return Err(FilterError::InvalidModel(format!(
-                    "radar index {} (0 or 1)",
-                    c.radar
-                )));
-            }
-            if components[..i].contains(c) {
-                return Err(FilterError::InvalidModel(format!(
-                    "{} listed twice",
-                    c.symbol()
-                )));
+            if let Some(d) = components[..i].iter().find(|d| {
+                d.radar == c.radar && d.spec().covers.iter().any(|p| c.spec().covers.contains(p))
+            }) {
+                return Err(FilterError::InvalidModel(if d == c {
+                    format!("{} listed twice", c.key())
+                } else {
+                    format!(
+                        "{} and {} both account for the same bias of radar {} (the model would \
+                         have two components on one column)",
+                        d.key(),
+                        c.key(),
+                        c.radar + 1
+                    )
+                }));
             }
         }
         Ok(Self {
             name: name.into(),
             components,
         })
+    }
+
+    /// Checks that every component names one of `radars` radars.
+    pub fn check_radars(&self, radars: usize) -> Result<(), FilterError> {
+        match self.components.iter().find(|c| c.radar >= radars) {
+            Some(c) => Err(FilterError::UnknownRadar {
+                component: c.key(),
+                radars,
+            }),
+            None => Ok(()),
+        }
     }
 
     /// The model's name.
@@ -319,11 +602,153 @@ impl BiasModel {
     pub fn is_empty(&self) -> bool {
         self.components.is_empty()
     }
-    /// The true state vector (m, 1, rad).
-    pub fn true_state(&self, truth: &[TrueBiases; 2]) -> Vec<f64> {
+    /// Number of radars it names: the highest radar index + 1.
+    pub fn radars(&self) -> usize {
+        self.components
+            .iter()
+            .map(|c| c.radar + 1)
+            .max()
+            .unwrap_or(0)
+    }
+    /// The index of `c` in the state, if the model has it.
+    pub fn position(&self, c: Component) -> Option<usize> {
+        self.components.iter().position(|k| *k == c)
+    }
+    /// The true state vector (m, 1, rad), given every radar's true biases.
+    pub fn true_state(&self, truth: &[TrueBiases]) -> Vec<f64> {
         self.components
             .iter()
             .map(|c| c.true_value(truth))
             .collect()
+    }
+    /// Whether the model accounts for the physical bias `p` of radar `radar`.
+    pub fn covers(&self, radar: usize, p: Physical) -> bool {
+        self.components.iter().any(|c| c.covers(radar, p))
+    }
+    /// The keys of the physical biases of `radars` radars that the model does not account for
+    /// (zero in its rectification), e.g. `yaw_1_deg`.
+    pub fn not_estimated(&self, radars: usize) -> Vec<String> {
+        (0..radars)
+            .flat_map(|r| Physical::ALL.map(move |p| (r, p)))
+            .filter(|(r, p)| !self.covers(*r, *p))
+            .map(|(r, p)| physical_key(r, p))
+            .collect()
+    }
+}
+
+/// The key of a physical bias of radar `radar` (0-based), e.g. `azimuth_1_deg`, `yaw_2_deg`.
+pub fn physical_key(radar: usize, p: Physical) -> String {
+    let kind = match p {
+        P::RangeOffset => K::RangeOffset,
+        P::RangeGain => K::RangeGain,
+        P::Azimuth => K::Azimuth,
+        P::Elevation => K::Elevation,
+        P::Yaw => K::Yaw,
+        P::Pitch => K::Pitch,
+        P::Roll => K::Roll,
+    };
+    Component::new(kind, radar).key()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_parse_back_for_many_radars() {
+        for s in KindSpec::all() {
+            for r in [0, 1, 2, 9, 11] {
+                let c = Component::new(s.kind, r);
+                assert_eq!(Component::from_key(&c.key()), Some(c), "{}", c.key());
+                let bare = c.key().trim_end_matches(c.unit().suffix()).to_string();
+                assert_eq!(Component::from_key(&bare), Some(c), "{bare}");
+            }
+        }
+        assert_eq!(
+            Component::from_key("azimuth_minus_yaw_3_deg"),
+            Some(Component::new(K::AzimuthMinusYaw, 2))
+        );
+        for bad in [
+            "azimuth_0_deg",
+            "azimuth_01_deg",
+            "azimuth__deg",
+            "range_offset_1_deg",
+        ] {
+            assert_eq!(Component::from_key(bad), None, "{bad}");
+        }
+    }
+
+    #[test]
+    fn columns_are_unique_within_standard_models() {
+        for m in [
+            BiasModel::aam_for(3),
+            BiasModel::merged_for(4),
+            BiasModel::obem_for(5),
+        ] {
+            let mut cols: Vec<usize> = m.components().iter().map(|c| c.column()).collect();
+            cols.sort_unstable();
+            cols.dedup();
+            assert_eq!(cols.len(), m.len(), "{}", m.name());
+            assert_eq!(BiasModel::custom("x", m.components().to_vec()).unwrap(), {
+                let mut n = m.clone();
+                n.name = "x".into();
+                n
+            });
+        }
+    }
+
+    #[test]
+    fn overlapping_components_are_refused() {
+        let az = Component::new(K::Azimuth, 0);
+        let azy = Component::new(K::AzimuthMinusYaw, 0);
+        let yaw = Component::new(K::Yaw, 0);
+        for pair in [[az, azy], [yaw, azy], [az, az]] {
+            assert!(matches!(
+                BiasModel::custom("x", pair.to_vec()),
+                Err(FilterError::InvalidModel(_))
+            ));
+        }
+        // Different radars do not overlap.
+        BiasModel::custom("x", vec![az, Component::new(K::AzimuthMinusYaw, 1)]).unwrap();
+    }
+
+    #[test]
+    fn radar_indices_are_checked() {
+        let m = BiasModel::obem_for(3);
+        assert_eq!(m.radars(), 3);
+        m.check_radars(3).unwrap();
+        assert!(matches!(
+            m.check_radars(2),
+            Err(FilterError::UnknownRadar { radars: 2, .. })
+        ));
+    }
+
+    #[test]
+    fn corrections_fold_yaw_and_biases_keep_it() {
+        let m = BiasModel::aam();
+        let mut v = vec![0.0; 14];
+        v[2] = 0.03; // Δθ1
+        v[8] = 0.01; // Δφ1
+        let fix = corrections_of(m.components(), &v, 2).unwrap();
+        assert!((fix[0].offset.azimuth_rad() - 0.02).abs() < 1e-15);
+        assert_eq!(fix[0].attitude.yaw_rad(), 0.0);
+        let at = biases_of(m.components(), &v, 2).unwrap();
+        assert_eq!(at[0].offset.azimuth_rad(), 0.03);
+        assert_eq!(at[0].attitude.yaw_rad(), 0.01);
+        v[1] = -1.5; // k1 outside the model
+        assert!(matches!(
+            biases_of(m.components(), &v, 2),
+            Err(FilterError::OutsideModel { radar: 1, .. })
+        ));
+        assert!(corrections_of(m.components(), &v, 2).is_err());
+    }
+
+    #[test]
+    fn not_estimated_lists_what_the_model_leaves_out() {
+        assert_eq!(
+            BiasModel::obem().not_estimated(2),
+            ["pitch_1_deg", "roll_1_deg", "pitch_2_deg", "roll_2_deg"]
+        );
+        assert!(BiasModel::aam_for(3).not_estimated(3).is_empty());
     }
 }

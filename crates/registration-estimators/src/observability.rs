@@ -10,7 +10,7 @@
 //! components and written as sparse combinations: `Δθ1 + Δφ1` means that adding the same amount
 //! to `Δθ1` and to `Δφ1` changes no measurement.
 
-use crate::{BiasModel, Component, FilterError, PairBlocks};
+use crate::{BiasModel, Component, FilterError, Observation, PairBlocks};
 use faer::{Mat, Side};
 use nalgebra::Matrix3;
 
@@ -104,7 +104,12 @@ impl Gramian {
     /// Adds one pair's `H` (and `R`).
     pub fn add(&mut self, blocks: &PairBlocks) -> Result<(), FilterError> {
         let n = self.model.len();
-        let cols: Vec<usize> = self.model.components().iter().map(|c| c.column()).collect();
+        let cols: Vec<usize> = self
+            .model
+            .components()
+            .iter()
+            .map(|c| c.pair_column())
+            .collect();
         let w = if self.weighted {
             blocks.r.try_inverse().unwrap_or_else(Matrix3::zeros)
         } else {
@@ -117,6 +122,36 @@ impl Gramian {
                 self.m[i * n + j] += blocks.columns.column(*cj).dot(&whi);
             }
         }
+        self.counted()
+    }
+
+    /// Adds one epoch of any number of radars: `HᵀH` (or `HᵀR⁻¹H`).
+    pub fn add_observation(&mut self, obs: &Observation) -> Result<(), FilterError> {
+        let n = self.model.len();
+        let h = obs.h(&self.model);
+        let wh = if self.weighted {
+            let r = obs.r();
+            let Some(c) = r.cholesky() else {
+                return Err(FilterError::NotPositiveDefinite {
+                    which: "measurement noise",
+                    update: self.count,
+                });
+            };
+            c.solve(&h)
+        } else {
+            h.clone()
+        };
+        let m = h.transpose() * wh;
+        for i in 0..n {
+            for j in 0..n {
+                self.m[i * n + j] += m[(i, j)];
+            }
+        }
+        self.counted()
+    }
+
+    fn counted(&mut self) -> Result<(), FilterError> {
+        let n = self.model.len();
         self.count += 1;
         if self.track && self.first_full_rank_at.is_none() && self.count >= 1 {
             let (eig, _, _) = self.scaled_eigen()?;

@@ -1,10 +1,11 @@
-//! The registration equation for one synchronous pair (eqs 14–18).
+//! The registration equation for one synchronous pair (eqs 14–18), in the paper's two-radar
+//! layout; [`crate::Observation`] is the same for any number of radars.
 
+use crate::observation::weighted_gram;
 use nalgebra::{Matrix3, SMatrix, Vector3};
-use registration_frames::{Ecef, EnuFrame};
+use registration_frames::EnuFrame;
 use registration_sensor::{
-    FirstOrder, FirstOrderEcef, Measurement, MeasurementNoise, Radar, rectify,
-    rectify_with_jacobian,
+    FirstOrder, FirstOrderEcef, Measurement, MeasurementNoise, rectify_with_jacobian,
 };
 
 /// Number of columns of the full first-order model `[T_1A_1, −T_2A_2, D_1, −D_2]`.
@@ -122,85 +123,4 @@ impl PairBlocks {
     pub fn h<const N: usize>(&self, columns: &[usize; N]) -> SMatrix<f64, 3, N> {
         SMatrix::<f64, 3, N>::from_fn(|i, j| self.columns[(i, columns[j])])
     }
-}
-
-/// `(TC) Σ (TC)ᵀ` for diagonal `Σ`.
-fn weighted_gram(tc: &Matrix3<f64>, noise: &MeasurementNoise) -> Matrix3<f64> {
-    let s = [noise.range_m(), noise.azimuth_rad(), noise.elevation_rad()];
-    let mut scaled = *tc;
-    for (j, sj) in s.iter().enumerate() {
-        scaled.column_mut(j).scale_mut(*sj);
-    }
-    scaled * scaled.transpose()
-}
-
-/// Where the first-order model of a pair is linearised.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub enum Linearisation {
-    /// At the measurements, as the paper does (eqs 15–19). Their noise then enters both `H` and
-    /// `Z`, which biases the estimates of weakly observable states at large noise.
-    #[default]
-    Measured,
-    /// At the noise-reduced plots predicted from the information-weighted fusion of both plots,
-    /// each rectified with the current bias estimate ([`fused_linearisation_points`]).
-    Fused,
-    /// Both: relinearised at the current estimate on the exact model
-    /// ([`PairBlocks::at_estimate`]), with the Jacobians taken at the fused plots. Removes the
-    /// first-order model's truncation at large biases, which shows on long recordings.
-    Iterated,
-    /// As `Iterated`, but at fixed bias values: a second pass over the data, linearised at the
-    /// first pass's final estimate (a Gauss-Newton step), avoids the early, poor linearisations
-    /// of a single pass.
-    At([crate::TrueBiases; 2]),
-}
-
-/// The linearisation points of [`Linearisation::Fused`]: both plots rectified with `biases`
-/// (exact inverse model), fused in ECEF with weights `(T_iC_iΣ_iC_iᵀT_iᵀ)⁻¹`, and the fused point
-/// measured again, noise-free, by each biased radar. Falls back to the measurements where that is
-/// not possible (singular weights, a predicted elevation beyond 90°).
-pub fn fused_linearisation_points(
-    radar1: &RadarObservation<'_>,
-    radar2: &RadarObservation<'_>,
-    biases: &[crate::TrueBiases; 2],
-) -> [Measurement; 2] {
-    let obs = [radar1, radar2];
-    let measured = [radar1.measurement, radar2.measurement];
-    let mut info = [Matrix3::zeros(); 2];
-    let mut weighted = Vector3::zeros();
-    for i in 0..2 {
-        let o = obs[i];
-        let t = o.site.enu_to_ecef_rotation();
-        let tc = t * FirstOrder::at(&o.measurement).c;
-        let Some(w) = weighted_gram(&tc, &o.noise).try_inverse() else {
-            return measured;
-        };
-        let p = o
-            .site
-            .point(rectify(
-                &o.measurement,
-                &biases[i].offset,
-                &biases[i].attitude,
-            ))
-            .to_ecef()
-            .vector();
-        info[i] = w;
-        weighted += w * p;
-    }
-    let Some(cov) = (info[0] + info[1]).try_inverse() else {
-        return measured;
-    };
-    let fused = Ecef::from_vector(cov * weighted);
-    let mut out = measured;
-    for i in 0..2 {
-        let radar = Radar {
-            offset: biases[i].offset,
-            attitude: biases[i].attitude,
-            noise: obs[i].noise,
-        };
-        match radar.measure_exact(&obs[i].site.point_from_ecef(&fused).xyz()) {
-            Ok(m) => out[i] = m,
-            Err(_) => return measured,
-        }
-    }
-    out
 }

@@ -194,24 +194,13 @@ fn runtime_sized_filter_matches_static() {
         ],
     )
     .unwrap();
-    for model in [BiasModel::obem(), roll_only] {
-        let mut any = AnyRegistrationFilter::new(&model, &PriorSigmas::default()).unwrap();
-        for b in &pairs {
-            any.update(b).unwrap();
-        }
-        assert_eq!(any.components(), model.components());
-        assert_eq!(any.updates(), 30);
-    }
-    let mut any = AnyRegistrationFilter::new(&BiasModel::obem(), &PriorSigmas::default()).unwrap();
-    let mut st = RegistrationFilter::<8>::new(&BiasModel::obem(), &PriorSigmas::default()).unwrap();
+    let mut f = RegistrationFilter::<2>::new(&roll_only, &PriorSigmas::default()).unwrap();
     for b in &pairs {
-        any.update(b).unwrap();
-        st.update(b).unwrap();
+        f.update(b).unwrap();
     }
-    assert_eq!(
-        any.values(),
-        st.filter().state().iter().copied().collect::<Vec<_>>()
-    );
+    assert_eq!(f.components(), roll_only.components());
+    assert_eq!(f.filter().updates(), 30);
+    assert!(RegistrationFilter::<2>::new(&BiasModel::obem(), &PriorSigmas::default()).is_err());
     assert_eq!(
         Component::from_key("azimuth_minus_yaw_2_deg"),
         Some(Component::new(ComponentKind::AzimuthMinusYaw, 1))

@@ -1,0 +1,404 @@
+//! Observations of any number of radars: the two-radar case is the paper's `Z`, `H`, `R`; the
+//! dynamic filter is the static one; three radars have the null directions of Proposition 1.
+
+mod common;
+
+use common::{paper_biases, random_scene};
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use registration_estimators::{
+    BiasFilter, BiasModel, Epoch, Estimator, FilterError, Gramian, Linearisation, Observation,
+    PairBlocks, PriorSigmas, RadarObservation, RecursiveEstimator, RegistrationFilter, Sighting,
+    TrueBiases,
+};
+use registration_frames::{EnuFrame, Geodetic};
+use registration_sensor::{AttitudeBiases, MeasurementNoise, OffsetBiases, Radar};
+
+fn rel(a: f64, b: f64, scale: f64) -> f64 {
+    (a - b).abs() / scale.max(1e-300)
+}
+
+fn max_abs(v: impl Iterator<Item = f64>) -> f64 {
+    v.fold(0.0, |m, x| m.max(x.abs()))
+}
+
+/// `k` radars at random sites within ~100 km, each with its own biases, and `n` targets.
+struct Many {
+    sites: Vec<EnuFrame>,
+    radars: Vec<Radar>,
+    targets: Vec<Vector3<f64>>,
+}
+
+fn many(seed: u64, k: usize, n: usize, noise: MeasurementNoise) -> Many {
+    use rand::RngExt;
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+    let lat: f64 = rng.random_range(-60.0..60.0);
+    let lon: f64 = rng.random_range(-180.0..180.0);
+    let sites = (0..k)
+        .map(|_| {
+            EnuFrame::at(
+                Geodetic::from_degrees(
+                    lat + rng.random_range(-0.8..0.8),
+                    lon + rng.random_range(-0.8..0.8),
+                    rng.random_range(0.0..30.0),
+                )
+                .unwrap(),
+            )
+        })
+        .collect();
+    let radars = (0..k)
+        .map(|_| Radar {
+            offset: OffsetBiases::from_degrees(
+                rng.random_range(-300.0..300.0),
+                rng.random_range(-0.01..0.01),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            )
+            .unwrap(),
+            attitude: AttitudeBiases::from_degrees(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-0.5..0.5),
+                rng.random_range(-0.5..0.5),
+            )
+            .unwrap(),
+            noise,
+        })
+        .collect();
+    let targets = (0..n)
+        .map(|_| {
+            let r = rng.random_range(30e3..150e3);
+            let az: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+            Vector3::new(r * az.sin(), r * az.cos(), rng.random_range(1e3..10e3))
+        })
+        .collect();
+    Many {
+        sites,
+        radars,
+        targets,
+    }
+}
+
+impl Many {
+    fn truth(&self) -> Vec<TrueBiases> {
+        self.radars
+            .iter()
+            .map(|r| TrueBiases {
+                offset: r.offset,
+                attitude: r.attitude,
+            })
+            .collect()
+    }
+    /// Per target, every radar's measurement (noisy when `seed` is given).
+    fn plots(&self, seed: Option<u64>) -> Vec<Vec<registration_sensor::Measurement>> {
+        let mut rng = seed.map(rand_pcg::Pcg64Mcg::seed_from_u64);
+        self.targets
+            .iter()
+            .map(|x| {
+                let p = self.sites[0].point(*x);
+                self.radars
+                    .iter()
+                    .zip(&self.sites)
+                    .map(|(r, s)| {
+                        let xi = p.in_frame(s).xyz();
+                        match rng.as_mut() {
+                            Some(g) => r.measure(&xi, g).unwrap(),
+                            None => r.measure_exact(&xi).unwrap(),
+                        }
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+    /// Runs `visit` on each target's epoch, radars in `order`.
+    fn epochs(
+        &self,
+        plots: &[Vec<registration_sensor::Measurement>],
+        order: &[usize],
+        mut visit: impl FnMut(&Epoch<'_>),
+    ) {
+        for (k, row) in plots.iter().enumerate() {
+            let sightings: Vec<Sighting<'_>> = order
+                .iter()
+                .map(|&i| Sighting {
+                    radar: i,
+                    observation: RadarObservation {
+                        measurement: row[i],
+                        site: &self.sites[i],
+                        noise: self.radars[i].noise,
+                    },
+                })
+                .collect();
+            visit(&Epoch {
+                track: 0,
+                time_s: k as f64,
+                sightings: &sightings,
+            });
+        }
+    }
+}
+
+fn noise() -> MeasurementNoise {
+    MeasurementNoise::from_degrees(50.0, 0.5, 0.5).unwrap()
+}
+
+#[test]
+fn two_radars_reduce_to_the_papers_z_h_r() {
+    let (o, a) = paper_biases();
+    for seed in 0..5 {
+        let scene = random_scene(seed, 20, o, a, noise());
+        let s = Many {
+            sites: scene.sites.to_vec(),
+            radars: scene.radars.to_vec(),
+            targets: scene.targets.clone(),
+        };
+        let plots = s.plots(Some(seed + 100));
+        let model = BiasModel::aam();
+        let cols: [usize; 14] = std::array::from_fn(|i| model.components()[i].pair_column());
+        s.epochs(&plots, &[0, 1], |e| {
+            let obs = Observation::linearise(e, &Linearisation::Measured, &[]).unwrap();
+            let o1 = e.sightings[0].observation;
+            let o2 = e.sightings[1].observation;
+            let pair = PairBlocks::new(&o1, &o2);
+            let (z, h, r) = (obs.z(), obs.h(&model), obs.r());
+            let zs = pair.z.norm();
+            for i in 0..3 {
+                assert!(rel(z[i], pair.z[i], zs) < 1e-12, "z");
+            }
+            let hp = pair.h(&cols);
+            let hs = max_abs(hp.iter().copied());
+            for (x, y) in h.iter().zip(hp.iter()) {
+                assert!(rel(*x, *y, hs) < 1e-12, "H {x} {y}");
+            }
+            let rs = max_abs(pair.r.iter().copied());
+            for (x, y) in r.iter().zip(pair.r.iter()) {
+                assert!(rel(*x, *y, rs) < 1e-12, "R {x} {y}");
+            }
+        });
+    }
+}
+
+#[test]
+fn dynamic_filter_equals_the_static_one() {
+    let (o, a) = paper_biases();
+    let scene = random_scene(3, 60, o, a, noise());
+    let pairs = scene.pairs(Some(&mut rand_pcg::Pcg64Mcg::seed_from_u64(9)));
+    let s = Many {
+        sites: scene.sites.to_vec(),
+        radars: scene.radars.to_vec(),
+        targets: scene.targets.clone(),
+    };
+    let plots = s.plots(Some(9));
+    let prior = PriorSigmas::default();
+    let mut st = RegistrationFilter::<14>::new(&BiasModel::aam(), &prior).unwrap();
+    for b in &pairs {
+        st.update(b).unwrap();
+    }
+    let mut dy = BiasFilter::new(&BiasModel::aam(), &prior, Linearisation::Measured, 2).unwrap();
+    let mut nis = 0.0;
+    s.epochs(&plots, &[0, 1], |e| nis += dy.update(e).unwrap().nis);
+    assert_eq!(dy.updates(), 60);
+    let p = st.filter().covariance();
+    for i in 0..14 {
+        let sd = p[(i, i)].sqrt();
+        assert!(
+            (dy.state()[i] - st.filter().state()[i]).abs() < 1e-9 * sd,
+            "state {i}"
+        );
+        for j in 0..14 {
+            let scale = (p[(i, i)] * p[(j, j)]).sqrt();
+            let d = rel(dy.covariance()[(i, j)], p[(i, j)], scale);
+            assert!(d < 1e-9, "P[{i},{j}]: {d:e}");
+        }
+    }
+    assert!(nis.is_finite() && nis > 0.0);
+}
+
+#[test]
+fn the_reference_radar_does_not_matter() {
+    let s = many(4, 3, 40, noise());
+    let plots = s.plots(Some(5));
+    let model = BiasModel::merged_for(3);
+    let run = |order: &[usize]| {
+        let mut f =
+            BiasFilter::new(&model, &PriorSigmas::default(), Linearisation::Fused, 3).unwrap();
+        s.epochs(&plots, order, |e| {
+            f.update(e).unwrap();
+        });
+        f
+    };
+    let a = run(&[0, 1, 2]);
+    let b = run(&[2, 0, 1]);
+    for i in 0..model.len() {
+        let sd = a.covariance()[(i, i)].sqrt();
+        assert!((a.state()[i] - b.state()[i]).abs() < 1e-6 * sd, "{i}");
+        assert!(
+            rel(
+                a.covariance()[(i, i)],
+                b.covariance()[(i, i)],
+                a.covariance()[(i, i)]
+            ) < 1e-6
+        );
+    }
+}
+
+#[test]
+fn three_radars_aam_has_one_null_direction_per_radar() {
+    let s = many(11, 3, 30, noise());
+    let plots = s.plots(None);
+    for weighted in [false, true] {
+        let mut g = Gramian::new(&BiasModel::aam_for(3), weighted);
+        s.epochs(&plots, &[0, 1, 2], |e| {
+            let obs = Observation::linearise(e, &Linearisation::Measured, &[]).unwrap();
+            g.add_observation(&obs).unwrap();
+        });
+        let report = g.report().unwrap();
+        let nulls: Vec<_> = report.null_space.iter().map(|d| d.label.as_str()).collect();
+        assert_eq!(
+            nulls,
+            ["Δθ1 + Δφ1", "Δθ2 + Δφ2", "Δθ3 + Δφ3"],
+            "weighted {weighted}"
+        );
+        assert_eq!(report.rank, 18);
+    }
+}
+
+#[test]
+fn three_radars_merged_is_consistent_over_seeds() {
+    // 20 noisy recordings of 3 radars, 150 targets each: the merged model (18 states), relinearised
+    // at the estimate in two passes, is within 3σ of the truth in ≥ 97% of the 360 cases.
+    let mut inside = 0;
+    let mut total = 0;
+    let model = BiasModel::merged_for(3);
+    for seed in 0..20 {
+        let s = many(
+            1000 + seed,
+            3,
+            150,
+            MeasurementNoise::from_degrees(30.0, 0.2, 0.2).unwrap(),
+        );
+        let plots = s.plots(Some(seed));
+        let mut first =
+            BiasFilter::new(&model, &PriorSigmas::default(), Linearisation::Iterated, 3).unwrap();
+        s.epochs(&plots, &[0, 1, 2], |e| {
+            first.update(e).unwrap();
+        });
+        let at = first.current_biases().unwrap();
+        let mut f =
+            BiasFilter::new(&model, &PriorSigmas::default(), Linearisation::At(at), 3).unwrap();
+        s.epochs(&plots, &[0, 1, 2], |e| {
+            f.update(e).unwrap();
+        });
+        let truth = model.true_state(&s.truth());
+        for (i, t) in truth.iter().enumerate() {
+            let sd = f.covariance()[(i, i)].sqrt();
+            total += 1;
+            if (f.state()[i] - t).abs() <= 3.0 * sd {
+                inside += 1;
+            }
+        }
+    }
+    assert_eq!(total, 360);
+    assert!(
+        inside as f64 >= 0.97 * total as f64,
+        "{inside} of {total} within 3σ"
+    );
+}
+
+#[test]
+fn two_targets_give_smaller_sigmas_than_either_alone() {
+    let s = many(21, 2, 60, noise());
+    let plots = s.plots(Some(3));
+    let model = BiasModel::obem();
+    let sigmas = |tracks: &[u32]| {
+        let mut f =
+            BiasFilter::new(&model, &PriorSigmas::default(), Linearisation::Fused, 2).unwrap();
+        s.epochs(&plots, &[0, 1], |e| {
+            // Even-numbered targets are track 0, odd ones track 1.
+            let track = (e.time_s as u32) % 2;
+            if tracks.contains(&track) {
+                f.update(&Epoch { track, ..*e }).unwrap();
+            }
+        });
+        f.estimates().iter().map(|e| e.sigma).collect::<Vec<_>>()
+    };
+    let (both, a, b) = (sigmas(&[0, 1]), sigmas(&[0]), sigmas(&[1]));
+    for i in 0..model.len() {
+        assert!(
+            both[i] < a[i] && both[i] < b[i],
+            "{i}: {} vs {} {}",
+            both[i],
+            a[i],
+            b[i]
+        );
+    }
+}
+
+#[test]
+fn bad_epochs_and_models_are_refused() {
+    let s = many(2, 3, 2, noise());
+    let plots = s.plots(None);
+    s.epochs(&plots, &[0], |e| {
+        assert!(matches!(
+            Observation::linearise(e, &Linearisation::Measured, &[]),
+            Err(FilterError::InvalidObservation(_))
+        ));
+    });
+    s.epochs(&plots, &[1, 1], |e| {
+        assert!(matches!(
+            Observation::linearise(e, &Linearisation::Measured, &[]),
+            Err(FilterError::InvalidObservation(_))
+        ));
+    });
+    // A model naming radar 3 with data of two radars.
+    assert!(matches!(
+        BiasFilter::new(
+            &BiasModel::obem_for(3),
+            &PriorSigmas::default(),
+            Linearisation::Measured,
+            2
+        ),
+        Err(FilterError::UnknownRadar { radars: 2, .. })
+    ));
+    // Plots of radar 3 given to a filter for two radars.
+    let mut f = BiasFilter::new(
+        &BiasModel::obem(),
+        &PriorSigmas::default(),
+        Linearisation::Measured,
+        2,
+    )
+    .unwrap();
+    s.epochs(&plots, &[0, 2], |e| {
+        assert!(matches!(f.update(e), Err(FilterError::UnknownRadar { .. })));
+    });
+}
+
+#[test]
+fn dynamic_filter_refuses_non_finite_input_and_keeps_its_state() {
+    use nalgebra::{DMatrix, DVector};
+    use registration_estimators::DynKalmanFilter;
+    let mut f = DynKalmanFilter::new(DVector::zeros(2), DMatrix::identity(2, 2)).unwrap();
+    let h = [1.0, 0.0, 0.0, 1.0];
+    let r = [1.0, 0.0, 0.0, 1.0];
+    f.update(&[1.0, 2.0], &h, &r).unwrap();
+    let before = f.clone();
+    for (z, h, r, what) in [
+        ([f64::NAN, 0.0], h, r, "z"),
+        ([0.0, 0.0], [1.0, f64::INFINITY, 0.0, 1.0], r, "H"),
+        ([0.0, 0.0], h, [f64::NAN, 0.0, 0.0, 1.0], "R"),
+    ] {
+        match f.update(&z, &h, &r) {
+            Err(FilterError::NonFiniteInput { what: w, update: 1 }) => assert_eq!(w, what),
+            other => panic!("{what}: {other:?}"),
+        }
+        assert_eq!(f, before);
+    }
+    // A singular innovation covariance.
+    assert!(matches!(
+        f.update(&[0.0], &[0.0, 0.0], &[0.0]),
+        Err(FilterError::NotPositiveDefinite {
+            which: "innovation",
+            ..
+        })
+    ));
+    assert_eq!(f.state(), before.state());
+}
