@@ -1,12 +1,11 @@
 //! Project tasks. Run `cargo xtask --help`.
 
-mod plot;
-
 use clap::{Parser, Subcommand};
 use registration_estimators::{
     BiasModel, Gramian, PairBlocks, PriorSigmas, RadarObservation, RegistrationFilter,
 };
 use registration_frames::EnuFrame;
+use registration_plot::{Series, Style};
 use registration_sensor::{
     AttitudeBiases, Radar, attitude_induced_errors_exact, proposition2_first_order,
 };
@@ -380,12 +379,12 @@ type Figure = (
     &'static str,
     &'static str,
     &'static str,
-    Vec<(Metric, &'static str, plot::Style)>,
+    Vec<(Metric, &'static str, Style)>,
 );
 
 fn figures() -> Vec<Figure> {
     use Metric::*;
-    use plot::Style::*;
+    use Style::*;
     vec![
         (
             "fig8a_gross_range_bias",
@@ -470,19 +469,18 @@ fn figures() -> Vec<Figure> {
 fn write_into(sc: &Scenario, r: &Results, dir: &Path) -> Res<()> {
     let acc = &r.acc;
     let times: Vec<f64> = (0..acc.scans()).map(|k| k as f64 * sc.period_s).collect();
-    plot::register_font()?;
     let mut fig_list = Vec::new();
     for (stem, title, ylabel, curves) in figures() {
-        let series: Vec<plot::Series> = curves
+        let series: Vec<Series> = curves
             .iter()
-            .map(|(m, label, style)| plot::Series {
+            .map(|(m, label, style)| Series {
                 label,
                 values: acc.curve(*m),
                 style: *style,
             })
             .collect();
         let full_title = format!("{title} ({}, {} runs)", sc.name, acc.runs());
-        plot::draw(
+        registration_plot::draw(
             &dir.join(format!("{stem}.svg")),
             &dir.join(format!("{stem}.png")),
             &full_title,

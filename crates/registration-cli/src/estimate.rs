@@ -152,12 +152,15 @@ pub fn run(config: &Path, out: &Path, ui: &Ui) -> Result<Outcome, Error> {
                 cfg.model.name(),
                 outcome.survey.pairs
             );
+            let h = &outcome.history;
             let fig = figure::draw_estimates(
                 &dir.join("estimates.svg"),
                 &dir.join("estimates.png"),
                 &title,
                 cfg.model.components(),
-                &outcome.history,
+                &h.time_s,
+                &h.values,
+                &h.sigmas,
             );
             for j in jobs {
                 j.join().expect("rectification thread panicked")?;
@@ -428,7 +431,7 @@ pub fn summary(o: &Outcome) -> String {
             "  {:<10} {:<26} {:>24} {}",
             e.component.symbol(),
             e.component.key(),
-            crate::figure::plus_minus(e.value, e.sigma),
+            crate::text::plus_minus(e.value, e.sigma),
             unit_name(&e.component)
         );
     }

@@ -1,4 +1,5 @@
-//! Number formatting: TOML floats, and fast fixed-point numbers for large CSV outputs.
+//! Number formatting: TOML floats, `value ± sigma`, and fast fixed-point numbers for large CSV
+//! outputs.
 
 use std::io::Write as _;
 
@@ -67,9 +68,26 @@ pub fn toml_float(x: f64) -> String {
     }
 }
 
+/// `value ± sigma` with three significant digits of `sigma`.
+pub fn plus_minus(value: f64, sigma: f64) -> String {
+    let d = if sigma > 0.0 && sigma.is_finite() {
+        (2 - sigma.log10().floor() as i32).clamp(0, 12) as usize
+    } else {
+        6
+    };
+    format!("{value:.d$} ± {sigma:.d$}")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn plus_minus_rounds_to_sigma() {
+        assert_eq!(plus_minus(467.7538, 178.4546), "468 ± 178");
+        assert_eq!(plus_minus(0.0079300, 0.0021641), "0.00793 ± 0.00216");
+        assert_eq!(plus_minus(-0.02234, 0.05524), "-0.0223 ± 0.0552");
+    }
 
     #[test]
     fn fixed_matches_std_formatting() {

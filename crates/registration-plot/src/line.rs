@@ -1,32 +1,26 @@
-//! Line charts as SVG and PNG with plotters, with a bundled font (no system font libraries).
+//! Line charts: several curves over a common time axis.
 
+use crate::{Error, register_font};
 use plotters::prelude::*;
-use plotters::style::FontStyle;
 use std::path::Path;
 
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
-
-/// Registers the bundled DejaVu Sans as the `sans-serif` family (idempotent).
-pub fn register_font() -> Result<(), Box<dyn std::error::Error>> {
-    static ONCE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    let ok = *ONCE.get_or_init(|| {
-        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
-    });
-    if ok {
-        Ok(())
-    } else {
-        Err("cannot register the bundled font".into())
-    }
-}
+/// Size of a line chart, pixels (SVG units).
+const SIZE: (u32, u32) = (1000, 620);
 
 /// Colour and dash of a curve.
 #[derive(Debug, Clone, Copy)]
 pub enum Style {
+    /// Solid red.
     Red,
+    /// Solid blue.
     Blue,
+    /// Dashed red.
     RedDashed,
+    /// Dashed blue.
     BlueDashed,
+    /// Solid black (near-black).
     Black,
+    /// Solid green.
     Green,
 }
 
@@ -44,14 +38,23 @@ impl Style {
     }
 }
 
-/// One curve.
+/// One curve of a [`draw`] chart.
+#[derive(Debug, Clone)]
 pub struct Series<'a> {
+    /// The legend entry.
     pub label: &'a str,
+    /// One value per time of the chart's x axis; non-finite values are left out of the curve.
     pub values: Vec<f64>,
+    /// Colour and dash.
     pub style: Style,
 }
 
-/// Draws the same chart to an SVG and a PNG file.
+/// Draws the same line chart to an SVG and a PNG file (1000 × 620 pixels).
+///
+/// The x axis is time in seconds, from 0 to the last of `x` (at least 1); the y axis runs from 0
+/// to 5 % above the largest finite value of any series. Each series is drawn against `x` point by
+/// point (the shorter of the two sets the length), with its legend in the upper right corner.
+/// Registers the bundled font first ([`register_font`]).
 pub fn draw(
     svg: &Path,
     png: &Path,
@@ -59,14 +62,15 @@ pub fn draw(
     ylabel: &str,
     x: &[f64],
     series: &[Series<'_>],
-) -> Result<(), Box<dyn std::error::Error>> {
+) -> Result<(), Error> {
+    register_font()?;
     {
-        let root = SVGBackend::new(svg, (1000, 620)).into_drawing_area();
-        chart(root, title, ylabel, x, series)?;
+        let root = SVGBackend::new(svg, SIZE).into_drawing_area();
+        chart(root, title, ylabel, x, series).map_err(|e| Error::draw(svg, e))?;
     }
     {
-        let root = BitMapBackend::new(png, (1000, 620)).into_drawing_area();
-        chart(root, title, ylabel, x, series)?;
+        let root = BitMapBackend::new(png, SIZE).into_drawing_area();
+        chart(root, title, ylabel, x, series).map_err(|e| Error::draw(png, e))?;
     }
     Ok(())
 }

@@ -1,0 +1,81 @@
+//! Both figure kinds written as SVG and PNG to a temporary folder.
+
+use registration_plot::{Panel, Series, Style, draw, draw_panels};
+use std::path::Path;
+
+fn non_empty(path: &Path) {
+    let len = std::fs::metadata(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .len();
+    assert!(len > 0, "{} is empty", path.display());
+}
+
+#[test]
+fn line_chart_svg_and_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let (svg, png) = (dir.path().join("line.svg"), dir.path().join("line.png"));
+    let x = [0.0, 1.0, 2.0, 3.0];
+    let series = [
+        Series {
+            label: "solid",
+            values: vec![3.0, 2.0, 1.5, 1.0],
+            style: Style::Red,
+        },
+        Series {
+            label: "dashed",
+            values: vec![2.0, f64::NAN, 1.0, 0.5],
+            style: Style::BlueDashed,
+        },
+    ];
+    draw(&svg, &png, "Tiny line chart", "RMSE (m)", &x, &series).unwrap();
+    non_empty(&svg);
+    non_empty(&png);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("Tiny line chart"), "SVG lacks the title");
+    assert!(text.contains("dashed"), "SVG lacks a legend entry");
+}
+
+#[test]
+fn panel_grid_svg_and_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let (svg, png) = (dir.path().join("panels.svg"), dir.path().join("panels.png"));
+    let t = [0.0, 10.0, 20.0];
+    let panels = [
+        Panel {
+            title: "first panel".into(),
+            y_label: "a (m)".into(),
+            time_s: &t,
+            values: &[1.0, 1.2, 1.1],
+            sigmas: &[0.5, 0.2, 0.1],
+        },
+        Panel {
+            title: "second panel".into(),
+            y_label: "b (deg)".into(),
+            time_s: &t,
+            values: &[-0.1, 0.0, 0.05],
+            sigmas: &[0.3, 0.2, 0.1],
+        },
+    ];
+    draw_panels(&svg, &png, "Tiny panel grid", &panels).unwrap();
+    non_empty(&svg);
+    non_empty(&png);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    for s in ["Tiny panel grid", "first panel", "second panel", "b (deg)"] {
+        assert!(text.contains(s), "SVG lacks `{s}`");
+    }
+}
+
+#[test]
+fn unwritable_path_is_an_error_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("no-such-folder");
+    let (svg, png) = (missing.join("x.svg"), missing.join("x.png"));
+    let x = [0.0, 1.0];
+    let series = [Series {
+        label: "s",
+        values: vec![1.0, 2.0],
+        style: Style::Black,
+    }];
+    let e = draw(&svg, &png, "t", "y", &x, &series).unwrap_err();
+    assert!(e.to_string().contains("x.svg"), "{e}");
+}
