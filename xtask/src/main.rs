@@ -9,7 +9,7 @@ use registration_plot::{Series, Style};
 use registration_sensor::{
     AttitudeBiases, Radar, attitude_induced_errors_exact, proposition2_first_order,
 };
-use registration_sim::{Accumulator, Metric, Scenario, Study};
+use registration_sim::{Accumulator, Scenario, Study};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -91,6 +91,74 @@ fn main() {
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
+/// The study's metrics that the paper's figures and claims use (registration-sim names).
+#[allow(non_upper_case_globals)]
+mod pm {
+    pub const GrossRangeAam1: &str = "aam_gross_range_1_m";
+    pub const GrossRangeAam2: &str = "aam_gross_range_2_m";
+    pub const GrossRangeObem1: &str = "obem_gross_range_1_m";
+    pub const GrossRangeObem2: &str = "obem_gross_range_2_m";
+    pub const ElevationAam1: &str = "aam_elevation_1_deg";
+    pub const ElevationAam2: &str = "aam_elevation_2_deg";
+    pub const ElevationObem1: &str = "obem_elevation_1_deg";
+    pub const ElevationObem2: &str = "obem_elevation_2_deg";
+    pub const AzYawAam1: &str = "aam_azimuth_minus_yaw_1_deg";
+    pub const AzYawAam2: &str = "aam_azimuth_minus_yaw_2_deg";
+    pub const AzYawObem1: &str = "obem_azimuth_minus_yaw_1_deg";
+    pub const AzYawObem2: &str = "obem_azimuth_minus_yaw_2_deg";
+    pub const PitchAam1: &str = "aam_pitch_1_deg";
+    pub const PitchAam2: &str = "aam_pitch_2_deg";
+    pub const RollAam1: &str = "aam_roll_1_deg";
+    pub const RollAam2: &str = "aam_roll_2_deg";
+    pub const RawX: &str = "raw_1_east_m";
+    pub const RawY: &str = "raw_1_north_m";
+    pub const RawZ: &str = "raw_1_up_m";
+    pub const ObemX: &str = "obem_rectified_1_east_m";
+    pub const ObemY: &str = "obem_rectified_1_north_m";
+    pub const ObemZ: &str = "obem_rectified_1_up_m";
+    pub const AamX: &str = "aam_rectified_1_east_m";
+    pub const AamY: &str = "aam_rectified_1_north_m";
+    pub const AamZ: &str = "aam_rectified_1_up_m";
+    pub const AamNoPrX: &str = "aam_without_pitch_roll_rectified_1_east_m";
+    pub const AamNoPrY: &str = "aam_without_pitch_roll_rectified_1_north_m";
+    pub const AamNoPrZ: &str = "aam_without_pitch_roll_rectified_1_up_m";
+    pub const NeesAam: &str = "aam_nees";
+    pub const NeesObem: &str = "obem_nees";
+    /// Every one of them.
+    pub const ALL: [&str; 30] = [
+        GrossRangeAam1,
+        GrossRangeAam2,
+        GrossRangeObem1,
+        GrossRangeObem2,
+        ElevationAam1,
+        ElevationAam2,
+        ElevationObem1,
+        ElevationObem2,
+        AzYawAam1,
+        AzYawAam2,
+        AzYawObem1,
+        AzYawObem2,
+        PitchAam1,
+        PitchAam2,
+        RollAam1,
+        RollAam2,
+        RawX,
+        RawY,
+        RawZ,
+        ObemX,
+        ObemY,
+        ObemZ,
+        AamX,
+        AamY,
+        AamZ,
+        AamNoPrX,
+        AamNoPrY,
+        AamNoPrZ,
+        NeesAam,
+        NeesObem,
+    ];
+}
+
 /// Everything that is measured, before anything is written.
 struct Results {
     acc: Accumulator,
@@ -108,6 +176,15 @@ struct Results {
 
 fn reproduce(sc: Scenario, out: &Path) -> Res<()> {
     let study = Study::new(sc.clone())?;
+    if study.radars().len() != 2 || sc.all_targets().len() != 1 {
+        return Err("reproduce-paper needs the paper's shape: two ships and one target".into());
+    }
+    if let Some(missing) = pm::ALL.iter().find(|m| study.metrics().index(m).is_none()) {
+        return Err(format!(
+            "reproduce-paper needs the estimators `aam` and `obem` (models aam and obem): metric {missing} is missing"
+        )
+        .into());
+    }
     let bar = indicatif::ProgressBar::new(sc.runs as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} runs, {elapsed}")?
@@ -125,11 +202,15 @@ fn reproduce(sc: Scenario, out: &Path) -> Res<()> {
 
     // Geometry of run 0, for the update timings and the observability checks.
     let run0 = study.replay(0)?;
-    let radars = *study.radars();
-    let sites: Vec<[EnuFrame; 2]> = run0.iter().map(|r| r.ships.map(EnuFrame::at)).collect();
+    let radars = study.radars();
+    let sites: Vec<[EnuFrame; 2]> = run0
+        .iter()
+        .map(|r| [0, 1].map(|i| EnuFrame::at(r.ships[i])))
+        .collect();
+    let plot = |k: usize, i: usize| run0[k].measurements[0][i].expect("complete scan");
     let blocks = |k: usize| {
         let o = [0, 1].map(|i| RadarObservation {
-            measurement: run0[k].measurements[i],
+            measurement: plot(k, i),
             site: &sites[k][i],
             noise: radars[i].noise,
         });
@@ -153,7 +234,7 @@ fn reproduce(sc: Scenario, out: &Path) -> Res<()> {
     for (k, rec) in run0.iter().enumerate() {
         let o = [0, 1].map(|i| RadarObservation {
             measurement: Radar::default()
-                .measure_exact(&rec.target_enu_m[i])
+                .measure_exact(&rec.target_enu_m[0][i])
                 .expect("above the horizon"),
             site: &sites[k][i],
             noise: radars[i].noise,
@@ -163,7 +244,7 @@ fn reproduce(sc: Scenario, out: &Path) -> Res<()> {
     let exact_rep = g_exact.report()?;
 
     // Proposition 2 on this scenario: the target's first position seen by radar 1.
-    let x = run0[0].target_enu_m[0];
+    let x = run0[0].target_enu_m[0][0];
     let a = radars[0].attitude;
     let prop2 = prop2_rows(&x, &a);
 
@@ -253,8 +334,8 @@ struct Claim {
 fn claims(sc: &Scenario, r: &Results) -> Vec<Claim> {
     let acc = &r.acc;
     let last = acc.scans() - 1;
-    let v = |m: Metric| acc.value(m, last);
-    use Metric::*;
+    let v = |m: &str| acc.value(m, last).expect("checked in reproduce");
+    use pm::*;
     let (ea1, ea2, eo1, eo2) = (
         v(ElevationAam1),
         v(ElevationAam2),
@@ -379,12 +460,12 @@ type Figure = (
     &'static str,
     &'static str,
     &'static str,
-    Vec<(Metric, &'static str, Style)>,
+    Vec<(&'static str, &'static str, Style)>,
 );
 
 fn figures() -> Vec<Figure> {
-    use Metric::*;
     use Style::*;
+    use pm::*;
     vec![
         (
             "fig8a_gross_range_bias",
@@ -475,7 +556,7 @@ fn write_into(sc: &Scenario, r: &Results, dir: &Path) -> Res<()> {
             .iter()
             .map(|(m, label, style)| Series {
                 label,
-                values: acc.curve(*m),
+                values: acc.curve(m).expect("checked in reproduce"),
                 style: *style,
             })
             .collect();
@@ -492,13 +573,16 @@ fn write_into(sc: &Scenario, r: &Results, dir: &Path) -> Res<()> {
         let mut csv = String::from("scan,time_s");
         for (m, _, _) in &curves {
             csv.push(',');
-            csv.push_str(m.name());
+            csv.push_str(m);
         }
         csv.push('\n');
         for (k, t) in times.iter().enumerate() {
             csv.push_str(&format!("{},{t}", k + 1));
             for (m, _, _) in &curves {
-                csv.push_str(&format!(",{}", acc.value(*m, k)));
+                csv.push_str(&format!(
+                    ",{}",
+                    acc.value(m, k).expect("checked in reproduce")
+                ));
             }
             csv.push('\n');
         }
@@ -511,8 +595,8 @@ fn write_into(sc: &Scenario, r: &Results, dir: &Path) -> Res<()> {
                 "{},{},{},{}\n",
                 k + 1,
                 times[k],
-                acc.value(Metric::NeesAam, k),
-                acc.value(Metric::NeesObem, k)
+                acc.value(pm::NeesAam, k).expect("checked in reproduce"),
+                acc.value(pm::NeesObem, k).expect("checked in reproduce")
             )
         }))
         .collect();
@@ -520,10 +604,10 @@ fn write_into(sc: &Scenario, r: &Results, dir: &Path) -> Res<()> {
 
     let claims = claims(sc, r);
     let last = acc.scans() - 1;
-    let v = |m: Metric| acc.value(m, last);
-    use Metric::*;
+    let v = |m: &str| acc.value(m, last).expect("checked in reproduce");
+    use pm::*;
     let radar = |i: usize| {
-        let p = |a: Metric, b: Metric| if i == 0 { v(a) } else { v(b) };
+        let p = |a: &str, b: &str| if i == 0 { v(a) } else { v(b) };
         json!({
             "aam": {"gross_range_m": p(GrossRangeAam1, GrossRangeAam2), "elevation_deg": p(ElevationAam1, ElevationAam2),
                     "azimuth_minus_yaw_deg": p(AzYawAam1, AzYawAam2), "pitch_deg": p(PitchAam1, PitchAam2), "roll_deg": p(RollAam1, RollAam2)},

@@ -1,5 +1,5 @@
-//! Two-ship registration scenarios and a deterministic, parallel Monte Carlo engine
-//! (Wang et al. 2013, section 3).
+//! Multi-ship registration scenarios and a deterministic, parallel Monte Carlo engine
+//! (Wang et al. 2013, section 3, generalised to any number of ships, targets and estimators).
 //!
 //! # The simulation
 //!
@@ -8,24 +8,29 @@
 //!   `p += vT + aT²/2`, `v += aT`. Its ENU position is converted to ECEF and geodetic each scan;
 //!   the radar is levelled to the local ENU frame there (`T_i` of eq 19), and the estimators know
 //!   that position exactly.
-//! * The target moves the same way in the fusion-centre ENU frame.
+//! * Each target (`[target]` and `[[targets]]`, track id = its index) moves the same way in the
+//!   fusion-centre ENU frame.
 //! * Scan `k = 0, 1, …, scans − 1` is at `t = kT`; scan 0 sees the initial states.
 //! * Measurements come from the exact sensor model (`registration-sensor`), noise from a PCG-64
 //!   generator with state = the scenario seed and stream = the run index, so that a run is the same
-//!   whether it is run alone or in a batch, on any number of threads. Draw order per scan: ship
-//!   1 noise, ship 2 noise, target noise (3 normals each), then radar 1 and radar 2 measurement
-//!   noise.
-//! * Both filters (AAM, 14 states; OBEM, 8 states) are updated with every pair. A plot whose
-//!   biased elevation would pass the zenith cannot be reported: that pair is dropped (the filters
-//!   hold) and the scan is not counted for that run ([`Accumulator::count`]).
+//!   whether it is run alone or in a batch, on any number of threads. Draw order per scan: every
+//!   ship's noise, every target's noise (3 normals each), then per target every radar's
+//!   measurement noise (for the paper: ship 1, ship 2, target, radar 1, radar 2).
+//! * Every estimator of the scenario (`[[estimators]]`; AAM and OBEM linearised at the
+//!   measurements when none are listed) is updated with every target's epoch. A plot whose
+//!   biased elevation would pass the zenith cannot be reported: the epoch uses the other radars
+//!   (none if fewer than two remain) and the scan is not counted for that run
+//!   ([`Accumulator::count`]).
 //!
 //! # Metrics (MODEL.md, "What the figures show")
 //!
-//! Per scan, RMSE over runs of the filter estimate after that scan: gross range bias
-//! `(Δr̂ + k̂·r_k) − (Δr + k_r·r_t,k)` (`r_k` measured, `r_t,k` true range), elevation bias,
-//! azimuth minus yaw, AAM pitch and roll; radar 1's measurements rectified with raw (no
-//! correction), OBEM, AAM, and AAM without pitch and roll, against the true target position in
-//! radar 1's ENU frame, per axis; and the average NEES of each filter. See [`Metric`].
+//! Per scan, RMSE over runs of each estimator's estimate after that scan, keyed by (estimator,
+//! quantity) ([`Metric`], [`MetricSet`]): every component, `Δθ−Δφ` where azimuth and yaw are
+//! estimated apart, the gross range bias `(Δr̂ + k̂·r_k) − (Δr + k_r·r_t,k)` (`r_k` measured,
+//! `r_t,k` true range), every radar's plots rectified with the estimate (and without its pitch
+//! and roll) against the true target position in that radar's ENU frame, per axis, the raw
+//! plots' errors; and the average NEES. Quantities of several targets are averaged over targets
+//! within a run.
 //!
 //! Runs are processed in fixed blocks of [`BLOCK_RUNS`] runs, blocks in parallel, and block sums
 //! added in block order: the floating-point sums do not depend on the thread count, and memory is
@@ -37,16 +42,23 @@ pub use scenario::{
     AngleUnit, EstimatorSpec, GeodeticDeg, RadarSpec, Scenario, ScenarioError, ShipSpec, TargetSpec,
 };
 
+mod metrics;
+
+pub use metrics::{Accumulator, Metric, MetricSet, Quantity};
+pub use scenario::{EstimatorEntry, ModelName};
+
+use metrics::{bias_quantities, has_pitch_roll};
 use nalgebra::Vector3;
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
 use rayon::prelude::*;
 use registration_estimators::{
-    BiasModel, Component, ComponentKind, FilterError, PairBlocks, RadarObservation,
-    RegistrationFilter, TrueBiases,
+    BiasFilter, BiasModel, Component, ComponentKind, Epoch, Estimator, FilterError, Linearisation,
+    RadarObservation, RecursiveEstimator, Sighting, TrueBiases,
 };
 use registration_frames::{EnuFrame, FrameError, Geodetic};
-use registration_sensor::{Measurement, Radar, SensorError, rectify_merged};
+use registration_sensor::{Measurement, Radar, SensorError, rectify};
+use std::sync::Arc;
 
 /// Runs per block: the unit of work and of summation order.
 pub const BLOCK_RUNS: usize = 4;
@@ -92,139 +104,6 @@ pub enum SimError {
     },
 }
 
-macro_rules! metrics {
-    ($($v:ident => $name:literal, $doc:literal;)*) => {
-        /// The per-scan quantities accumulated over runs. Angles in radians inside; the names
-        /// give the display unit.
-        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-        #[allow(missing_docs)]
-        pub enum Metric { $(#[doc = $doc] $v),* }
-        impl Metric {
-            /// Every metric, in storage order.
-            pub const ALL: &'static [Metric] = &[$(Metric::$v),*];
-            /// A column name with unit.
-            pub fn name(self) -> &'static str {
-                match self { $(Metric::$v => $name),* }
-            }
-        }
-    };
-}
-
-metrics! {
-    GrossRangeAam1 => "aam_radar1_gross_range_m", "AAM gross range bias error, radar 1";
-    GrossRangeAam2 => "aam_radar2_gross_range_m", "AAM gross range bias error, radar 2";
-    GrossRangeObem1 => "obem_radar1_gross_range_m", "OBEM gross range bias error, radar 1";
-    GrossRangeObem2 => "obem_radar2_gross_range_m", "OBEM gross range bias error, radar 2";
-    ElevationAam1 => "aam_radar1_elevation_deg", "AAM elevation bias error, radar 1";
-    ElevationAam2 => "aam_radar2_elevation_deg", "AAM elevation bias error, radar 2";
-    ElevationObem1 => "obem_radar1_elevation_deg", "OBEM elevation bias error, radar 1";
-    ElevationObem2 => "obem_radar2_elevation_deg", "OBEM elevation bias error, radar 2";
-    AzYawAam1 => "aam_radar1_azimuth_minus_yaw_deg", "AAM azimuth-minus-yaw error, radar 1";
-    AzYawAam2 => "aam_radar2_azimuth_minus_yaw_deg", "AAM azimuth-minus-yaw error, radar 2";
-    AzYawObem1 => "obem_radar1_azimuth_minus_yaw_deg", "OBEM azimuth-minus-yaw error, radar 1";
-    AzYawObem2 => "obem_radar2_azimuth_minus_yaw_deg", "OBEM azimuth-minus-yaw error, radar 2";
-    PitchAam1 => "aam_platform1_pitch_deg", "AAM pitch error, platform 1";
-    PitchAam2 => "aam_platform2_pitch_deg", "AAM pitch error, platform 2";
-    RollAam1 => "aam_platform1_roll_deg", "AAM roll error, platform 1";
-    RollAam2 => "aam_platform2_roll_deg", "AAM roll error, platform 2";
-    RawX => "raw_x_m", "Radar 1 raw measurement error, East";
-    RawY => "raw_y_m", "Radar 1 raw measurement error, North";
-    RawZ => "raw_z_m", "Radar 1 raw measurement error, Up";
-    ObemX => "obem_x_m", "Radar 1 rectified with OBEM, East";
-    ObemY => "obem_y_m", "Radar 1 rectified with OBEM, North";
-    ObemZ => "obem_z_m", "Radar 1 rectified with OBEM, Up";
-    AamX => "aam_x_m", "Radar 1 rectified with AAM, East";
-    AamY => "aam_y_m", "Radar 1 rectified with AAM, North";
-    AamZ => "aam_z_m", "Radar 1 rectified with AAM, Up";
-    AamNoPrX => "aam_without_pitch_roll_x_m", "Radar 1 rectified with AAM without pitch and roll, East";
-    AamNoPrY => "aam_without_pitch_roll_y_m", "Radar 1 rectified with AAM without pitch and roll, North";
-    AamNoPrZ => "aam_without_pitch_roll_z_m", "Radar 1 rectified with AAM without pitch and roll, Up";
-    NeesAam => "aam_nees", "AAM normalised estimation error squared (averaged, not RMSE)";
-    NeesObem => "obem_nees", "OBEM normalised estimation error squared (averaged, not RMSE)";
-}
-
-/// Number of metrics.
-pub const METRICS: usize = 30;
-const _: () = assert!(Metric::ALL.len() == METRICS);
-
-impl Metric {
-    /// Whether this metric is an angle (stored in radians, displayed in degrees).
-    pub fn is_angle(self) -> bool {
-        self.name().ends_with("_deg")
-    }
-    /// Whether the summary is a mean (NEES) rather than an RMSE.
-    pub fn is_mean(self) -> bool {
-        matches!(self, Metric::NeesAam | Metric::NeesObem)
-    }
-}
-
-/// Per-scan sums over runs: squared errors (mean for NEES), with the number of runs that had a
-/// pair of plots at each scan.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Accumulator {
-    sums: Vec<[f64; METRICS]>,
-    counts: Vec<usize>,
-    runs: usize,
-}
-
-impl Accumulator {
-    fn new(scans: usize) -> Self {
-        Self {
-            sums: vec![[0.0; METRICS]; scans],
-            counts: vec![0; scans],
-            runs: 0,
-        }
-    }
-    fn add(&mut self, other: &Accumulator) {
-        for (a, b) in self.sums.iter_mut().zip(&other.sums) {
-            for (x, y) in a.iter_mut().zip(b) {
-                *x += y;
-            }
-        }
-        for (a, b) in self.counts.iter_mut().zip(&other.counts) {
-            *a += b;
-        }
-        self.runs += other.runs;
-    }
-    fn push(&mut self, scan: usize, metrics: &[f64; METRICS]) {
-        for (x, y) in self.sums[scan].iter_mut().zip(metrics) {
-            *x += y;
-        }
-        self.counts[scan] += 1;
-    }
-    /// Number of runs that contributed to `scan` (fewer than [`Accumulator::runs`] when a radar
-    /// could not report the target at that scan in some runs, see [`Study`]).
-    pub fn count(&self, scan: usize) -> usize {
-        self.counts[scan]
-    }
-    /// Pairs that could not be formed over all runs and scans.
-    pub fn dropped_pairs(&self) -> usize {
-        self.counts.iter().map(|c| self.runs - c).sum()
-    }
-    /// Number of runs accumulated.
-    pub fn runs(&self) -> usize {
-        self.runs
-    }
-    /// Number of scans.
-    pub fn scans(&self) -> usize {
-        self.sums.len()
-    }
-    /// The raw sums at a scan.
-    pub fn sums(&self, scan: usize) -> &[f64; METRICS] {
-        &self.sums[scan]
-    }
-    /// The RMSE (or mean, for NEES) of `metric` at `scan`, in display units (m, degrees).
-    pub fn value(&self, metric: Metric, scan: usize) -> f64 {
-        let mean = self.sums[scan][metric as usize] / self.counts[scan] as f64;
-        let v = if metric.is_mean() { mean } else { mean.sqrt() };
-        if metric.is_angle() { v.to_degrees() } else { v }
-    }
-    /// The curve of `metric` over scans, display units.
-    pub fn curve(&self, metric: Metric) -> Vec<f64> {
-        (0..self.scans()).map(|k| self.value(metric, k)).collect()
-    }
-}
-
 /// Constant-velocity state with piecewise-constant white acceleration noise.
 #[derive(Debug, Clone, Copy)]
 struct Mover {
@@ -244,37 +123,54 @@ impl Mover {
     }
 }
 
+/// One estimator of a prepared study.
+#[derive(Debug, Clone)]
+pub struct StudyEstimator {
+    /// Its name in metrics and reports.
+    pub name: String,
+    /// Its bias model.
+    pub model: BiasModel,
+    /// Its linearisation.
+    pub linearisation: Linearisation,
+}
+
 /// The prepared, validated study.
 #[derive(Debug, Clone)]
 pub struct Study {
     scenario: Scenario,
-    radars: [Radar; 2],
-    truth: [TrueBiases; 2],
-    ship_frames: [EnuFrame; 2],
+    radars: Vec<Radar>,
+    truth: Vec<TrueBiases>,
+    ship_frames: Vec<EnuFrame>,
     centre: EnuFrame,
+    estimators: Vec<StudyEstimator>,
+    metrics: Arc<MetricSet>,
 }
 
-/// One scan of one run, for replay and inspection.
+/// One scan of one run: the simulated truth and plots (and, from [`Study::replay`], the
+/// estimates and metrics).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScanRecord {
-    /// Scan index.
+    /// Scan index (the scan's time is `scan × period_s`).
     pub scan: usize,
-    /// Squared errors (and NEES) of this scan, internal units.
-    pub metrics: [f64; METRICS],
-    /// The two radars' measurements.
-    pub measurements: [Measurement; 2],
+    /// Squared errors (and NEES) of this scan in [`MetricSet`] order, internal units (empty
+    /// from [`Study::recording`] or when a plot is missing).
+    pub metrics: Vec<f64>,
+    /// Per target, per radar: the plot, `None` when the radar could not report it.
+    pub measurements: Vec<Vec<Option<Measurement>>>,
     /// The ships' geodetic positions.
-    pub ships: [Geodetic; 2],
-    /// The target's true position in each radar's ENU frame, metres.
-    pub target_enu_m: [Vector3<f64>; 2],
-    /// The AAM estimate (m, 1, rad), in `BiasModel::aam()` order.
-    pub aam: [f64; 14],
-    /// The OBEM estimate (m, 1, rad), in `BiasModel::obem()` order.
-    pub obem: [f64; 8],
+    pub ships: Vec<Geodetic>,
+    /// Per target, its true position in each radar's ENU frame, metres.
+    pub target_enu_m: Vec<Vec<Vector3<f64>>>,
+    /// Per estimator, its estimate (m, 1, rad) in its model's order (empty from
+    /// [`Study::recording`]).
+    pub estimates: Vec<Vec<f64>>,
 }
 
-fn c(kind: ComponentKind, radar: usize) -> Component {
-    Component::new(kind, radar)
+impl ScanRecord {
+    /// Whether every radar reported every target.
+    pub fn complete(&self) -> bool {
+        self.measurements.iter().flatten().all(Option::is_some)
+    }
 }
 
 impl Study {
@@ -290,31 +186,46 @@ impl Study {
                 message,
             })
         };
-        let mut radars = [Radar::default(); 2];
-        let mut ship_frames =
-            [EnuFrame::at(Geodetic::from_degrees(0.0, 0.0, 0.0).expect("constant")); 2];
-        for i in 0..2 {
-            radars[i] = scenario.ships[i]
-                .radar
-                .radar()
-                .map_err(|e| bad(e.to_string()))?;
-            let s = scenario.ships[i].start;
-            ship_frames[i] = EnuFrame::at(
+        let mut radars = Vec::new();
+        let mut ship_frames = Vec::new();
+        for ship in &scenario.ships {
+            radars.push(ship.radar.radar().map_err(|e| bad(e.to_string()))?);
+            let s = ship.start;
+            ship_frames.push(EnuFrame::at(
                 Geodetic::from_degrees(s.lat_deg, s.lon_deg, s.height_m)
                     .map_err(|e| bad(e.to_string()))?,
-            );
+            ));
         }
-        let truth = radars.map(|r| TrueBiases {
-            offset: r.offset,
-            attitude: r.attitude,
-        });
+        let truth = radars
+            .iter()
+            .map(|r| TrueBiases {
+                offset: r.offset,
+                attitude: r.attitude,
+            })
+            .collect();
         let centre = EnuFrame::at(scenario.fusion_centre().map_err(|e| bad(e.to_string()))?);
+        let n = radars.len();
+        let mut estimators = Vec::new();
+        for e in scenario.all_estimators() {
+            estimators.push(StudyEstimator {
+                name: e.label(),
+                model: e.bias_model(n).map_err(bad)?,
+                linearisation: e.linearisation().map_err(bad)?,
+            });
+        }
+        let named: Vec<(String, BiasModel)> = estimators
+            .iter()
+            .map(|e| (e.name.clone(), e.model.clone()))
+            .collect();
+        let metrics = Arc::new(MetricSet::new(&named, n));
         Ok(Self {
             scenario,
             radars,
             truth,
             ship_frames,
             centre,
+            estimators,
+            metrics,
         })
     }
 
@@ -322,13 +233,21 @@ impl Study {
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
     }
-    /// Both radars' sensor models (biases and noise).
-    pub fn radars(&self) -> &[Radar; 2] {
+    /// Every radar's sensor model (biases and noise), in ship order.
+    pub fn radars(&self) -> &[Radar] {
         &self.radars
     }
-    /// The true biases of both radars.
-    pub fn truth(&self) -> &[TrueBiases; 2] {
+    /// The true biases of every radar.
+    pub fn truth(&self) -> &[TrueBiases] {
         &self.truth
+    }
+    /// The estimators compared.
+    pub fn estimators(&self) -> &[StudyEstimator] {
+        &self.estimators
+    }
+    /// The metrics accumulated.
+    pub fn metrics(&self) -> &MetricSet {
+        &self.metrics
     }
 
     /// Runs the whole Monte Carlo study in parallel on rayon's current pool; `progress` is called
@@ -344,7 +263,7 @@ impl Study {
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Accumulator, SimError> {
         let scans = self.scenario.scans;
-        let mut total = Accumulator::new(scans);
+        let mut total = Accumulator::new(self.metrics.clone(), scans);
         let blocks: Vec<std::ops::Range<usize>> = runs
             .clone()
             .step_by(BLOCK_RUNS)
@@ -355,10 +274,14 @@ impl Study {
             let sums: Vec<Result<Accumulator, SimError>> = batch
                 .par_iter()
                 .map(|block| {
-                    let mut acc = Accumulator::new(scans);
+                    let mut acc = Accumulator::new(self.metrics.clone(), scans);
                     for run in block.clone() {
-                        self.simulate(run, |k, m| acc.push(k, &m.metrics))?;
-                        acc.runs += 1;
+                        self.simulate(run, true, |r| {
+                            if !r.metrics.is_empty() {
+                                acc.push(r.scan, &r.metrics)
+                            }
+                        })?;
+                        acc.count_run();
                         progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
                     }
                     Ok(acc)
@@ -371,157 +294,240 @@ impl Study {
         Ok(total)
     }
 
-    /// Replays one run alone, scan by scan (scans without a pair of plots are absent).
+    /// Replays one run alone, scan by scan, with the estimators (scans where some radar could not
+    /// report some target are absent).
     pub fn replay(&self, run: usize) -> Result<Vec<ScanRecord>, SimError> {
         let mut out = Vec::with_capacity(self.scenario.scans);
-        self.simulate(run, |_, r| out.push(r.clone()))?;
+        self.simulate(run, true, |r| {
+            if r.complete() {
+                out.push(r.clone())
+            }
+        })?;
         Ok(out)
     }
 
-    /// One run: truth, measurements, both filters, metrics; `sink(scan, record)` per scan.
+    /// The recording of one run: truth and plots of every scan, no estimator run (writing a
+    /// recording needs none). Every scan is there, with the plots a radar could not report
+    /// `None`.
+    pub fn recording(&self, run: usize) -> Result<Vec<ScanRecord>, SimError> {
+        let mut out = Vec::with_capacity(self.scenario.scans);
+        self.simulate(run, false, |r| out.push(r.clone()))?;
+        Ok(out)
+    }
+
+    /// One run: truth, measurements, the estimators (if `estimate`), metrics; `sink` per scan.
     fn simulate(
         &self,
         run: usize,
-        mut sink: impl FnMut(usize, &ScanRecord),
+        estimate: bool,
+        mut sink: impl FnMut(&ScanRecord),
     ) -> Result<(), SimError> {
         let sc = &self.scenario;
+        let n = self.radars.len();
         let mut rng = Pcg64::new(sc.seed as u128, run as u128);
         let prior = sc.estimator.prior();
         let ferr = |scan, source| SimError::Filter { run, scan, source };
-        let mut aam =
-            RegistrationFilter::<14>::new(&BiasModel::aam(), &prior).map_err(|e| ferr(0, e))?;
-        let mut obem =
-            RegistrationFilter::<8>::new(&BiasModel::obem(), &prior).map_err(|e| ferr(0, e))?;
+        let mut filters = Vec::new();
+        if estimate {
+            for e in &self.estimators {
+                filters.push(
+                    BiasFilter::new(&e.model, &prior, e.linearisation.clone(), n)
+                        .map_err(|e| ferr(0, e))?,
+                );
+            }
+        }
         let v3 = Vector3::from;
-        let mut ships = [0, 1].map(|i| Mover {
-            p: v3(sc.ships[i].position_m),
-            v: v3(sc.ships[i].velocity_mps),
-            sigma: v3(sc.ships[i].process_noise_mps2),
-        });
-        let mut target = Mover {
-            p: v3(sc.target.position_m),
-            v: v3(sc.target.velocity_mps),
-            sigma: v3(sc.target.process_noise_mps2),
-        };
-        let aam_truth: [f64; 14] =
-            std::array::from_fn(|i| BiasModel::aam().components()[i].true_value(&self.truth));
-        let obem_truth: [f64; 8] =
-            std::array::from_fn(|i| BiasModel::obem().components()[i].true_value(&self.truth));
+        let mut ships: Vec<Mover> = sc
+            .ships
+            .iter()
+            .map(|s| Mover {
+                p: v3(s.position_m),
+                v: v3(s.velocity_mps),
+                sigma: v3(s.process_noise_mps2),
+            })
+            .collect();
+        let mut targets: Vec<Mover> = sc
+            .all_targets()
+            .iter()
+            .map(|t| Mover {
+                p: v3(t.position_m),
+                v: v3(t.velocity_mps),
+                sigma: v3(t.process_noise_mps2),
+            })
+            .collect();
+        let mut metrics = vec![0.0; if estimate { self.metrics.len() } else { 0 }];
         for scan in 0..sc.scans {
             if scan > 0 {
                 for s in ships.iter_mut() {
                     s.step(sc.period_s, &mut rng);
                 }
-                target.step(sc.period_s, &mut rng);
-            }
-            let mut geo = [Geodetic::from_degrees(0.0, 0.0, 0.0).expect("constant"); 2];
-            for i in 0..2 {
-                geo[i] = self.ship_frames[i]
-                    .point(ships[i].p)
-                    .to_geodetic()
-                    .map_err(|source| SimError::Frame { run, scan, source })?;
-            }
-            let sites = geo.map(EnuFrame::at);
-            let target_ecef = self.centre.point(target.p).to_ecef();
-            let truth_enu = [0, 1].map(|i| sites[i].point_from_ecef(&target_ecef).xyz());
-            // Both radars always draw their noise, so that the random stream does not depend on
-            // whether a plot could be formed.
-            let drawn = [0, 1].map(|i| self.radars[i].measure(&truth_enu[i], &mut rng));
-            let mut meas = Vec::with_capacity(2);
-            for d in drawn {
-                match d {
-                    Ok(m) => meas.push(m),
-                    // Beyond the zenith (the biased elevation passes 90°) no radar reports the
-                    // plot: the pair is dropped, the filters hold, the scan is not counted.
-                    Err(SensorError::ElevationOutOfRange { .. }) => {}
-                    Err(source) => return Err(SimError::Sensor { run, scan, source }),
+                for t in targets.iter_mut() {
+                    t.step(sc.period_s, &mut rng);
                 }
             }
-            let Ok(meas): Result<[Measurement; 2], _> = meas.try_into() else {
-                continue;
-            };
-            let obs = [0, 1].map(|i| RadarObservation {
-                measurement: meas[i],
-                site: &sites[i],
-                noise: self.radars[i].noise,
-            });
-            let blocks = PairBlocks::new(&obs[0], &obs[1]);
-            aam.update(&blocks).map_err(|e| ferr(scan, e))?;
-            obem.update(&blocks).map_err(|e| ferr(scan, e))?;
-
-            let mut m = [0.0; METRICS];
-            let sq = |x: f64| x * x;
-            let a = |k, r| aam.get(c(k, r)).expect("AAM component");
-            let o = |k, r| obem.get(c(k, r)).expect("OBEM component");
-            use ComponentKind as K;
-            for r in 0..2 {
-                let t = &self.truth[r];
-                let rt = truth_enu[r].norm();
-                let rk = meas[r].range_m();
-                let gross_true = t.offset.range_m() + t.offset.range_gain() * rt;
-                let az_yaw_true = t.offset.azimuth_rad() - t.attitude.yaw_rad();
-                m[Metric::GrossRangeAam1 as usize + r] =
-                    sq(a(K::RangeOffset, r) + a(K::RangeGain, r) * rk - gross_true);
-                m[Metric::GrossRangeObem1 as usize + r] =
-                    sq(o(K::RangeOffset, r) + o(K::RangeGain, r) * rk - gross_true);
-                m[Metric::ElevationAam1 as usize + r] =
-                    sq(a(K::Elevation, r) - t.offset.elevation_rad());
-                m[Metric::ElevationObem1 as usize + r] =
-                    sq(o(K::Elevation, r) - t.offset.elevation_rad());
-                m[Metric::AzYawAam1 as usize + r] =
-                    sq(a(K::Azimuth, r) - a(K::Yaw, r) - az_yaw_true);
-                m[Metric::AzYawObem1 as usize + r] = sq(o(K::AzimuthMinusYaw, r) - az_yaw_true);
-                m[Metric::PitchAam1 as usize + r] = sq(a(K::Pitch, r) - t.attitude.pitch_rad());
-                m[Metric::RollAam1 as usize + r] = sq(a(K::Roll, r) - t.attitude.roll_rad());
+            let mut geo = Vec::with_capacity(n);
+            for (frame, ship) in self.ship_frames.iter().zip(&ships) {
+                geo.push(
+                    frame
+                        .point(ship.p)
+                        .to_geodetic()
+                        .map_err(|source| SimError::Frame { run, scan, source })?,
+                );
             }
-            // Radar 1 rectified (Fig 10): yaw folded into azimuth, pitch and roll optional.
-            let m1 = &meas[0];
-            let raw = m1.cartesian();
-            let obem_x = rectify_merged(
-                m1,
-                o(K::RangeOffset, 0),
-                o(K::RangeGain, 0),
-                o(K::AzimuthMinusYaw, 0),
-                o(K::Elevation, 0),
-                None,
-            );
-            // AAM's rectification (yaw folded into azimuth), with or without its pitch and roll.
-            let aam_rectified = |pitch_roll| {
-                rectify_merged(
-                    m1,
-                    a(K::RangeOffset, 0),
-                    a(K::RangeGain, 0),
-                    a(K::Azimuth, 0) - a(K::Yaw, 0),
-                    a(K::Elevation, 0),
-                    pitch_roll,
-                )
-            };
-            let aam_x = aam_rectified(Some((a(K::Pitch, 0), a(K::Roll, 0))));
-            let aam_np = aam_rectified(None);
-            for (base, x) in [
-                (Metric::RawX, raw),
-                (Metric::ObemX, obem_x),
-                (Metric::AamX, aam_x),
-                (Metric::AamNoPrX, aam_np),
-            ] {
-                let e = x - truth_enu[0];
-                for axis in 0..3 {
-                    m[base as usize + axis] = sq(e[axis]);
+            let sites: Vec<EnuFrame> = geo.iter().map(|g| EnuFrame::at(*g)).collect();
+            let mut truth_enu = Vec::with_capacity(targets.len());
+            let mut plots = Vec::with_capacity(targets.len());
+            for target in &targets {
+                let ecef = self.centre.point(target.p).to_ecef();
+                let enu: Vec<Vector3<f64>> = sites
+                    .iter()
+                    .map(|s| s.point_from_ecef(&ecef).xyz())
+                    .collect();
+                // Every radar always draws its noise, so that the random stream does not depend
+                // on whether a plot could be formed.
+                let mut row = Vec::with_capacity(n);
+                for (radar, x) in self.radars.iter().zip(&enu) {
+                    match radar.measure(x, &mut rng) {
+                        Ok(m) => row.push(Some(m)),
+                        // Beyond the zenith (the biased elevation passes 90°) no radar reports
+                        // the plot.
+                        Err(SensorError::ElevationOutOfRange { .. }) => row.push(None),
+                        Err(source) => return Err(SimError::Sensor { run, scan, source }),
+                    }
                 }
+                truth_enu.push(enu);
+                plots.push(row);
             }
-            m[Metric::NeesAam as usize] = aam.filter().nees(&aam_truth.into());
-            m[Metric::NeesObem as usize] = obem.filter().nees(&obem_truth.into());
-            let record = ScanRecord {
+            let mut record = ScanRecord {
                 scan,
-                metrics: m,
-                measurements: meas,
+                metrics: Vec::new(),
+                measurements: plots,
                 ships: geo,
                 target_enu_m: truth_enu,
-                aam: std::array::from_fn(|i| aam.value(i)),
-                obem: std::array::from_fn(|i| obem.value(i)),
+                estimates: Vec::new(),
             };
-            sink(scan, &record);
+            if estimate {
+                for (track, row) in record.measurements.iter().enumerate() {
+                    let sightings: Vec<Sighting<'_>> = row
+                        .iter()
+                        .enumerate()
+                        .filter_map(|(i, m)| {
+                            m.map(|measurement| Sighting {
+                                radar: i,
+                                observation: RadarObservation {
+                                    measurement,
+                                    site: &sites[i],
+                                    noise: self.radars[i].noise,
+                                },
+                            })
+                        })
+                        .collect();
+                    if sightings.len() < 2 {
+                        continue;
+                    }
+                    let epoch = Epoch {
+                        track: track as u32,
+                        time_s: scan as f64 * sc.period_s,
+                        sightings: &sightings,
+                    };
+                    for f in filters.iter_mut() {
+                        f.update(&epoch).map_err(|e| ferr(scan, e))?;
+                    }
+                }
+                record.estimates = filters.iter().map(|f| f.state().to_vec()).collect();
+                if record.complete() {
+                    self.scan_metrics(&filters, &record, &mut metrics)
+                        .map_err(|e| ferr(scan, e))?;
+                    record.metrics = metrics.clone();
+                }
+            }
+            sink(&record);
         }
+        Ok(())
+    }
+
+    /// The metrics of one complete scan, in [`MetricSet`] order.
+    fn scan_metrics(
+        &self,
+        filters: &[BiasFilter],
+        record: &ScanRecord,
+        out: &mut [f64],
+    ) -> Result<(), FilterError> {
+        let n = self.radars.len();
+        let targets = record.measurements.len() as f64;
+        let sq = |x: f64| x * x;
+        let plot = |t: usize, r: usize| record.measurements[t][r].expect("complete scan");
+        let mut k = 0;
+        let mut put = |v: f64| {
+            out[k] = v;
+            k += 1;
+        };
+        for (e, f) in self.estimators.iter().zip(filters) {
+            let value = |c: Component| -> f64 {
+                match f.value_of(c) {
+                    Some(v) => v,
+                    // Only Δθ−Δφ is derived (from Δθ and Δφ), see `bias_quantities`.
+                    None => {
+                        f.value_of(Component::new(ComponentKind::Azimuth, c.radar))
+                            .unwrap_or(0.0)
+                            - f.value_of(Component::new(ComponentKind::Yaw, c.radar))
+                                .unwrap_or(0.0)
+                    }
+                }
+            };
+            for c in bias_quantities(&e.model) {
+                put(sq(value(c) - c.true_value(&self.truth)));
+            }
+            for r in 0..n {
+                let has = |kind| f.value_of(Component::new(kind, r));
+                if let (Some(dr), Some(kr)) = (
+                    has(ComponentKind::RangeOffset),
+                    has(ComponentKind::RangeGain),
+                ) {
+                    let t = &self.truth[r];
+                    let mut s = 0.0;
+                    for (ti, enu) in record.target_enu_m.iter().enumerate() {
+                        let gross_true = t.offset.range_m() + t.offset.range_gain() * enu[r].norm();
+                        s += sq(dr + kr * plot(ti, r).range_m() - gross_true);
+                    }
+                    put(s / targets);
+                }
+            }
+            let fixes = f.corrections(n)?;
+            let variants: &[bool] = if has_pitch_roll(&e.model) {
+                &[false, true]
+            } else {
+                &[false]
+            };
+            for &without in variants {
+                for (r, fix) in fixes.iter().enumerate() {
+                    let attitude = if without {
+                        registration_sensor::AttitudeBiases::default()
+                    } else {
+                        fix.attitude
+                    };
+                    let mut s = Vector3::zeros();
+                    for (ti, enu) in record.target_enu_m.iter().enumerate() {
+                        let x = rectify(&plot(ti, r), &fix.offset, &attitude);
+                        s += (x - enu[r]).map(sq);
+                    }
+                    for axis in 0..3 {
+                        put(s[axis] / targets);
+                    }
+                }
+            }
+            put(f.nees(&self.truth));
+        }
+        for r in 0..n {
+            let mut s = Vector3::zeros();
+            for (ti, enu) in record.target_enu_m.iter().enumerate() {
+                s += (plot(ti, r).cartesian() - enu[r]).map(sq);
+            }
+            for axis in 0..3 {
+                put(s[axis] / targets);
+            }
+        }
+        debug_assert_eq!(k, self.metrics.len());
         Ok(())
     }
 }

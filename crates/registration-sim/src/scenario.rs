@@ -1,6 +1,6 @@
 //! Scenario files (TOML): types, loading and validation with file, key, line and column.
 
-use registration_estimators::PriorSigmas;
+use registration_estimators::{BiasModel, Component, Linearisation, PriorSigmas};
 use registration_frames::{FrameError, Geodetic};
 use registration_sensor::{AttitudeBiases, MeasurementNoise, OffsetBiases, Radar, SensorError};
 use serde::{Deserialize, Serialize};
@@ -191,13 +191,109 @@ pub struct Scenario {
     /// Origin of the target's frame; the first ship's start when absent.
     #[serde(default)]
     pub fusion_centre: Option<GeodeticDeg>,
-    /// The target.
-    pub target: TargetSpec,
-    /// Estimator settings.
+    /// The target of a one-target scenario (`[target]`); use `targets` for several.
+    #[serde(default)]
+    pub target: Option<TargetSpec>,
+    /// The targets (`[[targets]]`), each a track of its own; after `target` if both are given.
+    #[serde(default)]
+    pub targets: Vec<TargetSpec>,
+    /// The estimators' prior.
     #[serde(default)]
     pub estimator: EstimatorSpec,
-    /// The ships (the estimators take two today).
+    /// The estimators compared (`[[estimators]]`); AAM and OBEM linearised at the measurements
+    /// (the paper's) when absent.
+    #[serde(default)]
+    pub estimators: Vec<EstimatorEntry>,
+    /// The ships, two or more, each with its radar.
     pub ships: Vec<ShipSpec>,
+}
+
+/// One estimator of a study: a bias model and a method.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EstimatorEntry {
+    /// Name in metrics and reports (default: the model's name); unique within a scenario.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// `aam`, `obem`, `merged` (of every ship's radar), or a list of component keys
+    /// (`["range_offset_1_m", "roll_2_deg"]`).
+    pub model: ModelName,
+    /// The method: `kalman` (the recursive Kalman filter), the only one for now.
+    #[serde(default = "kalman")]
+    pub method: String,
+    /// Where the filter is linearised: `measured` (the paper's, default), `fused` or
+    /// `iterated` (relinearised at the running estimate, one pass).
+    #[serde(default = "measured")]
+    pub linearisation: String,
+}
+
+fn kalman() -> String {
+    "kalman".into()
+}
+fn measured() -> String {
+    "measured".into()
+}
+
+/// A model given by name or as a list of component keys.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ModelName {
+    /// `aam`, `obem` or `merged`.
+    Named(String),
+    /// Component keys.
+    Keys(Vec<String>),
+}
+
+impl EstimatorEntry {
+    /// An entry for a named model with the paper's linearisation.
+    pub fn named(model: &str) -> Self {
+        Self {
+            name: None,
+            model: ModelName::Named(model.into()),
+            method: kalman(),
+            linearisation: measured(),
+        }
+    }
+    /// The display name.
+    pub fn label(&self) -> String {
+        match (&self.name, &self.model) {
+            (Some(n), _) => n.clone(),
+            (None, ModelName::Named(m)) => m.clone(),
+            (None, ModelName::Keys(_)) => "custom".into(),
+        }
+    }
+    /// The bias model for `radars` radars.
+    pub fn bias_model(&self, radars: usize) -> Result<BiasModel, String> {
+        let m = match &self.model {
+            ModelName::Named(n) => BiasModel::by_name_for(n, radars).ok_or_else(|| {
+                format!("unknown model `{n}`: use aam, obem, merged or a list of component keys")
+            })?,
+            ModelName::Keys(keys) => {
+                let mut comps = Vec::new();
+                for k in keys {
+                    comps.push(Component::from_key(k).ok_or_else(|| {
+                        format!(
+                            "`{k}` is not a component key (e.g. range_offset_1_m, azimuth_minus_yaw_2_deg, roll_3_deg)"
+                        )
+                    })?);
+                }
+                BiasModel::custom(self.label(), comps).map_err(|e| e.to_string())?
+            }
+        };
+        m.check_radars(radars).map_err(|e| e.to_string())?;
+        Ok(m)
+    }
+    /// The linearisation.
+    pub fn linearisation(&self) -> Result<Linearisation, String> {
+        match self.linearisation.as_str() {
+            "measured" => Ok(Linearisation::Measured),
+            "fused" => Ok(Linearisation::Fused),
+            "iterated" => Ok(Linearisation::Iterated),
+            o => Err(format!(
+                "unknown linearisation `{o}`: use measured, fused or iterated"
+            )),
+        }
+    }
 }
 
 /// Where in a scenario file something is wrong.
@@ -309,7 +405,7 @@ impl Scenario {
                 file: file.into(),
                 key: String::new(),
                 line_col: None,
-                message: "the file is empty; a scenario needs name, seed, runs, scans, period_s, target and ships".into(),
+                message: "the file is empty; a scenario needs name, seed, runs, scans, period_s, target (or targets) and ships".into(),
             });
         }
         let scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError {
@@ -351,6 +447,20 @@ impl Scenario {
                 line_col: None,
                 message: p.message,
             }),
+        }
+    }
+
+    /// Every target: `target`, then `targets`.
+    pub fn all_targets(&self) -> Vec<TargetSpec> {
+        self.target.iter().chain(&self.targets).copied().collect()
+    }
+
+    /// The estimators of the study (AAM and OBEM when none are listed).
+    pub fn all_estimators(&self) -> Vec<EstimatorEntry> {
+        if self.estimators.is_empty() {
+            vec![EstimatorEntry::named("aam"), EstimatorEntry::named("obem")]
+        } else {
+            self.estimators.clone()
         }
     }
 
@@ -429,28 +539,60 @@ impl Scenario {
                 }
             }
         };
-        let t = &self.target;
-        vec3(
-            &mut bad,
-            vec![Key("target")],
-            "position_m",
-            &t.position_m,
-            false,
-        );
-        vec3(
-            &mut bad,
-            vec![Key("target")],
-            "velocity_mps",
-            &t.velocity_mps,
-            false,
-        );
-        vec3(
-            &mut bad,
-            vec![Key("target")],
-            "process_noise_mps2",
-            &t.process_noise_mps2,
-            true,
-        );
+        let targets = self.all_targets();
+        if targets.is_empty() {
+            bad(
+                vec![Key("targets")],
+                "a scenario needs a [target] or at least one [[targets]] entry".into(),
+            );
+        }
+        let one = self.target.is_some() as usize;
+        for (i, t) in targets.iter().enumerate() {
+            let base = if i < one {
+                vec![Key("target")]
+            } else {
+                vec![Key("targets"), Index(i - one)]
+            };
+            vec3(&mut bad, base.clone(), "position_m", &t.position_m, false);
+            vec3(
+                &mut bad,
+                base.clone(),
+                "velocity_mps",
+                &t.velocity_mps,
+                false,
+            );
+            vec3(
+                &mut bad,
+                base,
+                "process_noise_mps2",
+                &t.process_noise_mps2,
+                true,
+            );
+        }
+        let mut names: Vec<String> = Vec::new();
+        for (i, e) in self.estimators.iter().enumerate() {
+            let at = |k: &'static str| vec![Key("estimators"), Index(i), Key(k)];
+            if let Err(m) = e.bias_model(self.ships.len().max(2)) {
+                bad(at("model"), m);
+            }
+            if e.method != "kalman" {
+                bad(
+                    at("method"),
+                    format!("unknown method `{}`: `kalman` is the only one", e.method),
+                );
+            }
+            if let Err(m) = e.linearisation() {
+                bad(at("linearisation"), m);
+            }
+            let label = e.label();
+            if names.contains(&label) {
+                bad(
+                    at("name"),
+                    format!("two estimators are called `{label}`: give each a distinct `name`"),
+                );
+            }
+            names.push(label);
+        }
         let e = &self.estimator;
         for (k, v) in [
             ("prior_range_m", e.prior_range_m),
@@ -464,11 +606,11 @@ impl Scenario {
                 );
             }
         }
-        if self.ships.len() != 2 {
+        if self.ships.len() < 2 {
             bad(
                 vec![Key("ships")],
                 format!(
-                    "the estimators register exactly two radars; {} ships given",
+                    "registration needs two or more radars; {} ships given",
                     self.ships.len()
                 ),
             );
