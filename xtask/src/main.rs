@@ -1,5 +1,6 @@
 //! Project tasks. Run `cargo xtask --help`.
 
+mod check;
 mod plot;
 
 use clap::{Parser, Subcommand};
@@ -28,6 +29,14 @@ enum Command {
     /// Rebuild the paper's Figures 8–10, their data, a summary and a report from a scenario.
     ///
     /// Example: cargo xtask reproduce-paper --scenario scenarios/paper-2013-arcmin.toml --runs 20
+    ///
+    /// With --check, the study is run as usual (into a temporary folder unless --out is given) and
+    /// its summary.json is compared with the committed docs/figures/NAME/summary.json: every number
+    /// within 1e-9 relative (1e-12 absolute near zero), strings and booleans exactly, except what
+    /// depends on the machine's speed (the `timing` object, and `holds` and `evidence` of the claim
+    /// about computation). Each difference is printed; the exit code is 1 if there is any.
+    ///
+    /// Example: cargo xtask reproduce-paper --check
     ReproducePaper {
         /// Scenario file (TOML).
         #[arg(long, default_value = "scenarios/paper-2013.toml")]
@@ -38,9 +47,14 @@ enum Command {
         /// Override the seed.
         #[arg(long)]
         seed: Option<u64>,
-        /// Output folder [default: target/reproduce-paper/NAME, NAME the scenario's name].
+        /// Output folder [default: target/reproduce-paper/NAME, NAME the scenario's name; with
+        /// --check, a temporary folder, removed afterwards].
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Compare the fresh summary.json with docs/figures/NAME/summary.json (NAME the scenario's
+        /// name; an error if that folder does not exist); exit code 1 on any difference.
+        #[arg(long)]
+        check: bool,
     },
 }
 
@@ -52,6 +66,7 @@ fn main() {
             runs,
             seed,
             out,
+            check,
         } => {
             // Paths are relative to the workspace root, wherever cargo was started.
             let root = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -81,6 +96,27 @@ fn main() {
             if let Some(s) = seed {
                 sc.seed = s;
             }
+            if check {
+                let name = format!("docs/figures/{}", sc.name);
+                let committed = root.join(&name).join("summary.json");
+                if !root.join(&name).is_dir() || !committed.is_file() {
+                    eprintln!(
+                        "error: --check: no committed outputs for scenario `{}`: {} does not exist",
+                        sc.name,
+                        committed.display()
+                    );
+                    std::process::exit(2);
+                }
+                match check_against(sc, out, &committed, &name) {
+                    Ok(true) => {}
+                    Ok(false) => std::process::exit(1),
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        std::process::exit(1);
+                    }
+                }
+                return;
+            }
             let out = out.unwrap_or_else(|| root.join("target/reproduce-paper").join(&sc.name));
             if let Err(e) = reproduce(sc, &out) {
                 eprintln!("error: {e}");
@@ -91,6 +127,57 @@ fn main() {
 }
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
+
+/// `--check`: runs the study into `out` (a temporary folder if `None`, removed on return) and
+/// compares its summary.json with `committed_path`, named `name` in the messages. Only the output
+/// files are read, so this does not depend on the simulation's types. `Ok(false)`: differences
+/// (printed).
+fn check_against(
+    sc: Scenario,
+    out: Option<PathBuf>,
+    committed_path: &Path,
+    name: &str,
+) -> Res<bool> {
+    let read = |p: &Path| -> Res<serde_json::Value> {
+        let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+        Ok(serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?)
+    };
+    let committed = read(committed_path)?;
+    let tmp; // Removed when this function returns.
+    let out = match out {
+        Some(o) => o,
+        None => {
+            tmp = tempfile::tempdir()?;
+            tmp.path().join(&sc.name)
+        }
+    };
+    reproduce(sc, &out)?;
+    let fresh = read(&out.join("summary.json"))?;
+    let c = check::compare_summaries(&committed, &fresh);
+    for d in &c.differences {
+        println!("{d}");
+    }
+    for i in &c.ignored {
+        eprintln!("not compared: {i}");
+    }
+    if c.matches() {
+        println!(
+            "matches {} within {:e} ({} numbers compared)",
+            name,
+            check::RELATIVE_TOLERANCE,
+            c.numbers
+        );
+        Ok(true)
+    } else {
+        eprintln!(
+            "error: {} difference(s) from {} ({} numbers compared)",
+            c.differences.len(),
+            committed_path.display(),
+            c.numbers
+        );
+        Ok(false)
+    }
+}
 
 /// Everything that is measured, before anything is written.
 struct Results {
