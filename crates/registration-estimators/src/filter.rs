@@ -130,12 +130,27 @@ impl<const N: usize> KalmanFilter<N> {
     }
 
     /// One measurement update with `z = H x + v`, `v ~ N(0, R)`.
+    ///
+    /// A NaN or infinite entry in `z`, `H` or `R` is refused with [`FilterError::NonFiniteInput`]
+    /// and leaves the filter unchanged.
     pub fn update(
         &mut self,
         z: &Vector3<f64>,
         h: &SMatrix<f64, 3, N>,
         r: &Matrix3<f64>,
     ) -> Result<UpdateInfo, FilterError> {
+        for (what, finite) in [
+            ("z", z.iter().all(|x| x.is_finite())),
+            ("H", h.iter().all(|x| x.is_finite())),
+            ("R", r.iter().all(|x| x.is_finite())),
+        ] {
+            if !finite {
+                return Err(FilterError::NonFiniteInput {
+                    what,
+                    update: self.updates,
+                });
+            }
+        }
         let innovation = z - h * self.x;
         let hp = h * self.p; // 3×N
         let s = hp * h.transpose() + r;

@@ -124,6 +124,15 @@ pub enum FilterError {
         /// Number of updates done before the failure.
         update: usize,
     },
+    /// A measurement `z`, its matrix `H` or its covariance `R` given to [`KalmanFilter::update`]
+    /// holds a NaN or an infinity; the filter is left unchanged.
+    #[error("{what} of update {update} is not finite")]
+    NonFiniteInput {
+        /// `"z"`, `"H"` or `"R"`: the first non-finite input, in that order.
+        what: &'static str,
+        /// Number of updates done before the refused one.
+        update: usize,
+    },
     /// A model's size does not match the filter's state dimension.
     #[error("model '{model}' has {components} components, the filter has {states} states")]
     DimensionMismatch {

@@ -176,6 +176,47 @@ fn errors_are_typed() {
 }
 
 #[test]
+fn non_finite_update_inputs_are_refused_and_leave_the_filter_unchanged() {
+    use nalgebra::{Matrix3, Vector3};
+    let p0 = SMatrix::<f64, 2, 2>::new(4.0, 1.0, 1.0, 9.0);
+    let mut f = KalmanFilter::<2>::new(SVector::from([1.0, -2.0]), p0).unwrap();
+    let z = Vector3::new(1.0, 2.0, 3.0);
+    let h = SMatrix::<f64, 3, 2>::new(1.0, 0.0, 0.0, 1.0, 1.0, 1.0);
+    let r = Matrix3::identity();
+    f.update(&z, &h, &r).unwrap();
+    let before = f.clone();
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let mut bz = z;
+        bz[1] = bad;
+        let mut bh = h;
+        bh[(2, 0)] = bad;
+        let mut br = r;
+        br[(1, 1)] = bad;
+        for (what, result) in [
+            ("z", f.update(&bz, &h, &r)),
+            ("H", f.update(&z, &bh, &r)),
+            ("R", f.update(&z, &h, &br)),
+        ] {
+            assert_eq!(
+                result,
+                Err(FilterError::NonFiniteInput { what, update: 1 }),
+                "{what} = {bad}"
+            );
+            assert_eq!(f, before, "{what} = {bad} changed the filter");
+        }
+    }
+    let message = FilterError::NonFiniteInput {
+        what: "R",
+        update: 7,
+    }
+    .to_string();
+    assert!(message.contains("R of update 7 is not finite"), "{message}");
+    // Finite inputs still update.
+    f.update(&z, &h, &r).unwrap();
+    assert_eq!(f.updates(), 2);
+}
+
+#[test]
 fn runtime_sized_filter_matches_static() {
     let (o, a) = paper_biases();
     let scene = random_scene(
