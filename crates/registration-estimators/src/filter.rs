@@ -131,8 +131,8 @@ impl<const N: usize> KalmanFilter<N> {
 
     /// One measurement update with `z = H x + v`, `v ~ N(0, R)`.
     ///
-    /// A NaN or infinite entry in `z`, `H` or `R` is refused with [`FilterError::NonFiniteInput`]
-    /// and leaves the filter unchanged.
+    /// A NaN or infinite entry in `z`, `H` or `R` is refused with [`FilterError::NonFiniteInput`];
+    /// like every error, it leaves the filter unchanged.
     pub fn update(
         &mut self,
         z: &Vector3<f64>,
@@ -162,7 +162,7 @@ impl<const N: usize> KalmanFilter<N> {
         // K = P Hᵀ S⁻¹ = (HP)ᵀ S⁻¹, P symmetric.
         let k = hp.transpose() * s_inv; // N×3
         let nis = innovation.dot(&(s_inv * innovation));
-        self.x += k * innovation;
+        let x = self.x + k * innovation;
         let p = match self.form {
             CovarianceUpdate::Joseph => {
                 let l = SMatrix::<f64, N, N>::identity() - k * h;
@@ -197,6 +197,7 @@ impl<const N: usize> KalmanFilter<N> {
         if !positive_definite(&p) {
             return Err(fail("state"));
         }
+        self.x = x;
         self.p = p;
         self.updates += 1;
         Ok(UpdateInfo { innovation, nis })

@@ -217,6 +217,27 @@ fn non_finite_update_inputs_are_refused_and_leave_the_filter_unchanged() {
 }
 
 #[test]
+fn lost_positive_definiteness_leaves_the_state_unchanged() {
+    use nalgebra::{Matrix3, Vector3};
+    // A nearly singular prior and an almost noise-free measurement of x1 − x2: the updated
+    // covariance loses positive definiteness to round-off.
+    let p0 = SMatrix::<f64, 2, 2>::new(1.0, 1.0 - 1e-6, 1.0 - 1e-6, 1.0);
+    let mut f = KalmanFilter::<2>::new(SVector::from([1.0, 2.0]), p0).unwrap();
+    let before = f.clone();
+    let h = SMatrix::<f64, 3, 2>::new(1.0, -1.0, 0.0, 0.0, 0.0, 0.0);
+    let r = Matrix3::from_diagonal(&Vector3::new(1e-40, 1.0, 1.0));
+    let result = f.update(&Vector3::new(5.0, 0.0, 0.0), &h, &r);
+    assert_eq!(
+        result,
+        Err(FilterError::NotPositiveDefinite {
+            which: "state",
+            update: 0
+        })
+    );
+    assert_eq!(f, before, "a refused update moved the state");
+}
+
+#[test]
 fn runtime_sized_filter_matches_static() {
     let (o, a) = paper_biases();
     let scene = random_scene(
