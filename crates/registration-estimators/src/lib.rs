@@ -154,6 +154,16 @@ pub enum FilterError {
         /// The value given.
         value: f64,
     },
+    /// A measurement covariance `R` that cannot weight the Fisher information `Σ HᵀR⁻¹H`
+    /// ([`Gramian::add`] on a weighted Gramian); the pair is not added.
+    #[error("measurement covariance R of pair {pair} is {problem}; a weighted Gramian needs R⁻¹")]
+    InvalidMeasurementCovariance {
+        /// What is wrong with `R`: `"not finite"`, `"singular"` (a zero eigenvalue, e.g. both
+        /// radars noise-free) or `"not positive definite"` (a negative eigenvalue).
+        problem: &'static str,
+        /// Number of pairs accumulated before the refused one.
+        pair: usize,
+    },
     /// The eigen-decomposition of the Gramian failed to converge.
     #[error("eigen-decomposition failed: {0}")]
     Eigen(String),

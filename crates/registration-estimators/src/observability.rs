@@ -81,7 +81,8 @@ impl ObservabilityReport {
 }
 
 impl Gramian {
-    /// An empty Gramian for `model`; `weighted` uses `H_kᵀR_k⁻¹H_k`.
+    /// An empty Gramian for `model`; `weighted` uses `H_kᵀR_k⁻¹H_k` (every `R_k` must then be
+    /// finite and positive definite, see [`Gramian::add`]).
     pub fn new(model: &BiasModel, weighted: bool) -> Self {
         let n = model.len();
         Self {
@@ -102,11 +103,21 @@ impl Gramian {
     }
 
     /// Adds one pair's `H` (and `R`).
+    ///
+    /// A weighted Gramian needs `R⁻¹`: an `R` that is not finite, singular (e.g. both radars
+    /// noise-free) or not positive definite is refused with
+    /// [`FilterError::InvalidMeasurementCovariance`] and the Gramian is left unchanged (it is
+    /// never given weight zero). An unweighted Gramian does not read `R`.
     pub fn add(&mut self, blocks: &PairBlocks) -> Result<(), FilterError> {
         let n = self.model.len();
         let cols: Vec<usize> = self.model.components().iter().map(|c| c.column()).collect();
         let w = if self.weighted {
-            blocks.r.try_inverse().unwrap_or_else(Matrix3::zeros)
+            measurement_weight(&blocks.r).map_err(|problem| {
+                FilterError::InvalidMeasurementCovariance {
+                    problem,
+                    pair: self.count,
+                }
+            })?
         } else {
             Matrix3::identity()
         };
@@ -210,6 +221,29 @@ impl Gramian {
     }
 }
 
+/// `R⁻¹` for the Fisher weighting when `R` is finite and positive definite (a Cholesky
+/// factorisation exists), or what is wrong with `R`: `"not finite"`, `"singular"` (its smallest
+/// eigenvalue is zero to round-off, `λ_min ≥ −1e-12·max|λ|`, or the inverse overflows) or
+/// `"not positive definite"` (a clearly negative eigenvalue).
+fn measurement_weight(r: &Matrix3<f64>) -> Result<Matrix3<f64>, &'static str> {
+    if !r.iter().all(|x| x.is_finite()) {
+        return Err("not finite");
+    }
+    if r.cholesky().is_some() {
+        return match r.try_inverse() {
+            Some(w) if w.iter().all(|x| x.is_finite()) => Ok(w),
+            _ => Err("singular"),
+        };
+    }
+    let eig = r.symmetric_eigenvalues();
+    let (min, max) = (eig.min(), eig.amax());
+    if min >= -1e-12 * max {
+        Err("singular")
+    } else {
+        Err("not positive definite")
+    }
+}
+
 fn rank(eig: &[f64]) -> usize {
     let max = eig.iter().fold(0.0f64, |m, x| m.max(*x));
     if max <= 0.0 {
@@ -275,4 +309,57 @@ fn label(coefficients: &[(Component, f64)]) -> String {
         s.push_str(&c.symbol());
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::FULL_COLUMNS;
+    use nalgebra::{SMatrix, Vector3};
+
+    fn blocks(r: Matrix3<f64>) -> PairBlocks {
+        PairBlocks {
+            z: Vector3::zeros(),
+            columns: SMatrix::<f64, 3, FULL_COLUMNS>::from_fn(|i, j| {
+                ((3 * j + i) as f64 + 0.5).sin()
+            }),
+            r,
+        }
+    }
+
+    #[test]
+    fn weighted_gramian_refuses_an_unusable_r() {
+        let good = Matrix3::new(2500.0, 10.0, 0.0, 10.0, 900.0, 5.0, 0.0, 5.0, 400.0);
+        let mut g = Gramian::new(&BiasModel::aam(), true);
+        g.add(&blocks(good)).unwrap();
+        let before = g.matrix().to_vec();
+        let rank_one = Vector3::new(1.0, 2.0, 3.0) * Vector3::new(1.0, 2.0, 3.0).transpose();
+        let cases = [
+            (Matrix3::zeros(), "singular"),
+            (rank_one, "singular"),
+            (
+                Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0)),
+                "not positive definite",
+            ),
+            (-good, "not positive definite"),
+            (Matrix3::from_element(f64::NAN), "not finite"),
+            (good * f64::INFINITY, "not finite"),
+        ];
+        for (r, problem) in cases {
+            let e = g.add(&blocks(r)).unwrap_err();
+            assert_eq!(
+                e,
+                FilterError::InvalidMeasurementCovariance { problem, pair: 1 },
+                "{r}"
+            );
+            assert!(e.to_string().contains(problem), "{e}");
+            assert_eq!(g.matrix(), &before[..], "a refused R changed the Gramian");
+        }
+        assert_eq!(g.report().unwrap().measurements, 1);
+        // The unweighted Gramian does not read R.
+        let mut u = Gramian::new(&BiasModel::aam(), false);
+        u.add(&blocks(Matrix3::zeros())).unwrap();
+        u.add(&blocks(Matrix3::from_element(f64::NAN))).unwrap();
+        assert_eq!(u.report().unwrap().measurements, 2);
+    }
 }
