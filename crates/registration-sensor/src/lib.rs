@@ -98,6 +98,15 @@ pub enum SensorError {
         /// The value given, degrees.
         elevation_deg: f64,
     },
+    /// The forward model gave a negative range: `(1 + k_r) r_t + Δr + δr < 0` for a target at
+    /// true range `r_t` (see [`Radar::measure_with_errors`]).
+    #[error("the biased range of a target at {true_range_m} m would be {range_m} m (< 0); no plot")]
+    NegativeMeasuredRange {
+        /// The biased (and noisy) range, metres.
+        range_m: f64,
+        /// The target's true range from the platform, metres.
+        true_range_m: f64,
+    },
     /// A range gain at or below −1 (it would make ranges non-positive).
     #[error("range gain must be > -1, got {range_gain}")]
     RangeGainOutOfRange {
@@ -432,7 +441,8 @@ pub struct Radar {
 impl Radar {
     /// The noise-free measurement of a target at `target_enu_m` in the radar's ENU frame.
     ///
-    /// Fails only if the biased elevation leaves \[−90°, 90°\].
+    /// Fails if the biased elevation leaves \[−90°, 90°\] or the biased range is negative (see
+    /// [`Radar::measure_with_errors`]).
     pub fn measure_exact(&self, target_enu_m: &Vector3<f64>) -> Result<Measurement, SensorError> {
         self.measure_with_errors(target_enu_m, [0.0; 3])
     }
@@ -470,6 +480,12 @@ impl Radar {
     }
 
     /// The forward model with given random errors `[δr, δθ, δε]`.
+    ///
+    /// Fails with [`SensorError::ElevationOutOfRange`] if the biased elevation leaves
+    /// \[−90°, 90°\], and with [`SensorError::NegativeMeasuredRange`] if the biased, noisy range
+    /// `(1 + k_r) r_t + Δr + δr` is below zero (a target closer to the radar than a few range
+    /// noise σ, or than a negative range offset): no radar reports a negative range, and
+    /// clamping it to 0, as this function used to, would report a plot at the radar itself.
     pub fn measure_with_errors(
         &self,
         target_enu_m: &Vector3<f64>,
@@ -484,11 +500,14 @@ impl Radar {
                 elevation_deg: elevation.to_degrees(),
             });
         }
-        Measurement::new(
-            ((1.0 + o.range_gain) * rt + o.range_m + errors[0]).max(0.0),
-            tt + o.azimuth_rad + errors[1],
-            elevation,
-        )
+        let range_m = (1.0 + o.range_gain) * rt + o.range_m + errors[0];
+        if range_m < 0.0 {
+            return Err(SensorError::NegativeMeasuredRange {
+                range_m,
+                true_range_m: rt,
+            });
+        }
+        Measurement::new(range_m, tt + o.azimuth_rad + errors[1], elevation)
     }
 }
 
@@ -504,6 +523,14 @@ fn cartesian_to_polar(v: &Vector3<f64>) -> (f64, f64, f64) {
 /// target's position in the radar's ENU frame, `T_p2ENU · f((r − Δr)/(1 + k_r), θ − Δθ, ε − Δε)`.
 ///
 /// With noise-free data and the true biases it returns the true position.
+///
+/// The corrected range `ρ = (r − Δr)/(1 + k_r)` is deliberately not clamped. It is negative only
+/// when the bias values exceed what the measured range allows (`r < Δr`: no target at those
+/// biases gives such a plot, so it means a poor estimate or an outlier); the result is then the
+/// smooth continuation of the formula, the point at distance `|ρ|` reflected through the radar,
+/// which is what [`rectify_with_jacobian`]'s derivatives describe and what a filter relinearising
+/// at an estimate needs. Callers that must reject such plots check `m.range_m() < offset.range_m()`
+/// first; clamping `ρ` to 0 would put the plot at the radar and break the derivatives.
 pub fn rectify(m: &Measurement, offset: &OffsetBiases, attitude: &AttitudeBiases) -> Vector3<f64> {
     let xp = remove_offsets(m, offset);
     attitude.platform_to_enu() * xp
@@ -523,7 +550,8 @@ pub struct RectifyJacobian {
     pub measurement: Matrix3<f64>,
 }
 
-/// [`rectify`] with its exact Jacobians (see [`RectifyJacobian`]).
+/// [`rectify`] with its exact Jacobians (see [`RectifyJacobian`]); a negative corrected range is
+/// kept, as in [`rectify`].
 pub fn rectify_with_jacobian(
     m: &Measurement,
     offset: &OffsetBiases,
@@ -556,7 +584,8 @@ pub fn rectify_with_jacobian(
 
 /// The paper's rectification (section 3, Fig 10): the azimuth is corrected by the merged estimate
 /// `azimuth_minus_yaw_rad = Δθ − Δφ`, yaw is set to zero, and pitch and roll are applied if given
-/// (`None`: as OBEM, which does not estimate them).
+/// (`None`: as OBEM, which does not estimate them). A negative corrected range is kept, as in
+/// [`rectify`].
 pub fn rectify_merged(
     m: &Measurement,
     range_m: f64,
@@ -732,6 +761,51 @@ mod tests {
         ));
         assert!(AttitudeBiases::new(0.0, f64::INFINITY, 0.0).is_err());
         assert!(OffsetBiases::new(f64::NAN, 0.0, 0.0, 0.0).is_err());
+    }
+
+    #[test]
+    fn negative_forward_range_is_an_error_not_zero() {
+        // A range offset of −500 m on a target 100 m away.
+        let radar = Radar {
+            offset: OffsetBiases::new(-500.0, 0.0, 0.0, 0.0).unwrap(),
+            ..Radar::default()
+        };
+        let target = polar_to_cartesian(100.0, 0.3, 0.1);
+        let e = radar.measure_exact(&target).unwrap_err();
+        let SensorError::NegativeMeasuredRange {
+            range_m,
+            true_range_m,
+        } = e
+        else {
+            panic!("{e:?}");
+        };
+        assert!((range_m + 400.0).abs() < 1e-9 && (true_range_m - 100.0).abs() < 1e-9);
+        assert!(e.to_string().contains("-400"), "{e}");
+        // Range noise alone can do it for a target within a few σ of the radar.
+        let unbiased = Radar::default();
+        assert!(matches!(
+            unbiased.measure_with_errors(&target, [-150.0, 0.0, 0.0]),
+            Err(SensorError::NegativeMeasuredRange { .. })
+        ));
+        // Zero is a valid range; a NaN target is reported as such, not as range 0.
+        let m = unbiased.measure_exact(&Vector3::zeros()).unwrap();
+        assert_eq!(m.range_m(), 0.0);
+        assert!(matches!(
+            unbiased.measure_exact(&Vector3::new(f64::NAN, 1.0, 1.0)),
+            Err(SensorError::NonFinite { field: "range", .. })
+        ));
+    }
+
+    #[test]
+    fn rectification_keeps_a_negative_corrected_range() {
+        // Δr larger than the measured range: ρ = (100 − 300)/1 = −200, not clamped to 0.
+        let m = Measurement::new(100.0, 0.3, 0.1).unwrap();
+        let o = OffsetBiases::new(300.0, 0.0, 0.0, 0.0).unwrap();
+        let a = AttitudeBiases::default();
+        let expected = -polar_to_cartesian(200.0, 0.3, 0.1);
+        assert!((rectify(&m, &o, &a) - expected).norm() < 1e-9);
+        assert!((rectify_with_jacobian(&m, &o, &a).x - expected).norm() < 1e-9);
+        assert!((rectify_merged(&m, 300.0, 0.0, 0.0, 0.0, None) - expected).norm() < 1e-9);
     }
 
     #[test]
