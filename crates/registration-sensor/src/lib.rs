@@ -107,6 +107,10 @@ pub enum SensorError {
         /// The target's true range from the platform, metres.
         true_range_m: f64,
     },
+    /// Any other error of the frames crate, kept as it is (the input checks shared with
+    /// [`Polar`] map to the variants above).
+    #[error("frame error: {0}")]
+    Frame(#[source] FrameError),
     /// A range gain at or below −1 (it would make ranges non-positive).
     #[error("range gain must be > -1, got {range_gain}")]
     RangeGainOutOfRange {
@@ -366,11 +370,8 @@ impl From<FrameError> for SensorError {
             FrameError::ElevationOutOfRange { elevation_deg } => {
                 SensorError::ElevationOutOfRange { elevation_deg }
             }
-            // Polar construction raises no other frame error.
-            _ => SensorError::NonFinite {
-                field: "measurement",
-                value: f64::NAN,
-            },
+            // Not raised by the polar checks today; any other frame error keeps its cause.
+            e => SensorError::Frame(e),
         }
     }
 }
@@ -806,6 +807,30 @@ mod tests {
         assert!((rectify(&m, &o, &a) - expected).norm() < 1e-9);
         assert!((rectify_with_jacobian(&m, &o, &a).x - expected).norm() < 1e-9);
         assert!((rectify_merged(&m, 300.0, 0.0, 0.0, 0.0, None) - expected).norm() < 1e-9);
+    }
+
+    #[test]
+    fn other_frame_errors_keep_their_cause() {
+        let e = SensorError::from(FrameError::NearEarthCentre { distance_m: 12.5 });
+        assert_eq!(
+            e,
+            SensorError::Frame(FrameError::NearEarthCentre { distance_m: 12.5 })
+        );
+        let message = e.to_string();
+        assert!(
+            message.contains("12.5 m from the Earth's centre"),
+            "{message}"
+        );
+        assert!(!message.contains("NaN"), "{message}");
+        let source = std::error::Error::source(&e).expect("the frame error is the source");
+        assert!(source.to_string().contains("Earth's centre"));
+        let e = SensorError::from(FrameError::LatitudeOutOfRange { lat_deg: 95.0 });
+        assert!(e.to_string().contains("latitude"), "{e}");
+        // The shared input checks still map to this crate's own variants.
+        assert_eq!(
+            SensorError::from(FrameError::NegativeRange { range_m: -1.0 }),
+            SensorError::NegativeRange { range_m: -1.0 }
+        );
     }
 
     #[test]
