@@ -126,12 +126,27 @@ impl<const N: usize> KalmanFilter<N> {
     }
 
     /// One measurement update with `z = H x + v`, `v ~ N(0, R)`.
+    ///
+    /// A NaN or infinite entry in `z`, `H` or `R` is refused with [`FilterError::NonFiniteInput`];
+    /// like every error, it leaves the filter unchanged.
     pub fn update(
         &mut self,
         z: &Vector3<f64>,
         h: &SMatrix<f64, 3, N>,
         r: &Matrix3<f64>,
     ) -> Result<UpdateInfo, FilterError> {
+        for (what, finite) in [
+            ("z", z.iter().all(|x| x.is_finite())),
+            ("H", h.iter().all(|x| x.is_finite())),
+            ("R", r.iter().all(|x| x.is_finite())),
+        ] {
+            if !finite {
+                return Err(FilterError::NonFiniteInput {
+                    what,
+                    update: self.updates,
+                });
+            }
+        }
         let innovation = z - h * self.x;
         let hp = h * self.p; // 3×N
         let s = hp * h.transpose() + r;
@@ -143,7 +158,7 @@ impl<const N: usize> KalmanFilter<N> {
         // K = P Hᵀ S⁻¹ = (HP)ᵀ S⁻¹, P symmetric.
         let k = hp.transpose() * s_inv; // N×3
         let nis = innovation.dot(&(s_inv * innovation));
-        self.x += k * innovation;
+        let x = self.x + k * innovation;
         let p = match self.form {
             CovarianceUpdate::Joseph => {
                 let l = SMatrix::<f64, N, N>::identity() - k * h;
@@ -178,6 +193,7 @@ impl<const N: usize> KalmanFilter<N> {
         if !positive_definite(&p) {
             return Err(fail("state"));
         }
+        self.x = x;
         self.p = p;
         self.updates += 1;
         Ok(UpdateInfo { innovation, nis })

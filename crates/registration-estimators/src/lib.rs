@@ -153,6 +153,16 @@ pub enum FilterError {
         /// Number of updates done before the failure.
         update: usize,
     },
+    /// A measurement `z`, its matrix `H` or its covariance `R` given to [`KalmanFilter::update`]
+    /// holds a NaN or an infinity; the filter is left unchanged.
+    #[error("{what} of update {update} is not finite")]
+    NonFiniteInput {
+        /// `"z"`, `"H"` or `"R"` (or `"x0"`, a prior mean): the first non-finite input, in
+        /// that order.
+        what: &'static str,
+        /// Number of updates done before the refused one.
+        update: usize,
+    },
     /// A model's size does not match the filter's state dimension.
     #[error("model '{model}' has {components} components, the filter has {states} states")]
     DimensionMismatch {
@@ -174,14 +184,6 @@ pub enum FilterError {
         /// The value given.
         value: f64,
     },
-    /// A non-finite value in a filter's input.
-    #[error("non-finite value in {what} at update {update}")]
-    NonFiniteInput {
-        /// `"z"`, `"H"`, `"R"` or `"x0"`.
-        what: &'static str,
-        /// Number of updates done before.
-        update: usize,
-    },
     /// An estimate left the domain of the sensor model (e.g. a range gain ≤ −1), so the exact
     /// model cannot be evaluated there and plots cannot be rectified with it.
     #[error("radar {radar}: the estimate is outside the sensor model: {message}")]
@@ -202,6 +204,16 @@ pub enum FilterError {
     /// An epoch that cannot be used (fewer than two radars, a radar twice, sizes that differ).
     #[error("invalid observation: {0}")]
     InvalidObservation(String),
+    /// A measurement covariance `R` that cannot weight the Fisher information `Σ HᵀR⁻¹H`
+    /// ([`Gramian::add`] on a weighted Gramian); the pair is not added.
+    #[error("measurement covariance R of pair {pair} is {problem}; a weighted Gramian needs R⁻¹")]
+    InvalidMeasurementCovariance {
+        /// What is wrong with `R`: `"not finite"`, `"singular"` (a zero eigenvalue, e.g. both
+        /// radars noise-free) or `"not positive definite"` (a negative eigenvalue).
+        problem: &'static str,
+        /// Number of pairs accumulated before the refused one.
+        pair: usize,
+    },
     /// The eigen-decomposition of the Gramian failed to converge.
     #[error("eigen-decomposition failed: {0}")]
     Eigen(String),
