@@ -3,8 +3,7 @@
 //! [`CHUNKS_IN_FLIGHT`] chunks of [`CHUNK`] items are buffered: memory does not grow with the
 //! input.
 
-use crate::error::InputError;
-use crate::pairing::{Source, Timed};
+use crate::group::{Source, Timed};
 use std::sync::mpsc::{Receiver, sync_channel};
 use std::thread::Scope;
 
@@ -15,18 +14,19 @@ pub const CHUNKS_IN_FLIGHT: usize = 4;
 
 /// The consumer's end of a producer thread.
 #[derive(Debug)]
-pub struct Threaded<T> {
-    rx: Receiver<Result<Vec<T>, InputError>>,
+pub struct Threaded<T, E> {
+    rx: Receiver<Result<Vec<T>, E>>,
     chunk: std::vec::IntoIter<T>,
     done: bool,
 }
 
 /// Runs `produce` on a thread of `scope` until it returns `Ok(None)` or an error, and returns its
 /// output as a [`Source`]. Dropping the consumer stops the producer at its next chunk.
-pub fn spawn<'scope, T, F>(scope: &'scope Scope<'scope, '_>, mut produce: F) -> Threaded<T>
+pub fn spawn<'scope, T, E, F>(scope: &'scope Scope<'scope, '_>, mut produce: F) -> Threaded<T, E>
 where
     T: Send + 'scope,
-    F: FnMut() -> Result<Option<T>, InputError> + Send + 'scope,
+    E: Send + 'scope,
+    F: FnMut() -> Result<Option<T>, E> + Send + 'scope,
 {
     let (tx, rx) = sync_channel(CHUNKS_IN_FLIGHT);
     scope.spawn(move || {
@@ -64,9 +64,10 @@ where
     }
 }
 
-impl<T: Timed + Copy + std::fmt::Debug> Source for Threaded<T> {
+impl<T: Timed + Copy + std::fmt::Debug, E> Source for Threaded<T, E> {
     type Item = T;
-    fn pull(&mut self) -> Result<Option<T>, InputError> {
+    type Error = E;
+    fn pull(&mut self) -> Result<Option<T>, E> {
         loop {
             if let Some(x) = self.chunk.next() {
                 return Ok(Some(x));
@@ -92,6 +93,7 @@ impl<T: Timed + Copy + std::fmt::Debug> Source for Threaded<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::InputError;
 
     #[test]
     fn delivers_everything_in_order_then_the_error() {
@@ -115,7 +117,7 @@ mod tests {
     #[test]
     fn dropping_the_consumer_stops_the_producer() {
         std::thread::scope(|s| {
-            let mut src = spawn(s, || Ok(Some(1.0f64)));
+            let mut src = spawn(s, || Ok::<_, InputError>(Some(1.0f64)));
             assert_eq!(src.pull().unwrap(), Some(1.0));
             drop(src);
         });

@@ -6,10 +6,25 @@
 //! time; plot times must not decrease. A plot time before the first fix or after the last is an
 //! error: the tool does not extrapolate.
 
-use crate::csvio::{NavFix, NavReader};
 use crate::error::InputError;
 use registration_frames::{EnuFrame, Geodetic};
-use std::path::Path;
+
+/// One navigation fix of a ship.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NavFix {
+    /// Time, seconds.
+    pub time_s: f64,
+    /// Latitude, degrees in \[−90, 90\].
+    pub lat_deg: f64,
+    /// Longitude, degrees (any finite value; normalised when used).
+    pub lon_deg: f64,
+    /// Ellipsoidal height, metres.
+    pub height_m: f64,
+    /// Line in the navigation file.
+    pub line: u64,
+}
+
+
 
 /// `lon_b − lon_a` wrapped into \[−180°, 180°).
 pub fn longitude_step_deg(lon_a: f64, lon_b: f64) -> f64 {
@@ -38,27 +53,67 @@ fn geodetic(file: &str, line: u64, (lat, lon, h): (f64, f64, f64)) -> Result<Geo
         .map_err(|e| InputError::at(file, line, format!("invalid position: {e}")))
 }
 
+/// A stream of navigation fixes in increasing time.
+pub type FixStream = Box<dyn FnMut() -> Result<Option<NavFix>, InputError> + Send>;
+
 /// A ship's navigation, read as a stream and interpolated at non-decreasing times.
-#[derive(Debug)]
 pub struct NavTrack {
-    reader: NavReader,
+    file: String,
+    fixes: FixStream,
     prev: NavFix,
     next: Option<NavFix>,
 }
 
+impl std::fmt::Debug for NavTrack {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("NavTrack")
+            .field("file", &self.file)
+            .field("prev", &self.prev)
+            .field("next", &self.next)
+            .finish_non_exhaustive()
+    }
+}
+
 impl NavTrack {
+    /// A track from a stream of fixes (named `file` in errors); it must have at least one.
+    pub fn new(file: &str, mut fixes: FixStream) -> Result<Self, InputError> {
+        let prev = fixes()?.ok_or_else(|| InputError::file(file, "no navigation fixes"))?;
+        let next = fixes()?;
+        Ok(Self {
+            file: file.to_string(),
+            fixes,
+            prev,
+            next,
+        })
+    }
+
+    /// A track from fixes in memory (increasing time), named `name` in errors.
+    pub fn from_fixes(name: &str, fixes: Vec<NavFix>) -> Result<Self, InputError> {
+        for w in fixes.windows(2) {
+            if !(w[1].time_s > w[0].time_s) {
+                return Err(InputError::at(
+                    name,
+                    w[1].line,
+                    format!(
+                        "time {} s is not after {} s; navigation times must increase strictly",
+                        w[1].time_s, w[0].time_s
+                    ),
+                ));
+            }
+        }
+        let mut it = fixes.into_iter();
+        Self::new(name, Box::new(move || Ok(it.next())))
+    }
+
     /// Opens a navigation file (named `file` in errors) and reads its first two fixes.
-    pub fn open(path: &Path, file: &str) -> Result<Self, InputError> {
-        let mut reader = NavReader::open(path, file)?;
-        let prev = reader
-            .next_fix()?
-            .expect("a table without data rows is an error");
-        let next = reader.next_fix()?;
-        Ok(Self { reader, prev, next })
+    #[cfg(feature = "csv")]
+    pub fn open(path: &std::path::Path, file: &str) -> Result<Self, InputError> {
+        let mut reader = crate::csvio::NavReader::open(path, file)?;
+        Self::new(file, Box::new(move || reader.next_fix()))
     }
 
     fn file(&self) -> &str {
-        self.reader.table().file()
+        &self.file
     }
 
     /// The ship's position at `t`, for the plot at `plot_file:plot_line` (named in errors).
@@ -81,7 +136,7 @@ impl NavTrack {
             && n.time_s < t
         {
             self.prev = n;
-            self.next = self.reader.next_fix()?;
+            self.next = (self.fixes)()?;
         }
         match self.next {
             None if t > self.prev.time_s => Err(InputError::at(

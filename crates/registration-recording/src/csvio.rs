@@ -1,4 +1,4 @@
-//! Streaming CSV tables with a header row: radar plots and navigation fixes.
+//! Streaming CSV tables with a header row: radar plots and navigation fixes (the `csv` feature).
 //!
 //! Columns are found by their header names, in any order; extra columns are ignored (and listed by
 //! [`TableReader::extra_columns`], so that the caller can say so). Every value must be a finite
@@ -7,6 +7,9 @@
 //! place). One [`csv::ByteRecord`] is reused for every row: reading allocates nothing per row.
 
 use crate::error::InputError;
+use crate::located::Plot;
+use crate::nav::NavFix;
+use std::collections::HashMap;
 use registration_sensor::Measurement;
 use std::fs::File;
 use std::path::Path;
@@ -26,6 +29,8 @@ pub struct TableReader<const N: usize> {
     index: [usize; N],
     fields: usize,
     extra: Vec<String>,
+    optional: Option<(&'static str, usize)>,
+    optional_value: Option<f64>,
     rows: u64,
     last_time: Option<(f64, u64)>,
     header_line: u64,
@@ -54,6 +59,18 @@ fn line_of<R: std::io::Read>(
 impl<const N: usize> TableReader<N> {
     /// Opens `path` (named `file` in errors) and reads its header.
     pub fn open(path: &Path, file: &str, names: [&'static str; N]) -> Result<Self, InputError> {
+        Self::open_with(path, file, names, None)
+    }
+
+    /// As [`TableReader::open`], with an optional numeric column `optional` (read by
+    /// [`TableReader::optional_value`]). When that column is present, times need only not
+    /// decrease (the caller checks the rest, e.g. strictly increasing per track).
+    pub fn open_with(
+        path: &Path,
+        file: &str,
+        names: [&'static str; N],
+        optional: Option<&'static str>,
+    ) -> Result<Self, InputError> {
         let open_error =
             |e: std::io::Error| InputError::file(file, format!("cannot open the file: {e}"));
         let mut handle = File::open(path).map_err(open_error)?;
@@ -123,10 +140,25 @@ impl<const N: usize> TableReader<N> {
                 }
             }
         }
+        let mut optional_at = None;
+        if let Some(name) = optional {
+            let at: Vec<usize> = (0..found.len()).filter(|&i| found[i] == name).collect();
+            match at.as_slice() {
+                [] => {}
+                [i] => optional_at = Some((name, *i)),
+                _ => {
+                    return Err(InputError::at(
+                        file,
+                        header_line,
+                        format!("column `{name}` appears {} times in the header", at.len()),
+                    ));
+                }
+            }
+        }
         let extra = found
             .iter()
             .enumerate()
-            .filter(|(i, _)| !index.contains(i))
+            .filter(|(i, _)| !index.contains(i) && optional_at.is_none_or(|(_, o)| o != *i))
             .map(|(_, f)| f.clone())
             .collect();
         Ok(Self {
@@ -137,6 +169,8 @@ impl<const N: usize> TableReader<N> {
             index,
             fields: found.len(),
             extra,
+            optional: optional_at,
+            optional_value: None,
             rows: 0,
             last_time: None,
             header_line,
@@ -153,6 +187,17 @@ impl<const N: usize> TableReader<N> {
     /// Header columns that are not used.
     pub fn extra_columns(&self) -> &[String] {
         &self.extra
+    }
+
+    /// The optional column's value in the row just read (`None` when the file has no such
+    /// column).
+    pub fn optional_value(&self) -> Option<f64> {
+        self.optional_value
+    }
+
+    /// Whether the optional column is present.
+    pub fn has_optional(&self) -> bool {
+        self.optional.is_some()
     }
 
     /// Data rows read so far.
@@ -213,18 +258,35 @@ impl<const N: usize> TableReader<N> {
             *v = parse_number(&self.record[self.index[k]])
                 .map_err(|m| InputError::at(&self.file, line, m).column(self.names[k]))?;
         }
-        if let Some((t, l)) = self.last_time
-            && values[0] <= t
-        {
-            return Err(InputError::at(
-                &self.file,
-                line,
-                format!(
-                    "time {} s is not after {t} s of line {l}; times must increase strictly",
-                    values[0]
-                ),
-            )
-            .column(self.names[0]));
+        if let Some((name, i)) = self.optional {
+            self.optional_value = Some(
+                parse_number(&self.record[i])
+                    .map_err(|m| InputError::at(&self.file, line, m).column(name))?,
+            );
+        }
+        if let Some((t, l)) = self.last_time {
+            if self.optional.is_none() && values[0] <= t {
+                return Err(InputError::at(
+                    &self.file,
+                    line,
+                    format!(
+                        "time {} s is not after {t} s of line {l}; times must increase strictly",
+                        values[0]
+                    ),
+                )
+                .column(self.names[0]));
+            }
+            if values[0] < t {
+                return Err(InputError::at(
+                    &self.file,
+                    line,
+                    format!(
+                        "time {} s is before {t} s of line {l}; rows must be in time order",
+                        values[0]
+                    ),
+                )
+                .column(self.names[0]));
+            }
         }
         self.last_time = Some((values[0], line));
         self.rows += 1;
@@ -294,25 +356,19 @@ fn csv_error(file: &str, e: csv::Error) -> InputError {
     }
 }
 
-/// One radar plot: its time, the measurement, and the line it came from.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Plot {
-    /// Time, seconds.
-    pub time_s: f64,
-    /// Range, azimuth (wrapped into \[0°, 360°)) and elevation.
-    pub measurement: Measurement,
-    /// Line in the plot file.
-    pub line: u64,
-}
+/// The optional track-id column of a plot file.
+pub const TRACK_COLUMN: &str = "track";
 
-/// A radar plot file: `time_s,range_m,azimuth_deg,elevation_deg`.
+/// A radar plot file: `time_s,range_m,azimuth_deg,elevation_deg`, optionally `track` (an
+/// integer id of the target; rows then in non-decreasing time, strictly increasing per track).
 #[derive(Debug)]
-pub struct PlotReader(TableReader<4>);
+pub struct PlotReader(TableReader<4>, HashMap<u32, (f64, u64)>);
 
 impl PlotReader {
     /// Opens a plot file.
     pub fn open(path: &Path, file: &str) -> Result<Self, InputError> {
-        TableReader::open(path, file, PLOT_COLUMNS).map(Self)
+        TableReader::open_with(path, file, PLOT_COLUMNS, Some(TRACK_COLUMN))
+            .map(|t| Self(t, HashMap::new()))
     }
     /// The underlying table.
     pub fn table(&self) -> &TableReader<4> {
@@ -343,27 +399,41 @@ impl PlotReader {
         let measurement = Measurement::from_degrees(r, az, el).map_err(|e| {
             InputError::at(self.0.file(), line, format!("invalid measurement: {e}"))
         })?;
+        let track = match self.0.optional_value() {
+            None => 0,
+            Some(v) => {
+                if !(v >= 0.0 && v <= u32::MAX as f64 && v.fract() == 0.0) {
+                    return Err(InputError::at(
+                        self.0.file(),
+                        line,
+                        format!("track must be an integer from 0 to {}, got {v}", u32::MAX),
+                    )
+                    .column(TRACK_COLUMN));
+                }
+                let track = v as u32;
+                if let Some((t0, l0)) = self.1.insert(track, (t, line))
+                    && t <= t0
+                {
+                    return Err(InputError::at(
+                        self.0.file(),
+                        line,
+                        format!(
+                            "time {t} s of track {track} is not after {t0} s of line {l0}; times \
+                             must increase strictly within a track"
+                        ),
+                    )
+                    .column("time_s"));
+                }
+                track
+            }
+        };
         Ok(Some(Plot {
             time_s: t,
             measurement,
             line,
+            track,
         }))
     }
-}
-
-/// One navigation fix of a ship.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NavFix {
-    /// Time, seconds.
-    pub time_s: f64,
-    /// Latitude, degrees in \[−90, 90\].
-    pub lat_deg: f64,
-    /// Longitude, degrees (any finite value; normalised when used).
-    pub lon_deg: f64,
-    /// Ellipsoidal height, metres.
-    pub height_m: f64,
-    /// Line in the navigation file.
-    pub line: u64,
 }
 
 /// A navigation file: `time_s,lat_deg,lon_deg,height_m`.

@@ -1,0 +1,71 @@
+//! Radar recordings for bias registration: what a user with N radars' plots (in files or in
+//! memory) needs between the data and the estimators of `registration-estimators`.
+//!
+//! * [`Plot`]s carry a time, a measurement and a track id (several targets per recording);
+//! * [`nav`]: where each radar is at a plot's time — a ship's navigation interpolated (longitude
+//!   the short way across ±180°), or a fixed site;
+//! * [`group`]: the plots of N radars grouped into epochs by time and track, as a stream with
+//!   bounded memory ([`Grouper`]);
+//! * [`located`]: plots located at their radar's frame and shown to a visitor as
+//!   [`registration_estimators::Epoch`]s ([`for_each_epoch`]);
+//! * [`pipeline`]: a recording in memory as an [`registration_estimators::EpochSource`]
+//!   ([`Recording`]), the multi-pass estimate with its history ([`estimate_with_history`]) and
+//!   rectification ([`rectified`]);
+//! * [`csvio`] (cargo feature `csv`, default): streaming readers of plot and navigation files
+//!   whose errors name the file, line and column ([`InputError`]); [`stream`] parses them on
+//!   threads.
+//!
+//! Conventions: azimuth from true North, clockwise, in \[0°, 360°); elevation above the
+//! horizontal; measured = true + bias; metres and radians inside, degrees at the edges.
+//!
+//! # Example: estimate and rectify from plots in memory
+//!
+//! ```
+//! use registration_estimators::{BiasModel, Estimator, KalmanBatch, Linearisation, PriorSigmas};
+//! use registration_frames::{EnuFrame, Geodetic};
+//! use registration_recording::{Plot, RadarRecording, Recording, Site, estimate_with_history};
+//! use registration_sensor::{AttitudeBiases, MeasurementNoise, OffsetBiases, Radar};
+//!
+//! let sites = [Geodetic::from_degrees(40.0, 116.0, 10.0)?, Geodetic::from_degrees(40.75, 115.34, 10.0)?];
+//! let noise = MeasurementNoise::from_degrees(50.0, 0.5, 0.5).unwrap();
+//! let radar = Radar { offset: OffsetBiases::from_degrees(300.0, 0.01, 2.0, 2.0).unwrap(),
+//!                     attitude: AttitudeBiases::default(), noise };
+//! let radars = (0..2).map(|i| {
+//!     let frame = EnuFrame::at(sites[i]);
+//!     let plots = (0..100).map(|k| {
+//!         let target = EnuFrame::at(sites[0]).point([60e3 - 850.0 * k as f64, 30e3, 5e3].into());
+//!         let measurement = radar.measure_exact(&target.in_frame(&frame).xyz()).unwrap();
+//!         Plot { time_s: 5.0 * k as f64, measurement, line: 0, track: 0 }
+//!     }).collect();
+//!     RadarRecording { name: format!("radar {}", i + 1), plots, site: Site::Fixed(sites[i]), noise }
+//! }).collect();
+//! let mut recording = Recording { radars, tolerance_s: 0.5 };
+//! let batch = KalmanBatch { model: BiasModel::obem(), prior: PriorSigmas::default(),
+//!                           linearisation: Linearisation::Iterated, radars: 2 };
+//! let (solution, history) = estimate_with_history(&batch, &mut recording, 100, 10).unwrap();
+//! assert_eq!((solution.updates, history.time_s.len()), (100, 11)); // every 10th and the last
+//! let fixes = solution.corrections(2).unwrap();
+//! let mut rectified = Vec::new();
+//! recording.for_each(|e| { if let registration_recording::Event::Epoch { plots, .. } = e {
+//!     for (r, loc) in plots { rectified.push(registration_recording::rectified(loc, &fixes[*r]).0); } }
+//!     Ok(()) }).unwrap();
+//! assert_eq!(rectified.len(), 200);
+//! # Ok::<(), registration_frames::FrameError>(())
+//! ```
+
+#[cfg(feature = "csv")]
+pub mod csvio;
+pub mod error;
+pub mod group;
+pub mod located;
+pub mod nav;
+pub mod pipeline;
+pub mod stream;
+
+pub use error::{InputError, RecordingError, Subject, line_col};
+pub use group::{Grouped, Grouper, Source, Timed};
+pub use located::{Event, FnSource, Located, Plot, for_each_epoch, locate};
+pub use nav::{NavFix, NavTrack, SiteTrack, interpolate, longitude_step_deg};
+pub use pipeline::{
+    History, RadarRecording, Recording, Site, collect, estimate_with_history, rectified,
+};
