@@ -19,6 +19,11 @@
 //! # ... the same keys
 //! ```
 //!
+//! Any number of radars (two or more) as `[[radars]]` entries instead of `[radar1]`/`[radar2]`,
+//! each with the same keys and an optional `name`; radar N is the N-th entry, and component keys
+//! name it (`range_offset_3_m`). Plot files may have a `track` column (an integer id per
+//! target): plots of different tracks are never paired.
+//!
 //! Unknown keys are refused. Errors name the file, line, column and key.
 
 use crate::error::{InputError, line_col};
@@ -83,6 +88,7 @@ struct RawSite {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawRadar {
+    name: Option<String>,
     plots: Spanned<String>,
     navigation: Option<Spanned<String>>,
     site: Option<Spanned<RawSite>>,
@@ -100,8 +106,9 @@ struct RawConfig {
     prior_range_gain: Option<Spanned<f64>>,
     prior_angle_deg: Option<Spanned<f64>>,
     linearisation: Option<Spanned<String>>,
-    radar1: RawRadar,
-    radar2: RawRadar,
+    radar1: Option<RawRadar>,
+    radar2: Option<RawRadar>,
+    radars: Option<Spanned<Vec<RawRadar>>>,
 }
 
 /// Where a radar is.
@@ -121,6 +128,8 @@ pub enum SiteInput {
 /// One radar's inputs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RadarInput {
+    /// Its name in messages (`radar 1` unless named).
+    pub name: String,
     /// The plot file's path.
     pub plots: PathBuf,
     /// Its name in messages.
@@ -142,8 +151,8 @@ pub struct EstimateConfig {
     pub pairing_tolerance_s: f64,
     /// Prior 1σ (zero mean).
     pub prior: PriorSigmas,
-    /// Radar 1 and radar 2.
-    pub radars: [RadarInput; 2],
+    /// The radars, radar 1 first (two or more).
+    pub radars: Vec<RadarInput>,
     /// Where the first-order model is linearised: at the fused, rectified plots by default
     /// (consistent at large noise), or at the measurements as in the paper.
     pub linearisation: Linearisation,
@@ -181,7 +190,7 @@ impl EstimateConfig {
                 file,
                 1,
                 "the file is empty; a configuration needs model, pairing_tolerance_s, [radar1] \
-                 and [radar2] (see `radar-registration estimate --help`)",
+                 and [radar2] or [[radars]] (see `radar-registration estimate --help`)",
             ));
         }
         let raw: RawConfig = toml::from_str(text).map_err(|e| {
@@ -200,8 +209,43 @@ impl EstimateConfig {
             at(file, text, span, key, message)
         };
 
+        let raw_radars: Vec<(String, &RawRadar)> = match (&raw.radar1, &raw.radar2, &raw.radars) {
+            (Some(a), Some(b), None) => vec![("radar1".into(), a), ("radar2".into(), b)],
+            (None, None, Some(list)) if list.get_ref().len() >= 2 => list
+                .get_ref()
+                .iter()
+                .enumerate()
+                .map(|(i, r)| (format!("radars[{i}]"), r))
+                .collect(),
+            (None, None, Some(list)) => {
+                return Err(bad(
+                    list.span(),
+                    "radars",
+                    format!(
+                        "registration needs two or more radars; {} [[radars]] entry given",
+                        list.get_ref().len()
+                    ),
+                ));
+            }
+            (_, _, Some(list)) => {
+                return Err(bad(
+                    list.span(),
+                    "radars",
+                    "give the radars either as [radar1] and [radar2] or as [[radars]] entries, not both"
+                        .into(),
+                ));
+            }
+            _ => {
+                return Err(InputError::file(
+                    file,
+                    "the radars are missing: give [radar1] and [radar2], or two or more [[radars]] \
+                     entries (see `radar-registration estimate --help`)",
+                ));
+            }
+        };
+        let n_radars = raw_radars.len();
         let model = match raw.model.get_ref() {
-            ModelSpec::Name(name) => BiasModel::by_name(name).ok_or_else(|| {
+            ModelSpec::Name(name) => BiasModel::by_name_for(name, n_radars).ok_or_else(|| {
                 bad(
                     raw.model.span(),
                     "model",
@@ -222,7 +266,7 @@ impl EstimateConfig {
                                 "unknown component `{}`; components are range_offset_N_m, \
                                  range_gain_N, azimuth_N_deg, elevation_N_deg, \
                                  azimuth_minus_yaw_N_deg, yaw_N_deg, pitch_N_deg, roll_N_deg \
-                                 with N = 1 or 2 (the unit suffix may be left out)",
+                                 with N the radar's number from 1 (the unit suffix may be left out)",
                                 k.get_ref()
                             ),
                         )
@@ -233,6 +277,17 @@ impl EstimateConfig {
                     .map_err(|e| bad(raw.model.span(), "model", e.to_string()))?
             }
         };
+        if let Some(c) = model.components().iter().find(|c| c.radar >= n_radars) {
+            return Err(bad(
+                raw.model.span(),
+                "model",
+                format!(
+                    "`{}` names radar {}, but the configuration has {n_radars} radars",
+                    c.key(),
+                    c.radar + 1
+                ),
+            ));
+        }
 
         let tol = &raw.pairing_tolerance_s;
         if !(tol.get_ref().is_finite() && *tol.get_ref() >= 0.0) {
@@ -266,7 +321,7 @@ impl EstimateConfig {
             .to_radians(),
         };
 
-        let radar = |r: &RawRadar, name: &str| -> Result<RadarInput, InputError> {
+        let radar = |r: &RawRadar, name: &str, number: usize| -> Result<RadarInput, InputError> {
             let resolve = |s: &Spanned<String>, key: &str| {
                 if s.get_ref().trim().is_empty() {
                     return Err(bad(
@@ -338,13 +393,17 @@ impl EstimateConfig {
             let noise = MeasurementNoise::from_degrees(sig[0], sig[1], sig[2])
                 .map_err(|e| bad(r.sigma_range_m.span(), name, e.to_string()))?;
             Ok(RadarInput {
+                name: r.name.clone().unwrap_or_else(|| format!("radar {number}")),
                 plots,
                 plots_file,
                 site,
                 noise,
             })
         };
-        let radars = [radar(&raw.radar1, "radar1")?, radar(&raw.radar2, "radar2")?];
+        let mut radars = Vec::with_capacity(n_radars);
+        for (i, (name, r)) in raw_radars.iter().enumerate() {
+            radars.push(radar(r, name, i + 1)?);
+        }
         let linearisation = match &raw.linearisation {
             None => Linearisation::Fused,
             Some(l) => match l.get_ref().as_str() {

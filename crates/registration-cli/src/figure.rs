@@ -4,7 +4,7 @@
 
 use crate::error::Error;
 use crate::text::plus_minus;
-use registration_estimators::{Component, Unit};
+use registration_estimators::Component;
 use registration_plot::Panel;
 use std::path::Path;
 
@@ -29,7 +29,7 @@ pub fn draw_estimates(
 
 /// The panel of component `c`: captioned with its final `value ± σ`, its y axis in its unit.
 fn panel<'a>(c: &Component, time_s: &'a [f64], v: &'a [f64], s: &'a [f64]) -> Panel<'a> {
-    let unit = unit_label(c);
+    let unit = c.unit().name();
     let title = match (v.last(), s.last()) {
         (Some(x), Some(e)) => format!("{} {}: {} {unit}", c.symbol(), c.key(), plus_minus(*x, *e)),
         _ => format!("{} {}", c.symbol(), c.key()),
@@ -40,14 +40,6 @@ fn panel<'a>(c: &Component, time_s: &'a [f64], v: &'a [f64], s: &'a [f64]) -> Pa
         time_s,
         values: v,
         sigmas: s,
-    }
-}
-
-fn unit_label(c: &Component) -> &'static str {
-    match c.unit() {
-        Unit::Metres => "m",
-        Unit::Dimensionless => "1",
-        Unit::Degrees => "deg",
     }
 }
 

@@ -1,4 +1,4 @@
-//! `radar-registration`: the biases of two radars from their recordings.
+//! `radar-registration`: the biases of two or more radars from their recordings.
 //!
 //! For the engineer with two radars' recorded plots (and their ships' navigation) who wants the
 //! radars' offset and attitude biases (Wang et al. 2013; see `registration-estimators`). The
@@ -34,18 +34,16 @@
 //! ([`output`]).
 
 pub mod config;
-pub mod csvio;
 pub mod error;
 pub mod estimate;
 pub mod figure;
-pub mod nav;
 pub mod observe;
 pub mod output;
-pub mod pairing;
 pub mod recording;
 pub mod simulate;
-pub mod stream;
 pub mod text;
 pub mod ui;
+
+pub use registration_recording::{csvio, group as pairing, nav, stream};
 
 pub use error::{Error, InputError};

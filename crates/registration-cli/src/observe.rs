@@ -11,7 +11,10 @@ use crate::error::Error;
 use crate::recording::{self, Survey};
 use crate::ui::Ui;
 use nalgebra::{DMatrix, SymmetricEigen};
-use registration_estimators::{Component, Gramian, ObservabilityReport, PairBlocks, Unit};
+use registration_estimators::{
+    Component, Gramian, Linearisation, ObservabilityReport, Observation, Unit,
+};
+use registration_recording::Event;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -46,13 +49,14 @@ pub fn run(config: &Path, ui: &Ui) -> Result<(EstimateConfig, Observability), Er
     let fail = |e: registration_estimators::FilterError| Error::Failure(format!("Gramian: {e}"));
     let mut all = Gramian::new(&cfg.model, true);
     let mut early = Gramian::new(&cfg.model, true).tracking_rank();
-    let noise = [cfg.radars[0].noise, cfg.radars[1].noise];
-    recording::for_each_pair(&cfg, &survey, ui, "gramian", |k, a, b| {
-        let (o1, o2) = (a.observation(noise[0]), b.observation(noise[1]));
-        let blocks = PairBlocks::new(&o1, &o2);
-        all.add(&blocks).map_err(fail)?;
+    recording::for_each_epoch(&cfg, &survey, ui, "gramian", |k, event| {
+        let Event::Epoch { epoch, .. } = event else {
+            return Ok(());
+        };
+        let obs = Observation::linearise(epoch, &Linearisation::Measured, &[]).map_err(fail)?;
+        all.add_observation(&obs).map_err(fail)?;
         if k < TRACK_PAIRS {
-            early.add(&blocks).map_err(fail)?;
+            early.add_observation(&obs).map_err(fail)?;
         }
         Ok(())
     })?;

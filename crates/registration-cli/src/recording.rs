@@ -1,22 +1,23 @@
-//! A recording: two radars' plot files and where the radars were. Two streaming passes:
+//! A recording: N radars' plot files and where the radars were. Two streaming passes:
 //!
 //! 1. [`survey`] validates every row of every file (cheap: parsing and checks only), checks that
-//!    navigation covers every plot time, and pairs the plots by time to count pairs. Any problem
-//!    in the input is found here, before any estimation and before anything is written.
-//! 2. [`for_each_pair`] streams the pairs again with each radar's ENU frame at its plot time.
+//!    navigation covers every plot time, and groups the plots by time and track to count epochs.
+//!    Any problem in the input is found here, before any estimation and before anything is
+//!    written.
+//! 2. [`for_each_epoch`] streams the epochs again with each radar's ENU frame at its plot time
+//!    (`registration_recording::for_each_epoch`).
 //!
 //! Each radar's file is parsed on its own thread (see [`crate::stream`]); the main thread pairs.
 
 use crate::config::{EstimateConfig, RadarInput, SiteInput};
-use crate::csvio::{NavFix, NavReader, Plot, PlotReader};
 use crate::error::{Error, InputError};
-use crate::nav::{NavTrack, SiteTrack};
-use crate::pairing::{Paired, Pairer, Timed};
-use crate::stream;
 use crate::ui::{PROGRESS_MIN_BYTES, Ui};
 use indicatif::ProgressBar;
-use registration_estimators::RadarObservation;
 use registration_frames::EnuFrame;
+use registration_recording::csvio::{NavReader, PlotReader};
+use registration_recording::{
+    Event, Grouped, Grouper, Located, NavFix, NavTrack, Plot, SiteTrack, Timed, stream,
+};
 use registration_sensor::MeasurementNoise;
 
 /// Rows between progress updates.
@@ -39,15 +40,18 @@ pub struct NavExtent {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Survey {
     /// Plots per radar.
-    pub plots: [u64; 2],
-    /// Pairs within the tolerance.
+    pub plots: Vec<u64>,
+    /// Epochs (plots of one track by two or more radars within the tolerance; pairs for two
+    /// radars).
     pub pairs: u64,
     /// Plots per radar left without partner.
-    pub unpaired: [u64; 2],
+    pub unpaired: Vec<u64>,
     /// First and last plot time per radar, seconds.
-    pub span_s: [(f64, f64); 2],
+    pub span_s: Vec<(f64, f64)>,
     /// Each ship's navigation span (`None` for a fixed site).
-    pub navigation: [Option<NavExtent>; 2],
+    pub navigation: Vec<Option<NavExtent>>,
+    /// Number of distinct tracks seen in epochs.
+    pub tracks: usize,
 }
 
 fn file_size(path: &std::path::Path) -> u64 {
@@ -161,50 +165,54 @@ impl CheckedPlots<'_> {
 pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
     let bytes = total_bytes(cfg);
     let bar = ui.bar(bytes, "checking", "bytes", bytes >= PROGRESS_MIN_BYTES);
-    // Navigation first (both files at once), so that plot times can be checked against it.
-    let navigation: [Result<Option<NavExtent>, InputError>; 2] = std::thread::scope(|s| {
-        let jobs = cfg.radars.each_ref().map(|r| {
-            let bar = &bar;
-            s.spawn(move || match &r.site {
-                SiteInput::Navigation { path, file } => {
-                    survey_navigation(path, file, ui, bar).map(Some)
-                }
-                SiteInput::Fixed(_) => Ok(None),
+    // Navigation first (every file at once), so that plot times can be checked against it.
+    let navigation: Vec<Result<Option<NavExtent>, InputError>> = std::thread::scope(|s| {
+        let jobs: Vec<_> = cfg
+            .radars
+            .iter()
+            .map(|r| {
+                let bar = &bar;
+                s.spawn(move || match &r.site {
+                    SiteInput::Navigation { path, file } => {
+                        survey_navigation(path, file, ui, bar).map(Some)
+                    }
+                    SiteInput::Fixed(_) => Ok(None),
+                })
             })
-        });
-        jobs.map(|j| j.join().expect("navigation survey thread panicked"))
+            .collect();
+        jobs.into_iter()
+            .map(|j| j.join().expect("navigation survey thread panicked"))
+            .collect()
     });
-    let [n1, n2] = navigation;
-    let navigation = [n1?, n2?];
+    let navigation: Vec<Option<NavExtent>> = navigation.into_iter().collect::<Result<_, _>>()?;
 
-    let mut readers = Vec::with_capacity(2);
+    let mut readers = Vec::with_capacity(cfg.radars.len());
     for r in &cfg.radars {
         let reader = PlotReader::open(&r.plots, &r.plots_file)?;
         note_extra(ui, &r.plots_file, reader.table().extra_columns());
         readers.push(reader);
     }
-    let mut readers = readers.into_iter();
-    let (r1, r2) = (readers.next().expect("two"), readers.next().expect("two"));
+    let n = cfg.radars.len();
     let result = std::thread::scope(|s| -> Result<Survey, InputError> {
-        let mut c1 = CheckedPlots {
-            reader: r1,
-            nav: navigation[0].as_ref(),
-            bar: &bar,
-            reported: 0,
-        };
-        let mut c2 = CheckedPlots {
-            reader: r2,
-            nav: navigation[1].as_ref(),
-            bar: &bar,
-            reported: 0,
-        };
-        let src1 = stream::spawn(s, move || c1.next());
-        let src2 = stream::spawn(s, move || c2.next());
-        let mut pairer = Pairer::new(src1, src2, cfg.pairing_tolerance_s)?;
-        let mut plots = [0u64; 2];
-        let mut unpaired = [0u64; 2];
+        let sources = readers
+            .into_iter()
+            .zip(&navigation)
+            .map(|(reader, nav)| {
+                let mut c = CheckedPlots {
+                    reader,
+                    nav: nav.as_ref(),
+                    bar: &bar,
+                    reported: 0,
+                };
+                stream::spawn(s, move || c.next())
+            })
+            .collect();
+        let mut grouper = Grouper::new(sources, cfg.pairing_tolerance_s);
+        let mut plots = vec![0u64; n];
+        let mut unpaired = vec![0u64; n];
         let mut pairs = 0u64;
-        let mut span = [(f64::NAN, f64::NAN); 2];
+        let mut span = vec![(f64::NAN, f64::NAN); n];
+        let mut tracks = std::collections::BTreeSet::new();
         let mut seen = |i: usize, t: f64| {
             plots[i] += 1;
             if plots[i] == 1 {
@@ -212,20 +220,18 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
             }
             span[i].1 = t;
         };
-        while let Some(ev) = pairer.next_event()? {
+        while let Some(ev) = grouper.next_event()? {
             match ev {
-                Paired::Both(a, b) => {
+                Grouped::Epoch(members) => {
                     pairs += 1;
-                    seen(0, a.time_s());
-                    seen(1, b.time_s());
+                    tracks.insert(members[0].1.track());
+                    for (r, p) in members {
+                        seen(r, p.time_s());
+                    }
                 }
-                Paired::OnlyFirst(a) => {
-                    unpaired[0] += 1;
-                    seen(0, a.time_s());
-                }
-                Paired::OnlySecond(b) => {
-                    unpaired[1] += 1;
-                    seen(1, b.time_s());
+                Grouped::Unpaired(r, p) => {
+                    unpaired[r] += 1;
+                    seen(r, p.time_s());
                 }
             }
         }
@@ -235,62 +241,42 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
             unpaired,
             span_s: span,
             navigation: navigation.clone(),
+            tracks: tracks.len(),
         })
     });
     bar.finish_and_clear();
     let survey = result?;
     if survey.pairs == 0 {
-        let [(a0, a1), (b0, b1)] = survey.span_s;
+        let spans: Vec<String> = cfg
+            .radars
+            .iter()
+            .zip(&survey.plots)
+            .zip(&survey.span_s)
+            .map(|((r, p), (a, b))| format!("{} has {p} plots from {a} s to {b} s", r.plots_file))
+            .collect();
         return Err(cfg.tolerance_error(format!(
-            "no plot pairs within {} s: {} has {} plots from {a0} s to {a1} s, {} has {} plots \
-             from {b0} s to {b1} s; check the time bases of the two files or raise the tolerance",
+            "no plot pairs within {} s: {}; check the time bases of the files (and the track \
+             ids) or raise the tolerance",
             cfg.pairing_tolerance_s,
-            cfg.radars[0].plots_file,
-            survey.plots[0],
-            cfg.radars[1].plots_file,
-            survey.plots[1],
+            spans.join(", "),
         )));
     }
     if survey.unpaired.iter().any(|&u| u > 0) {
+        let counts: Vec<String> = cfg
+            .radars
+            .iter()
+            .zip(&survey.plots)
+            .zip(&survey.unpaired)
+            .map(|((r, p), u)| format!("{u} of {p} in {}", r.plots_file))
+            .collect();
         ui.note(&format!(
-            "{} pairs; unpaired plots: {} of {} in {}, {} of {} in {} (no partner within {} s)",
+            "{} pairs; unpaired plots: {} (no partner within {} s)",
             survey.pairs,
-            survey.unpaired[0],
-            survey.plots[0],
-            cfg.radars[0].plots_file,
-            survey.unpaired[1],
-            survey.plots[1],
-            cfg.radars[1].plots_file,
+            counts.join(", "),
             cfg.pairing_tolerance_s
         ));
     }
     Ok(survey)
-}
-
-/// A plot with its radar's ENU frame at the plot time.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Located {
-    /// The plot.
-    pub plot: Plot,
-    /// The radar's local ENU frame at `plot.time_s`.
-    pub frame: EnuFrame,
-}
-
-impl Located {
-    /// The plot as the estimators' observation, with the radar's noise σ.
-    pub fn observation(&self, noise: MeasurementNoise) -> RadarObservation<'_> {
-        RadarObservation {
-            measurement: self.plot.measurement,
-            site: &self.frame,
-            noise,
-        }
-    }
-}
-
-impl Timed for Located {
-    fn time_s(&self) -> f64 {
-        self.plot.time_s
-    }
 }
 
 /// Opens a radar's site: its navigation track or its fixed site.
@@ -319,17 +305,20 @@ pub fn located_plots(
     })
 }
 
-/// Pass 2: calls `f(pair index, radar 1, radar 2)` for every pair, in time order, with a progress
-/// bar of `survey.pairs` pairs labelled `what`.
-pub fn for_each_pair(
+/// Pass 2: calls `f(epoch index, event)` for every epoch (and unpaired plot) in time order,
+/// with a progress bar of `survey.pairs` epochs labelled `what`.
+pub fn for_each_epoch(
     cfg: &EstimateConfig,
     survey: &Survey,
     ui: &Ui,
     what: &str,
-    mut f: impl FnMut(u64, &Located, &Located) -> Result<(), Error>,
+    mut f: impl FnMut(u64, Event<'_>) -> Result<(), Error>,
 ) -> Result<(), Error> {
-    let p1 = located_plots(&cfg.radars[0])?;
-    let p2 = located_plots(&cfg.radars[1])?;
+    let mut producers = Vec::with_capacity(cfg.radars.len());
+    for r in &cfg.radars {
+        producers.push(located_plots(r)?);
+    }
+    let noise: Vec<MeasurementNoise> = cfg.radars.iter().map(|r| r.noise).collect();
     let bar = ui.bar(
         survey.pairs,
         what,
@@ -337,20 +326,24 @@ pub fn for_each_pair(
         total_bytes(cfg) >= PROGRESS_MIN_BYTES,
     );
     let result = std::thread::scope(|s| -> Result<(), Error> {
-        let src1 = stream::spawn(s, p1);
-        let src2 = stream::spawn(s, p2);
-        let mut pairer = Pairer::new(src1, src2, cfg.pairing_tolerance_s)?;
+        let sources: Vec<_> = producers.into_iter().map(|p| stream::spawn(s, p)).collect();
         let mut k = 0u64;
-        while let Some(ev) = pairer.next_event()? {
-            if let Paired::Both(a, b) = ev {
-                f(k, &a, &b)?;
-                k += 1;
-                if k.is_multiple_of(PROGRESS_EVERY) {
-                    bar.set_position(k);
+        registration_recording::for_each_epoch(
+            sources,
+            &noise,
+            cfg.pairing_tolerance_s,
+            |event| -> Result<(), Error> {
+                let is_epoch = matches!(event, Event::Epoch { .. });
+                f(k, event)?;
+                if is_epoch {
+                    k += 1;
+                    if k.is_multiple_of(PROGRESS_EVERY) {
+                        bar.set_position(k);
+                    }
                 }
-            }
-        }
-        Ok(())
+                Ok(())
+            },
+        )
     });
     bar.finish_and_clear();
     result

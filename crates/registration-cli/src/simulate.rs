@@ -9,23 +9,26 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
 
-/// The files `simulate` writes.
-pub const OUTPUT_FILES: [&str; 6] = [
-    "radar1_plots.csv",
-    "radar2_plots.csv",
-    "ship1_nav.csv",
-    "ship2_nav.csv",
-    "estimate.toml",
-    "truth.toml",
-];
+/// The files `simulate` writes for `radars` radars: `radarN_plots.csv` and `shipN_nav.csv`
+/// per radar, `estimate.toml`, `truth.toml`.
+pub fn output_files(radars: usize) -> Vec<String> {
+    let mut v: Vec<String> = (1..=radars)
+        .map(|i| format!("radar{i}_plots.csv"))
+        .collect();
+    v.extend((1..=radars).map(|i| format!("ship{i}_nav.csv")));
+    v.extend(["estimate.toml".to_string(), "truth.toml".to_string()]);
+    v
+}
 
 /// What `simulate` did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Simulated {
     /// The scenario (with the seed used).
     pub scenario: Scenario,
-    /// Number of scans written.
+    /// Number of scans written (navigation rows per ship).
     pub scans: usize,
+    /// Plots written per radar (fewer than scans × targets where a plot passed the zenith).
+    pub plots: Vec<usize>,
 }
 
 /// A scenario error as an input error (file, line, column, key).
@@ -61,34 +64,53 @@ pub fn run(
     if let Some(s) = seed {
         sc.seed = s;
     }
-    output::check_target(out, &OUTPUT_FILES)?;
+    let n = sc.ships.len();
+    let files = output_files(n);
+    let names: Vec<&str> = files.iter().map(String::as_str).collect();
+    output::check_target(out, &names)?;
     let study = Study::new(sc.clone()).map_err(|e| sim_error(&file, e))?;
-    let records = study.replay(0).map_err(|e| sim_error(&file, e))?;
-    output::write_atomically(out, &OUTPUT_FILES, |dir| {
+    // Writing a recording needs no estimator: every scan, plots beyond the zenith left out.
+    let records = study.recording(0).map_err(|e| sim_error(&file, e))?;
+    let tracks = sc.all_targets().len();
+    let mut written = vec![0usize; n];
+    output::write_atomically(out, &names, |dir| {
         let open =
             |name: &str| -> Result<(std::path::PathBuf, std::io::BufWriter<std::fs::File>), Error> {
                 let p = dir.join(name);
                 let f = std::fs::File::create(&p).map_err(|e| Error::write(&p, e))?;
                 Ok((p, std::io::BufWriter::new(f)))
             };
-        for i in 0..2 {
-            let (pp, mut plots) = open(OUTPUT_FILES[i])?;
-            let (np, mut nav) = open(OUTPUT_FILES[2 + i])?;
+        for i in 0..n {
+            let (pp, mut plots) = open(&files[i])?;
+            let (np, mut nav) = open(&files[n + i])?;
             let perr = |e: std::io::Error| Error::write(&pp, e);
             let nerr = |e: std::io::Error| Error::write(&np, e);
-            writeln!(plots, "time_s,range_m,azimuth_deg,elevation_deg").map_err(perr)?;
+            let track_header = if tracks > 1 { ",track" } else { "" };
+            writeln!(
+                plots,
+                "time_s,range_m,azimuth_deg,elevation_deg{track_header}"
+            )
+            .map_err(perr)?;
             writeln!(nav, "time_s,lat_deg,lon_deg,height_m").map_err(nerr)?;
-            for (k, r) in records.iter().enumerate() {
-                let t = k as f64 * sc.period_s;
-                let m = &r.measurements[i];
-                writeln!(
-                    plots,
-                    "{t},{},{},{}",
-                    m.range_m(),
-                    m.azimuth_deg(),
-                    m.elevation_deg()
-                )
-                .map_err(perr)?;
+            for r in &records {
+                // The scan's own index: a scan whose plots were dropped keeps later times right.
+                let t = r.scan as f64 * sc.period_s;
+                for (track, row) in r.measurements.iter().enumerate() {
+                    let Some(m) = &row[i] else { continue };
+                    write!(
+                        plots,
+                        "{t},{},{},{}",
+                        m.range_m(),
+                        m.azimuth_deg(),
+                        m.elevation_deg()
+                    )
+                    .map_err(perr)?;
+                    if tracks > 1 {
+                        write!(plots, ",{track}").map_err(perr)?;
+                    }
+                    writeln!(plots).map_err(perr)?;
+                    written[i] += 1;
+                }
                 let g = &r.ships[i];
                 writeln!(nav, "{t},{},{},{}", g.lat_deg(), g.lon_deg(), g.height_m())
                     .map_err(nerr)?;
@@ -104,6 +126,7 @@ pub fn run(
     })?;
     Ok(Simulated {
         scans: records.len(),
+        plots: written,
         scenario: sc,
     })
 }
@@ -143,10 +166,16 @@ pub fn estimate_toml(sc: &Scenario, model: &str) -> String {
     let _ = writeln!(s, "prior_range_m = {}", toml_float(e.prior_range_m));
     let _ = writeln!(s, "prior_range_gain = {}", toml_float(e.prior_range_gain));
     let _ = writeln!(s, "prior_angle_deg = {}", toml_float(e.prior_angle_deg));
+    let list = sc.ships.len() > 2;
     for (i, ship) in sc.ships.iter().enumerate() {
         let r = &ship.radar;
         let u = r.angle_noise_unit.degrees();
-        let _ = writeln!(s, "\n[radar{}]  # {}", i + 1, one_line(&ship.name));
+        if list {
+            let _ = writeln!(s, "\n[[radars]]  # radar {}", i + 1);
+            let _ = writeln!(s, "name = {}", toml_string(&one_line(&ship.name)));
+        } else {
+            let _ = writeln!(s, "\n[radar{}]  # {}", i + 1, one_line(&ship.name));
+        }
         let _ = writeln!(s, "plots = \"radar{}_plots.csv\"", i + 1);
         let _ = writeln!(s, "navigation = \"ship{}_nav.csv\"", i + 1);
         let _ = writeln!(s, "sigma_range_m = {}", toml_float(r.sigma_range_m));
@@ -184,7 +213,8 @@ pub fn truth_toml(sc: &Scenario) -> String {
     let _ = writeln!(s, "run = 0");
     let _ = writeln!(s, "scans = {}", sc.scans);
     let _ = writeln!(s, "period_s = {}", toml_float(sc.period_s));
-    truth_section(&mut s, "radar1", &sc.ships[0].radar);
-    truth_section(&mut s, "radar2", &sc.ships[1].radar);
+    for (i, ship) in sc.ships.iter().enumerate() {
+        truth_section(&mut s, &format!("radar{}", i + 1), &ship.radar);
+    }
     s
 }

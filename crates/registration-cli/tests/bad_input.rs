@@ -306,7 +306,7 @@ fn bad_config_values() {
         &[
             "estimate.toml:4:",
             "key `model`",
-            "unknown component `yaw_3_deg`",
+            "`yaw_3_deg` names radar 3, but the configuration has 2 radars",
         ],
         |rec| {
             let text = std::fs::read_to_string(rec.join("estimate.toml")).unwrap();

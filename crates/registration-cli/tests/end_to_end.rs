@@ -176,7 +176,8 @@ fn merged_is_consistent_where_the_first_order_model_holds() {
 #[test]
 fn the_cli_estimate_is_the_in_process_filters() {
     use registration_estimators::{
-        AnyRegistrationFilter, BiasModel, Linearisation, RadarObservation,
+        BiasFilter, BiasModel, Epoch, Estimator, Linearisation, RadarObservation,
+        RecursiveEstimator, Sighting,
     };
     use registration_frames::EnuFrame;
     use registration_sim::{Scenario, Study};
@@ -197,17 +198,27 @@ fn the_cli_estimate_is_the_in_process_filters() {
         let study = Study::new(sc.clone()).unwrap();
         let noise = [0, 1].map(|i| sc.ships[i].radar.radar().unwrap().noise);
         let bias_model = BiasModel::by_name(model).unwrap();
-        let mut f = AnyRegistrationFilter::new(&bias_model, &sc.estimator.prior()).unwrap();
-        for r in study.replay(0).unwrap() {
-            let sites = r.ships.map(EnuFrame::at);
-            let o = [0, 1].map(|i| RadarObservation {
-                measurement: r.measurements[i],
-                site: &sites[i],
-                noise: noise[i],
-            });
-            // The CLI's default linearisation.
-            f.update_observations(&o[0], &o[1], Linearisation::Fused)
-                .unwrap();
+        // The CLI's default linearisation.
+        let mut f =
+            BiasFilter::new(&bias_model, &sc.estimator.prior(), Linearisation::Fused, 2).unwrap();
+        for r in study.recording(0).unwrap().iter().filter(|r| r.complete()) {
+            let sites: Vec<EnuFrame> = r.ships.iter().map(|g| EnuFrame::at(*g)).collect();
+            let sightings: Vec<Sighting<'_>> = (0..2)
+                .map(|i| Sighting {
+                    radar: i,
+                    observation: RadarObservation {
+                        measurement: r.measurements[0][i].unwrap(),
+                        site: &sites[i],
+                        noise: noise[i],
+                    },
+                })
+                .collect();
+            f.update(&Epoch {
+                track: 0,
+                time_s: r.scan as f64,
+                sightings: &sightings,
+            })
+            .unwrap();
         }
         let biases = toml_file(&res.join("biases.toml"));
         for e in f.estimates() {

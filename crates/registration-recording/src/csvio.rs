@@ -9,8 +9,8 @@
 use crate::error::InputError;
 use crate::located::Plot;
 use crate::nav::NavFix;
-use std::collections::HashMap;
 use registration_sensor::Measurement;
+use std::collections::HashMap;
 use std::fs::File;
 use std::path::Path;
 

@@ -91,7 +91,6 @@ pub fn line_col(text: &str, offset: usize) -> (u64, u64) {
     (line, col)
 }
 
-
 /// What can go wrong with a recording: its input, or the estimator on it.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RecordingError {

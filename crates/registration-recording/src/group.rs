@@ -213,7 +213,10 @@ mod tests {
         tol: f64,
     ) -> (Vec<Vec<(usize, T)>>, Vec<(usize, T)>) {
         let mut g = Grouper::new(
-            streams.iter().map(|s| Items(s.to_vec().into_iter())).collect(),
+            streams
+                .iter()
+                .map(|s| Items(s.to_vec().into_iter()))
+                .collect(),
             tol,
         );
         let (mut epochs, mut unpaired) = (vec![], vec![]);

@@ -24,8 +24,6 @@ pub struct NavFix {
     pub line: u64,
 }
 
-
-
 /// `lon_b − lon_a` wrapped into \[−180°, 180°).
 pub fn longitude_step_deg(lon_a: f64, lon_b: f64) -> f64 {
     (lon_b - lon_a + 180.0).rem_euclid(360.0) - 180.0
