@@ -1,0 +1,149 @@
+//! Recordings beyond the paper's shape: plots dropped at the zenith, noise-free plots, several
+//! targets (track ids), more than two radars.
+
+mod common;
+use common::*;
+use std::path::Path;
+
+fn column(path: &Path, name: &str) -> Vec<f64> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let i = header.iter().position(|h| *h == name).unwrap();
+    lines
+        .map(|l| l.split(',').nth(i).unwrap().parse().unwrap())
+        .collect()
+}
+
+fn estimate(rec: &Path, res: &Path) -> String {
+    ok(&[
+        "estimate",
+        "--config",
+        rec.join("estimate.toml").to_str().unwrap(),
+        "--out",
+        res.to_str().unwrap(),
+    ])
+}
+
+/// Final 1σ per component key from a `biases.toml`.
+fn sigmas(res: &Path) -> Vec<(String, f64)> {
+    let b = toml_file(&res.join("biases.toml"));
+    b["estimates"]
+        .as_table()
+        .unwrap()
+        .iter()
+        .map(|(k, v)| (k.clone(), v["sigma"].as_float().unwrap()))
+        .collect()
+}
+
+#[test]
+fn simulate_keeps_scan_times_when_plots_pass_the_zenith() {
+    // Radar 1's elevation bias is so large that its plots pass the zenith in the middle of the
+    // run, where the target is closest: those plots are left out, and every later plot keeps its
+    // own scan's time.
+    let dir = tempfile::tempdir().unwrap();
+    let text = paper_scenario().replacen(
+        "elevation_offset_deg = 2.0",
+        "elevation_offset_deg = 84.0",
+        1,
+    );
+    let scenario = write(dir.path(), "zenith.toml", &text);
+    let rec = simulate(dir.path(), &scenario, 1, "obem");
+    let all: Vec<f64> = (0..200).map(|k| k as f64 * 5.0).collect();
+    assert_eq!(column(&rec.join("ship1_nav.csv"), "time_s"), all);
+    assert_eq!(column(&rec.join("ship2_nav.csv"), "time_s"), all);
+    assert_eq!(column(&rec.join("radar2_plots.csv"), "time_s"), all);
+    let t1 = column(&rec.join("radar1_plots.csv"), "time_s");
+    assert!(
+        t1.len() < 180 && t1.len() > 20,
+        "{} plots of radar 1",
+        t1.len()
+    );
+    assert!(t1.iter().all(|t| all.contains(t)));
+    // The gap is in the middle: plots before it and after it, the last at the last scan.
+    let gap = t1
+        .windows(2)
+        .position(|w| w[1] - w[0] > 5.0)
+        .expect("a gap");
+    assert!(gap > 0);
+    assert_eq!(t1.first(), Some(&0.0));
+    assert_eq!(t1.last(), Some(&995.0));
+    let t2 = t1;
+    let res = dir.path().join("res");
+    estimate(&rec, &res);
+    let b = toml_file(&res.join("biases.toml"));
+    assert_eq!(b["pairs_used"].as_integer(), Some(t2.len() as i64));
+    assert_eq!(
+        b["unpaired"]["radar2"].as_integer(),
+        Some(200 - t2.len() as i64)
+    );
+}
+
+#[test]
+fn simulate_writes_noise_free_recordings() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = paper_scenario();
+    for (k, v) in [
+        ("sigma_range_m", "1e-9"),
+        ("sigma_azimuth", "0.0"),
+        ("sigma_elevation", "1e-12"),
+    ] {
+        text = set(&text, k, v);
+    }
+    let scenario = write(dir.path(), "exact.toml", &text);
+    let rec = simulate(dir.path(), &scenario, 1, "obem");
+    assert_eq!(column(&rec.join("radar1_plots.csv"), "time_s").len(), 200);
+}
+
+#[test]
+fn two_targets_give_smaller_sigmas_than_either_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = paper_scenario();
+    let second = "\n[[targets]]\nposition_m = [40000.0, -20000.0, 3000.0]\nvelocity_mps = [100.0, 120.0, 0.0]\nprocess_noise_mps2 = [1.0, 1.0, 0.1]\n";
+    let only_second = base.replace(
+        "[target]                  # paper: constant velocity in the fusion-centre ENU frame\nposition_m = [60000.0, 30000.0, 5000.0]\nvelocity_mps = [-170.0, 30.0, 1.0]\nprocess_noise_mps2 = [1.0, 1.0, 0.1]\n",
+        "",
+    );
+    assert_ne!(only_second, base, "the [target] table was not found");
+    let cases = [
+        ("first", base.clone()),
+        ("second", only_second + second),
+        ("both", base + second),
+    ];
+    let mut result = Vec::new();
+    for (name, text) in cases {
+        let scenario = write(dir.path(), &format!("{name}.toml"), &text);
+        let rec = dir.path().join(format!("rec-{name}"));
+        ok(&[
+            "simulate",
+            "--scenario",
+            scenario.to_str().unwrap(),
+            "--out",
+            rec.to_str().unwrap(),
+            "--model",
+            "obem",
+        ]);
+        let header = std::fs::read_to_string(rec.join("radar1_plots.csv")).unwrap();
+        assert_eq!(
+            header.lines().next().unwrap().ends_with(",track"),
+            name == "both"
+        );
+        let res = dir.path().join(format!("res-{name}"));
+        estimate(&rec, &res);
+        let b = toml_file(&res.join("biases.toml"));
+        assert_eq!(
+            b["tracks"].as_integer(),
+            Some(if name == "both" { 2 } else { 1 })
+        );
+        result.push(sigmas(&res));
+    }
+    for i in 0..result[2].len() {
+        let (k, both) = &result[2][i];
+        assert!(
+            *both < result[0][i].1 && *both < result[1][i].1,
+            "{k}: σ {both} with both targets vs {} and {} alone",
+            result[0][i].1,
+            result[1][i].1
+        );
+    }
+}
