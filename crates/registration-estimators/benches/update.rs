@@ -3,7 +3,8 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Vector3;
 use registration_estimators::{
-    BiasModel, PairBlocks, PriorSigmas, RadarObservation, RegistrationFilter,
+    BiasFilter, BiasModel, Epoch, Linearisation, PairBlocks, PriorSigmas, RadarObservation,
+    RecursiveEstimator, RegistrationFilter, Sighting,
 };
 use registration_frames::{EnuFrame, Geodetic};
 use registration_sensor::{AttitudeBiases, Measurement, MeasurementNoise, OffsetBiases, Radar};
@@ -55,6 +56,35 @@ fn bench_model<const N: usize>(c: &mut Criterion, model: BiasModel) {
     });
 }
 
+/// The run-time sized filter on the same data, from the radars' plots: linearising the epoch
+/// (`Observation`), building `Z`, `H`, `R` and the update, as the study does.
+fn bench_dynamic(c: &mut Criterion, model: BiasModel) {
+    let (pairs, sites, noise) = inputs();
+    let mut f =
+        BiasFilter::new(&model, &PriorSigmas::default(), Linearisation::Measured, 2).unwrap();
+    let mut k = 0usize;
+    c.bench_function(&format!("update_dynamic_{}", model.name()), |b| {
+        b.iter(|| {
+            k = (k + 1) & 63;
+            let m = black_box(&pairs[k]);
+            let sightings = [0, 1].map(|i| Sighting {
+                radar: i,
+                observation: RadarObservation {
+                    measurement: m[i],
+                    site: &sites[i],
+                    noise,
+                },
+            });
+            let epoch = Epoch {
+                track: 0,
+                time_s: 0.0,
+                sightings: &sightings,
+            };
+            black_box(f.update(&epoch).unwrap())
+        })
+    });
+}
+
 fn blocks_only(c: &mut Criterion) {
     let (pairs, sites, noise) = inputs();
     let mut k = 0usize;
@@ -71,6 +101,8 @@ fn updates(c: &mut Criterion) {
     bench_model::<8>(c, BiasModel::obem());
     bench_model::<12>(c, BiasModel::merged());
     bench_model::<14>(c, BiasModel::aam());
+    bench_dynamic(c, BiasModel::obem());
+    bench_dynamic(c, BiasModel::aam());
 }
 
 criterion_group!(benches, updates);
