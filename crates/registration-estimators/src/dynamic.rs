@@ -241,13 +241,13 @@ impl DynKalmanFilter {
         col.clear();
         col.resize(m, 0.0);
         for j in 0..n {
-            for c in 0..m {
-                col[c] = ws.kt[c * n + j];
+            for (c, v) in col.iter_mut().enumerate() {
+                *v = ws.kt[c * n + j];
             }
             forward(&ws.s, m, col);
             backward(&ws.s, m, col);
-            for c in 0..m {
-                ws.kt[c * n + j] = col[c];
+            for (c, v) in col.iter().enumerate() {
+                ws.kt[c * n + j] = *v;
             }
         }
         // NIS = |L⁻¹ν|²

@@ -210,6 +210,6 @@ impl<'a> EpochSource for [Epoch<'a>] {
         &mut self,
         visit: &mut dyn FnMut(&Epoch<'_>) -> Result<(), FilterError>,
     ) -> Result<(), FilterError> {
-        self.iter().try_for_each(|e| visit(e))
+        self.iter().try_for_each(visit)
     }
 }

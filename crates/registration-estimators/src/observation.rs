@@ -142,7 +142,7 @@ fn exact_block(
     }
 }
 
-fn bias_for<'b>(b: &'b [TrueBiases], radar: usize) -> TrueBiases {
+fn bias_for(b: &[TrueBiases], radar: usize) -> TrueBiases {
     b.get(radar).copied().unwrap_or_default()
 }
 

@@ -1,6 +1,6 @@
 //! Prints the final RMSEs of a scenario: `cargo run --release -p registration-sim --example paper [FILE]`.
 
-use registration_sim::{Metric, Scenario, Study};
+use registration_sim::{Scenario, Study};
 
 fn main() {
     let path = std::env::args()
@@ -10,17 +10,30 @@ fn main() {
         eprintln!("{e}");
         std::process::exit(2)
     });
-    let study = Study::new(scenario).unwrap();
+    let study = Study::new(scenario).unwrap_or_else(|e| {
+        eprintln!("{e}");
+        std::process::exit(2)
+    });
     let t = std::time::Instant::now();
-    let acc = study.run(&|_| {}).unwrap();
+    let acc = study.run(&|_| {}).unwrap_or_else(|e| {
+        eprintln!("{e}");
+        std::process::exit(1)
+    });
     eprintln!("study: {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
     let last = acc.scans() - 1;
-    for m in Metric::ALL {
+    let mid = 50.min(last);
+    for (i, m) in acc.metrics().metrics().iter().enumerate() {
         println!(
-            "{:40} {:>12.5} (scan 50: {:.5})",
+            "{:48} {:>12.5} (scan {mid}: {:.5})",
             m.name(),
-            acc.value(*m, last),
-            acc.value(*m, 50.min(last))
+            acc.value_at(i, last),
+            acc.value_at(i, mid)
+        );
+    }
+    if acc.dropped_pairs() > 0 {
+        eprintln!(
+            "{} scans of runs dropped (a plot beyond the zenith)",
+            acc.dropped_pairs()
         );
     }
 }

@@ -55,21 +55,23 @@ fn a_run_replayed_alone_matches_its_part_of_the_batch() {
     let batch = study.run_range(0..4, &|_| {}).unwrap();
     let replays: Vec<_> = (0..4).map(|r| study.replay(r).unwrap()).collect();
     for k in 0..30 {
-        let mut s = [0.0; METRICS];
+        let mut s = vec![0.0; study.metrics().len()];
         for r in &replays {
+            assert_eq!(r[k].metrics.len(), s.len());
             for (a, b) in s.iter_mut().zip(&r[k].metrics) {
                 *a += b;
             }
         }
-        assert_eq!(batch.sums(k), &s);
+        assert_eq!(batch.sums(k), &s[..]);
     }
 }
 
 #[test]
 fn truth_generator_agrees_with_frames() {
     let mut sc = with_runs(paper(), 1, 50);
-    sc.target.process_noise_mps2 = [0.0; 3];
+    sc.target.as_mut().unwrap().process_noise_mps2 = [0.0; 3];
     sc.ships[0].process_noise_mps2 = [0.0; 3];
+    let target = sc.target.unwrap();
     let study = Study::new(sc.clone()).unwrap();
     let rec = study.replay(0).unwrap();
     assert_eq!(rec.len(), 50);
@@ -77,16 +79,16 @@ fn truth_generator_agrees_with_frames() {
     let start1 = EnuFrame::at(Geodetic::from_degrees(40.0, 116.0, 10.0).unwrap());
     for (k, r) in rec.iter().enumerate() {
         let t = k as f64 * sc.period_s;
-        let tp = nalgebra::Vector3::from(sc.target.position_m)
-            + nalgebra::Vector3::from(sc.target.velocity_mps) * t;
+        let tp = nalgebra::Vector3::from(target.position_m)
+            + nalgebra::Vector3::from(target.velocity_mps) * t;
         let sp = nalgebra::Vector3::from(sc.ships[0].velocity_mps) * t;
         let ship = start1.point(sp).to_geodetic().unwrap();
         assert!((ship.lat_deg() - r.ships[0].lat_deg()).abs() < 1e-11);
         let expected = centre.point(tp).in_frame(&EnuFrame::at(ship)).xyz();
         assert!(
-            (expected - r.target_enu_m[0]).norm() < 1e-6,
+            (expected - r.target_enu_m[0][0]).norm() < 1e-6,
             "scan {k}: {}",
-            (expected - r.target_enu_m[0]).norm()
+            (expected - r.target_enu_m[0][0]).norm()
         );
     }
 }
@@ -108,19 +110,44 @@ fn zero_noise_and_zero_biases_give_zero_errors() {
         (r.sigma_range_m, r.sigma_azimuth, r.sigma_elevation) = (0.1, 1e-5, 1e-5);
     }
     let acc = Study::new(sc).unwrap().run(&|_| {}).unwrap();
-    for m in Metric::ALL.iter().filter(|m| !m.is_mean()) {
+    // Every radar's rectified and raw plots are there, not only radar 1's.
+    for name in [
+        "aam_rectified_2_up_m",
+        "aam_without_pitch_roll_rectified_2_north_m",
+        "obem_rectified_2_east_m",
+        "raw_2_east_m",
+    ] {
+        assert!(acc.metrics().index(name).is_some(), "{name}");
+    }
+    for (i, m) in acc.metrics().metrics().iter().enumerate() {
+        if m.is_mean() {
+            continue;
+        }
         // Raw errors are the noise from the first scan; the estimates need the geometry to
         // develop first (after 20 scans the weakly observed combinations still carry metres).
-        let from = if m.name().starts_with("raw") { 0 } else { 100 };
+        // Radar 2 rectified with AAM's offsets alone (without its pitch and roll) takes longer:
+        // the offsets absorb part of the weakly observed platform rotation, and leaving pitch
+        // and roll out leaves it in the plot (seen: 5.4 m up at scan 90, 2.4 m at 108, below
+        // 0.5 m from scan 135). Radar 1's (what this test checked before every radar had
+        // metrics) settles from scan 100; radar 2's is checked at the end.
+        let from = match m.quantity {
+            Quantity::Raw { .. } => 0,
+            Quantity::Rectified {
+                radar: 1..,
+                without_pitch_roll: true,
+                ..
+            } => 190,
+            _ => 100,
+        };
         for k in from..200 {
-            let v = acc.value(*m, k);
+            let v = acc.value_at(i, k);
             let tol = if m.is_angle() { 5e-3 } else { 2.0 };
             assert!(v < tol, "{}: {v} at scan {k}", m.name());
         }
     }
     // And both filters stay consistent: NEES near the state dimension.
-    assert!(acc.value(Metric::NeesObem, 199) < 3.0 * 8.0);
-    assert!(acc.value(Metric::NeesAam, 199) < 3.0 * 14.0);
+    assert!(acc.value("obem_nees", 199).unwrap() < 3.0 * 8.0);
+    assert!(acc.value("aam_nees", 199).unwrap() < 3.0 * 14.0);
 }
 
 #[test]
@@ -173,6 +200,23 @@ fn bad_scenarios_name_the_key_and_line() {
         Scenario::from_toml_str(&nan, "s.toml").unwrap_err().key,
         "period_s"
     );
+    // Two or more ships: one is refused, three are accepted.
+    let second = text.find("[[ships]]\nname = \"ship 2\"").unwrap();
+    let one = &text[..second];
+    let e = Scenario::from_toml_str(one, "s.toml").unwrap_err();
+    assert_eq!(e.key, "ships");
+    assert!(e.message.contains("two or more"), "{e}");
+    let three = format!("{text}\n{}", text[second..].replacen("ship 2", "ship 3", 1));
+    let sc = Scenario::from_toml_str(&three, "s.toml").unwrap();
+    assert_eq!(sc.ships.len(), 3);
+    // A model naming a radar the scenario lacks is refused with its key.
+    let custom = text.replacen(
+        "[[ships]]",
+        "[[estimators]]\nmodel = [\"range_offset_1_m\", \"roll_3_deg\"]\n\n[[ships]]",
+        1,
+    );
+    let e = Scenario::from_toml_str(&custom, "s.toml").unwrap_err();
+    assert_eq!(e.key, "estimators[0].model", "{e}");
 }
 
 #[test]
@@ -180,17 +224,18 @@ fn plots_beyond_the_zenith_are_dropped_and_counted() {
     // A target passing right over ship 1: with a +2° elevation bias, its plots near the zenith
     // would have an elevation above 90°, which no radar reports.
     let mut sc = with_runs(paper(), 4, 40);
-    sc.target.position_m = [-2000.0, 0.0, 8000.0];
-    sc.target.velocity_mps = [100.0, 0.0, 0.0];
-    sc.target.process_noise_mps2 = [0.0; 3];
+    let target = sc.target.as_mut().unwrap();
+    target.position_m = [-2000.0, 0.0, 8000.0];
+    target.velocity_mps = [100.0, 0.0, 0.0];
+    target.process_noise_mps2 = [0.0; 3];
     let study = Study::new(sc).unwrap();
     let acc = study.run(&|_| {}).unwrap();
     assert!(acc.dropped_pairs() > 0);
     let short: Vec<usize> = (0..40).filter(|k| acc.count(*k) < 4).collect();
     assert!(!short.is_empty() && short.len() < 40, "{short:?}");
-    for m in Metric::ALL {
+    for (i, m) in acc.metrics().metrics().iter().enumerate() {
         for k in (0..40).filter(|k| acc.count(*k) > 0) {
-            assert!(acc.value(*m, k).is_finite(), "{} at {k}", m.name());
+            assert!(acc.value_at(i, k).is_finite(), "{} at {k}", m.name());
         }
     }
     assert_eq!(

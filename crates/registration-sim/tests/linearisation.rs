@@ -3,59 +3,38 @@
 //! or very long recordings the second shows (fixed by relinearising the exact model at the
 //! estimate, in two passes).
 
-use registration_estimators::{BiasModel, Linearisation, RadarObservation, RegistrationFilter};
-use registration_frames::EnuFrame;
+mod common;
+
+use common::{filter_on, paper, two_pass, z_scores as final_z};
+use registration_estimators::{BiasModel, Linearisation};
 use registration_sim::{Scenario, Study};
 
-fn paper() -> Scenario {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/paper-2013.toml"
-    );
-    Scenario::load(std::path::Path::new(path)).unwrap()
-}
-
 fn z_scores(lin: Linearisation, seeds: std::ops::RangeInclusive<u64>) -> (Vec<f64>, Vec<f64>) {
-    z_scores_of::<12>(&paper(), BiasModel::merged(), lin, seeds)
+    z_scores_of(&paper(), BiasModel::merged(), lin, seeds)
 }
 
-/// RMS and worst |error|/σ per component of the final estimates over `seeds`.
-fn z_scores_of<const N: usize>(
+/// RMS and worst |error|/σ per component of the final estimates over `seeds` (run 0 of each);
+/// `Linearisation::At(_)` asks for the two-pass estimate.
+fn z_scores_of(
     sc: &Scenario,
     model: BiasModel,
     lin: Linearisation,
     seeds: std::ops::RangeInclusive<u64>,
 ) -> (Vec<f64>, Vec<f64>) {
     let n = seeds.clone().count() as f64;
-    let two_pass = matches!(lin, Linearisation::At(_));
-    let (mut rms, mut worst) = (vec![0.0; N], vec![0.0f64; N]);
+    let two = matches!(lin, Linearisation::At(_));
+    let (mut rms, mut worst) = (vec![0.0; model.len()], vec![0.0f64; model.len()]);
     for seed in seeds {
         let study = Study::new(Scenario { seed, ..sc.clone() }).unwrap();
-        let radars = *study.radars();
-        let truth = model.true_state(study.truth());
-        let records = study.replay(0).unwrap();
-        let run = |lin: Linearisation| {
-            let mut f = RegistrationFilter::<N>::new(&model, &sc.estimator.prior()).unwrap();
-            for rec in &records {
-                let sites = rec.ships.map(EnuFrame::at);
-                let o = [0, 1].map(|i| RadarObservation {
-                    measurement: rec.measurements[i],
-                    site: &sites[i],
-                    noise: radars[i].noise,
-                });
-                f.update_observations(&o[0], &o[1], lin).unwrap();
-            }
-            f
-        };
-        let f = if two_pass {
+        let records = study.recording(0).unwrap();
+        assert!(records.iter().all(|r| r.complete()));
+        let f = if two {
             // Pass 1 relinearises as it goes; pass 2 at pass 1's final estimate.
-            let first = run(Linearisation::Iterated);
-            run(Linearisation::At(first.current_biases()))
+            two_pass(&study, &records, &model)
         } else {
-            run(lin)
+            filter_on(&study, &records, &model, lin.clone())
         };
-        for i in 0..N {
-            let z = (f.value(i) - truth[i]) / f.filter().covariance()[(i, i)].sqrt();
+        for (i, z) in final_z(&study, &f).into_iter().enumerate() {
             rms[i] += z * z / n;
             worst[i] = worst[i].max(z.abs());
         }
@@ -68,15 +47,15 @@ fn fused_linearisation_makes_the_merged_model_consistent() {
     let (rms_measured, _) = z_scores(Linearisation::Measured, 1..=20);
     let (rms_fused, worst_fused) = z_scores(Linearisation::Fused, 1..=20);
     let max = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(*x));
+    eprintln!(
+        "rms z measured {rms_measured:.2?}\nrms z fused    {rms_fused:.2?}\nworst fused    {worst_fused:.2?}"
+    );
     // Linearised at the measurements: errors of about 2σ on average for some states (seen: range
     // gains, azimuth minus yaw, pitch 1).
     assert!(max(&rms_measured) > 1.7, "measured: {rms_measured:?}");
     // Linearised at the fused plots: every state consistent over 20 seeds.
     assert!(max(&rms_fused) < 1.4, "fused rms z: {rms_fused:?}");
     assert!(max(&worst_fused) < 3.5, "fused worst |z|: {worst_fused:?}");
-    eprintln!(
-        "rms z measured {rms_measured:.2?}\nrms z fused    {rms_fused:.2?}\nworst fused    {worst_fused:.2?}"
-    );
 }
 
 #[test]
@@ -95,11 +74,10 @@ fn precise_plots_need_the_iterated_linearisation() {
             s.radar.sigma_elevation,
         ) = (5.0, 0.01, 0.01);
     }
-    let (_, worst_fused) = z_scores_of::<8>(&sc, BiasModel::obem(), Linearisation::Fused, 1..=10);
-    let (_, worst_single) =
-        z_scores_of::<8>(&sc, BiasModel::obem(), Linearisation::Iterated, 1..=10);
+    let (_, worst_fused) = z_scores_of(&sc, BiasModel::obem(), Linearisation::Fused, 1..=10);
+    let (_, worst_single) = z_scores_of(&sc, BiasModel::obem(), Linearisation::Iterated, 1..=10);
     let two_pass = Linearisation::At(Default::default());
-    let (rms_iter, worst_iter) = z_scores_of::<8>(&sc, BiasModel::obem(), two_pass, 1..=10);
+    let (rms_iter, worst_iter) = z_scores_of(&sc, BiasModel::obem(), two_pass, 1..=10);
     eprintln!("worst single-pass iterated {worst_single:.2?}");
     eprintln!(
         "worst fused {worst_fused:.2?}\nworst iterated {worst_iter:.2?}\nrms iterated {rms_iter:.2?}"

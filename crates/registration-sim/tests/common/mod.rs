@@ -1,0 +1,84 @@
+//! Shared by the integration tests: scenarios and a bias filter driven on a recording.
+
+// Each test crate uses only some of these.
+#![allow(dead_code)]
+
+use registration_estimators::{
+    BiasFilter, BiasModel, Epoch, Estimator, Linearisation, RadarObservation, RecursiveEstimator,
+    Sighting,
+};
+use registration_frames::EnuFrame;
+use registration_sim::{ScanRecord, Scenario, Study};
+
+/// A scenario of `scenarios/`.
+pub fn scenario(file: &str) -> Scenario {
+    let path = format!("{}/../../scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
+    Scenario::load(std::path::Path::new(&path)).unwrap()
+}
+
+/// `scenarios/paper-2013.toml`.
+pub fn paper() -> Scenario {
+    scenario("paper-2013.toml")
+}
+
+/// A bias filter on `model`, linearised as `lin`, updated with every epoch of `records` (one
+/// per target and scan, with the radars that reported it; as the engine does).
+pub fn filter_on(
+    study: &Study,
+    records: &[ScanRecord],
+    model: &BiasModel,
+    lin: Linearisation,
+) -> BiasFilter {
+    let radars = study.radars();
+    let sc = study.scenario();
+    let mut f = BiasFilter::new(model, &sc.estimator.prior(), lin, radars.len()).unwrap();
+    for rec in records {
+        let sites: Vec<EnuFrame> = rec.ships.iter().map(|g| EnuFrame::at(*g)).collect();
+        for (track, row) in rec.measurements.iter().enumerate() {
+            let sightings: Vec<Sighting<'_>> = row
+                .iter()
+                .enumerate()
+                .filter_map(|(i, m)| {
+                    m.map(|measurement| Sighting {
+                        radar: i,
+                        observation: RadarObservation {
+                            measurement,
+                            site: &sites[i],
+                            noise: radars[i].noise,
+                        },
+                    })
+                })
+                .collect();
+            if sightings.len() < 2 {
+                continue;
+            }
+            let epoch = Epoch {
+                track: track as u32,
+                time_s: rec.scan as f64 * sc.period_s,
+                sightings: &sightings,
+            };
+            f.update(&epoch).unwrap();
+        }
+    }
+    f
+}
+
+/// The two-pass estimate: pass 1 relinearised at the running estimate, pass 2 linearised at
+/// pass 1's final estimate.
+pub fn two_pass(study: &Study, records: &[ScanRecord], model: &BiasModel) -> BiasFilter {
+    let first = filter_on(study, records, model, Linearisation::Iterated);
+    let at = first.current_biases().unwrap();
+    filter_on(study, records, model, Linearisation::At(at))
+}
+
+/// Per component, (estimate − truth)/σ of a filter's final estimate.
+pub fn z_scores(study: &Study, f: &BiasFilter) -> Vec<f64> {
+    let truth = f.model().true_state(study.truth());
+    let p = f.covariance();
+    f.state()
+        .iter()
+        .zip(&truth)
+        .enumerate()
+        .map(|(i, (x, t))| (x - t) / p[(i, i)].sqrt())
+        .collect()
+}
