@@ -95,55 +95,59 @@ fn simulate_writes_noise_free_recordings() {
     assert_eq!(column(&rec.join("radar1_plots.csv"), "time_s").len(), 200);
 }
 
+/// Copies a recording keeping only the plots of `track`.
+fn only_track(rec: &Path, dest: &Path, track: &str) {
+    std::fs::create_dir_all(dest).unwrap();
+    for entry in std::fs::read_dir(rec).unwrap() {
+        let p = entry.unwrap().path();
+        let name = p.file_name().unwrap().to_str().unwrap().to_string();
+        let text = std::fs::read_to_string(&p).unwrap();
+        let text = if name.ends_with("_plots.csv") {
+            let mut lines = text.lines();
+            let mut out = vec![lines.next().unwrap().to_string()];
+            out.extend(
+                lines
+                    .filter(|l| l.rsplit(',').next() == Some(track))
+                    .map(str::to_string),
+            );
+            out.join("\n") + "\n"
+        } else {
+            text
+        };
+        std::fs::write(dest.join(name), text).unwrap();
+    }
+}
+
 #[test]
 fn two_targets_give_smaller_sigmas_than_either_alone() {
+    // One recording of two targets (track ids 0 and 1), estimated whole and with each track's
+    // plots alone: with both, every component's 1σ is smaller.
     let dir = tempfile::tempdir().unwrap();
-    let base = paper_scenario();
     let second = "\n[[targets]]\nposition_m = [40000.0, -20000.0, 3000.0]\nvelocity_mps = [100.0, 120.0, 0.0]\nprocess_noise_mps2 = [1.0, 1.0, 0.1]\n";
-    let only_second = base.replace(
-        "[target]                  # paper: constant velocity in the fusion-centre ENU frame\nposition_m = [60000.0, 30000.0, 5000.0]\nvelocity_mps = [-170.0, 30.0, 1.0]\nprocess_noise_mps2 = [1.0, 1.0, 0.1]\n",
-        "",
-    );
-    assert_ne!(only_second, base, "the [target] table was not found");
-    let cases = [
-        ("first", base.clone()),
-        ("second", only_second + second),
-        ("both", base + second),
-    ];
-    let mut result = Vec::new();
-    for (name, text) in cases {
-        let scenario = write(dir.path(), &format!("{name}.toml"), &text);
-        let rec = dir.path().join(format!("rec-{name}"));
-        ok(&[
-            "simulate",
-            "--scenario",
-            scenario.to_str().unwrap(),
-            "--out",
-            rec.to_str().unwrap(),
-            "--model",
-            "obem",
-        ]);
-        let header = std::fs::read_to_string(rec.join("radar1_plots.csv")).unwrap();
+    let scenario = write(dir.path(), "two.toml", &(paper_scenario() + second));
+    let rec = simulate(dir.path(), &scenario, 3, "obem");
+    let header = std::fs::read_to_string(rec.join("radar1_plots.csv")).unwrap();
+    assert!(header.lines().next().unwrap().ends_with(",track"));
+    let res = dir.path().join("res-both");
+    estimate(&rec, &res);
+    let b = toml_file(&res.join("biases.toml"));
+    assert_eq!(b["tracks"].as_integer(), Some(2));
+    let both = sigmas(&res);
+    for track in ["0", "1"] {
+        let alone = dir.path().join(format!("rec-track-{track}"));
+        only_track(&rec, &alone, track);
+        let res = dir.path().join(format!("res-track-{track}"));
+        estimate(&alone, &res);
         assert_eq!(
-            header.lines().next().unwrap().ends_with(",track"),
-            name == "both"
+            toml_file(&res.join("biases.toml"))["tracks"].as_integer(),
+            Some(1)
         );
-        let res = dir.path().join(format!("res-{name}"));
-        estimate(&rec, &res);
-        let b = toml_file(&res.join("biases.toml"));
-        assert_eq!(
-            b["tracks"].as_integer(),
-            Some(if name == "both" { 2 } else { 1 })
-        );
-        result.push(sigmas(&res));
-    }
-    for i in 0..result[2].len() {
-        let (k, both) = &result[2][i];
-        assert!(
-            *both < result[0][i].1 && *both < result[1][i].1,
-            "{k}: σ {both} with both targets vs {} and {} alone",
-            result[0][i].1,
-            result[1][i].1
-        );
+        for ((k, with_both), (k2, one)) in both.iter().zip(sigmas(&res)) {
+            assert_eq!(k, &k2);
+            assert!(
+                *with_both < one,
+                "{k}: σ {with_both} with both targets vs {one} with track {track} alone"
+            );
+        }
     }
 }

@@ -199,8 +199,8 @@ impl<S: Source> Grouper<S> {
 mod tests {
     use super::*;
 
-    struct Items<T: Copy>(std::vec::IntoIter<T>);
-    impl<T: Timed + Copy + std::fmt::Debug> Source for Items<T> {
+    struct Items<'a, T: Copy>(std::iter::Copied<std::slice::Iter<'a, T>>);
+    impl<T: Timed + Copy + std::fmt::Debug> Source for Items<'_, T> {
         type Item = T;
         type Error = ();
         fn pull(&mut self) -> Result<Option<T>, ()> {
@@ -208,15 +208,11 @@ mod tests {
         }
     }
 
-    fn group<T: Timed + Copy + std::fmt::Debug>(
-        streams: &[&[T]],
-        tol: f64,
-    ) -> (Vec<Vec<(usize, T)>>, Vec<(usize, T)>) {
+    type Groups<T> = (Vec<Vec<(usize, T)>>, Vec<(usize, T)>);
+
+    fn group<T: Timed + Copy + std::fmt::Debug>(streams: &[&[T]], tol: f64) -> Groups<T> {
         let mut g = Grouper::new(
-            streams
-                .iter()
-                .map(|s| Items(s.to_vec().into_iter()))
-                .collect(),
+            streams.iter().map(|s| Items(s.iter().copied())).collect(),
             tol,
         );
         let (mut epochs, mut unpaired) = (vec![], vec![]);

@@ -88,7 +88,7 @@ impl NavTrack {
     /// A track from fixes in memory (increasing time), named `name` in errors.
     pub fn from_fixes(name: &str, fixes: Vec<NavFix>) -> Result<Self, InputError> {
         for w in fixes.windows(2) {
-            if !(w[1].time_s > w[0].time_s) {
+            if w[1].time_s.partial_cmp(&w[0].time_s) != Some(std::cmp::Ordering::Greater) {
                 return Err(InputError::at(
                     name,
                     w[1].line,
