@@ -151,3 +151,69 @@ fn two_targets_give_smaller_sigmas_than_either_alone() {
         }
     }
 }
+
+fn three_ships() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/three-ships.toml")
+}
+
+#[test]
+fn three_radars_end_to_end() {
+    // 20 seeds of scenarios/three-ships.toml, simulated and estimated by the binary with the
+    // merged model (18 components) in two relinearised passes: ≥ 97% of the 360 estimates are
+    // within 3σ of truth.toml.
+    let dir = tempfile::tempdir().unwrap();
+    let seeds: Vec<u64> = (1..=20).collect();
+    let results: Vec<Vec<Check>> = std::thread::scope(|s| {
+        let jobs: Vec<_> = seeds
+            .chunks(10)
+            .map(|chunk| {
+                let dir = dir.path();
+                s.spawn(move || {
+                    chunk
+                        .iter()
+                        .map(|&seed| {
+                            let rec = simulate(dir, &three_ships(), seed, "merged");
+                            let cfg = rec.join("estimate.toml");
+                            let text = std::fs::read_to_string(&cfg).unwrap();
+                            assert!(text.contains("[[radars]]"));
+                            let text = text.replacen(
+                                "model = \"merged\"",
+                                "model = \"merged\"\nlinearisation = \"iterated\"",
+                                1,
+                            );
+                            std::fs::write(&cfg, text).unwrap();
+                            let res = dir.join(format!("res-{seed}"));
+                            estimate(&rec, &res);
+                            for i in 1..=3 {
+                                assert!(res.join(format!("rectified_radar{i}.csv")).exists());
+                            }
+                            checks(&rec, &res)
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        jobs.into_iter().flat_map(|j| j.join().unwrap()).collect()
+    });
+    let all: Vec<&Check> = results.iter().flatten().collect();
+    assert_eq!(all.len(), 360);
+    let inside = all.iter().filter(|c| c.z().abs() <= 3.0).count();
+    let worst = all.iter().map(|c| c.z().abs()).fold(0.0, f64::max);
+    println!("three ships, merged, iterated: {inside} of 360 within 3σ, worst {worst:.2}σ");
+    assert!(inside * 100 >= 97 * 360, "{inside} of 360 within 3σ");
+}
+
+#[test]
+fn three_radars_observability_names_every_null_direction() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = simulate(dir.path(), &three_ships(), 1, "aam");
+    let out = ok(&[
+        "observability",
+        "--config",
+        rec.join("estimate.toml").to_str().unwrap(),
+    ]);
+    assert!(out.contains("rank: 18 of 21"), "{out}");
+    for null in ["Δθ1 + Δφ1", "Δθ2 + Δφ2", "Δθ3 + Δφ3"] {
+        assert!(out.contains(null), "{null} missing:\n{out}");
+    }
+}
