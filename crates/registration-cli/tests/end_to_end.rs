@@ -176,10 +176,8 @@ fn merged_is_consistent_where_the_first_order_model_holds() {
 #[test]
 fn the_cli_estimate_is_the_in_process_filters() {
     use registration_estimators::{
-        BiasFilter, BiasModel, Epoch, Estimator, Linearisation, RadarObservation,
-        RecursiveEstimator, Sighting,
+        BiasFilter, BiasModel, Epoch, Estimator, Linearisation, RecursiveEstimator,
     };
-    use registration_frames::EnuFrame;
     use registration_sim::{Scenario, Study};
     let dir = tempfile::tempdir().unwrap();
     let scenario = write(dir.path(), "paper.toml", &paper_scenario());
@@ -196,23 +194,13 @@ fn the_cli_estimate_is_the_in_process_filters() {
         let mut sc = Scenario::load(&scenario).unwrap();
         sc.seed = 5;
         let study = Study::new(sc.clone()).unwrap();
-        let noise = [0, 1].map(|i| sc.ships[i].radar.radar().unwrap().noise);
         let bias_model = BiasModel::by_name(model).unwrap();
         // The CLI's default linearisation.
         let mut f =
             BiasFilter::new(&bias_model, &sc.estimator.prior(), Linearisation::Fused, 2).unwrap();
         for r in study.recording(0).unwrap().iter().filter(|r| r.complete()) {
-            let sites: Vec<EnuFrame> = r.ships.iter().map(|g| EnuFrame::at(*g)).collect();
-            let sightings: Vec<Sighting<'_>> = (0..2)
-                .map(|i| Sighting {
-                    radar: i,
-                    observation: RadarObservation {
-                        measurement: r.measurements[0][i].unwrap(),
-                        site: &sites[i],
-                        noise: noise[i],
-                    },
-                })
-                .collect();
+            let sites = r.sites();
+            let sightings = r.sightings(0, &sites, study.radars());
             f.update(&Epoch {
                 track: 0,
                 time_s: r.scan as f64,

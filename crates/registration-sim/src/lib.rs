@@ -167,6 +167,35 @@ pub struct ScanRecord {
 }
 
 impl ScanRecord {
+    /// The radars' ENU frames at this scan (levelled at each ship's position).
+    pub fn sites(&self) -> Vec<EnuFrame> {
+        self.ships.iter().map(|g| EnuFrame::at(*g)).collect()
+    }
+
+    /// The plots of target `track` by the radars that reported it, as the estimators' sightings
+    /// (`sites` from [`ScanRecord::sites`], `radars` for their noise σ).
+    pub fn sightings<'a>(
+        &self,
+        track: usize,
+        sites: &'a [EnuFrame],
+        radars: &[Radar],
+    ) -> Vec<Sighting<'a>> {
+        self.measurements[track]
+            .iter()
+            .enumerate()
+            .filter_map(|(i, m)| {
+                m.map(|measurement| Sighting {
+                    radar: i,
+                    observation: RadarObservation {
+                        measurement,
+                        site: &sites[i],
+                        noise: radars[i].noise,
+                    },
+                })
+            })
+            .collect()
+    }
+
     /// Whether every radar reported every target.
     pub fn complete(&self) -> bool {
         self.measurements.iter().flatten().all(Option::is_some)
@@ -407,21 +436,8 @@ impl Study {
                 estimates: Vec::new(),
             };
             if estimate {
-                for (track, row) in record.measurements.iter().enumerate() {
-                    let sightings: Vec<Sighting<'_>> = row
-                        .iter()
-                        .enumerate()
-                        .filter_map(|(i, m)| {
-                            m.map(|measurement| Sighting {
-                                radar: i,
-                                observation: RadarObservation {
-                                    measurement,
-                                    site: &sites[i],
-                                    noise: self.radars[i].noise,
-                                },
-                            })
-                        })
-                        .collect();
+                for track in 0..record.measurements.len() {
+                    let sightings = record.sightings(track, &sites, &self.radars);
                     if sightings.len() < 2 {
                         continue;
                     }

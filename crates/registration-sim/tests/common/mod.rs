@@ -4,10 +4,8 @@
 #![allow(dead_code)]
 
 use registration_estimators::{
-    BiasFilter, BiasModel, Epoch, Estimator, Linearisation, RadarObservation, RecursiveEstimator,
-    Sighting,
+    BiasFilter, BiasModel, Epoch, Estimator, Linearisation, RecursiveEstimator,
 };
-use registration_frames::EnuFrame;
 use registration_sim::{ScanRecord, Scenario, Study};
 
 /// A scenario of `scenarios/`.
@@ -33,22 +31,9 @@ pub fn filter_on(
     let sc = study.scenario();
     let mut f = BiasFilter::new(model, &sc.estimator.prior(), lin, radars.len()).unwrap();
     for rec in records {
-        let sites: Vec<EnuFrame> = rec.ships.iter().map(|g| EnuFrame::at(*g)).collect();
-        for (track, row) in rec.measurements.iter().enumerate() {
-            let sightings: Vec<Sighting<'_>> = row
-                .iter()
-                .enumerate()
-                .filter_map(|(i, m)| {
-                    m.map(|measurement| Sighting {
-                        radar: i,
-                        observation: RadarObservation {
-                            measurement,
-                            site: &sites[i],
-                            noise: radars[i].noise,
-                        },
-                    })
-                })
-                .collect();
+        let sites = rec.sites();
+        for track in 0..rec.measurements.len() {
+            let sightings = rec.sightings(track, &sites, radars);
             if sightings.len() < 2 {
                 continue;
             }
