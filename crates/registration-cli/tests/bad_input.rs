@@ -355,8 +355,14 @@ fn bad_scenario_and_foreign_output_folder() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let line = 1 + text
+        .lines()
+        .position(|l| l.starts_with("sigma_range_m"))
+        .unwrap();
     assert!(
-        stderr(&o).contains("bad.toml:42:1: key `ships[0].radar.sigma_range_m`"),
+        stderr(&o).contains(&format!(
+            "bad.toml:{line}:1: key `ships[0].radar.sigma_range_m`"
+        )),
         "{}",
         stderr(&o)
     );

@@ -216,7 +216,8 @@ fn bad_scenarios_name_the_key_and_line() {
         1,
     );
     let e = Scenario::from_toml_str(&custom, "s.toml").unwrap_err();
-    assert_eq!(e.key, "estimators[0].model", "{e}");
+    let listed = text.matches("[[estimators]]").count();
+    assert_eq!(e.key, format!("estimators[{listed}].model"), "{e}");
 }
 
 #[test]
