@@ -483,6 +483,41 @@ sigma_elevation_deg = 0.5
         );
     }
 
+    fn as_list(text: &str, radars: usize) -> String {
+        let head = &text[..text.find("[radar1]").unwrap()];
+        let body = &text[text.find("[radar1]").unwrap() + "[radar1]".len()..];
+        let one = &body[..body.find("[radar2]").unwrap()];
+        let mut out = head.to_string();
+        for i in 0..radars {
+            out += &format!("[[radars]]\nname = \"R{}\"{one}", i + 1);
+        }
+        out
+    }
+
+    #[test]
+    fn radars_as_a_list() {
+        let c = parse(&as_list(GOOD, 3)).unwrap();
+        assert_eq!(c.radars.len(), 3);
+        assert_eq!(c.radars[2].name, "R3");
+        assert_eq!(c.model.len(), 12, "obem of three radars");
+        assert_eq!(parse(GOOD).unwrap().radars[1].name, "radar 2");
+        let e = parse(&as_list(GOOD, 1)).unwrap_err().to_string();
+        assert!(
+            e.contains("key `radars`") && e.contains("two or more"),
+            "{e}"
+        );
+        let both = GOOD.to_string() + &as_list(GOOD, 2)[GOOD.find("[radar1]").unwrap()..];
+        let e = parse(&both).unwrap_err().to_string();
+        assert!(e.contains("not both"), "{e}");
+        let none = &GOOD[..GOOD.find("[radar1]").unwrap()];
+        let e = parse(none).unwrap_err().to_string();
+        assert!(e.contains("the radars are missing"), "{e}");
+        let e = parse(&as_list(GOOD, 3).replace("sigma_range_m = 50.0", "sigma_range_m = -5"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("key `radars[0].sigma_range_m`"), "{e}");
+    }
+
     #[test]
     fn component_lists() {
         let c = parse(&GOOD.replace(

@@ -1,4 +1,4 @@
-//! `radar-registration`: estimate two radars' biases from recorded plots and navigation.
+//! `radar-registration`: estimate two or more radars' biases from recorded plots and navigation.
 //! Run `radar-registration --help`.
 
 use clap::{Parser, Subcommand};
@@ -17,9 +17,10 @@ Example session:
 Exit codes: 0 success, 2 bad input or usage (nothing written), 1 other failure.";
 
 const SIMULATE_HELP: &str = "\
-Writes into DIR: radar1_plots.csv, radar2_plots.csv (time_s,range_m,azimuth_deg,elevation_deg),
-ship1_nav.csv, ship2_nav.csv (time_s,lat_deg,lon_deg,height_m) at the scan times t = k·period_s,
-estimate.toml (a configuration for `estimate`) and truth.toml (the true biases). The output folder
+Writes into DIR, per ship N: radarN_plots.csv (time_s,range_m,azimuth_deg,elevation_deg, and
+track when the scenario has several targets; plots beyond the zenith are left out) and shipN_nav.csv
+(time_s,lat_deg,lon_deg,height_m) at the scan times t = k·period_s; estimate.toml (a configuration
+for `estimate`; [[radars]] for more than two ships) and truth.toml (the true biases, [radarN]). The output folder
 is written atomically; a folder holding other files is refused.
 
 Example:
@@ -31,10 +32,12 @@ The configuration (TOML; unknown keys are refused; paths relative to it):
 
   model = \"obem\"              # \"obem\", \"aam\", \"merged\", or a list of component keys, e.g.
                               # [\"range_offset_1_m\", \"azimuth_minus_yaw_1_deg\", \"elevation_2_deg\"]
-  pairing_tolerance_s = 0.5   # plots of the two radars this close in time form a pair
+  pairing_tolerance_s = 0.5   # plots of one track this close in time form a pair (an epoch)
   prior_range_m = 500.0       # prior 1σ, zero mean (optional; defaults shown)
   prior_range_gain = 0.02
   prior_angle_deg = 3.0
+  linearisation = \"fused\"     # optional: \"fused\" (default), \"iterated\" (two passes relinearised
+                              # on the exact model) or \"measured\" (the paper's)
   [radar1]
   plots = \"radar1_plots.csv\"  # time_s,range_m,azimuth_deg,elevation_deg (any column order)
   navigation = \"ship1_nav.csv\" # time_s,lat_deg,lon_deg,height_m; or, for a fixed radar:
@@ -44,10 +47,14 @@ The configuration (TOML; unknown keys are refused; paths relative to it):
   sigma_elevation_deg = 0.5
   [radar2]                    # the same keys
 
+Two or more radars can instead be [[radars]] entries with the same keys (and an optional name);
+radar N is the N-th entry, named by the component keys (range_offset_3_m). A plot file may have a
+`track` column (an integer per target): plots of different tracks are never paired.
+
 The whole recording is checked first; bad input is reported with file and line, exit code 2, and
 nothing is written. Pairs must be near-simultaneous: the target's motion between the two plots of
-a pair is not compensated. Writes into DIR (atomically): biases.toml, rectified_radar1.csv,
-rectified_radar2.csv, estimates.svg, estimates.png.
+a pair is not compensated. Writes into DIR (atomically): biases.toml, rectified_radarN.csv per
+radar, estimates.svg, estimates.png.
 
 Example:
   radar-registration estimate --config rec/estimate.toml --out rec-result";
@@ -60,8 +67,8 @@ directions, by name), the weakest observable directions, and each component's ex
 Example:
   radar-registration observability --config rec/estimate.toml";
 
-/// Estimate the range, azimuth, elevation and platform attitude biases of two radars that watch
-/// the same target (Wang et al. 2013), from their recorded plots and navigation.
+/// Estimate the range, azimuth, elevation and platform attitude biases of two or more radars that
+/// watch the same targets (Wang et al. 2013), from their recorded plots and navigation.
 #[derive(Parser)]
 #[command(name = "radar-registration", version, after_help = MAIN_HELP)]
 struct Cli {
