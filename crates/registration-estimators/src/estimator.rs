@@ -45,11 +45,10 @@ pub trait Estimator {
     /// NEES against every radar's true biases (χ² with as many degrees of freedom as states
     /// when consistent).
     fn nees(&self, truth: &[TrueBiases]) -> f64 {
-        let t = self.model().true_state(truth);
         dynamic::nees(
-            &nalgebra::DVector::from_column_slice(self.state()),
+            self.state(),
             self.covariance(),
-            &t,
+            &self.model().true_state(truth),
         )
     }
     /// The biases that rectify each of `radars` radars' plots (see [`crate::corrections_of`]).

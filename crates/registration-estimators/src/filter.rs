@@ -28,17 +28,28 @@ fn symmetrise<const N: usize>(p: &mut SMatrix<f64, N, N>) {
 /// Whether a symmetric matrix is positive definite: an `LDLᵀ` factorisation (no square roots,
 /// one division per column, about `N³/3` multiply-adds, no allocation) whose pivots must all be
 /// > 0.
+#[cfg(test)]
 fn positive_definite<const N: usize>(p: &SMatrix<f64, N, N>) -> bool {
-    // l[i][k] holds L(i,k)·D(k) while row i is being built; d[k] the pivots.
-    let mut l = [[0.0f64; N]; N];
-    let mut inv_d = [0.0f64; N];
+    positive_definite_factors(p, None).is_some()
+}
+
+/// The `LDLᵀ` factors of a symmetric positive definite matrix: `l[i][k] = L(i,k)·D(k)` below
+/// the diagonal and `1/D(k)`; `None` when a pivot is not > 0.
+#[allow(clippy::type_complexity)]
+fn positive_definite_factors<const N: usize>(
+    p: &SMatrix<f64, N, N>,
+    reuse: Option<Box<([[f64; N]; N], [f64; N])>>,
+) -> Option<Box<([[f64; N]; N], [f64; N])>> {
+    // Every entry read below is written first, so a reused buffer needs no clearing.
+    let mut f = reuse.unwrap_or_else(|| Box::new(([[0.0f64; N]; N], [0.0f64; N])));
+    let (l, inv_d) = &mut *f;
     for j in 0..N {
         let mut dj = p[(j, j)];
         for k in 0..j {
             dj -= l[j][k] * l[j][k] * inv_d[k];
         }
         if !(dj > 0.0 && dj.is_finite()) {
-            return false;
+            return None;
         }
         inv_d[j] = 1.0 / dj;
         for i in (j + 1)..N {
@@ -49,7 +60,7 @@ fn positive_definite<const N: usize>(p: &SMatrix<f64, N, N>) -> bool {
             l[i][j] = v;
         }
     }
-    true
+    Some(f)
 }
 
 /// Inverse of a symmetric 3×3 matrix if it is positive definite (Sylvester's criterion on the
@@ -87,22 +98,26 @@ pub struct KalmanFilter<const N: usize> {
     p: SMatrix<f64, N, N>,
     form: CovarianceUpdate,
     updates: usize,
+    /// The `LDLᵀ` factors of `p` from the last check (for an `O(N²)` NEES).
+    #[allow(clippy::type_complexity)]
+    factors: Option<Box<([[f64; N]; N], [f64; N])>>,
 }
 
 impl<const N: usize> KalmanFilter<N> {
     /// A filter with prior mean `x0` and covariance `p0` (symmetric positive definite).
     pub fn new(x0: SVector<f64, N>, p0: SMatrix<f64, N, N>) -> Result<Self, FilterError> {
-        if p0.cholesky().is_none() {
+        let Some(factors) = positive_definite_factors(&p0, None) else {
             return Err(FilterError::NotPositiveDefinite {
                 which: "state",
                 update: 0,
             });
-        }
+        };
         Ok(Self {
             x: x0,
             p: p0,
             form: CovarianceUpdate::default(),
             updates: 0,
+            factors: Some(factors),
         })
     }
 
@@ -190,11 +205,15 @@ impl<const N: usize> KalmanFilter<N> {
                 p
             }
         };
-        if !positive_definite(&p) {
+        // The old factors' buffer is reused; on the (rare) failure they are computed again, so
+        // that a refused update leaves the filter exactly as it was.
+        let Some(factors) = positive_definite_factors(&p, self.factors.take()) else {
+            self.factors = positive_definite_factors(&self.p, None);
             return Err(fail("state"));
-        }
+        };
         self.x = x;
         self.p = p;
+        self.factors = Some(factors);
         self.updates += 1;
         Ok(UpdateInfo { innovation, nis })
     }
@@ -203,10 +222,25 @@ impl<const N: usize> KalmanFilter<N> {
     /// (χ² with `N` degrees of freedom when the filter is consistent).
     pub fn nees(&self, truth: &SVector<f64, N>) -> f64 {
         let e = self.x - truth;
-        match self.p.cholesky() {
-            Some(c) => e.dot(&c.solve(&e)),
-            None => f64::INFINITY,
+        let Some(f) = &self.factors else {
+            return match self.p.cholesky() {
+                Some(c) => e.dot(&c.solve(&e)),
+                None => f64::INFINITY,
+            };
+        };
+        // L y = e with L(i,k) = l[i][k]/D(k); NEES = Σ y_k²/D_k.
+        let (l, inv_d) = &**f;
+        let mut y = [0.0f64; N];
+        let mut nees = 0.0;
+        for i in 0..N {
+            let mut v = e[i];
+            for k in 0..i {
+                v -= l[i][k] * inv_d[k] * y[k];
+            }
+            y[i] = v;
+            nees += v * v * inv_d[i];
         }
+        nees
     }
 }
 

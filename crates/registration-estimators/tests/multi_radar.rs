@@ -193,7 +193,10 @@ fn dynamic_filter_equals_the_static_one() {
     for b in &pairs {
         st.update(b).unwrap();
     }
-    let mut dy = BiasFilter::new(&BiasModel::aam(), &prior, Linearisation::Measured, 2).unwrap();
+    // The run-time sized arithmetic (the fixed-size path is the static filter itself).
+    let mut dy = BiasFilter::new(&BiasModel::aam(), &prior, Linearisation::Measured, 2)
+        .unwrap()
+        .run_time_sized();
     let mut nis = 0.0;
     s.epochs(&plots, &[0, 1], |e| nis += dy.update(e).unwrap().nis);
     assert_eq!(dy.updates(), 60);
@@ -211,6 +214,19 @@ fn dynamic_filter_equals_the_static_one() {
         }
     }
     assert!(nis.is_finite() && nis > 0.0);
+    // NEES from the stored factors equals the static filter's.
+    let truth = scene.truth();
+    let (a, b) = (dy.nees(&truth), st.nees(&truth));
+    assert!((a - b).abs() <= 1e-6 * b, "NEES {a} vs {b}");
+    // And the default (fixed-size) path gives the same estimate.
+    let mut fx = BiasFilter::new(&BiasModel::aam(), &prior, Linearisation::Measured, 2).unwrap();
+    s.epochs(&plots, &[0, 1], |e| {
+        fx.update(e).unwrap();
+    });
+    for i in 0..14 {
+        let sd = p[(i, i)].sqrt();
+        assert!((fx.state()[i] - st.filter().state()[i]).abs() < 1e-9 * sd);
+    }
 }
 
 #[test]

@@ -54,7 +54,7 @@ use rand_pcg::Pcg64;
 use rayon::prelude::*;
 use registration_estimators::{
     BiasFilter, BiasModel, Component, ComponentKind, Epoch, Estimator, FilterError, Linearisation,
-    RadarObservation, RecursiveEstimator, Sighting, TrueBiases,
+    Observation, RadarObservation, RecursiveEstimator, Sighting, TrueBiases,
 };
 use registration_frames::{EnuFrame, FrameError, Geodetic};
 use registration_sensor::{Measurement, Radar, SensorError, rectify};
@@ -123,6 +123,17 @@ impl Mover {
     }
 }
 
+/// What one simulated run is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    /// Truth and plots only.
+    Recording,
+    /// Also the estimators, their estimates and the metrics, per scan.
+    Replay,
+    /// The estimators and the metrics only (the study).
+    Accumulate,
+}
+
 /// One estimator of a prepared study.
 #[derive(Debug, Clone)]
 pub struct StudyEstimator {
@@ -132,6 +143,32 @@ pub struct StudyEstimator {
     pub model: BiasModel,
     /// Its linearisation.
     pub linearisation: Linearisation,
+    /// The bias quantities reported for it (see [`Quantity::Bias`]), each with the state
+    /// indices it is read from (`Δθ−Δφ` derived from `Δθ` and `Δφ`) and its true value.
+    quantities: Vec<(Component, Read, f64)>,
+    /// Per radar, the indices of its range offset and gain, if estimated.
+    gross: Vec<Option<(usize, usize)>>,
+    /// The true state (m, 1, rad), for NEES.
+    truth: Vec<f64>,
+    pitch_roll: bool,
+}
+
+/// How a reported quantity is read from a state.
+#[derive(Debug, Clone, Copy)]
+enum Read {
+    /// One component.
+    At(usize),
+    /// The difference of two (`Δθ − Δφ` from `Δθ` and `Δφ`).
+    Difference(usize, usize),
+}
+
+impl Read {
+    fn value(self, x: &[f64]) -> f64 {
+        match self {
+            Read::At(i) => x[i],
+            Read::Difference(i, j) => x[i] - x[j],
+        }
+    }
 }
 
 /// The prepared, validated study.
@@ -225,7 +262,7 @@ impl Study {
                     .map_err(|e| bad(e.to_string()))?,
             ));
         }
-        let truth = radars
+        let truth: Vec<TrueBiases> = radars
             .iter()
             .map(|r| TrueBiases {
                 offset: r.offset,
@@ -236,9 +273,31 @@ impl Study {
         let n = radars.len();
         let mut estimators = Vec::new();
         for e in scenario.all_estimators() {
+            let model = e.bias_model(n).map_err(bad)?;
+            let at = |kind, r| model.position(Component::new(kind, r));
+            let quantities = bias_quantities(&model)
+                .into_iter()
+                .map(|c| {
+                    let read = match model.position(c) {
+                        Some(i) => Read::At(i),
+                        None => Read::Difference(
+                            at(ComponentKind::Azimuth, c.radar).expect("derived from Δθ"),
+                            at(ComponentKind::Yaw, c.radar).expect("and Δφ"),
+                        ),
+                    };
+                    (c, read, c.true_value(&truth))
+                })
+                .collect();
+            let gross = (0..n)
+                .map(|r| at(ComponentKind::RangeOffset, r).zip(at(ComponentKind::RangeGain, r)))
+                .collect();
             estimators.push(StudyEstimator {
                 name: e.label(),
-                model: e.bias_model(n).map_err(bad)?,
+                quantities,
+                gross,
+                truth: model.true_state(&truth),
+                pitch_roll: has_pitch_roll(&model),
+                model,
                 linearisation: e.linearisation().map_err(bad)?,
             });
         }
@@ -305,7 +364,7 @@ impl Study {
                 .map(|block| {
                     let mut acc = Accumulator::new(self.metrics.clone(), scans);
                     for run in block.clone() {
-                        self.simulate(run, true, |r| {
+                        self.simulate(run, Mode::Accumulate, |r| {
                             if !r.metrics.is_empty() {
                                 acc.push(r.scan, &r.metrics)
                             }
@@ -327,7 +386,7 @@ impl Study {
     /// report some target are absent).
     pub fn replay(&self, run: usize) -> Result<Vec<ScanRecord>, SimError> {
         let mut out = Vec::with_capacity(self.scenario.scans);
-        self.simulate(run, true, |r| {
+        self.simulate(run, Mode::Replay, |r| {
             if r.complete() {
                 out.push(r.clone())
             }
@@ -340,7 +399,7 @@ impl Study {
     /// `None`.
     pub fn recording(&self, run: usize) -> Result<Vec<ScanRecord>, SimError> {
         let mut out = Vec::with_capacity(self.scenario.scans);
-        self.simulate(run, false, |r| out.push(r.clone()))?;
+        self.simulate(run, Mode::Recording, |r| out.push(r.clone()))?;
         Ok(out)
     }
 
@@ -348,9 +407,10 @@ impl Study {
     fn simulate(
         &self,
         run: usize,
-        estimate: bool,
+        mode: Mode,
         mut sink: impl FnMut(&ScanRecord),
     ) -> Result<(), SimError> {
+        let estimate = mode != Mode::Recording;
         let sc = &self.scenario;
         let n = self.radars.len();
         let mut rng = Pcg64::new(sc.seed as u128, run as u128);
@@ -446,18 +506,36 @@ impl Study {
                         time_s: scan as f64 * sc.period_s,
                         sightings: &sightings,
                     };
+                    // Linearised at the measurements, an epoch is the same for every model: once.
+                    let mut measured = None;
                     for f in filters.iter_mut() {
-                        f.update(&epoch).map_err(|e| ferr(scan, e))?;
+                        if *f.linearisation() == Linearisation::Measured {
+                            if measured.is_none() {
+                                measured = Some(
+                                    Observation::linearise(&epoch, &Linearisation::Measured, &[])
+                                        .map_err(|e| ferr(scan, e))?,
+                                );
+                            }
+                            let obs = measured.as_ref().expect("just set");
+                            f.update_observation(obs).map_err(|e| ferr(scan, e))?;
+                        } else {
+                            f.update(&epoch).map_err(|e| ferr(scan, e))?;
+                        }
                     }
                 }
-                record.estimates = filters.iter().map(|f| f.state().to_vec()).collect();
+                if mode == Mode::Replay {
+                    record.estimates = filters.iter().map(|f| f.state().to_vec()).collect();
+                }
                 if record.complete() {
                     self.scan_metrics(&filters, &record, &mut metrics)
                         .map_err(|e| ferr(scan, e))?;
-                    record.metrics = metrics.clone();
+                    record.metrics = std::mem::take(&mut metrics);
                 }
             }
             sink(&record);
+            if !record.metrics.is_empty() {
+                metrics = std::mem::take(&mut record.metrics);
+            }
         }
         Ok(())
     }
@@ -479,38 +557,23 @@ impl Study {
             k += 1;
         };
         for (e, f) in self.estimators.iter().zip(filters) {
-            let value = |c: Component| -> f64 {
-                match f.value_of(c) {
-                    Some(v) => v,
-                    // Only Δθ−Δφ is derived (from Δθ and Δφ), see `bias_quantities`.
-                    None => {
-                        f.value_of(Component::new(ComponentKind::Azimuth, c.radar))
-                            .unwrap_or(0.0)
-                            - f.value_of(Component::new(ComponentKind::Yaw, c.radar))
-                                .unwrap_or(0.0)
-                    }
-                }
-            };
-            for c in bias_quantities(&e.model) {
-                put(sq(value(c) - c.true_value(&self.truth)));
+            let x = f.state();
+            for (_, read, truth) in &e.quantities {
+                put(sq(read.value(x) - truth));
             }
-            for r in 0..n {
-                let has = |kind| f.value_of(Component::new(kind, r));
-                if let (Some(dr), Some(kr)) = (
-                    has(ComponentKind::RangeOffset),
-                    has(ComponentKind::RangeGain),
-                ) {
+            for (r, gross) in e.gross.iter().enumerate() {
+                if let Some((dr, kr)) = gross {
                     let t = &self.truth[r];
                     let mut s = 0.0;
                     for (ti, enu) in record.target_enu_m.iter().enumerate() {
                         let gross_true = t.offset.range_m() + t.offset.range_gain() * enu[r].norm();
-                        s += sq(dr + kr * plot(ti, r).range_m() - gross_true);
+                        s += sq(x[*dr] + x[*kr] * plot(ti, r).range_m() - gross_true);
                     }
                     put(s / targets);
                 }
             }
             let fixes = f.corrections(n)?;
-            let variants: &[bool] = if has_pitch_roll(&e.model) {
+            let variants: &[bool] = if e.pitch_roll {
                 &[false, true]
             } else {
                 &[false]
@@ -532,7 +595,7 @@ impl Study {
                     }
                 }
             }
-            put(f.nees(&self.truth));
+            put(f.filter().nees(&e.truth));
         }
         for r in 0..n {
             let mut s = Vector3::zeros();
