@@ -56,14 +56,23 @@ fn bench_model<const N: usize>(c: &mut Criterion, model: BiasModel) {
     });
 }
 
-/// The run-time sized filter on the same data, from the radars' plots: linearising the epoch
-/// (`Observation`), building `Z`, `H`, `R` and the update, as the study does.
-fn bench_dynamic(c: &mut Criterion, model: BiasModel) {
+/// `BiasFilter` on the same data, from the radars' plots: linearising the epoch (`Observation`),
+/// building `Z`, `H`, `R` and the update, as the study does; on the fixed-size path (the
+/// default for these sizes) or on the run-time sized arithmetic.
+fn bench_dynamic(c: &mut Criterion, model: BiasModel, run_time_sized: bool) {
     let (pairs, sites, noise) = inputs();
     let mut f =
         BiasFilter::new(&model, &PriorSigmas::default(), Linearisation::Measured, 2).unwrap();
+    if run_time_sized {
+        f = f.run_time_sized();
+    }
     let mut k = 0usize;
-    c.bench_function(&format!("update_dynamic_{}", model.name()), |b| {
+    let kind = if run_time_sized {
+        "run_time_sized"
+    } else {
+        "epoch"
+    };
+    c.bench_function(&format!("update_{kind}_{}", model.name()), |b| {
         b.iter(|| {
             k = (k + 1) & 63;
             let m = black_box(&pairs[k]);
@@ -101,8 +110,10 @@ fn updates(c: &mut Criterion) {
     bench_model::<8>(c, BiasModel::obem());
     bench_model::<12>(c, BiasModel::merged());
     bench_model::<14>(c, BiasModel::aam());
-    bench_dynamic(c, BiasModel::obem());
-    bench_dynamic(c, BiasModel::aam());
+    for run_time_sized in [false, true] {
+        bench_dynamic(c, BiasModel::obem(), run_time_sized);
+        bench_dynamic(c, BiasModel::aam(), run_time_sized);
+    }
 }
 
 criterion_group!(benches, updates);

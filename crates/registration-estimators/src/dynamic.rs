@@ -5,7 +5,11 @@
 //! `P + KE + (KE)ᵀ`, `E = ½SKᵀ − HP`, symmetric by construction, checked positive definite after
 //! every update), on column-major slices with a workspace kept between updates, so that an update
 //! allocates nothing. `S` is factorised by Cholesky, so measurements of any size (`3 (k − 1)` rows
-//! for `k` radars) are handled alike.
+//! for `k` radars) are handled alike. Where const generics pay — epochs of two radars (3 rows) on
+//! states of 8, 12 or 14 components, the paper's models — the update runs on
+//! [`crate::KalmanFilter`] of that size (the same algorithm, tested equal to the run-time sized
+//! path); [`DynKalmanFilter::run_time_sized`] turns that off. NEES reuses the `LDLᵀ` factors of the
+//! last positive-definiteness check (`O(N²)`).
 
 use crate::KalmanFilter;
 use crate::estimator::{Estimator, RecursiveEstimator};
@@ -464,17 +468,7 @@ impl BiasFilter {
     ) -> Result<Self, FilterError> {
         model.check_radars(radars)?;
         let n = model.len();
-        let mut p0 = DMatrix::zeros(n, n);
-        for (i, c) in model.components().iter().enumerate() {
-            let s = c.prior_sigma(prior);
-            if !(s.is_finite() && s > 0.0) {
-                return Err(FilterError::InvalidPrior {
-                    component: c.symbol(),
-                    value: s,
-                });
-            }
-            p0[(i, i)] = s * s;
-        }
+        let p0 = DMatrix::from_diagonal(&DVector::from_vec(model.prior_variances(prior)?));
         if let Linearisation::At(b) = &linearisation
             && b.len() < radars
         {

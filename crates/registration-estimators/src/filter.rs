@@ -277,17 +277,9 @@ impl<const N: usize> RegistrationFilter<N> {
             });
         }
         let components: [Component; N] = std::array::from_fn(|i| model.components()[i]);
-        let mut p0 = SMatrix::<f64, N, N>::zeros();
-        for (i, c) in components.iter().enumerate() {
-            let s = c.prior_sigma(prior);
-            if !(s.is_finite() && s > 0.0) {
-                return Err(FilterError::InvalidPrior {
-                    component: c.symbol(),
-                    value: s,
-                });
-            }
-            p0[(i, i)] = s * s;
-        }
+        let p0 = SMatrix::<f64, N, N>::from_diagonal(&SVector::from_column_slice(
+            &model.prior_variances(prior)?,
+        ));
         Ok(Self {
             kf: KalmanFilter::new(SVector::zeros(), p0)?,
             columns: components.map(|c| c.pair_column()),

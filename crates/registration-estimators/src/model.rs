@@ -575,6 +575,25 @@ impl BiasModel {
         })
     }
 
+    /// The prior variance of each component (m², 1, rad²), in state order; a prior 1σ that is
+    /// not finite and > 0 is refused, naming the component.
+    pub fn prior_variances(&self, prior: &PriorSigmas) -> Result<Vec<f64>, FilterError> {
+        self.components
+            .iter()
+            .map(|c| {
+                let s = c.prior_sigma(prior);
+                if s.is_finite() && s > 0.0 {
+                    Ok(s * s)
+                } else {
+                    Err(FilterError::InvalidPrior {
+                        component: c.symbol(),
+                        value: s,
+                    })
+                }
+            })
+            .collect()
+    }
+
     /// Checks that every component names one of `radars` radars.
     pub fn check_radars(&self, radars: usize) -> Result<(), FilterError> {
         match self.components.iter().find(|c| c.radar >= radars) {
