@@ -494,6 +494,35 @@ mod tests {
     }
 
     #[test]
+    fn track_column() {
+        let h = "time_s,range_m,azimuth_deg,elevation_deg,track\n";
+        let ok = read_all(&format!(
+            "{h}0,1000,10,1,0\n0,2000,20,2,1\n5,1000,10,1,0\n5,2000,20,2,1\n"
+        ))
+        .unwrap();
+        assert_eq!(ok.iter().map(|p| p.track).collect::<Vec<_>>(), [0, 1, 0, 1]);
+        assert!(
+            read_all("time_s,range_m,azimuth_deg,elevation_deg\n0,1,2,3\n").unwrap()[0].track == 0
+        );
+        for (rows, what) in [
+            ("0,1000,10,1,1.5\n", "track must be an integer"),
+            ("0,1000,10,1,-1\n", "track must be an integer"),
+            (
+                "0,1000,10,1,0\n0,1000,10,1,0\n",
+                "not after 0 s of line 2; times must increase strictly within a track",
+            ),
+            (
+                "5,1000,10,1,0\n4,1000,10,1,1\n",
+                "rows must be in time order",
+            ),
+            ("0,1000,10,1,x\n", "column `track`"),
+        ] {
+            let e = read_all(&format!("{h}{rows}")).unwrap_err().to_string();
+            assert!(e.contains(what), "{rows}: {e}");
+        }
+    }
+
+    #[test]
     fn columns_in_any_order_extra_ignored_comments_and_blanks() {
         let text = "# recorded by radar 1\nazimuth_deg, snr_db ,time_s,elevation_deg,range_m\n\
                     359.5,12,0,1.5,1000\n\n# a comment\n  1.0,13,1.5,2,1001\n";
