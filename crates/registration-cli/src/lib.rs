@@ -1,12 +1,14 @@
 //! `radar-registration`: the biases of two or more radars from their recordings.
 //!
-//! For the engineer with two radars' recorded plots (and their ships' navigation) who wants the
-//! radars' offset and attitude biases (Wang et al. 2013; see `registration-estimators`). The
-//! binary has three commands:
+//! For the engineer with two or more radars' recorded plots (and their ships' navigation) who
+//! wants the radars' offset and attitude biases (Wang et al. 2013; see `registration-estimators`).
+//! The domain logic (readers, navigation, grouping, the estimate pipeline) is in
+//! `registration-recording`; this crate is the configuration, the errors and exit codes, progress,
+//! output folders and the commands. The binary has three commands:
 //!
 //! * `simulate --scenario FILE --out DIR [--seed S]`: one run of a scenario written as a recording
 //!   ([`simulate`]), with a ready `estimate.toml` and the true biases in `truth.toml`;
-//! * `estimate --config FILE --out DIR`: pairs the radars' plots by time, interpolates the ships'
+//! * `estimate --config FILE --out DIR`: groups the radars' plots by time and track, interpolates the ships'
 //!   navigation, runs the Kalman filter of the configured bias model and writes `biases.toml`,
 //!   the rectified plots and the estimate history figure ([`estimate`], [`config`]);
 //! * `observability --config FILE`: which combinations of biases the recording's geometry can and
@@ -16,14 +18,15 @@
 //!
 //! CSV with a header row, columns in any order, extra columns ignored with a notice
 //! ([`csvio`]): plots `time_s,range_m,azimuth_deg,elevation_deg` (azimuth from North, clockwise,
-//! \[0°, 360°)), navigation `time_s,lat_deg,lon_deg,height_m`. Times increase strictly.
+//! \[0°, 360°)), optionally `track`, navigation `time_s,lat_deg,lon_deg,height_m`. Times increase
+//! strictly (per track, with a `track` column).
 //!
 //! # Streaming
 //!
 //! Inputs are read as streams, twice: a cheap validation pass over every file first
 //! ([`recording::survey`]), so that bad input is refused before any estimation and before
 //! anything is written, then the estimation pass, then the rectification pass. Memory does not
-//! grow with the input: the pairing keeps one plot of look-ahead per radar ([`pairing`]), the
+//! grow with the input: the grouping reads each radar about two tolerances ahead ([`pairing`]), the
 //! navigation two fixes ([`nav`]), the figure at most [`estimate::MAX_HISTORY`] points. Each
 //! radar's files are parsed on their own thread ([`stream`]).
 //!
