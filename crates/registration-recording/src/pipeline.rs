@@ -65,6 +65,13 @@ impl Recording {
     ) -> Result<(), RecordingError> {
         let mut sources = Vec::new();
         for r in &self.radars {
+            if let Some(p) = r.plots.iter().find(|p| !p.time_s.is_finite()) {
+                return Err(InputError::file(
+                    &r.name,
+                    format!("plot times must be finite numbers, got {}", p.time_s),
+                )
+                .into());
+            }
             for w in r.plots.windows(2) {
                 if w[1].time_s < w[0].time_s {
                     return Err(InputError::file(
@@ -158,4 +165,58 @@ pub fn collect<S: Source>(mut s: S) -> Result<Vec<S::Item>, S::Error> {
         out.push(x);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use registration_sensor::Measurement;
+
+    fn radar(name: &str, times: &[f64]) -> RadarRecording {
+        RadarRecording {
+            name: name.into(),
+            plots: times
+                .iter()
+                .map(|&t| Plot {
+                    time_s: t,
+                    measurement: Measurement::from_degrees(50e3, 30.0, 3.0).unwrap(),
+                    line: 0,
+                    track: 0,
+                })
+                .collect(),
+            site: Site::Fixed(Geodetic::from_degrees(40.0, 116.0, 0.0).unwrap()),
+            noise: MeasurementNoise::from_degrees(50.0, 0.5, 0.5).unwrap(),
+        }
+    }
+
+    #[test]
+    fn bad_times_in_memory_are_refused_with_the_radar_named() {
+        for times in [[0.0, f64::NAN], [5.0, 1.0]] {
+            let rec = Recording {
+                radars: vec![radar("radar 1", &times), radar("radar 2", &[0.0, 5.0])],
+                tolerance_s: 0.5,
+            };
+            let e = rec.for_each(|_| Ok(())).unwrap_err().to_string();
+            assert!(e.starts_with("radar 1: plot times must"), "{e}");
+        }
+    }
+
+    #[test]
+    fn navigation_must_cover_the_plots() {
+        let fix = |t: f64| NavFix {
+            time_s: t,
+            lat_deg: 40.0,
+            lon_deg: 116.0,
+            height_m: 0.0,
+            line: 0,
+        };
+        let mut r1 = radar("radar 1", &[0.0, 5.0, 10.0]);
+        r1.site = Site::Navigation(vec![fix(0.0), fix(6.0)]);
+        let rec = Recording {
+            radars: vec![r1, radar("radar 2", &[0.0, 5.0, 10.0])],
+            tolerance_s: 0.5,
+        };
+        let e = rec.for_each(|_| Ok(())).unwrap_err().to_string();
+        assert!(e.contains("after the navigation"), "{e}");
+    }
 }
