@@ -314,6 +314,7 @@ fn three_radars_merged_is_consistent_over_seeds() {
         }
     }
     assert_eq!(total, 360);
+    println!("three radars, merged, two passes: {inside} of {total} within 3σ");
     assert!(
         inside as f64 >= 0.97 * total as f64,
         "{inside} of {total} within 3σ"
