@@ -22,7 +22,17 @@ fn observability_names_what_aam_cannot_separate() {
         "{text}"
     );
     assert!(text.contains("rank: 12 of 14"), "{text}");
-    assert!(text.contains("condition number: inf"), "{text}");
+    // Singular: infinite, or (when round-off leaves the smallest eigenvalue a hair above zero)
+    // beyond the reciprocal of the rank tolerance.
+    let cond = text
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("condition number: "))
+        .expect("a condition number line");
+    let cond: f64 = cond.split_whitespace().next().unwrap().parse().unwrap();
+    assert!(
+        cond > 1.0 / registration_estimators::RANK_TOLERANCE,
+        "condition number {cond}"
+    );
     assert!(text.contains("CANNOT separate"), "{text}");
     assert!(text.contains("\n  Δθ1 + Δφ1\n"), "{text}");
     assert!(text.contains("\n  Δθ2 + Δφ2\n"), "{text}");

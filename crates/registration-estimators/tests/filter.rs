@@ -238,7 +238,7 @@ fn lost_positive_definiteness_leaves_the_state_unchanged() {
 }
 
 #[test]
-fn runtime_sized_filter_matches_static() {
+fn fixed_size_filter_of_a_custom_model_and_component_keys() {
     let (o, a) = paper_biases();
     let scene = random_scene(
         4,

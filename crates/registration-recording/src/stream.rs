@@ -116,10 +116,21 @@ mod tests {
 
     #[test]
     fn dropping_the_consumer_stops_the_producer() {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        let produced = AtomicUsize::new(0);
         std::thread::scope(|s| {
-            let mut src = spawn(s, || Ok::<_, InputError>(Some(1.0f64)));
+            // An endless producer: only the consumer's drop can stop it (else the scope never
+            // ends and the test hangs).
+            let mut src = spawn(s, || {
+                produced.fetch_add(1, Ordering::Relaxed);
+                Ok::<_, InputError>(Some(1.0f64))
+            });
             assert_eq!(src.pull().unwrap(), Some(1.0));
             drop(src);
         });
+        // At most the chunks in flight, the one being filled and the one that failed to send.
+        let n = produced.load(Ordering::Relaxed);
+        assert!(n <= (CHUNKS_IN_FLIGHT + 3) * CHUNK, "{n} items produced");
+        assert!(n >= 1);
     }
 }

@@ -144,41 +144,71 @@ proptest! {
         prop_assert!((t.determinant() - 1.0).abs() < 1e-14);
     }
 
-    #[test]
-    fn proposition_2_residuals_are_second_order(x in target(), a in attitude(1.0)) {
-        // Keep the first-order parts above round-off and away from zenith-like geometry.
-        let rho = x.x.hypot(x.y);
-        prop_assume!(rho > 0.2 * x.norm());
-        // The azimuth's sensitivity to pitch and roll grows as z/ρ: keep the effective angular
-        // perturbation |a|(1 + |z|/ρ) within 1 mrad, the regime a first-order model claims.
-        let norm = a.to_array().iter().map(|v| v * v).sum::<f64>().sqrt();
-        let effective = norm * (1.0 + x.z.abs() / rho);
-        let a = if effective > 1e-3 { a.scaled(1e-3 / effective) } else { a };
-        let residual = |s: f64| {
-            let a = a.scaled(s);
-            let exact = attitude_induced_errors_exact(&x, &a);
-            let lin = proposition2_first_order(&x, &a);
-            (exact, lin, [
-                (exact.azimuth_rad - lin.azimuth_rad).abs(),
-                (exact.elevation_rad - lin.elevation_rad).abs(),
-                (exact.range_m - lin.range_m).abs(),
-            ])
-        };
-        let (_, lin1, r1) = residual(1.0);
-        let (_, _, r2) = residual(0.5);
-        let firsts = [lin1.azimuth_rad.abs(), lin1.elevation_rad.abs()];
-        let a2 = a.to_array().iter().map(|v| v * v).sum::<f64>();
-        for k in 0..2 {
-            // Only meaningful where the residual is above round-off and its second-order
-            // coefficient does not nearly cancel (there the third order takes over and the ratio
-            // tends to 8, passing below 4 on the way when the two orders have opposite signs).
-            if r1[k] > 1e-12 && firsts[k] > 1e-9 && r1[k] > 0.05 * a2 {
-                prop_assert!(r1[k] / r2[k].max(1e-300) >= 3.5, "component {k}: ratio {}", r1[k] / r2[k]);
+}
+
+#[test]
+fn proposition_2_residuals_are_second_order() {
+    // 1000 random targets and attitudes; the ratio check counts how many components reached it,
+    // so that a filter that skips everything cannot pass.
+    let checked = std::sync::atomic::AtomicUsize::new(0);
+    let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig::with_cases(1000));
+    runner
+        .run(&(target(), attitude(1.0)), |(x, a)| {
+            // Keep the first-order parts above round-off and away from zenith-like geometry.
+            let rho = x.x.hypot(x.y);
+            prop_assume!(rho > 0.2 * x.norm());
+            // The azimuth's sensitivity to pitch and roll grows as z/ρ: keep the effective angular
+            // perturbation |a|(1 + |z|/ρ) within 1 mrad, the regime a first-order model claims.
+            let norm = a.to_array().iter().map(|v| v * v).sum::<f64>().sqrt();
+            let effective = norm * (1.0 + x.z.abs() / rho);
+            let a = if effective > 1e-3 {
+                a.scaled(1e-3 / effective)
+            } else {
+                a
+            };
+            let residual = |s: f64| {
+                let a = a.scaled(s);
+                let exact = attitude_induced_errors_exact(&x, &a);
+                let lin = proposition2_first_order(&x, &a);
+                (
+                    exact,
+                    lin,
+                    [
+                        (exact.azimuth_rad - lin.azimuth_rad).abs(),
+                        (exact.elevation_rad - lin.elevation_rad).abs(),
+                        (exact.range_m - lin.range_m).abs(),
+                    ],
+                )
+            };
+            let (_, lin1, r1) = residual(1.0);
+            let (_, _, r2) = residual(0.5);
+            let firsts = [lin1.azimuth_rad.abs(), lin1.elevation_rad.abs()];
+            let a2 = a.to_array().iter().map(|v| v * v).sum::<f64>();
+            for k in 0..2 {
+                // Only meaningful where the residual is above round-off and its second-order
+                // coefficient does not nearly cancel (there the third order takes over and the ratio
+                // tends to 8, passing below 4 on the way when the two orders have opposite signs).
+                if r1[k] > 1e-12 && firsts[k] > 1e-9 && r1[k] > 0.05 * a2 {
+                    checked.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    prop_assert!(
+                        r1[k] / r2[k].max(1e-300) >= 3.5,
+                        "component {k}: ratio {}",
+                        r1[k] / r2[k]
+                    );
+                }
             }
-        }
-        // The exact range error is zero (a rotation keeps the norm): second order and below.
-        prop_assert!(r1[2] <= 1e-9 * x.norm());
-    }
+            // The exact range error is zero (a rotation keeps the norm): second order and below.
+            prop_assert!(r1[2] <= 1e-9 * x.norm());
+            Ok(())
+        })
+        .unwrap();
+    let n = checked.load(std::sync::atomic::Ordering::Relaxed);
+    println!("{n} of 2000 components checked");
+    // Two components per case: at least half of them must have been checked.
+    assert!(
+        n >= 1000,
+        "only {n} of 2000 components reached the second-order check"
+    );
 }
 
 #[test]
