@@ -181,7 +181,7 @@ fn negative_range() {
     case(
         &[
             "radar1_plots.csv:31: column `range_m`",
-            "range must be >= 0 m",
+            "range must be > 0 m",
         ],
         // The last data line: caught by the validation pass, before any estimation.
         |rec| set_field(rec, "radar1_plots.csv", 31, 1, "-10"),

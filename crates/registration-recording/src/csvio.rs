@@ -356,6 +356,12 @@ fn csv_error(file: &str, e: csv::Error) -> InputError {
     }
 }
 
+/// Largest plot range accepted, metres (40,000 km: the heights the frames are validated to).
+pub const MAX_RANGE_M: f64 = 40_000_000.0;
+/// Navigation heights accepted, metres: the interval the frames' conversions are validated on
+/// against PROJ (`registration-frames/tests/data`), −11 km to 40,000 km.
+pub const HEIGHT_LIMITS_M: (f64, f64) = (-11_000.0, 40_000_000.0);
+
 /// The optional track-id column of a plot file.
 pub const TRACK_COLUMN: &str = "track";
 
@@ -380,11 +386,11 @@ impl PlotReader {
         let Some((line, [t, r, az, el])) = self.0.next_row()? else {
             return Ok(None);
         };
-        if r < 0.0 {
+        if !(r > 0.0 && r <= MAX_RANGE_M) {
             return Err(InputError::at(
                 self.0.file(),
                 line,
-                format!("range must be >= 0 m, got {r} m"),
+                format!("range must be > 0 m and <= {MAX_RANGE_M} m (40,000 km), got {r} m"),
             )
             .column("range_m"));
         }
@@ -461,6 +467,15 @@ impl NavReader {
                 format!("latitude must be within [-90, 90] degrees, got {lat}"),
             )
             .column("lat_deg"));
+        }
+        let (low, high) = HEIGHT_LIMITS_M;
+        if !(low..=high).contains(&h) {
+            return Err(InputError::at(
+                self.0.file(),
+                line,
+                format!("height must be within [{low}, {high}] m (−11 km to 40,000 km), got {h} m"),
+            )
+            .column("height_m"));
         }
         Ok(Some(NavFix {
             time_s: t,
@@ -624,7 +639,9 @@ mod tests {
             ("0,1,NaN,3\n", 2, Some("azimuth_deg"), "not a finite number"),
             ("0,1,2,3\n0,1,2,3\n", 3, Some("time_s"), "increase strictly"),
             ("5,1,2,3\n4,1,2,3\n", 3, Some("time_s"), "increase strictly"),
-            ("0,-1,2,3\n", 2, Some("range_m"), ">= 0"),
+            ("0,-1,2,3\n", 2, Some("range_m"), "> 0 m"),
+            ("0,0,2,3\n", 2, Some("range_m"), "> 0 m"),
+            ("0,1e308,2,3\n", 2, Some("range_m"), "<= 40000000 m"),
             ("0,1,2,90.5\n", 2, Some("elevation_deg"), "[-90, 90]"),
             ("0,1,2\n", 2, None, "3 fields, but the header has 4"),
             ("0,1,,3\n", 2, Some("azimuth_deg"), "missing"),
@@ -664,6 +681,32 @@ mod tests {
         let e = r.next_fix().unwrap_err();
         assert_eq!(e.line, Some(3));
         assert!(e.to_string().contains("column `lat_deg`"), "{e}");
+    }
+
+    #[test]
+    fn navigation_height_checked() {
+        for (h, ok) in [
+            ("-11000", true),
+            ("40000000", true),
+            ("-20000000", false),
+            ("5e7", false),
+        ] {
+            let f = file_with(&format!("time_s,lat_deg,lon_deg,height_m\n0,40,116,{h}\n"));
+            let mut r = NavReader::open(f.path(), "n.csv").unwrap();
+            match r.next_fix() {
+                Ok(Some(_)) => assert!(ok, "{h} accepted"),
+                Err(e) => {
+                    assert!(!ok, "{h}: {e}");
+                    assert_eq!(e.line, Some(2));
+                    assert!(
+                        e.to_string()
+                            .contains("column `height_m`: height must be within"),
+                        "{e}"
+                    );
+                }
+                Ok(None) => panic!("no row"),
+            }
+        }
     }
 
     #[test]
