@@ -8,6 +8,8 @@ pub use registration_recording::{InputError, Subject, line_col};
 pub const EXIT_BAD_INPUT: u8 = 2;
 /// Exit code of a run that failed for another reason (cannot write, filter failure).
 pub const EXIT_FAILURE: u8 = 1;
+/// Exit code of `estimate --strict` when the data do not fit the model (the outputs are written).
+pub const EXIT_POOR_FIT: u8 = 3;
 
 /// Any failure of a command.
 #[derive(Debug, thiserror::Error)]

@@ -20,7 +20,7 @@ use registration_estimators::{
     BiasModel, Epoch, EpochSource, Estimate, Estimator, KalmanBatch, TrueBiases,
 };
 use registration_frames::Polar;
-use registration_recording::{Event, History};
+use registration_recording::{Event, FIT_BAND_PROBABILITY, History, NisFit, NisTest};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
@@ -59,6 +59,8 @@ pub struct Outcome {
     pub mean_nis_per_row: f64,
     /// The estimate history (decimated).
     pub history: History,
+    /// Whether the data fit the model (the last pass's innovations).
+    pub fit: NisFit,
 }
 
 impl Outcome {
@@ -199,7 +201,7 @@ pub fn estimate(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Outcom
         passes: batch.passes(),
     };
     let stride = survey.pairs.div_ceil(MAX_HISTORY).max(1);
-    let (solution, history) =
+    let (solution, history, fit) =
         registration_recording::estimate_with_history(&batch, &mut files, survey.pairs, stride)?;
     let n = solution.state.len();
     Ok(Outcome {
@@ -213,6 +215,7 @@ pub fn estimate(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Outcom
         mean_nis: solution.mean_nis,
         mean_nis_per_row: solution.mean_nis_per_row,
         history,
+        fit,
     })
 }
 
@@ -238,6 +241,28 @@ pub fn biases_toml(cfg: &EstimateConfig, o: &Outcome) -> String {
         toml_float(o.mean_nis_per_row)
     );
     let _ = writeln!(s, "tracks = {}", o.survey.tracks);
+    let _ = writeln!(
+        s,
+        "fit = \"{}\"  # the innovations against their chi-square bands, see [nis]",
+        if o.fit.good() { "good" } else { "poor" }
+    );
+    let _ = writeln!(
+        s,
+        "\n[nis]  # mean NIS per measurement and its {}% chi-square band (two-sided), last pass",
+        100.0 * FIT_BAND_PROBABILITY
+    );
+    let test = |s: &mut String, name: &str, t: &NisTest| {
+        let _ = writeln!(
+            s,
+            "{name} = {{ epochs = {}, mean_nis_per_measurement = {}, band = [{}, {}] }}",
+            t.epochs,
+            toml_float(t.mean_per_row()),
+            toml_float(t.band.0),
+            toml_float(t.band.1)
+        );
+    };
+    test(&mut s, "all", &o.fit.all);
+    test(&mut s, "last_fifth", &o.fit.last_fifth);
     let _ = writeln!(s, "\n[plots]  # plots read per radar");
     for (i, p) in o.survey.plots.iter().enumerate() {
         let _ = writeln!(s, "radar{} = {p}", i + 1);

@@ -14,7 +14,8 @@ Example session:
   radar-registration observability --config rec/estimate.toml
   radar-registration estimate --config rec/estimate.toml --out rec-result
 
-Exit codes: 0 success, 2 bad input or usage (nothing written), 1 other failure.";
+Exit codes: 0 success, 2 bad input or usage (nothing written), 1 other failure, 3 a poor fit
+with `estimate --strict` (outputs written).";
 
 const SIMULATE_HELP: &str = "\
 Writes into DIR, per ship N: radarN_plots.csv (time_s,range_m,azimuth_deg,elevation_deg, and
@@ -54,7 +55,10 @@ radar N is the N-th entry, named by the component keys (range_offset_3_m). A plo
 The whole recording is checked first; bad input is reported with file and line, exit code 2, and
 nothing is written. Pairs must be near-simultaneous: the target's motion between the two plots of
 a pair is not compensated. Writes into DIR (atomically): biases.toml, rectified_radarN.csv per
-radar, estimates.svg, estimates.png.
+radar, estimates.svg, estimates.png. The fit is tested after the estimate: the mean NIS per
+measurement of the whole recording and of its last fifth against their 99.9% chi-square bands;
+outside, `warning:` lines on stderr name the likely causes, biases.toml says fit = \"poor\", and
+--strict exits with 3.
 
 Example:
   radar-registration estimate --config rec/estimate.toml --out rec-result";
@@ -104,6 +108,9 @@ enum Command {
         /// Output folder (written atomically; must not hold other files).
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+        /// Exit with code 3 (after writing the outputs) when the data do not fit the model.
+        #[arg(long)]
+        strict: bool,
     },
     /// Report which combinations of biases the recording can and cannot separate.
     #[command(after_help = OBSERVABILITY_HELP)]
@@ -114,7 +121,7 @@ enum Command {
     },
 }
 
-fn run(cli: Cli) -> Result<(), Error> {
+fn run(cli: Cli) -> Result<ExitCode, Error> {
     let ui = Ui::detect();
     match cli.command {
         Command::Simulate {
@@ -132,23 +139,33 @@ fn run(cli: Cli) -> Result<(), Error> {
                 out.display()
             );
         }
-        Command::Estimate { config, out } => {
+        Command::Estimate {
+            config,
+            out,
+            strict,
+        } => {
             let o = estimate::run(&config, &out, &ui)?;
             print!("{}", estimate::summary(&o));
+            for cause in o.fit.causes() {
+                eprintln!("warning: the data do not fit the model: {cause}");
+            }
             eprintln!("wrote {}", out.display());
+            if strict && !o.fit.good() {
+                return Ok(ExitCode::from(registration_cli::error::EXIT_POOR_FIT));
+            }
         }
         Command::Observability { config } => {
             let (cfg, o) = observe::run(&config, &ui)?;
             print!("{}", observe::text(&cfg, &o));
         }
     }
-    Ok(())
+    Ok(ExitCode::SUCCESS)
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(e.exit_code())

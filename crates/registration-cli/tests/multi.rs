@@ -217,3 +217,50 @@ fn three_radars_observability_names_every_null_direction() {
         assert!(out.contains(null), "{null} missing:\n{out}");
     }
 }
+
+#[test]
+fn the_fit_is_tested_and_a_swapped_navigation_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = write(dir.path(), "paper.toml", &paper_scenario());
+    let rec = simulate(dir.path(), &scenario, 1, "merged");
+    let res = dir.path().join("good");
+    estimate(&rec, &res);
+    let b = toml_file(&res.join("biases.toml"));
+    assert_eq!(b["fit"].as_str(), Some("good"), "{b:?}");
+    // The two ships' navigation swapped: the innovations are far too large.
+    let cfg = rec.join("estimate.toml");
+    let text = std::fs::read_to_string(&cfg).unwrap();
+    let swapped = text
+        .replace("ship1_nav.csv", "SWAP")
+        .replace("ship2_nav.csv", "ship1_nav.csv")
+        .replace("SWAP", "ship2_nav.csv");
+    std::fs::write(&cfg, swapped).unwrap();
+    for strict in [false, true] {
+        let out = dir.path().join(format!("poor-{strict}"));
+        let mut args = vec![
+            "estimate",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        if strict {
+            args.push("--strict");
+        }
+        let o = run(&args);
+        assert_eq!(
+            o.status.code(),
+            Some(if strict { 3 } else { 0 }),
+            "{}",
+            stderr(&o)
+        );
+        let err = stderr(&o);
+        assert!(
+            err.contains("warning: the data do not fit the model"),
+            "{err}"
+        );
+        assert!(err.contains("navigation of the wrong ship"), "{err}");
+        let b = toml_file(&out.join("biases.toml"));
+        assert_eq!(b["fit"].as_str(), Some("poor"));
+    }
+}

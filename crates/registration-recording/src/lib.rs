@@ -11,6 +11,7 @@
 //! * [`pipeline`]: a recording in memory as an [`registration_estimators::EpochSource`]
 //!   ([`Recording`]), the multi-pass estimate with its history ([`estimate_with_history`]) and
 //!   rectification ([`rectified`]);
+//! * [`fit`]: whether the data fit the model (the innovations against their chi-square band);
 //! * [`csvio`] (cargo feature `csv`, default): streaming readers of plot and navigation files
 //!   whose errors name the file, line and column ([`InputError`]); [`stream`] parses them on
 //!   threads.
@@ -42,7 +43,7 @@
 //! let mut recording = Recording { radars, tolerance_s: 0.5 };
 //! let batch = KalmanBatch { model: BiasModel::obem(), prior: PriorSigmas::default(),
 //!                           linearisation: Linearisation::Iterated, radars: 2 };
-//! let (solution, history) = estimate_with_history(&batch, &mut recording, 100, 10).unwrap();
+//! let (solution, history, _fit) = estimate_with_history(&batch, &mut recording, 100, 10).unwrap();
 //! assert_eq!((solution.updates, history.time_s.len()), (100, 11)); // every 10th and the last
 //! let fixes = solution.corrections(2).unwrap();
 //! let mut rectified = Vec::new();
@@ -56,6 +57,7 @@
 #[cfg(feature = "csv")]
 pub mod csvio;
 pub mod error;
+pub mod fit;
 pub mod group;
 pub mod located;
 pub mod nav;
@@ -63,6 +65,7 @@ pub mod pipeline;
 pub mod stream;
 
 pub use error::{InputError, RecordingError, Subject, line_col};
+pub use fit::{FIT_BAND_PROBABILITY, FitCounter, NisFit, NisTest};
 pub use group::{Grouped, Grouper, Source, Timed};
 pub use located::{Event, FnSource, Located, Plot, for_each_epoch, locate};
 pub use nav::{NavFix, NavTrack, SiteTrack, interpolate, longitude_step_deg};

@@ -2,6 +2,7 @@
 //! with its history, and the rectification of plots with the estimate.
 
 use crate::error::{InputError, RecordingError};
+use crate::fit::{FitCounter, NisFit};
 use crate::group::Source;
 use crate::located::{Event, FnSource, Located, Plot, for_each_epoch, locate};
 use crate::nav::{NavFix, NavTrack, SiteTrack};
@@ -120,13 +121,14 @@ pub struct History {
 }
 
 /// Runs `batch` over `source` and keeps the last pass's estimates every `stride` epochs (and
-/// after the last, `epochs` being the number of epochs of a pass).
+/// after the last, `epochs` being the number of epochs of a pass), and the last pass's fit
+/// ([`NisFit`]).
 pub fn estimate_with_history<S: EpochSource>(
     batch: &KalmanBatch,
     source: &mut S,
     epochs: u64,
     stride: u64,
-) -> Result<(Solution, History), S::Error> {
+) -> Result<(Solution, History, NisFit), S::Error> {
     let n = batch.model.len();
     let mut history = History {
         time_s: Vec::new(),
@@ -135,10 +137,12 @@ pub fn estimate_with_history<S: EpochSource>(
     };
     let stride = stride.max(1);
     let mut k = 0u64;
+    let mut fit = FitCounter::new(epochs);
     let solution = batch.estimate(source, &mut |step| {
         if step.pass != step.passes {
             return;
         }
+        fit.add(step.update.nis, step.update.rows);
         if k.is_multiple_of(stride) || k + 1 == epochs {
             history.time_s.push(step.epoch.time_s);
             for (i, e) in step.estimator.estimates().iter().enumerate() {
@@ -148,7 +152,7 @@ pub fn estimate_with_history<S: EpochSource>(
         }
         k += 1;
     })?;
-    Ok((solution, history))
+    Ok((solution, history, fit.fit()))
 }
 
 /// A plot rectified with a radar's correcting biases: its position in the radar's ENU frame and
