@@ -199,6 +199,9 @@ impl EstimateConfig {
                 Some(s) => {
                     let (l, c) = line_col(text, s.start);
                     let mut err = InputError::at(file, l, message);
+                    if let Some(key) = registration_sim::toml_key_at(text, s.start) {
+                        err = err.key(&key);
+                    }
                     err.col = Some(c);
                     err
                 }
@@ -576,5 +579,16 @@ sigma_elevation_deg = 0.5
         assert!(e.to_string().contains("key `prior_angle_deg`"), "{e}");
         let e = parse("").unwrap_err();
         assert!(e.message.contains("empty"), "{e}");
+        // A value of the wrong type names its key, table included.
+        let e =
+            parse(&GOOD.replace("sigma_range_m = 50.0", "sigma_range_m = \"fifty\"")).unwrap_err();
+        assert!(e.to_string().contains("key `radar1.sigma_range_m`"), "{e}");
+        let e =
+            parse(&as_list(GOOD, 2).replacen("sigma_range_m = 50.0", "sigma_range_m = \"x\"", 2))
+                .unwrap_err();
+        assert!(
+            e.to_string().contains("key `radars[0].sigma_range_m`"),
+            "{e}"
+        );
     }
 }

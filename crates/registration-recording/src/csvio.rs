@@ -6,7 +6,7 @@
 //! `#` are comments, blank lines are skipped, and spaces around values are allowed (trimmed in
 //! place). One [`csv::ByteRecord`] is reused for every row: reading allocates nothing per row.
 
-use crate::error::InputError;
+use crate::error::{InputError, quoted};
 use crate::located::Plot;
 use crate::nav::NavFix;
 use registration_sensor::Measurement;
@@ -120,13 +120,13 @@ impl<const N: usize> TableReader<N> {
                         format!(
                             "the first row must be a header naming the columns `{expected}` \
                              (in any order); it looks like data: `{}`",
-                            found.join(",")
+                            quoted(&found.join(","))
                         )
                     } else {
                         format!(
                             "missing column `{name}` in the header `{}`; the columns must be \
                              `{expected}` (in any order, extra columns are ignored)",
-                            found.join(",")
+                            quoted(&found.join(","))
                         )
                     };
                     return Err(InputError::at(file, header_line, message));
@@ -338,9 +338,9 @@ pub fn parse_number(field: &[u8]) -> Result<f64, String> {
     let text = std::str::from_utf8(field).map_err(|_| "the value is not valid UTF-8 text")?;
     match text.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
-        Ok(_) => Err(format!("`{text}` is not a finite number")),
+        Ok(_) => Err(format!("`{}` is not a finite number", quoted(text))),
         Err(_) if text.is_empty() => Err("the value is missing".to_string()),
-        Err(_) => Err(format!("`{text}` is not a number")),
+        Err(_) => Err(format!("`{}` is not a number", quoted(text))),
     }
 }
 
@@ -707,6 +707,24 @@ mod tests {
                 Ok(None) => panic!("no row"),
             }
         }
+    }
+
+    #[test]
+    fn messages_quote_input_safely() {
+        let e = read_all("time_s,range_m,azimuth_deg,elevation_deg\n0,\x1b[2J,2,3\n")
+            .unwrap_err()
+            .to_string();
+        assert!(!e.contains('\x1b') && e.contains("\\u{1b}[2J"), "{e}");
+        let long = "x".repeat(12_000);
+        let e = read_all(&format!("{long}\r0,1,2,3\r"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.len() < 600 && e.contains("characters)"),
+            "{} bytes: {}",
+            e.len(),
+            &e[..200]
+        );
     }
 
     #[test]

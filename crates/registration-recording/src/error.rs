@@ -79,6 +79,28 @@ impl fmt::Display for InputError {
 
 impl std::error::Error for InputError {}
 
+/// Longest piece of input quoted in a message, in characters.
+pub const MAX_QUOTED_CHARS: usize = 80;
+
+/// A piece of the user's input made safe to print in a message: control characters escaped (so
+/// that an escape sequence in a file cannot drive the terminal), and cut after
+/// [`MAX_QUOTED_CHARS`] characters with the total length said.
+pub fn quoted(text: &str) -> String {
+    let mut out = String::new();
+    let total = text.chars().count();
+    for c in text.chars().take(MAX_QUOTED_CHARS) {
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    if total > MAX_QUOTED_CHARS {
+        out.push_str(&format!("… ({total} characters)"));
+    }
+    out
+}
+
 /// 1-based line and character column of a byte offset in `text`.
 pub fn line_col(text: &str, offset: usize) -> (u64, u64) {
     let mut offset = offset.min(text.len());

@@ -64,7 +64,7 @@ pub mod nav;
 pub mod pipeline;
 pub mod stream;
 
-pub use error::{InputError, RecordingError, Subject, line_col};
+pub use error::{InputError, MAX_QUOTED_CHARS, RecordingError, Subject, line_col, quoted};
 pub use fit::{FIT_BAND_PROBABILITY, FitCounter, NisFit, NisTest};
 pub use group::{Grouped, Grouper, Source, Timed};
 pub use located::{Event, FnSource, Located, Plot, for_each_epoch, locate};

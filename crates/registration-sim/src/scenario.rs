@@ -397,6 +397,59 @@ fn span_of(text: &str, path: &[Step]) -> Option<usize> {
     start
 }
 
+/// The dotted key (`ships[1].radar.sigma_range_m`, `scans`) whose value is at byte `offset` of a
+/// TOML text, for parse errors that give a position but no key: the table header above the line
+/// (arrays of tables indexed by their count so far) and the last `key =` before the position on
+/// its line (with the key of an inline table it sits in). `None` when there is no `key =` there.
+pub fn toml_key_at(text: &str, offset: usize) -> Option<String> {
+    let mut offset = offset.min(text.len());
+    while !text.is_char_boundary(offset) {
+        offset -= 1;
+    }
+    let line_start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let prefix = &text[line_start..offset];
+    let ident = |s: &str| -> Option<String> {
+        let s = s.trim_end();
+        let start = s
+            .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '-'))
+            .map_or(0, |i| i + 1);
+        (start < s.len()).then(|| s[start..].to_string())
+    };
+    let eq = prefix.rfind('=')?;
+    let mut key = ident(&prefix[..eq])?;
+    if let Some(brace) = prefix[..eq].rfind('{')
+        && let Some(outer_eq) = prefix[..brace].rfind('=')
+        && let Some(outer) = ident(&prefix[..outer_eq])
+    {
+        key = format!("{outer}.{key}");
+    }
+    let mut table = String::new();
+    let mut arrays: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+    for line in text[..line_start].lines() {
+        let t = line.split('#').next().unwrap_or("").trim();
+        if let Some(name) = t.strip_prefix("[[").and_then(|r| r.strip_suffix("]]")) {
+            let name = name.trim().to_string();
+            let n = arrays.entry(name.clone()).or_insert(0);
+            table = format!("{name}[{n}]");
+            *n += 1;
+        } else if let Some(name) = t.strip_prefix('[').and_then(|r| r.strip_suffix(']')) {
+            let name = name.trim();
+            // A sub-table of the last array entry (`[ships.radar]` after `[[ships]]`).
+            table = match name.split_once('.') {
+                Some((head, rest)) if arrays.contains_key(head) => {
+                    format!("{head}[{}].{rest}", arrays[head] - 1)
+                }
+                _ => name.to_string(),
+            };
+        }
+    }
+    Some(if table.is_empty() {
+        key
+    } else {
+        format!("{table}.{key}")
+    })
+}
+
 impl Scenario {
     /// Parses and validates a scenario from TOML text; `file` names it in errors.
     pub fn from_toml_str(text: &str, file: &str) -> Result<Self, ScenarioError> {
@@ -410,7 +463,10 @@ impl Scenario {
         }
         let scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError {
             file: file.into(),
-            key: String::new(),
+            key: e
+                .span()
+                .and_then(|s| toml_key_at(text, s.start))
+                .unwrap_or_default(),
             line_col: e.span().map(|s| line_col(text, s.start)),
             message: e.message().trim().to_string(),
         })?;

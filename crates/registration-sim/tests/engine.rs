@@ -244,3 +244,30 @@ fn plots_beyond_the_zenith_are_dropped_and_counted() {
         40 - (0..40).filter(|k| acc.count(*k) == 0).count()
     );
 }
+
+#[test]
+fn toml_type_errors_name_the_key() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/paper-2013.toml"
+    ))
+    .unwrap();
+    for (from, to, key) in [
+        ("scans = 200", "scans = \"many\"", "scans"),
+        (
+            "sigma_range_m = 50.0      # paper",
+            "sigma_range_m = \"fifty\"",
+            "ships[0].radar.sigma_range_m",
+        ),
+        (
+            "start = { lat_deg = 40.75, lon_deg = 115.34",
+            "start = { lat_deg = \"N\", lon_deg = 115.34",
+            "ships[1].start.lat_deg",
+        ),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let e = Scenario::from_toml_str(&text.replacen(from, to, 1), "s.toml").unwrap_err();
+        assert_eq!(e.key, key, "{e}");
+        assert!(e.line_col.is_some(), "{e}");
+    }
+}
