@@ -118,6 +118,7 @@
 //! Inside: metres and radians. [`Estimate`] reports each component in its display unit (metres,
 //! dimensionless, or degrees).
 
+mod component;
 mod dynamic;
 mod estimator;
 mod filter;
@@ -126,15 +127,16 @@ mod observability;
 mod observation;
 mod registration;
 
+pub use component::{
+    Component, ComponentKind, KindSpec, PHYSICAL_PER_RADAR, Physical, TrueBiases, Unit, biases_of,
+    corrections_of, physical_key,
+};
 pub use dynamic::{BiasFilter, DynKalmanFilter, Update, nees};
 pub use estimator::{
     BatchEstimator, EpochSource, Estimator, KalmanBatch, RecursiveEstimator, Solution, Step,
 };
 pub use filter::{CovarianceUpdate, Estimate, KalmanFilter, RegistrationFilter, UpdateInfo};
-pub use model::{
-    BiasModel, Component, ComponentKind, KindSpec, PHYSICAL_PER_RADAR, Physical, PriorSigmas,
-    TrueBiases, Unit, biases_of, corrections_of, physical_key,
-};
+pub use model::{BiasModel, PriorSigmas};
 pub use observability::{
     Gramian, NULL_COEFFICIENT_TOLERANCE, NullDirection, ObservabilityReport, RANK_TOLERANCE,
 };

@@ -1,0 +1,486 @@
+//! State components of any radar, defined once.
+//!
+//! Every fact about a component kind — its key, symbol, unit, Jacobian column, true value, the
+//! bias values it stands for in the exact model and how its estimate corrects a plot — is in one
+//! table, [`KindSpec::of`]. Everything else (keys, columns, truth, corrections, parsing) reads it.
+
+use crate::{FilterError, PriorSigmas};
+use registration_sensor::{AttitudeBiases, OffsetBiases};
+
+/// One of the seven physical biases of a radar and its platform, in the order of the columns of
+/// one radar's first-order block `[T A, D]`: `[Δr, k_r, Δθ, Δε, Δφ, Δη, Δψ]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Physical {
+    /// Range offset `Δr`, metres.
+    RangeOffset = 0,
+    /// Range gain `k_r`.
+    RangeGain = 1,
+    /// Azimuth offset `Δθ`, radians.
+    Azimuth = 2,
+    /// Elevation offset `Δε`, radians.
+    Elevation = 3,
+    /// Platform yaw `Δφ`, radians.
+    Yaw = 4,
+    /// Platform pitch `Δη`, radians.
+    Pitch = 5,
+    /// Platform roll `Δψ`, radians.
+    Roll = 6,
+}
+
+/// Number of physical biases per radar (columns of one radar's first-order block).
+pub const PHYSICAL_PER_RADAR: usize = 7;
+
+impl Physical {
+    /// All seven, in column order.
+    pub const ALL: [Physical; PHYSICAL_PER_RADAR] = [
+        Physical::RangeOffset,
+        Physical::RangeGain,
+        Physical::Azimuth,
+        Physical::Elevation,
+        Physical::Yaw,
+        Physical::Pitch,
+        Physical::Roll,
+    ];
+    /// The value of this bias in `t`, internal units (m, 1, rad).
+    pub fn value(self, t: &TrueBiases) -> f64 {
+        t.to_array()[self as usize]
+    }
+}
+
+/// What a state component is, independent of which radar it belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ComponentKind {
+    /// Range offset `Δr`, metres.
+    RangeOffset,
+    /// Range gain `k_r`, dimensionless.
+    RangeGain,
+    /// Azimuth offset `Δθ`, radians.
+    Azimuth,
+    /// Elevation offset `Δε`, radians.
+    Elevation,
+    /// The merged azimuth-minus-yaw `Δθ − Δφ` of OBEM, radians.
+    AzimuthMinusYaw,
+    /// Platform yaw `Δφ`, radians.
+    Yaw,
+    /// Platform pitch `Δη`, radians.
+    Pitch,
+    /// Platform roll `Δψ`, radians.
+    Roll,
+}
+
+/// The unit a component is reported in at the API edge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Unit {
+    /// Metres (stored as metres).
+    Metres,
+    /// Dimensionless.
+    Dimensionless,
+    /// Degrees (stored as radians).
+    Degrees,
+}
+
+impl Unit {
+    /// Converts an internal value (m, 1, rad) to this display unit.
+    pub fn display(self, value: f64) -> f64 {
+        match self {
+            Unit::Degrees => value.to_degrees(),
+            _ => value,
+        }
+    }
+    /// Converts a value in this display unit to the internal unit.
+    pub fn internal(self, value: f64) -> f64 {
+        match self {
+            Unit::Degrees => value.to_radians(),
+            _ => value,
+        }
+    }
+    /// Suffix used in keys and headers.
+    pub fn suffix(self) -> &'static str {
+        match self {
+            Unit::Metres => "_m",
+            Unit::Dimensionless => "",
+            Unit::Degrees => "_deg",
+        }
+    }
+    /// The display unit's short name: `m`, `1` or `deg`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Unit::Metres => "m",
+            Unit::Dimensionless => "1",
+            Unit::Degrees => "deg",
+        }
+    }
+    /// The internal unit's short name: `m`, `1` or `rad`.
+    pub fn internal_name(self) -> &'static str {
+        match self {
+            Unit::Degrees => "rad",
+            u => u.name(),
+        }
+    }
+}
+
+/// Which prior standard deviation of [`PriorSigmas`] applies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PriorClass {
+    Range,
+    Gain,
+    Angle,
+}
+
+/// The one definition of a component kind.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KindSpec {
+    /// The kind.
+    pub kind: ComponentKind,
+    /// The key's base, e.g. `azimuth_minus_yaw` (the key is `<base>_<radar>_<unit>`).
+    pub base: &'static str,
+    /// The paper's symbol with `#` for the radar number, e.g. `Δθ#−Δφ#`.
+    pub symbol: &'static str,
+    /// Display unit.
+    pub unit: Unit,
+    /// The column of the radar's first-order block `[T A, D]` that the component multiplies.
+    pub column: Physical,
+    /// The physical biases it accounts for (a merged `Δθ − Δφ` accounts for azimuth and yaw): a
+    /// model may not hold two components that account for the same bias of one radar.
+    pub covers: &'static [Physical],
+    /// Its true value as a combination of the radar's physical biases.
+    pub truth: &'static [(Physical, f64)],
+    /// The physical bias its value sets when the exact model is evaluated at an estimate.
+    pub state: Physical,
+    /// How the estimate enters the biases that rectify a plot: each `(bias, c)` adds `c × value`.
+    /// Yaw is folded into the azimuth (`Δθ − Δφ`, eq 46) because only their difference is
+    /// observable (Proposition 1).
+    pub correction: &'static [(Physical, f64)],
+    prior: PriorClass,
+}
+
+use ComponentKind as K;
+use Physical as P;
+
+const KINDS: [KindSpec; 8] = [
+    KindSpec {
+        kind: ComponentKind::RangeOffset,
+        base: "range_offset",
+        symbol: "Δr#",
+        unit: Unit::Metres,
+        column: P::RangeOffset,
+        covers: &[P::RangeOffset],
+        truth: &[(P::RangeOffset, 1.0)],
+        state: P::RangeOffset,
+        correction: &[(P::RangeOffset, 1.0)],
+        prior: PriorClass::Range,
+    },
+    KindSpec {
+        kind: ComponentKind::RangeGain,
+        base: "range_gain",
+        symbol: "k#",
+        unit: Unit::Dimensionless,
+        column: P::RangeGain,
+        covers: &[P::RangeGain],
+        truth: &[(P::RangeGain, 1.0)],
+        state: P::RangeGain,
+        correction: &[(P::RangeGain, 1.0)],
+        prior: PriorClass::Gain,
+    },
+    KindSpec {
+        kind: ComponentKind::Azimuth,
+        base: "azimuth",
+        symbol: "Δθ#",
+        unit: Unit::Degrees,
+        column: P::Azimuth,
+        covers: &[P::Azimuth],
+        truth: &[(P::Azimuth, 1.0)],
+        state: P::Azimuth,
+        correction: &[(P::Azimuth, 1.0)],
+        prior: PriorClass::Angle,
+    },
+    KindSpec {
+        kind: ComponentKind::Elevation,
+        base: "elevation",
+        symbol: "Δε#",
+        unit: Unit::Degrees,
+        column: P::Elevation,
+        covers: &[P::Elevation],
+        truth: &[(P::Elevation, 1.0)],
+        state: P::Elevation,
+        correction: &[(P::Elevation, 1.0)],
+        prior: PriorClass::Angle,
+    },
+    KindSpec {
+        kind: ComponentKind::AzimuthMinusYaw,
+        base: "azimuth_minus_yaw",
+        symbol: "Δθ#−Δφ#",
+        unit: Unit::Degrees,
+        column: P::Azimuth,
+        covers: &[P::Azimuth, P::Yaw],
+        truth: &[(P::Azimuth, 1.0), (P::Yaw, -1.0)],
+        state: P::Azimuth,
+        correction: &[(P::Azimuth, 1.0)],
+        prior: PriorClass::Angle,
+    },
+    KindSpec {
+        kind: ComponentKind::Yaw,
+        base: "yaw",
+        symbol: "Δφ#",
+        unit: Unit::Degrees,
+        column: P::Yaw,
+        covers: &[P::Yaw],
+        truth: &[(P::Yaw, 1.0)],
+        state: P::Yaw,
+        correction: &[(P::Azimuth, -1.0)],
+        prior: PriorClass::Angle,
+    },
+    KindSpec {
+        kind: ComponentKind::Pitch,
+        base: "pitch",
+        symbol: "Δη#",
+        unit: Unit::Degrees,
+        column: P::Pitch,
+        covers: &[P::Pitch],
+        truth: &[(P::Pitch, 1.0)],
+        state: P::Pitch,
+        correction: &[(P::Pitch, 1.0)],
+        prior: PriorClass::Angle,
+    },
+    KindSpec {
+        kind: ComponentKind::Roll,
+        base: "roll",
+        symbol: "Δψ#",
+        unit: Unit::Degrees,
+        column: P::Roll,
+        covers: &[P::Roll],
+        truth: &[(P::Roll, 1.0)],
+        state: P::Roll,
+        correction: &[(P::Roll, 1.0)],
+        prior: PriorClass::Angle,
+    },
+];
+
+impl KindSpec {
+    /// The definition of `kind`.
+    pub fn of(kind: ComponentKind) -> &'static KindSpec {
+        KINDS
+            .iter()
+            .find(|s| s.kind == kind)
+            .expect("every kind is in the table")
+    }
+    /// Every kind's definition.
+    pub fn all() -> &'static [KindSpec] {
+        &KINDS
+    }
+}
+
+impl ComponentKind {
+    /// Its definition.
+    pub fn spec(self) -> &'static KindSpec {
+        KindSpec::of(self)
+    }
+}
+
+/// One state component: a kind, for radar (or platform) `radar` (0-based; keys and symbols
+/// number radars from 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Component {
+    /// What it is.
+    pub kind: ComponentKind,
+    /// Radar index: 0 for radar 1, 1 for radar 2, ...
+    pub radar: usize,
+}
+
+impl Component {
+    /// A component of radar `radar` (0-based).
+    pub const fn new(kind: ComponentKind, radar: usize) -> Self {
+        Self { kind, radar }
+    }
+
+    /// Its kind's definition.
+    pub fn spec(&self) -> &'static KindSpec {
+        self.kind.spec()
+    }
+
+    /// Column of the all-radar first-order matrix `[G_1, G_2, …]` (`G_i = [T_iA_i, D_i]`, seven
+    /// columns per radar, see [`Physical`]) that this component multiplies.
+    pub fn column(&self) -> usize {
+        PHYSICAL_PER_RADAR * self.radar + self.spec().column as usize
+    }
+
+    /// Index of the column of the two-radar layout `[T_1A_1, −T_2A_2, D_1, −D_2]` of
+    /// [`crate::PairBlocks`] (radars 1 and 2 only).
+    pub fn pair_column(&self) -> usize {
+        let slot = self.spec().column as usize;
+        if slot < 4 {
+            4 * self.radar + slot
+        } else {
+            8 + 3 * self.radar + slot - 4
+        }
+    }
+
+    /// The paper's symbol, e.g. `Δr1`, `Δθ2−Δφ2`.
+    pub fn symbol(&self) -> String {
+        self.spec()
+            .symbol
+            .replace('#', &(self.radar + 1).to_string())
+    }
+
+    /// An ASCII key with unit suffix, e.g. `azimuth_minus_yaw_1_deg`, used in files.
+    pub fn key(&self) -> String {
+        let s = self.spec();
+        format!("{}_{}{}", s.base, self.radar + 1, s.unit.suffix())
+    }
+
+    /// The unit this component is reported in.
+    pub fn unit(&self) -> Unit {
+        self.spec().unit
+    }
+
+    /// The component's true value (m, 1, rad) given every radar's true biases (indexed by radar).
+    /// A radar index beyond `truth` counts as zero biases.
+    pub fn true_value(&self, truth: &[TrueBiases]) -> f64 {
+        let t = truth.get(self.radar).copied().unwrap_or_default();
+        self.spec().truth.iter().map(|(p, c)| c * p.value(&t)).sum()
+    }
+
+    /// Its prior standard deviation (m, 1, rad).
+    pub fn prior_sigma(&self, prior: &PriorSigmas) -> f64 {
+        match self.spec().prior {
+            PriorClass::Range => prior.range_m,
+            PriorClass::Gain => prior.range_gain,
+            PriorClass::Angle => prior.angle_rad,
+        }
+    }
+
+    /// Parses a key as written by [`Component::key`] (`elevation_2_deg`), or without its unit
+    /// suffix (`elevation_2`). Radars are numbered from 1.
+    pub fn from_key(key: &str) -> Option<Self> {
+        KINDS.iter().find_map(|s| {
+            let rest = key.strip_prefix(s.base)?.strip_prefix('_')?;
+            let digits = rest.strip_suffix(s.unit.suffix()).unwrap_or(rest);
+            if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+                return None;
+            }
+            let n: usize = digits.parse().ok()?;
+            (n >= 1 && !digits.starts_with('0')).then(|| Component::new(s.kind, n - 1))
+        })
+    }
+
+    /// Whether estimating this component accounts for the physical bias `p` of radar `radar`.
+    pub fn covers(&self, radar: usize, p: Physical) -> bool {
+        self.radar == radar && self.spec().covers.contains(&p)
+    }
+}
+
+/// The true biases of one radar and its platform (for metrics and tests).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TrueBiases {
+    /// Offset biases of the radar.
+    pub offset: OffsetBiases,
+    /// Attitude biases of the platform.
+    pub attitude: AttitudeBiases,
+}
+
+impl TrueBiases {
+    /// `[Δr, k_r, Δθ, Δε, Δφ, Δη, Δψ]` (m, 1, rad), in [`Physical`] order.
+    pub fn to_array(&self) -> [f64; PHYSICAL_PER_RADAR] {
+        let o = self.offset.to_array();
+        let a = self.attitude.to_array();
+        [o[0], o[1], o[2], o[3], a[0], a[1], a[2]]
+    }
+    /// From `[Δr, k_r, Δθ, Δε, Δφ, Δη, Δψ]`; `radar` (0-based) names the radar in the error.
+    pub fn from_array(v: [f64; PHYSICAL_PER_RADAR], radar: usize) -> Result<Self, FilterError> {
+        let err = |e: registration_sensor::SensorError| FilterError::OutsideModel {
+            radar: radar + 1,
+            message: e.to_string(),
+        };
+        Ok(Self {
+            offset: OffsetBiases::new(v[0], v[1], v[2], v[3]).map_err(err)?,
+            attitude: AttitudeBiases::new(v[4], v[5], v[6]).map_err(err)?,
+        })
+    }
+}
+
+/// Bias values per radar (`radars` of them) from a state: what the model does not estimate is
+/// zero, a merged `Δθ − Δφ` is the azimuth offset with yaw zero. This is the point at which the
+/// exact model is evaluated ([`crate::Linearisation::Iterated`]). A value the sensor model
+/// refuses (a range gain ≤ −1) is an error ([`FilterError::OutsideModel`]).
+pub fn biases_of(
+    components: &[Component],
+    values: &[f64],
+    radars: usize,
+) -> Result<Vec<TrueBiases>, FilterError> {
+    let mut v = vec![[0.0f64; PHYSICAL_PER_RADAR]; radars];
+    for (c, x) in components.iter().zip(values) {
+        if let Some(r) = v.get_mut(c.radar) {
+            r[c.spec().state as usize] = *x;
+        }
+    }
+    v.into_iter()
+        .enumerate()
+        .map(|(r, b)| TrueBiases::from_array(b, r))
+        .collect()
+}
+
+/// The biases that rectify each radar's plots (`radars` of them) from a model's estimates: each
+/// component's [`KindSpec::correction`] (yaw folded into the azimuth, so an AAM estimate
+/// rectifies with `Δθ − Δφ` as OBEM's does, as in the paper's Fig 10); what the model does not
+/// estimate is zero. A gain ≤ −1 is an error naming the radar.
+pub fn corrections_of(
+    components: &[Component],
+    values: &[f64],
+    radars: usize,
+) -> Result<Vec<TrueBiases>, FilterError> {
+    let mut v = vec![[0.0f64; PHYSICAL_PER_RADAR]; radars];
+    for (c, x) in components.iter().zip(values) {
+        if let Some(r) = v.get_mut(c.radar) {
+            for (p, k) in c.spec().correction {
+                r[*p as usize] += k * x;
+            }
+        }
+    }
+    v.into_iter()
+        .enumerate()
+        .map(|(r, b)| TrueBiases::from_array(b, r))
+        .collect()
+}
+
+/// The key of a physical bias of radar `radar` (0-based), e.g. `azimuth_1_deg`, `yaw_2_deg`.
+pub fn physical_key(radar: usize, p: Physical) -> String {
+    let kind = match p {
+        P::RangeOffset => K::RangeOffset,
+        P::RangeGain => K::RangeGain,
+        P::Azimuth => K::Azimuth,
+        P::Elevation => K::Elevation,
+        P::Yaw => K::Yaw,
+        P::Pitch => K::Pitch,
+        P::Roll => K::Roll,
+    };
+    Component::new(kind, radar).key()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_parse_back_for_many_radars() {
+        for s in KindSpec::all() {
+            for r in [0, 1, 2, 9, 11] {
+                let c = Component::new(s.kind, r);
+                assert_eq!(Component::from_key(&c.key()), Some(c), "{}", c.key());
+                let bare = c.key().trim_end_matches(c.unit().suffix()).to_string();
+                assert_eq!(Component::from_key(&bare), Some(c), "{bare}");
+            }
+        }
+        assert_eq!(
+            Component::from_key("azimuth_minus_yaw_3_deg"),
+            Some(Component::new(K::AzimuthMinusYaw, 2))
+        );
+        for bad in [
+            "azimuth_0_deg",
+            "azimuth_01_deg",
+            "azimuth__deg",
+            "range_offset_1_deg",
+        ] {
+            assert_eq!(Component::from_key(bad), None, "{bad}");
+        }
+    }
+}
