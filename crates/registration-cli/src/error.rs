@@ -28,6 +28,13 @@ impl From<InputError> for Error {
     }
 }
 
+/// An estimator failure (exit code 1).
+impl From<registration_estimators::FilterError> for Error {
+    fn from(e: registration_estimators::FilterError) -> Self {
+        Error::Failure(e.to_string())
+    }
+}
+
 impl Error {
     /// The process exit code for this error.
     pub fn exit_code(&self) -> u8 {

@@ -178,12 +178,6 @@ impl EpochSource for Files<'_> {
     }
 }
 
-impl From<registration_estimators::FilterError> for Error {
-    fn from(e: registration_estimators::FilterError) -> Self {
-        Error::Failure(e.to_string())
-    }
-}
-
 /// Pass 2: the Kalman estimate over every epoch (two passes with `linearisation = "iterated"`:
 /// the second linearised at the first's final estimate, a Gauss–Newton step).
 pub fn estimate(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Outcome, Error> {

@@ -294,15 +294,11 @@ pub fn located_plots(
     r: &RadarInput,
 ) -> Result<impl FnMut() -> Result<Option<Located>, InputError> + Send + use<>, InputError> {
     let mut reader = PlotReader::open(&r.plots, &r.plots_file)?;
-    let mut site = open_site(r)?;
-    let file = r.plots_file.clone();
-    Ok(move || {
-        let Some(plot) = reader.next_plot()? else {
-            return Ok(None);
-        };
-        let frame = site.frame_at(plot.time_s, &file, plot.line)?;
-        Ok(Some(Located { plot, frame }))
-    })
+    Ok(registration_recording::locate(
+        &r.plots_file,
+        move || reader.next_plot(),
+        open_site(r)?,
+    ))
 }
 
 /// Pass 2: calls `f(epoch index, event)` for every epoch (and unpaired plot) in time order,

@@ -13,10 +13,7 @@
 
 use crate::KalmanFilter;
 use crate::estimator::{Estimator, RecursiveEstimator};
-use crate::{
-    BiasModel, Epoch, FilterError, Linearisation, Observation, PriorSigmas, TrueBiases,
-    observation::current_biases,
-};
+use crate::{BiasModel, Epoch, FilterError, Linearisation, Observation, PriorSigmas, TrueBiases};
 use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, SVector, Vector3};
 
 /// What one update did, for measurements of any size.
@@ -529,7 +526,11 @@ impl BiasFilter {
     /// The current estimate as bias values per radar (the exact model's point, see
     /// [`crate::biases_of`]).
     pub fn current_biases(&self) -> Result<Vec<TrueBiases>, FilterError> {
-        current_biases(&self.model, self.kf.state().as_slice(), self.radars)
+        crate::biases_of(
+            self.model.components(),
+            self.kf.state().as_slice(),
+            self.radars,
+        )
     }
 }
 

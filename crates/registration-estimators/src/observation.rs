@@ -16,7 +16,7 @@
 //! does not depend on which radar is the reference. For two radars and `b = 0` it is the
 //! paper's `Z`, `H`, `R` ([`crate::PairBlocks`]).
 
-use crate::{BiasModel, FilterError, PHYSICAL_PER_RADAR, RadarObservation, TrueBiases, biases_of};
+use crate::{BiasModel, FilterError, PHYSICAL_PER_RADAR, RadarObservation, TrueBiases};
 use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, Vector3};
 use registration_frames::Ecef;
 use registration_sensor::{
@@ -328,13 +328,4 @@ impl Observation {
             }
         }
     }
-}
-
-/// The current bias values of a model's state, for linearisation (see [`biases_of`]).
-pub(crate) fn current_biases(
-    model: &BiasModel,
-    state: &[f64],
-    radars: usize,
-) -> Result<Vec<TrueBiases>, FilterError> {
-    biases_of(model.components(), state, radars)
 }

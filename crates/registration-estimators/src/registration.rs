@@ -44,25 +44,6 @@ impl PairBlocks {
         Self::assemble(radar1, radar2, &b1, &b2, b1.tx, b2.tx)
     }
 
-    /// As [`PairBlocks::new`], with the Jacobians (`A`, `C`, `M`) evaluated at other polar
-    /// triples than the measurements (`Z` always uses the measurements). The paper linearises at
-    /// the measurements; their noise then enters both `H` and `Z`, and a noise-free or smoothed
-    /// linearisation point removes that correlation (an errors-in-variables bias).
-    pub fn linearised_at(
-        radar1: &RadarObservation<'_>,
-        radar2: &RadarObservation<'_>,
-        at1: &Measurement,
-        at2: &Measurement,
-    ) -> Self {
-        let t1 = radar1.site.enu_to_ecef_rotation();
-        let t2 = radar2.site.enu_to_ecef_rotation();
-        let b1 = FirstOrder::at(at1).in_ecef(&t1);
-        let b2 = FirstOrder::at(at2).in_ecef(&t2);
-        let x1 = t1 * radar1.measurement.cartesian();
-        let x2 = t2 * radar2.measurement.cartesian();
-        Self::assemble(radar1, radar2, &b1, &b2, x1, x2)
-    }
-
     /// The blocks of an iterated (relinearised) filter: the exact rectification of both plots and
     /// its Jacobians at the bias values `biases` (the current estimate), as the pseudo-measurement
     /// `Z̃ = H̃ b − F(b)` with `F(b) = X_1s + T_1 g_1(b_1) − X_2s − T_2 g_2(b_2)` and `H̃ = ∂F/∂b`,

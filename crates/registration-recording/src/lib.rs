@@ -69,6 +69,4 @@ pub use fit::{FIT_BAND_PROBABILITY, FitCounter, NisFit, NisTest};
 pub use group::{Grouped, Grouper, Source, Timed};
 pub use located::{Event, FnSource, Located, Plot, for_each_epoch, locate};
 pub use nav::{NavFix, NavTrack, SiteTrack, interpolate, longitude_step_deg};
-pub use pipeline::{
-    History, RadarRecording, Recording, Site, collect, estimate_with_history, rectified,
-};
+pub use pipeline::{History, RadarRecording, Recording, Site, estimate_with_history, rectified};

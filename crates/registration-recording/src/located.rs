@@ -58,17 +58,19 @@ impl Timed for Located {
     }
 }
 
-/// Plots with their site, located one by one: each plot's frame at its time (`name` names the
-/// plots in errors).
-pub fn locate<I: Iterator<Item = Plot>>(
+/// Plots from `next_plot` (a file reader or plots in memory) located one by one at their site:
+/// each plot's frame at its time (`name` names the plots in errors).
+pub fn locate<F>(
     name: &str,
-    plots: I,
+    mut next_plot: F,
     mut site: SiteTrack,
-) -> impl FnMut() -> Result<Option<Located>, InputError> {
+) -> impl FnMut() -> Result<Option<Located>, InputError> + use<F>
+where
+    F: FnMut() -> Result<Option<Plot>, InputError>,
+{
     let name = name.to_string();
-    let mut plots = plots;
     move || {
-        let Some(plot) = plots.next() else {
+        let Some(plot) = next_plot()? else {
             return Ok(None);
         };
         let frame = site.frame_at(plot.time_s, &name, plot.line)?;

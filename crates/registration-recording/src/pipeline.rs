@@ -3,7 +3,6 @@
 
 use crate::error::{InputError, RecordingError};
 use crate::fit::{FitCounter, NisFit};
-use crate::group::Source;
 use crate::located::{Event, FnSource, Located, Plot, for_each_epoch, locate};
 use crate::nav::{NavFix, NavTrack, SiteTrack};
 use nalgebra::Vector3;
@@ -85,9 +84,10 @@ impl Recording {
                     .into());
                 }
             }
+            let mut plots = r.plots.clone().into_iter();
             sources.push(FnSource(locate(
                 &r.name,
-                r.plots.clone().into_iter(),
+                move || Ok(plots.next()),
                 r.site.track(&r.name)?,
             )));
         }
@@ -160,15 +160,6 @@ pub fn estimate_with_history<S: EpochSource>(
 pub fn rectified(loc: &Located, fix: &TrueBiases) -> (Vector3<f64>, Vector3<f64>) {
     let enu = rectify(&loc.plot.measurement, &fix.offset, &fix.attitude);
     (enu, loc.frame.point(enu).to_ecef().vector())
-}
-
-/// Items of a [`Source`] collected (for tests and small recordings).
-pub fn collect<S: Source>(mut s: S) -> Result<Vec<S::Item>, S::Error> {
-    let mut out = Vec::new();
-    while let Some(x) = s.pull()? {
-        out.push(x);
-    }
-    Ok(out)
 }
 
 #[cfg(test)]
