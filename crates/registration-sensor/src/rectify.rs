@@ -1,0 +1,117 @@
+//! The exact inverse of the forward model (rectification) and its Jacobians.
+
+use super::*;
+
+/// The exact inverse of the forward model ("rectification"): a measurement and bias values → the
+/// target's position in the radar's ENU frame, `T_p2ENU · f((r − Δr)/(1 + k_r), θ − Δθ, ε − Δε)`.
+///
+/// With noise-free data and the true biases it returns the true position.
+///
+/// The corrected range `ρ = (r − Δr)/(1 + k_r)` is deliberately not clamped. It is negative only
+/// when the bias values exceed what the measured range allows (`r < Δr`: no target at those
+/// biases gives such a plot, so it means a poor estimate or an outlier); the result is then the
+/// smooth continuation of the formula, the point at distance `|ρ|` reflected through the radar,
+/// which is what [`rectify_with_jacobian`]'s derivatives describe and what a filter relinearising
+/// at an estimate needs. Callers that must reject such plots check `m.range_m() < offset.range_m()`
+/// first; clamping `ρ` to 0 would put the plot at the radar and break the derivatives.
+pub fn rectify(m: &Measurement, offset: &OffsetBiases, attitude: &AttitudeBiases) -> Vector3<f64> {
+    let xp = remove_offsets(m, offset);
+    attitude.platform_to_enu() * xp
+}
+
+/// [`rectify`] and its exact Jacobians at the given bias values (for filters that relinearise at
+/// their estimate rather than at zero bias).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RectifyJacobian {
+    /// The rectified position in the radar's ENU frame, metres.
+    pub x: Vector3<f64>,
+    /// Derivatives with respect to `[Δr, k_r, Δθ, Δε]`.
+    pub offsets: Matrix3x4<f64>,
+    /// Derivatives with respect to `[Δφ, Δη, Δψ]`.
+    pub attitude: Matrix3<f64>,
+    /// Derivatives with respect to the measured `[r, θ, ε]`.
+    pub measurement: Matrix3<f64>,
+}
+
+/// [`rectify`] with its exact Jacobians (see [`RectifyJacobian`]); a negative corrected range is
+/// kept, as in [`rectify`].
+pub fn rectify_with_jacobian(
+    m: &Measurement,
+    offset: &OffsetBiases,
+    attitude: &AttitudeBiases,
+) -> RectifyJacobian {
+    let g = 1.0 + offset.range_gain;
+    let rho = (m.range_m() - offset.range_m) / g;
+    let theta = m.azimuth_rad() - offset.azimuth_rad;
+    let eps = m.elevation_rad() - offset.elevation_rad;
+    let j = polar_jacobian(rho, theta, eps);
+    let xp = j.column(0) * rho;
+    let t = attitude.platform_to_enu();
+    let tj = t * j;
+    let mut offsets = Matrix3x4::zeros();
+    offsets.set_column(0, &(tj.column(0) * (-1.0 / g)));
+    offsets.set_column(1, &(tj.column(0) * (-rho / g)));
+    offsets.set_column(2, &-tj.column(1));
+    offsets.set_column(3, &-tj.column(2));
+    let d = attitude.platform_to_enu_derivatives();
+    let att = Matrix3::from_columns(&[d[0] * xp, d[1] * xp, d[2] * xp]);
+    let mut meas = tj;
+    meas.column_mut(0).scale_mut(1.0 / g);
+    RectifyJacobian {
+        x: t * xp,
+        offsets,
+        attitude: att,
+        measurement: meas,
+    }
+}
+
+/// The paper's rectification (section 3, Fig 10): the azimuth is corrected by the merged estimate
+/// `azimuth_minus_yaw_rad = Δθ − Δφ`, yaw is set to zero, and pitch and roll are applied if given
+/// (`None`: as OBEM, which does not estimate them). A negative corrected range is kept, as in
+/// [`rectify`].
+pub fn rectify_merged(
+    m: &Measurement,
+    range_m: f64,
+    range_gain: f64,
+    azimuth_minus_yaw_rad: f64,
+    elevation_rad: f64,
+    pitch_roll_rad: Option<(f64, f64)>,
+) -> Vector3<f64> {
+    let offset = OffsetBiases {
+        range_m,
+        range_gain,
+        azimuth_rad: azimuth_minus_yaw_rad,
+        elevation_rad,
+    };
+    let xp = remove_offsets(m, &offset);
+    match pitch_roll_rad {
+        None => xp,
+        Some((pitch_rad, roll_rad)) => {
+            AttitudeBiases {
+                yaw_rad: 0.0,
+                pitch_rad,
+                roll_rad,
+            }
+            .platform_to_enu()
+                * xp
+        }
+    }
+}
+
+/// The ECEF position of a rectified measurement.
+pub fn rectify_ecef(
+    site: &EnuFrame,
+    m: &Measurement,
+    offset: &OffsetBiases,
+    attitude: &AttitudeBiases,
+) -> Ecef {
+    site.point(rectify(m, offset, attitude)).to_ecef()
+}
+
+fn remove_offsets(m: &Measurement, o: &OffsetBiases) -> Vector3<f64> {
+    polar_to_cartesian(
+        (m.range_m() - o.range_m) / (1.0 + o.range_gain),
+        m.azimuth_rad() - o.azimuth_rad,
+        m.elevation_rad() - o.elevation_rad,
+    )
+}
