@@ -195,6 +195,23 @@ fn truth_section(s: &mut String, name: &str, r: &RadarSpec) {
     for (k, v) in r.bias_fields().into_iter().chain([merged]) {
         let _ = writeln!(s, "{k} = {}", toml_float(v));
     }
+    // Validated scenarios always give a sensor model; an invalid one has no exact equivalent.
+    if let Ok(radar) = r.radar() {
+        let m = registration_sensor::merged_equivalent(radar.offset.azimuth_rad(), &radar.attitude);
+        let _ = writeln!(
+            s,
+            "\n# The merged model's exact equivalent (azimuth offset inside the attitude, yaw 0):\n\
+             # what a model with azimuth_minus_yaw, pitch and roll estimates (first order: the above).\n\
+             [{name}.merged]"
+        );
+        for (k, v) in [
+            ("azimuth_minus_yaw_deg", m.azimuth_minus_yaw_rad),
+            ("pitch_deg", m.pitch_rad),
+            ("roll_deg", m.roll_rad),
+        ] {
+            let _ = writeln!(s, "{k} = {}", toml_float(v.to_degrees()));
+        }
+    }
 }
 
 /// The `truth.toml` of a simulated recording: each radar's true biases, units in the key names.

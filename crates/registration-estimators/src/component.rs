@@ -333,8 +333,10 @@ impl Component {
         self.spec().unit
     }
 
-    /// The component's true value (m, 1, rad) given every radar's true biases (indexed by radar).
-    /// A radar index beyond `truth` counts as zero biases.
+    /// The component's true value (m, 1, rad) given every radar's true biases (indexed by radar),
+    /// to first order where it merges biases. A radar index beyond `truth` counts as zero
+    /// biases. Within a model use [`crate::BiasModel::true_state`], which states the merged
+    /// model's angles exactly.
     pub fn true_value(&self, truth: &[TrueBiases]) -> f64 {
         let t = truth.get(self.radar).copied().unwrap_or_default();
         self.spec().truth.iter().map(|(p, c)| c * p.value(&t)).sum()

@@ -344,7 +344,8 @@ impl<const N: usize> RegistrationFilter<N> {
 
     /// NEES against the true biases of both radars.
     pub fn nees(&self, truth: &[TrueBiases]) -> f64 {
-        let t = SVector::<f64, N>::from_fn(|i, _| self.components[i].true_value(truth));
+        let exact = crate::model::exact_true_state(&self.components, truth);
+        let t = SVector::<f64, N>::from_column_slice(&exact);
         self.kf.nees(&t)
     }
 

@@ -118,15 +118,19 @@
 //! Inside: metres and radians. [`Estimate`] reports each component in its display unit (metres,
 //! dimensionless, or degrees).
 
+mod bound;
 mod component;
 mod dynamic;
 mod estimator;
+mod exact;
 mod filter;
+mod ml;
 mod model;
 mod observability;
 mod observation;
 mod registration;
 
+pub use bound::FisherInformation;
 pub use component::{
     Component, ComponentKind, KindSpec, PHYSICAL_PER_RADAR, Physical, TrueBiases, Unit, biases_of,
     corrections_of, physical_key,
@@ -136,6 +140,7 @@ pub use estimator::{
     BatchEstimator, EpochSource, Estimator, KalmanBatch, RecursiveEstimator, Solution, Step,
 };
 pub use filter::{CovarianceUpdate, Estimate, KalmanFilter, RegistrationFilter, UpdateInfo};
+pub use ml::{GaussNewton, MaximumLikelihood, WarmStart};
 pub use model::{BiasModel, PriorSigmas};
 pub use observability::{
     Gramian, NULL_COEFFICIENT_TOLERANCE, NullDirection, ObservabilityReport, RANK_TOLERANCE,
@@ -215,6 +220,20 @@ pub enum FilterError {
         problem: &'static str,
         /// Number of pairs accumulated before the refused one.
         pair: usize,
+    },
+    /// The data do not determine the model (singular Fisher information): maximum likelihood
+    /// is undefined there.
+    #[error("not observable: {0}")]
+    NotObservable(String),
+    /// Gauss–Newton did not converge.
+    #[error(
+        "Gauss-Newton did not converge after {iterations} iterations (last step {step_sigmas:.3e} sigma)"
+    )]
+    NotConverged {
+        /// Iterations made.
+        iterations: usize,
+        /// The last step's largest component, in standard deviations.
+        step_sigmas: f64,
     },
     /// The eigen-decomposition of the Gramian failed to converge.
     #[error("eigen-decomposition failed: {0}")]

@@ -195,11 +195,14 @@ impl BiasModel {
         self.components.iter().position(|k| *k == c)
     }
     /// The true state vector (m, 1, rad), given every radar's true biases.
+    ///
+    /// A radar whose merged azimuth `Δθ−Δφ`, pitch and roll are all in the model is stated in the
+    /// exact parametrisation of the merged model ([`registration_sensor::merged_equivalent`]:
+    /// the azimuth offset inside the attitude, yaw zero), the one its exact-model estimators and
+    /// rectification use; to first order it is `(Δθ − Δφ, Δη, Δψ)`. Every other component is its
+    /// [`Component::true_value`].
     pub fn true_state(&self, truth: &[TrueBiases]) -> Vec<f64> {
-        self.components
-            .iter()
-            .map(|c| c.true_value(truth))
-            .collect()
+        exact_true_state(&self.components, truth)
     }
     /// Whether the model accounts for the physical bias `p` of radar `radar`.
     pub fn covers(&self, radar: usize, p: Physical) -> bool {
@@ -214,6 +217,27 @@ impl BiasModel {
             .map(|(r, p)| physical_key(r, p))
             .collect()
     }
+}
+
+/// [`BiasModel::true_state`] of a list of components.
+pub(crate) fn exact_true_state(components: &[Component], truth: &[TrueBiases]) -> Vec<f64> {
+    let mut x: Vec<f64> = components.iter().map(|c| c.true_value(truth)).collect();
+    let radars = components.iter().map(|c| c.radar + 1).max().unwrap_or(0);
+    for r in 0..radars {
+        let at = |k| components.iter().position(|c| *c == Component::new(k, r));
+        if let (Some(a), Some(p), Some(q)) = (
+            at(ComponentKind::AzimuthMinusYaw),
+            at(ComponentKind::Pitch),
+            at(ComponentKind::Roll),
+        ) {
+            let t = truth.get(r).copied().unwrap_or_default();
+            let m = registration_sensor::merged_equivalent(t.offset.azimuth_rad(), &t.attitude);
+            x[a] = m.azimuth_minus_yaw_rad;
+            x[p] = m.pitch_rad;
+            x[q] = m.roll_rad;
+        }
+    }
+    x
 }
 
 #[cfg(test)]

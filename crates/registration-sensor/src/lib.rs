@@ -73,7 +73,10 @@ pub use first_order::{
     FirstOrder, FirstOrderEcef, PolarError, attitude_induced_errors_exact, attitude_matrix,
     proposition2_first_order,
 };
-pub use rectify::{RectifyJacobian, rectify, rectify_ecef, rectify_merged, rectify_with_jacobian};
+pub use rectify::{
+    MergedAngles, RectifyJacobian, merged_equivalent, rectify, rectify_ecef, rectify_merged,
+    rectify_with_jacobian,
+};
 
 /// Errors of this crate.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -640,6 +643,48 @@ mod tests {
         assert!((t[(1, 2)] + d.sin()).abs() < 1e-15 && (t[(2, 1)] - d.sin()).abs() < 1e-15);
         let t = AttitudeBiases::new(0.0, 0.0, d).unwrap().platform_to_enu();
         assert!((t[(0, 2)] + d.sin()).abs() < 1e-15 && (t[(2, 0)] - d.sin()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn merged_equivalent_rectifies_as_the_full_model() {
+        let deg = |d: f64| d.to_radians();
+        // The numbers: yaw 2°, pitch 1°, roll 1°, no azimuth offset.
+        let a = AttitudeBiases::from_degrees(2.0, 1.0, 1.0).unwrap();
+        let m = merged_equivalent(0.0, &a);
+        assert!(
+            (m.azimuth_minus_yaw_rad.to_degrees() + 2.00002).abs() < 5e-6,
+            "{m:?}"
+        );
+        assert!((m.pitch_rad.to_degrees() - 0.9645).abs() < 5e-4, "{m:?}");
+        assert!((m.roll_rad.to_degrees() - 1.0343).abs() < 5e-4, "{m:?}");
+        // Any plot is rectified to the same point by both parametrisations.
+        for (az, yaw, pitch, roll) in [
+            (2.0, 2.0, 1.0, 1.0),
+            (-3.0, 5.0, -4.0, 2.5),
+            (0.7, 0.0, 0.0, -8.0),
+        ] {
+            let o = OffsetBiases::new(120.0, 0.004, deg(az), deg(1.5)).unwrap();
+            let a = AttitudeBiases::from_degrees(yaw, pitch, roll).unwrap();
+            let e = merged_equivalent(o.azimuth_rad(), &a);
+            for (r, t, el) in [(5e4, 10.0, 3.0), (1.2e5, 200.0, 0.5), (3e4, 300.0, 20.0)] {
+                let p = Measurement::from_degrees(r, t, el).unwrap();
+                let full = rectify(&p, &o, &a);
+                let merged = rectify_merged(
+                    &p,
+                    o.range_m(),
+                    o.range_gain(),
+                    e.azimuth_minus_yaw_rad,
+                    o.elevation_rad(),
+                    Some((e.pitch_rad, e.roll_rad)),
+                );
+                assert!((full - merged).norm() < 1e-9 * r, "{full} vs {merged}");
+            }
+        }
+        // No yaw, no azimuth offset: nothing moves.
+        let a = AttitudeBiases::from_degrees(0.0, 1.0, -2.0).unwrap();
+        let e = merged_equivalent(0.0, &a);
+        assert!((e.pitch_rad - deg(1.0)).abs() < 1e-15 && (e.roll_rad + deg(2.0)).abs() < 1e-15);
+        assert!(e.azimuth_minus_yaw_rad.abs() < 1e-15);
     }
 
     #[test]

@@ -98,6 +98,51 @@ pub fn rectify_merged(
     }
 }
 
+/// The merged model's angles exactly equivalent to an azimuth offset and an attitude: the
+/// `(Δθ', Δη', Δψ')` for which [`rectify_merged`] (azimuth offset `Δθ'` inside the platform,
+/// yaw zero, pitch `Δη'`, roll `Δψ'`) rotates every plot as [`rectify`] does with azimuth offset
+/// `azimuth_rad` and attitude `attitude`.
+///
+/// Both rectifications apply one rotation to the offset-corrected plot: `T_Δφ T_Δη T_Δψ T_Δφ(−Δθ)`
+/// (an azimuth offset turns the plot about the platform's vertical, as a yaw of `−Δθ` inside the
+/// attitude would) and `T_Δη' T_Δψ' T_Δφ(−Δθ')`. Any rotation has one such pitch–roll–azimuth
+/// decomposition (for `|Δψ'| < 90°`), which this function computes. To first order
+/// `Δθ' = Δθ − Δφ`, `Δη' = Δη`, `Δψ' = Δψ` (Proposition 1); at second order the yaw turns the
+/// pitch and roll axes: for yaw 2°, pitch 1°, roll 1° and no azimuth offset,
+/// `(Δθ', Δη', Δψ') ≈ (−2.00002°, 0.9645°, 1.0343°)`.
+pub fn merged_equivalent(azimuth_rad: f64, attitude: &AttitudeBiases) -> MergedAngles {
+    let inner = AttitudeBiases {
+        yaw_rad: -azimuth_rad,
+        pitch_rad: 0.0,
+        roll_rad: 0.0,
+    };
+    let q = attitude.platform_to_enu() * inner.platform_to_enu();
+    // Q T_Δφ(c) = T_Δη' T_Δψ' has a zero in row 0, column 1.
+    let c = (-q[(0, 1)]).atan2(q[(0, 0)]);
+    let p = q * AttitudeBiases {
+        yaw_rad: c,
+        pitch_rad: 0.0,
+        roll_rad: 0.0,
+    }
+    .platform_to_enu();
+    MergedAngles {
+        azimuth_minus_yaw_rad: c,
+        pitch_rad: p[(2, 1)].atan2(p[(1, 1)]),
+        roll_rad: (-p[(0, 2)]).atan2(p[(0, 0)]),
+    }
+}
+
+/// The merged model's angles of one radar (see [`merged_equivalent`]), radians.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MergedAngles {
+    /// The merged azimuth angle `Δθ'` (first order `Δθ − Δφ`), applied as an azimuth offset.
+    pub azimuth_minus_yaw_rad: f64,
+    /// Pitch `Δη'` with yaw zero.
+    pub pitch_rad: f64,
+    /// Roll `Δψ'` with yaw zero.
+    pub roll_rad: f64,
+}
+
 /// The ECEF position of a rectified measurement.
 pub fn rectify_ecef(
     site: &EnuFrame,

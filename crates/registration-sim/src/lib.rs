@@ -275,17 +275,19 @@ impl Study {
         for e in scenario.all_estimators() {
             let model = e.bias_model(n).map_err(bad)?;
             let at = |kind, r| model.position(Component::new(kind, r));
+            let true_state = model.true_state(&truth);
             let quantities = bias_quantities(&model)
                 .into_iter()
-                .map(|c| {
-                    let read = match model.position(c) {
-                        Some(i) => Read::At(i),
-                        None => Read::Difference(
+                .map(|c| match model.position(c) {
+                    Some(i) => (c, Read::At(i), true_state[i]),
+                    None => (
+                        c,
+                        Read::Difference(
                             at(ComponentKind::Azimuth, c.radar).expect("derived from Δθ"),
                             at(ComponentKind::Yaw, c.radar).expect("and Δφ"),
                         ),
-                    };
-                    (c, read, c.true_value(&truth))
+                        c.true_value(&truth),
+                    ),
                 })
                 .collect();
             let gross = (0..n)
@@ -295,7 +297,7 @@ impl Study {
                 name: e.label(),
                 quantities,
                 gross,
-                truth: model.true_state(&truth),
+                truth: true_state,
                 pitch_roll: has_pitch_roll(&model),
                 model,
                 linearisation: e.linearisation().map_err(bad)?,

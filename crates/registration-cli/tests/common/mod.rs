@@ -119,11 +119,32 @@ pub fn checks(rec: &Path, result: &Path) -> Vec<Check> {
     let truth = toml_file(&rec.join("truth.toml"));
     let biases = toml_file(&result.join("biases.toml"));
     let est = biases["estimates"].as_table().expect("[estimates]");
+    let comps: Vec<Component> = est
+        .keys()
+        .map(|k| Component::from_key(k).unwrap_or_else(|| panic!("component {k}")))
+        .collect();
     est.iter()
         .map(|(key, v)| {
             let c = Component::from_key(key).unwrap_or_else(|| panic!("component {key}"));
             let radar = format!("radar{}", c.radar + 1);
-            let t = truth[&radar][truth_key(&c)].as_float().expect("true value");
+            // A radar with merged azimuth, pitch and roll is stated in the exact merged form.
+            let merged = [
+                ComponentKind::AzimuthMinusYaw,
+                ComponentKind::Pitch,
+                ComponentKind::Roll,
+            ]
+            .iter()
+            .all(|k| comps.contains(&Component::new(*k, c.radar)));
+            let table = if merged
+                && matches!(
+                    c.kind,
+                    ComponentKind::AzimuthMinusYaw | ComponentKind::Pitch | ComponentKind::Roll
+                ) {
+                &truth[&radar]["merged"]
+            } else {
+                &truth[&radar]
+            };
+            let t = table[truth_key(&c)].as_float().expect("true value");
             Check {
                 key: key.clone(),
                 value: v["value"].as_float().unwrap(),

@@ -1,0 +1,393 @@
+//! Batch maximum likelihood and MAP on the exact model, judged against the truth and the
+//! Cramér–Rao bound.
+
+mod common;
+
+use common::{paper, scenario};
+use registration_estimators::{
+    BatchEstimator, BiasModel, Component, Epoch, EpochSource, Estimator, FilterError,
+    FisherInformation, MaximumLikelihood, Solution, WarmStart,
+};
+use registration_frames::Ecef;
+use registration_sim::{ScanRecord, Scenario, Study};
+use statrs::distribution::{ChiSquared, ContinuousCDF};
+
+/// Runs `visit` with every epoch of a recording and the target's true position.
+fn epochs_of(study: &Study, records: &[ScanRecord], mut visit: impl FnMut(&Epoch<'_>, &Ecef)) {
+    let sc = study.scenario();
+    for rec in records {
+        let sites = rec.sites();
+        for track in 0..rec.measurements.len() {
+            let sightings = rec.sightings(track, &sites, study.radars());
+            if sightings.len() < 2 {
+                continue;
+            }
+            let epoch = Epoch {
+                track: track as u32,
+                time_s: rec.scan as f64 * sc.period_s,
+                sightings: &sightings,
+            };
+            visit(
+                &epoch,
+                &sites[0].point(rec.target_enu_m[track][0]).to_ecef(),
+            );
+        }
+    }
+}
+
+/// One run's recording as an epoch source.
+struct Source<'a> {
+    study: &'a Study,
+    records: Vec<ScanRecord>,
+}
+
+impl EpochSource for Source<'_> {
+    type Error = FilterError;
+    fn replay(
+        &mut self,
+        visit: &mut dyn FnMut(&Epoch<'_>) -> Result<(), FilterError>,
+    ) -> Result<(), FilterError> {
+        let mut out = Ok(());
+        epochs_of(self.study, &self.records, |e, _| {
+            if out.is_ok() {
+                out = visit(e);
+            }
+        });
+        out
+    }
+}
+
+/// Per run: the estimate and the CRLB's diagonal.
+struct Outcome {
+    solution: Solution,
+    crlb: Vec<f64>,
+}
+
+fn run_all(
+    study: &Study,
+    model: &BiasModel,
+    estimator: &MaximumLikelihood,
+    start_at_truth: bool,
+) -> Vec<Outcome> {
+    let truth = model.true_state(study.truth());
+    let radars = study.radars().len();
+    (0..study.scenario().runs)
+        .map(|run| {
+            let mut src = Source {
+                study,
+                records: study.recording(run).unwrap(),
+            };
+            let mut fisher = FisherInformation::new(model, radars).unwrap();
+            epochs_of(study, &src.records, |e, t| {
+                fisher.add(e, &truth, t).unwrap()
+            });
+            let crlb = fisher.crlb().expect("the model is observable");
+            let start = WarmStart {
+                state: if start_at_truth {
+                    truth.clone()
+                } else {
+                    vec![]
+                },
+                targets: vec![],
+            };
+            let (solution, _) = estimator
+                .estimate_from(&mut src, &start, &mut |_| {})
+                .unwrap_or_else(|e| panic!("run {run}: {e}"));
+            Outcome {
+                solution,
+                crlb: (0..model.len()).map(|k| crlb[(k, k)]).collect(),
+            }
+        })
+        .collect()
+}
+
+/// RMSE over runs divided by the root mean CRLB, per component.
+fn efficiency(outcomes: &[Outcome], truth: &[f64]) -> Vec<f64> {
+    (0..truth.len())
+        .map(|k| {
+            let sq: f64 = outcomes
+                .iter()
+                .map(|o| (o.solution.state[k] - truth[k]).powi(2))
+                .sum();
+            let b: f64 = outcomes.iter().map(|o| o.crlb[k]).sum();
+            (sq / b).sqrt()
+        })
+        .collect()
+}
+
+/// The 99% band of `sqrt(χ²_d / d)`: RMSE/√CRLB of an efficient, Gaussian estimator over `d`
+/// runs.
+fn ratio_band(d: usize) -> (f64, f64) {
+    let chi = ChiSquared::new(d as f64).unwrap();
+    let q = |p: f64| (chi.inverse_cdf(p) / d as f64).sqrt();
+    (q(0.005), q(0.995))
+}
+
+fn set_noise(sc: &mut Scenario, range_m: f64, angle: f64) {
+    for s in sc.ships.iter_mut() {
+        s.radar.sigma_range_m = range_m;
+        s.radar.sigma_azimuth = angle;
+        s.radar.sigma_elevation = angle;
+    }
+}
+
+#[test]
+fn ml_recovers_noise_free_offsets_from_zero() {
+    // Offsets and gains only (no attitude biases), nearly noise-free plots.
+    let mut sc = paper();
+    sc.runs = 1;
+    set_noise(&mut sc, 1e-3, 1e-7);
+    for s in sc.ships.iter_mut() {
+        s.radar.yaw_deg = 0.0;
+        s.radar.pitch_deg = 0.0;
+        s.radar.roll_deg = 0.0;
+    }
+    let study = Study::new(sc).unwrap();
+    let model = BiasModel::obem_for(2);
+    let truth = model.true_state(study.truth());
+    let o = run_all(&study, &model, &MaximumLikelihood::ml(&model, 2), false);
+    for (k, c) in model.components().iter().enumerate() {
+        let err = o[0].solution.state[k] - truth[k];
+        let sd = o[0].crlb[k].sqrt();
+        assert!(
+            err.abs() < 5.0 * sd,
+            "{}: error {err:e}, CRLB sd {sd:e}",
+            c.key()
+        );
+        assert!(
+            sd < 1e-4 * c.prior_sigma(&Default::default()),
+            "{}",
+            c.key()
+        );
+    }
+}
+
+#[test]
+fn merged_truth_is_the_exact_models_fixed_point() {
+    // Almost noise-free plots started at the stated truth: with the exact merged parametrisation
+    // the estimate stays there to within its (tiny) σ, NEES in its χ² band.
+    let mut sc = scenario("paper-2013-arcmin.toml");
+    sc.runs = 20;
+    set_noise(&mut sc, 1e-3, 1e-6);
+    let study = Study::new(sc).unwrap();
+    let model = BiasModel::merged_for(2);
+    let o = run_all(&study, &model, &MaximumLikelihood::ml(&model, 2), true);
+    let nees: f64 = o.iter().map(|o| o.solution.nees(study.truth())).sum();
+    let chi = ChiSquared::new((12 * o.len()) as f64).unwrap();
+    assert!(
+        nees > chi.inverse_cdf(0.005) && nees < chi.inverse_cdf(0.995),
+        "NEES {nees} over {} runs",
+        o.len()
+    );
+    // The first-order truth (Δθ − Δφ, Δη, Δψ) is far outside: 0.035° is many σ here.
+    let naive: Vec<f64> = model
+        .components()
+        .iter()
+        .map(|c| c.true_value(study.truth()))
+        .collect();
+    let worst = o
+        .iter()
+        .map(|o| registration_estimators::nees(&o.solution.state, &o.solution.covariance, &naive))
+        .fold(0.0, f64::max);
+    assert!(worst > 1e6, "{worst}");
+}
+
+#[test]
+fn ml_reaches_the_crlb_on_the_offsets_at_arcminute_noise() {
+    let mut sc = scenario("paper-2013-arcmin.toml");
+    sc.runs = 40;
+    let study = Study::new(sc).unwrap();
+    let model = BiasModel::merged_for(2);
+    let truth = model.true_state(study.truth());
+    let o = run_all(&study, &model, &MaximumLikelihood::ml(&model, 2), false);
+    let ratio = efficiency(&o, &truth);
+    let (lo, hi) = ratio_band(o.len());
+    for (c, r) in model.components().iter().zip(&ratio) {
+        eprintln!("{:26} RMSE/sqrt(CRLB) {r:.3}", c.key());
+    }
+    // The radars' offsets; pitch and roll share the weakly determined common rotation about
+    // the baseline (see the ML module docs) and are reported, not asserted.
+    for (c, r) in model.components().iter().zip(&ratio).take(8) {
+        assert!(*r > lo && *r < hi, "{}: {r} not in [{lo}, {hi}]", c.key());
+    }
+}
+
+fn model_of(keys: &[&str]) -> BiasModel {
+    BiasModel::custom(
+        "custom",
+        keys.iter()
+            .map(|k| Component::from_key(k).unwrap())
+            .collect(),
+    )
+    .unwrap()
+}
+
+/// z-scores of the checked quantities of each run: every component, or (with `differences`)
+/// components 0 and 3 and the differences 1−4, 2−5.
+fn z_scores(o: &[Outcome], truth: &[f64], differences: bool) -> Vec<f64> {
+    let mut out = Vec::new();
+    for o in o {
+        let x = &o.solution.state;
+        let p = &o.solution.covariance;
+        let z = |k: usize| (x[k] - truth[k]) / p[(k, k)].sqrt();
+        if differences {
+            let d = |a: usize, b: usize| {
+                ((x[a] - x[b]) - (truth[a] - truth[b]))
+                    / (p[(a, a)] + p[(b, b)] - 2.0 * p[(a, b)]).sqrt()
+            };
+            out.extend([z(0), z(3), d(1, 4), d(2, 5)]);
+        } else {
+            out.extend((0..x.len()).map(z));
+        }
+    }
+    out
+}
+
+fn within_and_mean_square(z: &[f64]) -> (f64, f64) {
+    let within = z.iter().filter(|z| z.abs() <= 3.0).count() as f64 / z.len() as f64;
+    (
+        within,
+        z.iter().map(|z| z * z).sum::<f64>() / z.len() as f64,
+    )
+}
+
+#[test]
+fn map_is_consistent_and_efficient_on_the_offsets() {
+    // Issue 11's test of the default: the paper scenario with range gain and attitude zero, the
+    // six offsets as the model, 20 recordings.
+    let mut sc = paper();
+    sc.runs = 20;
+    for s in sc.ships.iter_mut() {
+        s.radar.range_gain = 0.0;
+        s.radar.yaw_deg = 0.0;
+        s.radar.pitch_deg = 0.0;
+        s.radar.roll_deg = 0.0;
+    }
+    let study = Study::new(sc).unwrap();
+    let model = model_of(&[
+        "range_offset_1_m",
+        "azimuth_minus_yaw_1_deg",
+        "elevation_1_deg",
+        "range_offset_2_m",
+        "azimuth_minus_yaw_2_deg",
+        "elevation_2_deg",
+    ]);
+    let truth = model.true_state(study.truth());
+    let prior = study.scenario().estimator.prior();
+    let o = run_all(
+        &study,
+        &model,
+        &MaximumLikelihood::map(&model, &prior, 2),
+        false,
+    );
+    let (within, z2) = within_and_mean_square(&z_scores(&o, &truth, false));
+    let ratio = efficiency(&o, &truth);
+    eprintln!("within 3σ {within:.3}, mean z² {z2:.3}, RMSE/√CRLB {ratio:.3?}");
+    assert!(within >= 0.97, "{within}");
+    assert!((0.5..=2.0).contains(&z2), "{z2}");
+    for k in [0, 3] {
+        assert!(ratio[k] <= 1.25, "range offset {k}: {}", ratio[k]);
+    }
+}
+
+#[test]
+fn map_is_consistent_on_precise_attitude() {
+    // Issue 11's second test of the default: attitude biases only (yaw 2°, pitch 1°, roll 1°),
+    // angle noise 0.05°, azimuth−yaw, pitch and roll of both platforms; azimuth−yaw and the
+    // platforms' pitch and roll differences are checked (their sum is the weakly determined
+    // rotation about the baseline).
+    let mut sc = paper();
+    sc.runs = 20;
+    for s in sc.ships.iter_mut() {
+        let r = &mut s.radar;
+        r.range_offset_m = 0.0;
+        r.range_gain = 0.0;
+        r.azimuth_offset_deg = 0.0;
+        r.elevation_offset_deg = 0.0;
+        r.sigma_azimuth = 0.05;
+        r.sigma_elevation = 0.05;
+    }
+    let study = Study::new(sc).unwrap();
+    let model = model_of(&[
+        "azimuth_minus_yaw_1_deg",
+        "pitch_1_deg",
+        "roll_1_deg",
+        "azimuth_minus_yaw_2_deg",
+        "pitch_2_deg",
+        "roll_2_deg",
+    ]);
+    let truth = model.true_state(study.truth());
+    let prior = study.scenario().estimator.prior();
+    for estimator in [
+        MaximumLikelihood::map(&model, &prior, 2),
+        MaximumLikelihood::ml(&model, 2),
+    ] {
+        let o = run_all(&study, &model, &estimator, false);
+        let (within, z2) = within_and_mean_square(&z_scores(&o, &truth, true));
+        eprintln!(
+            "prior {:?}: within 3σ {within:.3}, mean z² {z2:.3}",
+            estimator.prior
+        );
+        assert!(within >= 0.95, "{within}");
+        assert!(z2 <= 2.0, "{z2}");
+    }
+}
+
+#[test]
+fn ml_on_three_radars() {
+    let mut sc = scenario("three-ships.toml");
+    sc.runs = 2;
+    let study = Study::new(sc).unwrap();
+    let model = BiasModel::merged_for(3);
+    let truth = model.true_state(study.truth());
+    let prior = study.scenario().estimator.prior();
+    for o in run_all(
+        &study,
+        &model,
+        &MaximumLikelihood::map(&model, &prior, 3),
+        false,
+    ) {
+        let z: Vec<f64> = (0..model.len())
+            .map(|k| (o.solution.state[k] - truth[k]) / o.solution.covariance[(k, k)].sqrt())
+            .collect();
+        eprintln!("z {z:.2?}");
+        let (within, z2) = within_and_mean_square(&z);
+        assert!(within >= 17.0 / 18.0 && z2 < 3.0, "{z:?}");
+    }
+}
+
+#[test]
+fn ml_refuses_what_the_data_cannot_determine() {
+    let mut sc = paper();
+    sc.runs = 1;
+    sc.scans = 30;
+    let study = Study::new(sc).unwrap();
+    let mut src = Source {
+        study: &study,
+        records: study.recording(0).unwrap(),
+    };
+    // AAM: azimuth and yaw only as their difference (Proposition 1).
+    let e = MaximumLikelihood::ml(&BiasModel::aam(), 2)
+        .estimate(&mut src, &mut |_| {})
+        .unwrap_err();
+    assert!(matches!(e, FilterError::NotObservable(_)), "{e}");
+    assert!(e.to_string().contains("use MAP"), "{e}");
+    // MAP is defined, and keeps the unobservable sum at its prior.
+    let prior = study.scenario().estimator.prior();
+    let s = MaximumLikelihood::map(&BiasModel::aam(), &prior, 2)
+        .estimate(&mut src, &mut |_| {})
+        .unwrap();
+    let (az, yaw) = (2, 8);
+    let p = &s.covariance;
+    let sum_var = p[(az, az)] + p[(yaw, yaw)] + 2.0 * p[(az, yaw)];
+    let prior_var = 2.0 * prior.angle_rad.powi(2);
+    assert!(
+        (sum_var / prior_var - 1.0).abs() < 0.01,
+        "{sum_var} vs {prior_var}"
+    );
+    // A model naming a radar the data lack.
+    let e = MaximumLikelihood::ml(&BiasModel::obem_for(3), 2)
+        .estimate(&mut src, &mut |_| {})
+        .unwrap_err();
+    assert!(matches!(e, FilterError::UnknownRadar { .. }), "{e}");
+}
