@@ -6,7 +6,8 @@
 //! prior_range_m = 500.0          # prior 1σ (zero mean); these three are optional (defaults shown)
 //! prior_range_gain = 0.02
 //! prior_angle_deg = 3.0
-//! linearisation = "fused"        # optional: "fused" (default), "iterated" or "measured" (the paper's)
+//! estimator = "map"              # optional: "map" (default), "ml" or "kalman"
+//! linearisation = "fused"        # "kalman" only: "fused" (default), "iterated" or "measured" (the paper's)
 //!
 //! [radar1]
 //! plots = "radar1_plots.csv"     # paths relative to this file
@@ -27,7 +28,7 @@
 //! Unknown keys are refused. Errors name the file, line, column and key.
 
 use crate::error::{InputError, line_col};
-use registration_estimators::{BiasModel, Component, Linearisation, PriorSigmas};
+use registration_estimators::{BiasModel, Component, Linearisation, Method, PriorSigmas};
 use registration_frames::Geodetic;
 use registration_sensor::MeasurementNoise;
 use serde::Deserialize;
@@ -105,6 +106,7 @@ struct RawConfig {
     prior_range_m: Option<Spanned<f64>>,
     prior_range_gain: Option<Spanned<f64>>,
     prior_angle_deg: Option<Spanned<f64>>,
+    estimator: Option<Spanned<String>>,
     linearisation: Option<Spanned<String>>,
     radar1: Option<RawRadar>,
     radar2: Option<RawRadar>,
@@ -153,9 +155,10 @@ pub struct EstimateConfig {
     pub prior: PriorSigmas,
     /// The radars, radar 1 first (two or more).
     pub radars: Vec<RadarInput>,
-    /// Where the first-order model is linearised: at the fused, rectified plots by default
-    /// (consistent at large noise), or at the measurements as in the paper.
-    pub linearisation: Linearisation,
+    /// The estimator: MAP on the exact model by default; the Kalman filter with its
+    /// linearisation (at the fused, rectified plots by default, or at the measurements as in
+    /// the paper).
+    pub method: Method,
     tolerance_at: (u64, u64),
 }
 
@@ -408,8 +411,8 @@ impl EstimateConfig {
             radars.push(radar(r, name, i + 1)?);
         }
         let linearisation = match &raw.linearisation {
-            None => Linearisation::Fused,
-            Some(l) => match l.get_ref().as_str() {
+            None => None,
+            Some(l) => Some(match l.get_ref().as_str() {
                 "fused" => Linearisation::Fused,
                 "measured" => Linearisation::Measured,
                 "iterated" => Linearisation::Iterated,
@@ -422,7 +425,13 @@ impl EstimateConfig {
                         ),
                     ));
                 }
-            },
+            }),
+        };
+        let method = match &raw.estimator {
+            None if linearisation.is_some() => Method::Kalman(linearisation.unwrap_or_default()),
+            None => Method::default(),
+            Some(e) => Method::parse(e.get_ref(), linearisation)
+                .map_err(|m| bad(e.span(), "estimator", m))?,
         };
         Ok(Self {
             file: file.to_string(),
@@ -430,7 +439,7 @@ impl EstimateConfig {
             pairing_tolerance_s: *tol.get_ref(),
             prior,
             radars,
-            linearisation,
+            method,
             tolerance_at: line_col(text, tol.span().start),
         })
     }

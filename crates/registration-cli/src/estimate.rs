@@ -1,10 +1,10 @@
 //! `estimate`: the biases of N radars from a recording.
 //!
 //! 1. The configuration and the whole recording are validated ([`recording::survey`]).
-//! 2. The plots are grouped into epochs by time and track and streamed through the Kalman
-//!    filter of the configured bias model (`registration-estimators`'s [`KalmanBatch`]: one
-//!    pass, two with `linearisation = "iterated"`), each radar's ENU frame taken at its own plot
-//!    time.
+//! 2. The plots are grouped into epochs by time and track and streamed through the configured
+//!    estimator of the configured bias model (`registration-estimators`'s [`Method`]: MAP on the
+//!    exact model by default, a Gauss–Newton pass per iteration; the Kalman filter in one pass,
+//!    two with `linearisation = "iterated"`), each radar's ENU frame taken at its own plot time.
 //! 3. Into a temporary folder: `biases.toml`, each radar's rectified plots (a third streaming pass,
 //!    every radar at once), and the estimate history figure; then the folder is renamed into
 //!    place.
@@ -16,9 +16,7 @@ use crate::output;
 use crate::recording::{self, Survey};
 use crate::text::{push_fixed, toml_float};
 use crate::ui::Ui;
-use registration_estimators::{
-    BiasModel, Epoch, EpochSource, Estimate, Estimator, KalmanBatch, TrueBiases,
-};
+use registration_estimators::{BiasModel, Epoch, EpochSource, Estimate, Estimator, TrueBiases};
 use registration_frames::Polar;
 use registration_recording::{Event, FIT_BAND_PROBABILITY, History, NisFit, NisTest};
 use std::fmt::Write as _;
@@ -136,7 +134,7 @@ struct Files<'a> {
     survey: &'a Survey,
     ui: &'a Ui,
     pass: usize,
-    passes: usize,
+    passes: Option<usize>,
 }
 
 impl EpochSource for Files<'_> {
@@ -146,10 +144,10 @@ impl EpochSource for Files<'_> {
         visit: &mut dyn FnMut(&Epoch<'_>) -> Result<(), Error>,
     ) -> Result<(), Error> {
         self.pass += 1;
-        let label = if self.passes > 1 {
-            format!("estimating, pass {} of {}", self.pass, self.passes)
-        } else {
-            "estimating".to_string()
+        let label = match self.passes {
+            Some(1) => "estimating".to_string(),
+            Some(n) => format!("estimating, pass {} of {n}", self.pass),
+            None => format!("estimating, pass {}", self.pass),
         };
         let files: Vec<&str> = self
             .cfg
@@ -178,15 +176,9 @@ impl EpochSource for Files<'_> {
     }
 }
 
-/// Pass 2: the Kalman estimate over every epoch (two passes with `linearisation = "iterated"`:
-/// the second linearised at the first's final estimate, a Gauss–Newton step).
+/// Pass 2: the configured estimator over every epoch (as many passes as it needs).
 pub fn estimate(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Outcome, Error> {
-    let batch = KalmanBatch {
-        model: cfg.model.clone(),
-        prior: cfg.prior,
-        linearisation: cfg.linearisation.clone(),
-        radars: cfg.radars.len(),
-    };
+    let batch = cfg.method.batch(&cfg.model, &cfg.prior, cfg.radars.len());
     let mut files = Files {
         cfg,
         survey,
@@ -195,8 +187,13 @@ pub fn estimate(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Outcom
         passes: batch.passes(),
     };
     let stride = survey.pairs.div_ceil(MAX_HISTORY).max(1);
-    let (solution, history, fit) =
-        registration_recording::estimate_with_history(&batch, &mut files, survey.pairs, stride)?;
+    let (solution, history, fit) = registration_recording::estimate_with_history(
+        &batch,
+        cfg.model.len(),
+        &mut files,
+        survey.pairs,
+        stride,
+    )?;
     let n = solution.state.len();
     Ok(Outcome {
         survey: survey.clone(),
@@ -223,6 +220,15 @@ pub fn biases_toml(cfg: &EstimateConfig, o: &Outcome) -> String {
     );
     let _ = writeln!(s, "# Configuration: {}", cfg.file);
     let _ = writeln!(s, "model = \"{}\"", o.model.name());
+    let _ = writeln!(s, "estimator = \"{}\"", cfg.method.name());
+    if let Some(l) = cfg.method.linearisation() {
+        let name = match l {
+            registration_estimators::Linearisation::Measured => "measured",
+            registration_estimators::Linearisation::Iterated => "iterated",
+            _ => "fused",
+        };
+        let _ = writeln!(s, "linearisation = \"{name}\"");
+    }
     let _ = writeln!(s, "pairs_used = {}", o.survey.pairs);
     let _ = writeln!(
         s,

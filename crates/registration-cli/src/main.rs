@@ -37,8 +37,12 @@ The configuration (TOML; unknown keys are refused; paths relative to it):
   prior_range_m = 500.0       # prior 1σ, zero mean (optional; defaults shown)
   prior_range_gain = 0.02
   prior_angle_deg = 3.0
-  linearisation = \"fused\"     # optional: \"fused\" (default), \"iterated\" (two passes relinearised
-                              # on the exact model) or \"measured\" (the paper's)
+  estimator = \"map\"           # optional: \"map\" (default; maximum a posteriori on the exact model,
+                              # consistent and at the Cramér–Rao bound on the paper's scenarios),
+                              # \"ml\" (maximum likelihood: no prior; needs an observable model) or
+                              # \"kalman\" (the paper's linear Kalman filter, one or two passes)
+  linearisation = \"fused\"     # \"kalman\" only: \"fused\" (default), \"iterated\" (two passes
+                              # relinearised on the exact model) or \"measured\" (the paper's)
   [radar1]
   plots = \"radar1_plots.csv\"  # time_s,range_m,azimuth_deg,elevation_deg (any column order)
   navigation = \"ship1_nav.csv\" # time_s,lat_deg,lon_deg,height_m; or, for a fixed radar:

@@ -159,6 +159,11 @@ pub fn estimate_toml(sc: &Scenario, model: &str) -> String {
     );
     let _ = writeln!(
         s,
+        "estimator = \"{}\"  # \"map\", \"ml\" or \"kalman\" (with linearisation)",
+        registration_estimators::Method::default().name()
+    );
+    let _ = writeln!(
+        s,
         "pairing_tolerance_s = {}  # the radars are synchronous: a quarter of the period",
         toml_float(sc.period_s / 4.0)
     );

@@ -232,7 +232,7 @@ fn navigation_starts_too_late() {
 fn no_pairs_within_the_tolerance() {
     case(
         &[
-            "estimate.toml:5:23: key `pairing_tolerance_s`",
+            "estimate.toml:6:23: key `pairing_tolerance_s`",
             "no plot pairs within 1.25 s",
         ],
         |rec| {
@@ -282,7 +282,7 @@ fn wrong_number_of_fields() {
 #[test]
 fn unknown_config_key() {
     case(
-        &["estimate.toml:13:1", "unknown field `sigma_range`"],
+        &["estimate.toml:14:1", "unknown field `sigma_range`"],
         |rec| {
             let text = std::fs::read_to_string(rec.join("estimate.toml")).unwrap();
             let text = text.replacen("sigma_range_m", "sigma_range", 1);
@@ -293,7 +293,7 @@ fn unknown_config_key() {
 
 #[test]
 fn unknown_top_level_config_key() {
-    case(&["estimate.toml:6:1", "unknown field `tolerance`"], |rec| {
+    case(&["estimate.toml:7:1", "unknown field `tolerance`"], |rec| {
         let text = std::fs::read_to_string(rec.join("estimate.toml")).unwrap();
         let text = text.replacen("prior_range_m", "tolerance", 1);
         std::fs::write(rec.join("estimate.toml"), text).unwrap();
@@ -320,7 +320,7 @@ fn bad_config_values() {
     );
     case(
         &[
-            "estimate.toml:21:",
+            "estimate.toml:22:",
             "key `radar2.sigma_azimuth_deg`",
             "must be finite and > 0",
         ],

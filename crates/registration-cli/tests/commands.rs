@@ -46,7 +46,13 @@ fn observability_of_obem_and_merged() {
     assert!(text.contains("rank: 8 of 8"), "{text}");
     assert!(text.contains("positive definite from 3 pairs on"), "{text}");
     assert!(text.contains("null directions: none"), "{text}");
-    // The expected 1σ is what `estimate` then reports.
+    // The expected 1σ (first order, at the plots) is what the Kalman filter then reports.
+    let cfg = std::fs::read_to_string(rec.join("estimate.toml")).unwrap();
+    std::fs::write(
+        rec.join("estimate.toml"),
+        cfg.replacen("estimator = \"map\"", "estimator = \"kalman\"", 1),
+    )
+    .unwrap();
     let res = dir.path().join("res");
     ok(&[
         "estimate",

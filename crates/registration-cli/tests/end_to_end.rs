@@ -4,24 +4,34 @@
 //!
 //! What was measured (seeds 1–40 OBEM, 1–20 merged; the tables are printed with `--nocapture`):
 //!
-//! * OBEM on paper-2013 with pitch = roll = 0: 318 of 320 checks within 3σ; the two others are
-//!   seed 18's elevations (3.26σ, 3.23σ, one event: both radars' elevations are correlated). For a
-//!   perfectly calibrated filter 0.86 of 320 checks are expected beyond 3σ, so the test asks for at
-//!   most 1% beyond 3σ and none beyond 3.5σ, and a calibrated spread (mean (e/σ)² per component).
-//! * merged on the full paper-2013, linearised at the measurements (the paper's way): range offsets
-//!   and elevations within 3σ, but range gains up to 4.4σ, Δθ1−Δφ1 3.9σ and pitch 1 3.8σ, with
-//!   mean errors of +1.5 to +1.9σ: the plots' noise enters both H and Z (it stays with 10× smaller
-//!   biases and goes with 10× smaller noise, see
-//!   `merged_is_consistent_where_the_first_order_model_holds`). With the default fused
-//!   linearisation (`Linearisation::Fused`) every component is within 3σ, and that is asserted.
+//! * OBEM on paper-2013 with pitch = roll = 0, the default estimator (MAP on the exact model): 318
+//!   of 320 checks within 3σ; the two others are seed 18's elevations (3.05σ, 3.07σ, one event:
+//!   both radars' elevations are correlated). For a perfectly calibrated estimator 0.86 of 320
+//!   checks are expected beyond 3σ, so the test asks for at most 1% beyond 3σ and none beyond
+//!   3.5σ, and a calibrated spread (mean (e/σ)² per component).
+//! * merged on the full paper-2013 with the Kalman filter (`estimator = "kalman"`), linearised at
+//!   the measurements (the paper's way): range offsets and elevations within 3σ, but range gains
+//!   up to 4.4σ, Δθ1−Δφ1 3.9σ and pitch 1 3.8σ, with mean errors of +1.5 to +1.9σ: the plots'
+//!   noise enters both H and Z (it stays with 10× smaller biases and goes with 10× smaller noise,
+//!   see `merged_is_consistent_where_the_first_order_model_holds`). With its default fused
+//!   linearisation every component is within 3σ, and that is asserted. MAP on the same seeds
+//!   puts seed 18's elevation 1 at 5.2σ (the merged model's weakly determined rotation about the
+//!   baseline, see `registration-estimators`' ML docs), so that case is not the default's test.
 
 mod common;
 use common::*;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// Simulates and estimates every seed (two at a time), returning each seed's checks.
-fn study(scenario: &Path, model: &str, dir: &Path, seeds: u64) -> Vec<(u64, Vec<Check>)> {
+/// Simulates and estimates every seed (two at a time) with `estimator` (a value of the
+/// configuration's `estimator` key), returning each seed's checks.
+fn study(
+    scenario: &Path,
+    model: &str,
+    estimator: &str,
+    dir: &Path,
+    seeds: u64,
+) -> Vec<(u64, Vec<Check>)> {
     let all: Vec<u64> = (1..=seeds).collect();
     let mut out: Vec<(u64, Vec<Check>)> = std::thread::scope(|s| {
         let jobs: Vec<_> = all
@@ -32,6 +42,14 @@ fn study(scenario: &Path, model: &str, dir: &Path, seeds: u64) -> Vec<(u64, Vec<
                         .iter()
                         .map(|&seed| {
                             let rec = simulate(dir, scenario, seed, model);
+                            let cfg = rec.join("estimate.toml");
+                            let text = std::fs::read_to_string(&cfg).unwrap();
+                            let text = text.replacen(
+                                "estimator = \"map\"",
+                                &format!("estimator = \"{estimator}\""),
+                                1,
+                            );
+                            std::fs::write(&cfg, text).unwrap();
                             let res = dir.join(format!("res-{seed}"));
                             ok(&[
                                 "estimate",
@@ -100,7 +118,7 @@ fn obem_recovers_biases_when_pitch_and_roll_are_zero() {
     );
     let scenario = write(dir.path(), "no-pitch-roll.toml", &text);
     let seeds = 40;
-    let results = study(&scenario, "obem", dir.path(), seeds);
+    let results = study(&scenario, "obem", "map", dir.path(), seeds);
     let t = table(&results);
     print("OBEM, paper-2013 with pitch = roll = 0", seeds, &t);
     assert_eq!(t.len(), 8);
@@ -126,7 +144,7 @@ fn merged_on_the_full_scenario() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = write(dir.path(), "paper.toml", &paper_scenario());
     let seeds = 20;
-    let results = study(&scenario, "merged", dir.path(), seeds);
+    let results = study(&scenario, "merged", "kalman", dir.path(), seeds);
     let t = table(&results);
     print("merged, paper-2013", seeds, &t);
     println!("beyond 3σ: {:?}", beyond(&results, 3.0));
@@ -162,7 +180,7 @@ fn merged_is_consistent_where_the_first_order_model_holds() {
     }
     let scenario = write(dir.path(), "small.toml", &text);
     let seeds = 20;
-    let results = study(&scenario, "merged", dir.path(), seeds);
+    let results = study(&scenario, "merged", "kalman", dir.path(), seeds);
     let t = table(&results);
     print("merged, small biases, 0.05° noise", seeds, &t);
     assert_eq!(t.len(), 12);
@@ -171,13 +189,24 @@ fn merged_is_consistent_where_the_first_order_model_holds() {
     }
 }
 
-/// The estimate written by the CLI is the in-process filter's on the simulator's own
+/// The estimate written by the CLI is the in-process default estimator's on the simulator's own
 /// measurements and ship positions: the CSV round trip, pairing and navigation add nothing.
 #[test]
 fn the_cli_estimate_is_the_in_process_filters() {
     use registration_estimators::{
-        BiasFilter, BiasModel, Epoch, Estimator, Linearisation, RecursiveEstimator,
+        BatchEstimator, BiasModel, Epoch, EpochSource, Estimator, FilterError, Method,
     };
+    /// Epochs in memory as a source.
+    struct Epochs<'a, 'b>(&'a mut [Epoch<'b>]);
+    impl EpochSource for Epochs<'_, '_> {
+        type Error = FilterError;
+        fn replay(
+            &mut self,
+            visit: &mut dyn FnMut(&Epoch<'_>) -> Result<(), FilterError>,
+        ) -> Result<(), FilterError> {
+            self.0.replay(visit)
+        }
+    }
     use registration_sim::{Scenario, Study};
     let dir = tempfile::tempdir().unwrap();
     let scenario = write(dir.path(), "paper.toml", &paper_scenario());
@@ -195,19 +224,32 @@ fn the_cli_estimate_is_the_in_process_filters() {
         sc.seed = 5;
         let study = Study::new(sc.clone()).unwrap();
         let bias_model = BiasModel::by_name(model).unwrap();
-        // The CLI's default linearisation.
-        let mut f =
-            BiasFilter::new(&bias_model, &sc.estimator.prior(), Linearisation::Fused, 2).unwrap();
-        for r in study.recording(0).unwrap().iter().filter(|r| r.complete()) {
-            let sites = r.sites();
-            let sightings = r.sightings(0, &sites, study.radars());
-            f.update(&Epoch {
+        // The CLI's default estimator, on the simulator's own plots and ship positions.
+        let records: Vec<_> = study
+            .recording(0)
+            .unwrap()
+            .into_iter()
+            .filter(|r| r.complete())
+            .collect();
+        let sites: Vec<_> = records.iter().map(|r| r.sites()).collect();
+        let sightings: Vec<_> = records
+            .iter()
+            .zip(&sites)
+            .map(|(r, s)| r.sightings(0, s, study.radars()))
+            .collect();
+        let mut epochs: Vec<Epoch<'_>> = records
+            .iter()
+            .zip(&sightings)
+            .map(|(r, s)| Epoch {
                 track: 0,
                 time_s: r.scan as f64,
-                sightings: &sightings,
+                sightings: s,
             })
+            .collect();
+        let f = Method::default()
+            .batch(&bias_model, &sc.estimator.prior(), 2)
+            .estimate(&mut Epochs(&mut epochs), &mut |_| {})
             .unwrap();
-        }
         let biases = toml_file(&res.join("biases.toml"));
         for e in f.estimates() {
             let written = &biases["estimates"][&e.component.key()];

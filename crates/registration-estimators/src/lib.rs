@@ -124,6 +124,7 @@ mod dynamic;
 mod estimator;
 mod exact;
 mod filter;
+mod method;
 mod ml;
 mod model;
 mod observability;
@@ -140,6 +141,7 @@ pub use estimator::{
     BatchEstimator, EpochSource, Estimator, KalmanBatch, RecursiveEstimator, Solution, Step,
 };
 pub use filter::{CovarianceUpdate, Estimate, KalmanFilter, RegistrationFilter, UpdateInfo};
+pub use method::{AnyBatch, Method};
 pub use ml::{GaussNewton, MaximumLikelihood, WarmStart};
 pub use model::{BiasModel, PriorSigmas};
 pub use observability::{

@@ -43,7 +43,7 @@
 //! let mut recording = Recording { radars, tolerance_s: 0.5 };
 //! let batch = KalmanBatch { model: BiasModel::obem(), prior: PriorSigmas::default(),
 //!                           linearisation: Linearisation::Iterated, radars: 2 };
-//! let (solution, history, _fit) = estimate_with_history(&batch, &mut recording, 100, 10).unwrap();
+//! let (solution, history, _fit) = estimate_with_history(&batch, 8, &mut recording, 100, 10).unwrap();
 //! assert_eq!((solution.updates, history.time_s.len()), (100, 11)); // every 10th and the last
 //! let fixes = solution.corrections(2).unwrap();
 //! let mut rectified = Vec::new();

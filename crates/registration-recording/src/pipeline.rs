@@ -6,9 +6,7 @@ use crate::fit::{FitCounter, NisFit};
 use crate::located::{Event, FnSource, Located, Plot, for_each_epoch, locate};
 use crate::nav::{NavFix, NavTrack, SiteTrack};
 use nalgebra::Vector3;
-use registration_estimators::{
-    BatchEstimator, Epoch, EpochSource, KalmanBatch, Solution, TrueBiases,
-};
+use registration_estimators::{BatchEstimator, Epoch, EpochSource, Solution, TrueBiases};
 use registration_frames::{EnuFrame, Geodetic};
 use registration_sensor::{MeasurementNoise, rectify};
 
@@ -120,16 +118,17 @@ pub struct History {
     pub sigmas: Vec<Vec<f64>>,
 }
 
-/// Runs `batch` over `source` and keeps the last pass's estimates every `stride` epochs (and
-/// after the last, `epochs` being the number of epochs of a pass), and the last pass's fit
-/// ([`NisFit`]).
-pub fn estimate_with_history<S: EpochSource>(
-    batch: &KalmanBatch,
+/// Runs `batch` (of a model of `n` components) over `source` and keeps the last pass's
+/// estimates every `stride` epochs (and after the last, `epochs` being the number of epochs of a
+/// pass), and the last pass's fit ([`NisFit`]). A batch estimator that reports only its solution
+/// (maximum likelihood) has a flat history.
+pub fn estimate_with_history<S: EpochSource, B: BatchEstimator>(
+    batch: &B,
+    n: usize,
     source: &mut S,
     epochs: u64,
     stride: u64,
 ) -> Result<(Solution, History, NisFit), S::Error> {
-    let n = batch.model.len();
     let mut history = History {
         time_s: Vec::new(),
         values: vec![Vec::new(); n],

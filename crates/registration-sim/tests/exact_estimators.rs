@@ -5,8 +5,8 @@ mod common;
 
 use common::{paper, scenario};
 use registration_estimators::{
-    BatchEstimator, BiasModel, Component, Epoch, EpochSource, Estimator, FilterError,
-    FisherInformation, MaximumLikelihood, Solution, WarmStart,
+    AnyBatch, BatchEstimator, BiasModel, Component, Epoch, EpochSource, Estimator, FilterError,
+    FisherInformation, MaximumLikelihood, Method, Solution, WarmStart,
 };
 use registration_frames::Ecef;
 use registration_sim::{ScanRecord, Scenario, Study};
@@ -69,6 +69,20 @@ fn run_all(
     estimator: &MaximumLikelihood,
     start_at_truth: bool,
 ) -> Vec<Outcome> {
+    run_any(
+        study,
+        model,
+        &AnyBatch::Ml(estimator.clone()),
+        start_at_truth,
+    )
+}
+
+fn run_any(
+    study: &Study,
+    model: &BiasModel,
+    estimator: &AnyBatch,
+    start_at_truth: bool,
+) -> Vec<Outcome> {
     let truth = model.true_state(study.truth());
     let radars = study.radars().len();
     (0..study.scenario().runs)
@@ -90,9 +104,11 @@ fn run_all(
                 },
                 targets: vec![],
             };
-            let (solution, _) = estimator
-                .estimate_from(&mut src, &start, &mut |_| {})
-                .unwrap_or_else(|e| panic!("run {run}: {e}"));
+            let solution = match estimator {
+                AnyBatch::Ml(m) => m.estimate_from(&mut src, &start, &mut |_| {}).map(|s| s.0),
+                other => other.estimate(&mut src, &mut |_| {}),
+            }
+            .unwrap_or_else(|e| panic!("run {run}: {e}"));
             Outcome {
                 solution,
                 crlb: (0..model.len()).map(|k| crlb[(k, k)]).collect(),
@@ -274,19 +290,19 @@ fn map_is_consistent_and_efficient_on_the_offsets() {
     ]);
     let truth = model.true_state(study.truth());
     let prior = study.scenario().estimator.prior();
-    let o = run_all(
-        &study,
-        &model,
-        &MaximumLikelihood::map(&model, &prior, 2),
-        false,
-    );
-    let (within, z2) = within_and_mean_square(&z_scores(&o, &truth, false));
-    let ratio = efficiency(&o, &truth);
-    eprintln!("within 3σ {within:.3}, mean z² {z2:.3}, RMSE/√CRLB {ratio:.3?}");
-    assert!(within >= 0.97, "{within}");
-    assert!((0.5..=2.0).contains(&z2), "{z2}");
-    for k in [0, 3] {
-        assert!(ratio[k] <= 1.25, "range offset {k}: {}", ratio[k]);
+    for method in [
+        Method::Kalman(registration_estimators::Linearisation::Iterated),
+        Method::Map,
+    ] {
+        let o = run_any(&study, &model, &method.batch(&model, &prior, 2), false);
+        let (within, z2) = within_and_mean_square(&z_scores(&o, &truth, false));
+        let ratio = efficiency(&o, &truth);
+        eprintln!("{method:?} within 3σ {within:.3}, mean z² {z2:.3}, RMSE/√CRLB {ratio:.3?}");
+        assert!(within >= 0.97, "{within}");
+        assert!((0.5..=2.0).contains(&z2), "{z2}");
+        for k in [0, 3] {
+            assert!(ratio[k] <= 1.25, "range offset {k}: {}", ratio[k]);
+        }
     }
 }
 
@@ -318,16 +334,14 @@ fn map_is_consistent_on_precise_attitude() {
     ]);
     let truth = model.true_state(study.truth());
     let prior = study.scenario().estimator.prior();
-    for estimator in [
-        MaximumLikelihood::map(&model, &prior, 2),
-        MaximumLikelihood::ml(&model, 2),
+    for method in [
+        Method::Map,
+        Method::Ml,
+        Method::Kalman(registration_estimators::Linearisation::Iterated),
     ] {
-        let o = run_all(&study, &model, &estimator, false);
+        let o = run_any(&study, &model, &method.batch(&model, &prior, 2), false);
         let (within, z2) = within_and_mean_square(&z_scores(&o, &truth, true));
-        eprintln!(
-            "prior {:?}: within 3σ {within:.3}, mean z² {z2:.3}",
-            estimator.prior
-        );
+        eprintln!("{method:?}: within 3σ {within:.3}, mean z² {z2:.3}");
         assert!(within >= 0.95, "{within}");
         assert!(z2 <= 2.0, "{z2}");
     }
@@ -390,4 +404,85 @@ fn ml_refuses_what_the_data_cannot_determine() {
         .estimate(&mut src, &mut |_| {})
         .unwrap_err();
     assert!(matches!(e, FilterError::UnknownRadar { .. }), "{e}");
+}
+
+#[test]
+fn explore_seed18() {
+    let mut sc = paper();
+    sc.runs = 1;
+    sc.seed = std::env::var("SEED").map_or(18, |s| s.parse().unwrap());
+    let study = Study::new(sc).unwrap();
+    let model = BiasModel::merged_for(2);
+    let truth = model.true_state(study.truth());
+    let prior = study.scenario().estimator.prior();
+    let kf = run_any(
+        &study,
+        &model,
+        &Method::Kalman(registration_estimators::Linearisation::Iterated).batch(&model, &prior, 2),
+        false,
+    );
+    eprintln!("iterated z {:.2?}", z_scores(&kf, &truth, false));
+    for start_truth in [false, true] {
+        let o = run_all(
+            &study,
+            &model,
+            &MaximumLikelihood::map(&model, &prior, 2),
+            start_truth,
+        );
+        let z = z_scores(&o, &truth, false);
+        let sd: Vec<f64> = (0..12)
+            .map(|k| o[0].solution.covariance[(k, k)].sqrt().to_degrees())
+            .collect();
+        let err: Vec<f64> = (0..12)
+            .map(|k| (o[0].solution.state[k] - truth[k]).to_degrees())
+            .collect();
+        eprintln!("map sd(deg units) {sd:.4?}\n   err {err:.4?}");
+        eprintln!(
+            "start at truth {start_truth}: passes {} nis/row {:.6} z {z:.2?}",
+            o[0].solution.passes, o[0].solution.mean_nis_per_row
+        );
+    }
+    let records = study.recording(0).unwrap();
+    let f = common::filter_on(
+        &study,
+        &records,
+        &model,
+        registration_estimators::Linearisation::Fused,
+    );
+    eprintln!("fused kf z {:.2?}", common::z_scores(&study, &f));
+    let sd: Vec<f64> = (0..12)
+        .map(|k| f.covariance()[(k, k)].sqrt().to_degrees())
+        .collect();
+    let err: Vec<f64> = (0..12)
+        .map(|k| (f.state()[k] - truth[k]).to_degrees())
+        .collect();
+    eprintln!("kf sd {sd:.4?}\n   err {err:.4?}");
+}
+
+#[test]
+fn explore_merged_half_degree() {
+    let mut sc = paper();
+    sc.runs = 20;
+    let study = Study::new(sc).unwrap();
+    let model = BiasModel::merged_for(2);
+    let truth = model.true_state(study.truth());
+    let prior = study.scenario().estimator.prior();
+    for method in [
+        Method::Map,
+        Method::Kalman(registration_estimators::Linearisation::Iterated),
+        Method::Kalman(registration_estimators::Linearisation::Fused),
+    ] {
+        let o = run_any(&study, &model, &method.batch(&model, &prior, 2), false);
+        let z = z_scores(&o, &truth, false);
+        let (within, z2) = within_and_mean_square(&z);
+        let nees: f64 = o
+            .iter()
+            .map(|o| o.solution.nees(study.truth()))
+            .sum::<f64>()
+            / o.len() as f64;
+        let worst = z.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        eprintln!(
+            "{method:?}: within 3σ {within:.3}, mean z² {z2:.3}, nees {nees:.2}, worst {worst:.2}"
+        );
+    }
 }
