@@ -506,11 +506,8 @@ impl BiasFilter {
 
     /// One update with an already linearised observation.
     pub fn update_observation(&mut self, obs: &Observation) -> Result<Update, FilterError> {
-        if let Some(b) = obs.blocks.iter().find(|b| b.radar >= self.radars) {
-            return Err(FilterError::UnknownRadar {
-                component: format!("a plot of radar {}", b.radar + 1),
-                radars: self.radars,
-            });
+        for b in &obs.blocks {
+            crate::observation::check_radar_known(b.radar, self.radars)?;
         }
         let m = obs.rows();
         let n = self.model.len();

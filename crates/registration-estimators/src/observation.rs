@@ -194,6 +194,38 @@ pub fn fused_points(sightings: &[Sighting<'_>], biases: &[TrueBiases]) -> Vec<Me
     out
 }
 
+/// Refuses an epoch of fewer than two sightings or with a radar seen twice (every estimator's
+/// check of an epoch's shape).
+pub(crate) fn check_sightings(s: &[Sighting<'_>]) -> Result<(), FilterError> {
+    if s.len() < 2 {
+        return Err(FilterError::InvalidObservation(format!(
+            "an epoch needs plots of two or more radars, got {}",
+            s.len()
+        )));
+    }
+    for (i, a) in s.iter().enumerate() {
+        if s[..i].iter().any(|b| b.radar == a.radar) {
+            return Err(FilterError::InvalidObservation(format!(
+                "radar {} appears twice in one epoch",
+                a.radar + 1
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a plot of a radar (0-based index) beyond an estimator's `radars`.
+pub(crate) fn check_radar_known(radar: usize, radars: usize) -> Result<(), FilterError> {
+    if radar < radars {
+        Ok(())
+    } else {
+        Err(FilterError::UnknownRadar {
+            component: format!("a plot of radar {}", radar + 1),
+            radars,
+        })
+    }
+}
+
 impl Observation {
     /// Linearises an epoch as `lin` says; `current` is the current estimate as bias values per
     /// radar (used by [`Linearisation::Fused`] and [`Linearisation::Iterated`]). Refuses fewer
@@ -204,20 +236,7 @@ impl Observation {
         current: &[TrueBiases],
     ) -> Result<Self, FilterError> {
         let s = epoch.sightings;
-        if s.len() < 2 {
-            return Err(FilterError::InvalidObservation(format!(
-                "an epoch needs plots of two or more radars, got {}",
-                s.len()
-            )));
-        }
-        for (i, a) in s.iter().enumerate() {
-            if s[..i].iter().any(|b| b.radar == a.radar) {
-                return Err(FilterError::InvalidObservation(format!(
-                    "radar {} appears twice in one epoch",
-                    a.radar + 1
-                )));
-            }
-        }
+        check_sightings(s)?;
         let blocks = match lin {
             Linearisation::Measured => s
                 .iter()
