@@ -126,6 +126,7 @@ mod model;
 mod observability;
 mod observation;
 mod registration;
+mod unscented;
 
 pub use component::{
     Component, ComponentKind, KindSpec, PHYSICAL_PER_RADAR, Physical, TrueBiases, Unit, biases_of,
@@ -142,6 +143,10 @@ pub use observability::{
 };
 pub use observation::{Epoch, Linearisation, Observation, RadarBlock, Sighting, fused_points};
 pub use registration::{FULL_COLUMNS, PairBlocks, RadarObservation};
+pub use unscented::{
+    Kappa, NoiseCentre, PlotModel, SigmaScaling, UnscentedBatch, UnscentedFilter, UnscentedForm,
+    UnscentedOptions,
+};
 
 /// Errors of this crate.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

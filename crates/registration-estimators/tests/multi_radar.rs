@@ -3,16 +3,13 @@
 
 mod common;
 
-use common::{paper_biases, random_scene};
-use nalgebra::Vector3;
+use common::{Many, many, paper_biases, random_scene};
 use rand::SeedableRng;
 use registration_estimators::{
     BiasFilter, BiasModel, Epoch, Estimator, FilterError, Gramian, Linearisation, Observation,
-    PairBlocks, PriorSigmas, RadarObservation, RecursiveEstimator, RegistrationFilter, Sighting,
-    TrueBiases,
+    PairBlocks, PriorSigmas, RecursiveEstimator, RegistrationFilter,
 };
-use registration_frames::{EnuFrame, Geodetic};
-use registration_sensor::{AttitudeBiases, MeasurementNoise, OffsetBiases, Radar};
+use registration_sensor::MeasurementNoise;
 
 fn rel(a: f64, b: f64, scale: f64) -> f64 {
     (a - b).abs() / scale.max(1e-300)
@@ -20,121 +17,6 @@ fn rel(a: f64, b: f64, scale: f64) -> f64 {
 
 fn max_abs(v: impl Iterator<Item = f64>) -> f64 {
     v.fold(0.0, |m, x| m.max(x.abs()))
-}
-
-/// `k` radars at random sites within ~100 km, each with its own biases, and `n` targets.
-struct Many {
-    sites: Vec<EnuFrame>,
-    radars: Vec<Radar>,
-    targets: Vec<Vector3<f64>>,
-}
-
-fn many(seed: u64, k: usize, n: usize, noise: MeasurementNoise) -> Many {
-    use rand::RngExt;
-    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
-    let lat: f64 = rng.random_range(-60.0..60.0);
-    let lon: f64 = rng.random_range(-180.0..180.0);
-    let sites = (0..k)
-        .map(|_| {
-            EnuFrame::at(
-                Geodetic::from_degrees(
-                    lat + rng.random_range(-0.8..0.8),
-                    lon + rng.random_range(-0.8..0.8),
-                    rng.random_range(0.0..30.0),
-                )
-                .unwrap(),
-            )
-        })
-        .collect();
-    let radars = (0..k)
-        .map(|_| Radar {
-            offset: OffsetBiases::from_degrees(
-                rng.random_range(-300.0..300.0),
-                rng.random_range(-0.01..0.01),
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-            )
-            .unwrap(),
-            attitude: AttitudeBiases::from_degrees(
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-0.5..0.5),
-                rng.random_range(-0.5..0.5),
-            )
-            .unwrap(),
-            noise,
-        })
-        .collect();
-    let targets = (0..n)
-        .map(|_| {
-            let r = rng.random_range(30e3..150e3);
-            let az: f64 = rng.random_range(0.0..std::f64::consts::TAU);
-            Vector3::new(r * az.sin(), r * az.cos(), rng.random_range(1e3..10e3))
-        })
-        .collect();
-    Many {
-        sites,
-        radars,
-        targets,
-    }
-}
-
-impl Many {
-    fn truth(&self) -> Vec<TrueBiases> {
-        self.radars
-            .iter()
-            .map(|r| TrueBiases {
-                offset: r.offset,
-                attitude: r.attitude,
-            })
-            .collect()
-    }
-    /// Per target, every radar's measurement (noisy when `seed` is given).
-    fn plots(&self, seed: Option<u64>) -> Vec<Vec<registration_sensor::Measurement>> {
-        let mut rng = seed.map(rand_pcg::Pcg64Mcg::seed_from_u64);
-        self.targets
-            .iter()
-            .map(|x| {
-                let p = self.sites[0].point(*x);
-                self.radars
-                    .iter()
-                    .zip(&self.sites)
-                    .map(|(r, s)| {
-                        let xi = p.in_frame(s).xyz();
-                        match rng.as_mut() {
-                            Some(g) => r.measure(&xi, g).unwrap(),
-                            None => r.measure_exact(&xi).unwrap(),
-                        }
-                    })
-                    .collect()
-            })
-            .collect()
-    }
-    /// Runs `visit` on each target's epoch, radars in `order`.
-    fn epochs(
-        &self,
-        plots: &[Vec<registration_sensor::Measurement>],
-        order: &[usize],
-        mut visit: impl FnMut(&Epoch<'_>),
-    ) {
-        for (k, row) in plots.iter().enumerate() {
-            let sightings: Vec<Sighting<'_>> = order
-                .iter()
-                .map(|&i| Sighting {
-                    radar: i,
-                    observation: RadarObservation {
-                        measurement: row[i],
-                        site: &self.sites[i],
-                        noise: self.radars[i].noise,
-                    },
-                })
-                .collect();
-            visit(&Epoch {
-                track: 0,
-                time_s: k as f64,
-                sightings: &sightings,
-            });
-        }
-    }
 }
 
 fn noise() -> MeasurementNoise {

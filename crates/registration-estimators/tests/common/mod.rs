@@ -3,7 +3,7 @@
 
 use nalgebra::Vector3;
 use rand::{Rng, RngExt, SeedableRng};
-use registration_estimators::{PairBlocks, RadarObservation, TrueBiases};
+use registration_estimators::{Epoch, PairBlocks, RadarObservation, Sighting, TrueBiases};
 use registration_frames::{EnuFrame, Geodetic};
 use registration_sensor::{AttitudeBiases, MeasurementNoise, OffsetBiases, Radar};
 
@@ -127,4 +127,231 @@ pub fn paper_biases() -> ([OffsetBiases; 2], [AttitudeBiases; 2]) {
     let o = OffsetBiases::from_degrees(300.0, 0.01, 2.0, 2.0).unwrap();
     let a = AttitudeBiases::from_degrees(2.0, 1.0, 1.0).unwrap();
     ([o, o], [a, a])
+}
+
+/// `k` radars at random sites within ~100 km, each with its own biases, and `n` targets.
+pub struct Many {
+    pub sites: Vec<EnuFrame>,
+    pub radars: Vec<Radar>,
+    pub targets: Vec<Vector3<f64>>,
+}
+
+pub fn many(seed: u64, k: usize, n: usize, noise: MeasurementNoise) -> Many {
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+    let lat: f64 = rng.random_range(-60.0..60.0);
+    let lon: f64 = rng.random_range(-180.0..180.0);
+    let sites = (0..k)
+        .map(|_| {
+            EnuFrame::at(
+                Geodetic::from_degrees(
+                    lat + rng.random_range(-0.8..0.8),
+                    lon + rng.random_range(-0.8..0.8),
+                    rng.random_range(0.0..30.0),
+                )
+                .unwrap(),
+            )
+        })
+        .collect();
+    let radars = (0..k)
+        .map(|_| Radar {
+            offset: OffsetBiases::from_degrees(
+                rng.random_range(-300.0..300.0),
+                rng.random_range(-0.01..0.01),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            )
+            .unwrap(),
+            attitude: AttitudeBiases::from_degrees(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-0.5..0.5),
+                rng.random_range(-0.5..0.5),
+            )
+            .unwrap(),
+            noise,
+        })
+        .collect();
+    let targets = (0..n)
+        .map(|_| {
+            let r = rng.random_range(30e3..150e3);
+            let az: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+            Vector3::new(r * az.sin(), r * az.cos(), rng.random_range(1e3..10e3))
+        })
+        .collect();
+    Many {
+        sites,
+        radars,
+        targets,
+    }
+}
+
+impl Many {
+    pub fn truth(&self) -> Vec<TrueBiases> {
+        self.radars
+            .iter()
+            .map(|r| TrueBiases {
+                offset: r.offset,
+                attitude: r.attitude,
+            })
+            .collect()
+    }
+    /// Per target, every radar's measurement (noisy when `seed` is given).
+    pub fn plots(&self, seed: Option<u64>) -> Vec<Vec<registration_sensor::Measurement>> {
+        let mut rng = seed.map(rand_pcg::Pcg64Mcg::seed_from_u64);
+        self.targets
+            .iter()
+            .map(|x| {
+                let p = self.sites[0].point(*x);
+                self.radars
+                    .iter()
+                    .zip(&self.sites)
+                    .map(|(r, s)| {
+                        let xi = p.in_frame(s).xyz();
+                        match rng.as_mut() {
+                            Some(g) => r.measure(&xi, g).unwrap(),
+                            None => r.measure_exact(&xi).unwrap(),
+                        }
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+    /// Runs `visit` on each target's epoch, radars in `order`.
+    pub fn epochs(
+        &self,
+        plots: &[Vec<registration_sensor::Measurement>],
+        order: &[usize],
+        mut visit: impl FnMut(&Epoch<'_>),
+    ) {
+        for (k, row) in plots.iter().enumerate() {
+            let sightings: Vec<Sighting<'_>> = order
+                .iter()
+                .map(|&i| Sighting {
+                    radar: i,
+                    observation: RadarObservation {
+                        measurement: row[i],
+                        site: &self.sites[i],
+                        noise: self.radars[i].noise,
+                    },
+                })
+                .collect();
+            visit(&Epoch {
+                track: 0,
+                time_s: k as f64,
+                sightings: &sightings,
+            });
+        }
+    }
+}
+
+/// The paper's biases with the platforms' yaw zero (attitude 0, 1°, 1°): for these, the merged
+/// model's exact parametrisation (azimuth−yaw, pitch, roll) equals the physical biases.
+pub fn paper_biases_level() -> ([OffsetBiases; 2], [AttitudeBiases; 2]) {
+    let o = OffsetBiases::from_degrees(300.0, 0.01, 2.0, 2.0).unwrap();
+    let a = AttitudeBiases::from_degrees(0.0, 1.0, 1.0).unwrap();
+    ([o, o], [a, a])
+}
+
+/// The paper's study without process noise (MODEL.md, section 3): two ships from
+/// [40°, 116°, 10 m] and [40.75°, 115.34°, 10 m] sailing at (10, 10) m/s in their initial ENU
+/// frames, a target from (60, 30, 5) km at (−170, 30, 1) m/s in ship 1's initial frame, one
+/// scan every 5 s.
+pub struct PaperTrack {
+    /// Both ships' frames at every scan.
+    pub sites: Vec<[EnuFrame; 2]>,
+    /// The target at every scan, in ship 1's initial frame.
+    pub targets: Vec<Vector3<f64>>,
+    pub start: EnuFrame,
+    pub radars: [Radar; 2],
+}
+
+pub fn paper_track(
+    scans: usize,
+    offsets: [OffsetBiases; 2],
+    attitude: [AttitudeBiases; 2],
+    noise: MeasurementNoise,
+) -> PaperTrack {
+    let starts = [
+        EnuFrame::at(Geodetic::from_degrees(40.0, 116.0, 10.0).unwrap()),
+        EnuFrame::at(Geodetic::from_degrees(40.75, 115.34, 10.0).unwrap()),
+    ];
+    let sites = (0..scans)
+        .map(|k| {
+            let t = 5.0 * k as f64;
+            starts.map(|s| {
+                EnuFrame::at(
+                    s.point(Vector3::new(10.0 * t, 10.0 * t, 0.0))
+                        .to_geodetic()
+                        .unwrap(),
+                )
+            })
+        })
+        .collect();
+    let targets = (0..scans)
+        .map(|k| {
+            let t = 5.0 * k as f64;
+            Vector3::new(60e3 - 170.0 * t, 30e3 + 30.0 * t, 5e3 + t)
+        })
+        .collect();
+    PaperTrack {
+        sites,
+        targets,
+        start: starts[0],
+        radars: [0, 1].map(|i| Radar {
+            offset: offsets[i],
+            attitude: attitude[i],
+            noise,
+        }),
+    }
+}
+
+impl PaperTrack {
+    pub fn truth(&self) -> Vec<TrueBiases> {
+        self.radars
+            .iter()
+            .map(|r| TrueBiases {
+                offset: r.offset,
+                attitude: r.attitude,
+            })
+            .collect()
+    }
+    /// Both radars' plots of every scan (noisy when `seed` is given).
+    pub fn plots(&self, seed: Option<u64>) -> Vec<[registration_sensor::Measurement; 2]> {
+        let mut rng = seed.map(rand_pcg::Pcg64Mcg::seed_from_u64);
+        self.targets
+            .iter()
+            .zip(&self.sites)
+            .map(|(x, sites)| {
+                let p = self.start.point(*x);
+                [0, 1].map(|i| {
+                    let xi = p.in_frame(&sites[i]).xyz();
+                    match rng.as_mut() {
+                        Some(g) => self.radars[i].measure(&xi, g).unwrap(),
+                        None => self.radars[i].measure_exact(&xi).unwrap(),
+                    }
+                })
+            })
+            .collect()
+    }
+    /// Runs `visit` on every scan's epoch.
+    pub fn epochs(
+        &self,
+        plots: &[[registration_sensor::Measurement; 2]],
+        mut visit: impl FnMut(&Epoch<'_>),
+    ) {
+        for (k, (row, sites)) in plots.iter().zip(&self.sites).enumerate() {
+            let sightings = [0, 1].map(|i| Sighting {
+                radar: i,
+                observation: RadarObservation {
+                    measurement: row[i],
+                    site: &sites[i],
+                    noise: self.radars[i].noise,
+                },
+            });
+            visit(&Epoch {
+                track: 0,
+                time_s: 5.0 * k as f64,
+                sightings: &sightings,
+            });
+        }
+    }
 }
