@@ -47,14 +47,42 @@
 //! A noise sigma point moves one sighting's plot only, so it costs one rectification; the
 //! square root of the noise covariance is its σ.
 //!
+//! # Where the noise sigma points are centred ([`NoiseCentre`])
+//!
+//! Centred on `v = 0`, the transform takes its slopes in `b` at the measured plots, whose noise is
+//! also what `y` measures: the errors-in-variables bias of [`crate::Linearisation::Measured`].
+//! By default they are centred on the noise `v̂` that the epoch's fused target implies at the
+//! current estimate, and the mean is moved back to the noise's prior mean 0 by the statistical
+//! slope in `v` (`ȳ = ȳ(v̂) − A_v v̂`, `A_v` from the central differences of the noise points), so
+//! the slopes are taken at the noise-reduced plots, as [`crate::Linearisation::Fused`] does. On
+//! two fixed sites about 100 km apart with 200 random targets (the paper's biases, level
+//! platforms, 0.5° noise, 50 runs) this brings the mean NEES of the merged model from 18.0 to
+//! 10.6; with a turning baseline both are consistent (12.0 and 11.8).
+//!
+//! # Consistency, and where it fails
+//!
+//! With a baseline that turns (every merged component observable to first order), the mean NEES
+//! over 50 runs is within its χ² band at 0.5° and 0.05° noise (`tests/unscented.rs`). With a
+//! fixed baseline, the common rotation of both platforms about it is unobservable to first order
+//! (crate docs) and keeps its 3° prior; the transform's mean then carries that rotation's
+//! second-order effect, `½ tr(∇²y P)`, into every epoch, which the filter explains with the
+//! observable components (the common azimuth first) as if it were data. The resulting error does
+//! not shrink with the noise while the 1σ does: on noise-free plots of a fixed-baseline scene
+//! with zero biases the final NEES is about 6 at 0.05° and 40 at 0.005° (a turning baseline:
+//! 0.03). On the paper's own track (parallel courses, a constant baseline) the mean NEES is about
+//! 27 at 0.5° and 230 at 0.05°, where the Kalman filter relinearised at the estimate gives 30 and
+//! 370. A single-pass Gaussian filter cannot tell that the same unknown rotation acts in every
+//! epoch; a batch estimate or an observable geometry can.
+//!
 //! # Two forms ([`UnscentedForm`])
 //!
 //! * **UKF** carries `P`: after each update it is symmetrised and factorised by Cholesky (which
 //!   is both the positive-definiteness check, [`FilterError::NotPositiveDefinite`] `"state"`, and
 //!   the square root of the next sigma points).
 //! * **SRUKF** carries the lower factor `S` (`P = SSᵀ`) and never factorises `P`: `S_y` is the
-//!   triangular factor of the weighted deviations (a QR of their transpose) with the rank-one
-//!   correction above, `U = K S_y = P_by S_y⁻ᵀ` comes from triangular solves, `b̂ ← b̂ − U S_y⁻¹ȳ`,
+//!   triangular factor of the weighted deviations (a QR of their transpose; each `±` pair is
+//!   rotated into its sum and difference first, which changes neither `P_yy` nor `S_y`) with the
+//!   rank-one correction above, `U = K S_y = P_by S_y⁻ᵀ` comes from triangular solves, `b̂ ← b̂ − U S_y⁻¹ȳ`,
 //!   and `S` is downdated by each column of `U` (`P − K P_yy Kᵀ = SSᵀ − UUᵀ`); a failed downdate
 //!   is [`FilterError::NotPositiveDefinite`] `"state"`. `P = SSᵀ` is formed only to report it.
 //!
@@ -70,7 +98,7 @@
 //! the zenith, as the formula does, rather than being clamped (which would break the transform's
 //! symmetry) or refused. A sigma point whose range gain is ≤ −1 is outside the sensor model: the
 //! update is refused with [`FilterError::OutsideModel`] and the filter left unchanged (with the
-//! default `s = 3` this needs a gain 1σ above 0.5).
+//! default `s = 3`, points at `±√3σ`, this needs a gain 1σ above `1/√3 ≈ 0.58`).
 //!
 //! # ABCM (Chen et al. 2012), the baseline ([`PlotModel::AttitudeConversion`])
 //!
@@ -86,22 +114,24 @@
 //! and `Δr_c = 0`; the update is the SRUKF above. Since `Δθ_c = −Δφ + …`, the azimuth offset and
 //! the yaw enter only as `Δθ − Δφ` to first order (`Δθ` also moves the point at which the pitch
 //! and roll terms are evaluated, a second-order effect): `Δθ − Δφ` is estimated while `Δθ + Δφ`
-//! stays at its prior, and the converted errors leave a second-order model error (a few tens of
-//! metres at 1° of attitude and 100 km). That is the baseline as published; the exact model
+//! stays at its prior, and the converted errors leave a second-order model error (10–32 m for
+//! targets 70–180 km away at 1° of pitch and roll; exact for a yaw alone). That is the baseline as published; the exact model
 //! ([`PlotModel::Exact`]) has neither limitation.
 
+mod batch;
 mod factor;
 mod plots;
 mod sigma;
+mod update;
 
-use crate::estimator::{
-    BatchEstimator, EpochSource, Estimator, RecursiveEstimator, Solution, Step,
-};
+pub use batch::UnscentedBatch;
+
+use crate::estimator::{Estimator, RecursiveEstimator};
 use crate::observation::{check_radar_known, check_sightings};
 use crate::{BiasModel, Epoch, FilterError, PriorSigmas, TrueBiases, Update};
-use factor::{cholesky, lower_factor_of_columns, rank_one, solve_lower};
 use nalgebra::{DMatrix, DVector};
 use plots::Geometry;
+use update::{Moments, covariance_form, square_root_form};
 
 /// Which quantity the filter carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -261,93 +291,6 @@ impl UnscentedFilter {
     pub fn current_biases(&self) -> Result<Vec<TrueBiases>, FilterError> {
         crate::biases_of(self.model.components(), self.x.as_slice(), self.radars)
     }
-
-    /// The covariance form's update: `P − K P_yy Kᵀ`, symmetrised, factorised.
-    fn ukf_step(
-        &self,
-        m: &Moments,
-        fail: impl Fn(&'static str) -> FilterError,
-    ) -> Result<Step3, FilterError> {
-        let c = &m.columns;
-        let pyy = c * c.transpose() + &m.offset * m.offset.transpose() * m.correction;
-        let chol = nalgebra::Cholesky::new(pyy.clone()).ok_or_else(|| fail("innovation"))?;
-        // K = P_by P_yy⁻¹, from Kᵀ = P_yy⁻¹ P_byᵀ.
-        let k = chol.solve(&m.cross.transpose()).transpose();
-        let nis = m.mean.dot(&chol.solve(&m.mean));
-        let x = &self.x - &k * &m.mean;
-        let mut p = &self.p - &k * &pyy * k.transpose();
-        p = (&p + p.transpose()) * 0.5;
-        let s = cholesky(&p).ok_or_else(|| fail("state"))?;
-        Ok((x, s, p, nis))
-    }
-
-    /// The square-root form's update: QR, triangular solves, rank-one downdates of `S`.
-    fn srukf_step(
-        &self,
-        m: &Moments,
-        fail: impl Fn(&'static str) -> FilterError,
-    ) -> Result<Step3, FilterError> {
-        let mut sy = lower_factor_of_columns(&m.columns).ok_or_else(|| fail("innovation"))?;
-        if m.correction != 0.0 {
-            let mut u = &m.offset * m.correction.abs().sqrt();
-            if !rank_one(&mut sy, &mut u, m.correction.signum()) {
-                return Err(fail("innovation"));
-            }
-        }
-        // U = K S_y = P_by S_y⁻ᵀ, row by row: S_y uᵢ = (row i of P_by)ᵀ.
-        let mut u = m.cross.clone();
-        for i in 0..u.nrows() {
-            let mut row = u.row(i).transpose();
-            solve_lower(&sy, &mut row);
-            u.row_mut(i).copy_from(&row.transpose());
-        }
-        let mut z = m.mean.clone();
-        solve_lower(&sy, &mut z);
-        let nis = z.norm_squared();
-        let x = &self.x - &u * &z;
-        let mut s = self.s.clone();
-        for j in 0..u.ncols() {
-            let mut col = u.column(j).into_owned();
-            if !rank_one(&mut s, &mut col, -1.0) {
-                return Err(fail("state"));
-            }
-        }
-        let p = &s * s.transpose();
-        Ok((x, s, p, nis))
-    }
-
-    /// `ȳ`, the square-root columns of `P_yy` and `P_by` from the transform.
-    fn moments(&self, t: sigma::Transformed, w: &sigma::Weights) -> Moments {
-        let (m, n) = t.slopes.shape();
-        let mut columns = DMatrix::zeros(m, n + t.spread.ncols());
-        columns.columns_mut(0, n).copy_from(&t.slopes);
-        columns
-            .columns_mut(n, t.spread.ncols())
-            .copy_from(&t.spread);
-        Moments {
-            // P_by = Σ W (χᵢ − x̂)(yᵢ − ȳ)ᵀ: a pair ±γsⱼ gives W γ sⱼ (e₊ − e₋)ᵀ = sⱼ slopeⱼᵀ.
-            cross: &self.s * t.slopes.transpose(),
-            columns,
-            mean: t.mean,
-            offset: t.offset,
-            correction: w.correction,
-        }
-    }
-}
-
-/// A new state, factor, covariance and the NIS.
-type Step3 = (DVector<f64>, DMatrix<f64>, DMatrix<f64>, f64);
-
-/// What an update needs: `ȳ`, `P_yy = CCᵀ + c·ddᵀ`, `P_by`.
-struct Moments {
-    mean: DVector<f64>,
-    /// `C`: the slope, curvature and noise columns (the weighted deviations, rotated pairwise).
-    columns: DMatrix<f64>,
-    /// `d`.
-    offset: DVector<f64>,
-    /// `c = β − α²`.
-    correction: f64,
-    cross: DMatrix<f64>,
 }
 
 impl Estimator for UnscentedFilter {
@@ -389,72 +332,23 @@ impl RecursiveEstimator for UnscentedFilter {
             self.radars,
             &w,
         )?;
-        let m = self.moments(t, &w);
+        let m = Moments::new(t, &w, &self.s);
         let update = self.updates;
         let fail = |which| FilterError::NotPositiveDefinite { which, update };
-        let (x, s, p, nis) = match self.options.form {
-            UnscentedForm::Ukf => self.ukf_step(&m, fail)?,
-            UnscentedForm::SquareRoot => self.srukf_step(&m, fail)?,
+        let new = match self.options.form {
+            UnscentedForm::Ukf => covariance_form(&self.x, &self.p, &m, fail)?,
+            UnscentedForm::SquareRoot => square_root_form(&self.x, &self.s, &m, fail)?,
         };
-        self.x = x;
-        self.s = s;
-        self.p = p;
+        self.x = new.x;
+        self.s = new.s;
+        self.p = new.p;
         self.updates += 1;
         Ok(Update {
-            nis,
+            nis: new.nis,
             rows: m.mean.len(),
         })
     }
     fn updates(&self) -> usize {
         self.updates
-    }
-}
-
-/// An [`UnscentedFilter`] as a batch estimator: one pass over the recording, a [`Step`] per
-/// epoch (as [`crate::KalmanBatch`] does).
-#[derive(Debug, Clone, PartialEq)]
-pub struct UnscentedBatch {
-    /// The model ([`BiasModel::aam_for`] for ABCM).
-    pub model: BiasModel,
-    /// The prior 1σ.
-    pub prior: PriorSigmas,
-    /// Form, plot model, scaling and noise centre.
-    pub options: UnscentedOptions,
-    /// Number of radars of the data.
-    pub radars: usize,
-}
-
-impl BatchEstimator for UnscentedBatch {
-    fn estimate<S: EpochSource>(
-        &self,
-        source: &mut S,
-        observer: &mut dyn FnMut(&Step<'_>),
-    ) -> Result<Solution, S::Error> {
-        let mut f = UnscentedFilter::new(&self.model, &self.prior, self.options, self.radars)?;
-        let mut nis = 0.0;
-        let mut rows = 0usize;
-        source.replay(&mut |epoch| {
-            let update = RecursiveEstimator::update(&mut f, epoch)?;
-            nis += update.nis;
-            rows += update.rows;
-            observer(&Step {
-                pass: 1,
-                passes: 1,
-                epoch,
-                update,
-                estimator: &f,
-            });
-            Ok(())
-        })?;
-        let updates = f.updates();
-        Ok(Solution {
-            model: self.model.clone(),
-            state: f.state().to_vec(),
-            covariance: f.covariance().clone(),
-            updates,
-            mean_nis_per_row: nis / rows.max(1) as f64,
-            mean_nis: nis / updates.max(1) as f64,
-            passes: 1,
-        })
     }
 }

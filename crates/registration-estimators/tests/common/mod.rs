@@ -54,6 +54,56 @@ impl Scene {
             })
             .collect()
     }
+
+    /// Both sites when target `k` is seen.
+    pub fn sites_at(&self, k: usize) -> [EnuFrame; 2] {
+        [
+            self.sites[0],
+            self.sites2.as_ref().map_or(self.sites[1], |s| s[k]),
+        ]
+    }
+
+    /// Both radars' plots of every target (noisy when `seed` is given).
+    pub fn plots(&self, seed: Option<u64>) -> Vec<[registration_sensor::Measurement; 2]> {
+        let mut rng = seed.map(rand_pcg::Pcg64Mcg::seed_from_u64);
+        (0..self.targets.len())
+            .map(|k| {
+                let target = self.sites[0].point(self.targets[k]);
+                let sites = self.sites_at(k);
+                [0, 1].map(|i| {
+                    let x = target.in_frame(&sites[i]).xyz();
+                    match rng.as_mut() {
+                        Some(r) => self.radars[i].measure(&x, r).unwrap(),
+                        None => self.radars[i].measure_exact(&x).unwrap(),
+                    }
+                })
+            })
+            .collect()
+    }
+
+    /// Runs `visit` on every target's epoch of `plots` (radar 1 the reference).
+    pub fn epochs(
+        &self,
+        plots: &[[registration_sensor::Measurement; 2]],
+        mut visit: impl FnMut(&Epoch<'_>),
+    ) {
+        for (k, row) in plots.iter().enumerate() {
+            let sites = self.sites_at(k);
+            let sightings = [0, 1].map(|i| Sighting {
+                radar: i,
+                observation: RadarObservation {
+                    measurement: row[i],
+                    site: &sites[i],
+                    noise: self.radars[i].noise,
+                },
+            });
+            visit(&Epoch {
+                track: 0,
+                time_s: k as f64,
+                sightings: &sightings,
+            });
+        }
+    }
 }
 
 /// A random scene: site 1 anywhere within ±70° latitude, site 2 within about 100 km of it, `n`
