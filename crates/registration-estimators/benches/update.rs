@@ -1,16 +1,24 @@
-//! One registration update: build `Z`, `H`, `R` from two measurements, then the filter update.
+//! One registration update: build `Z`, `H`, `R` from two measurements, then the filter update;
+//! and whole 200-epoch runs of the unscented filters.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Vector3;
 use registration_estimators::{
     BiasFilter, BiasModel, Epoch, Linearisation, PairBlocks, PriorSigmas, RadarObservation,
-    RecursiveEstimator, RegistrationFilter, Sighting,
+    RecursiveEstimator, RegistrationFilter, Sighting, UnscentedFilter, UnscentedForm,
+    UnscentedOptions,
 };
 use registration_frames::{EnuFrame, Geodetic};
 use registration_sensor::{AttitudeBiases, Measurement, MeasurementNoise, OffsetBiases, Radar};
 use std::hint::black_box;
 
 fn inputs() -> (Vec<[Measurement; 2]>, [EnuFrame; 2], MeasurementNoise) {
+    track(64)
+}
+
+/// The paper-like geometry: its two sites, its biases and noise, a target crossing in `scans`
+/// plots.
+fn track(scans: usize) -> (Vec<[Measurement; 2]>, [EnuFrame; 2], MeasurementNoise) {
     let sites = [
         EnuFrame::at(Geodetic::from_degrees(40.0, 116.0, 10.0).unwrap()),
         EnuFrame::at(Geodetic::from_degrees(40.75, 115.34, 10.0).unwrap()),
@@ -21,7 +29,7 @@ fn inputs() -> (Vec<[Measurement; 2]>, [EnuFrame; 2], MeasurementNoise) {
         attitude: AttitudeBiases::from_degrees(2.0, 1.0, 1.0).unwrap(),
         noise,
     };
-    let pairs = (0..64)
+    let pairs = (0..scans)
         .map(|k| {
             let p = sites[0].point(Vector3::new(
                 60e3 - 850.0 * k as f64,
@@ -105,6 +113,56 @@ fn blocks_only(c: &mut Criterion) {
     });
 }
 
+/// One 200-epoch run of an unscented filter, from the prior, epochs built from the plots.
+fn bench_unscented(c: &mut Criterion) {
+    let (pairs, sites, noise) = track(200);
+    let mut group = c.benchmark_group("unscented");
+    let filters: [(&str, fn() -> UnscentedFilter); 3] = [
+        ("ukf-merged", || {
+            let o = UnscentedOptions {
+                form: UnscentedForm::Ukf,
+                ..UnscentedOptions::default()
+            };
+            UnscentedFilter::new(&BiasModel::merged(), &PriorSigmas::default(), o, 2).unwrap()
+        }),
+        ("srukf-merged", || {
+            let o = UnscentedOptions {
+                form: UnscentedForm::SquareRoot,
+                ..UnscentedOptions::default()
+            };
+            UnscentedFilter::new(&BiasModel::merged(), &PriorSigmas::default(), o, 2).unwrap()
+        }),
+        ("abcm-srukf", || {
+            UnscentedFilter::abcm(&PriorSigmas::default(), 2).unwrap()
+        }),
+    ];
+    for (name, make) in filters {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let mut f = make();
+                for m in black_box(&pairs) {
+                    let sightings = [0, 1].map(|i| Sighting {
+                        radar: i,
+                        observation: RadarObservation {
+                            measurement: m[i],
+                            site: &sites[i],
+                            noise,
+                        },
+                    });
+                    let epoch = Epoch {
+                        track: 0,
+                        time_s: 0.0,
+                        sightings: &sightings,
+                    };
+                    f.update(&epoch).unwrap();
+                }
+                black_box(f)
+            })
+        });
+    }
+    group.finish();
+}
+
 fn updates(c: &mut Criterion) {
     blocks_only(c);
     bench_model::<8>(c, BiasModel::obem());
@@ -116,5 +174,5 @@ fn updates(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, updates);
+criterion_group!(benches, updates, bench_unscented);
 criterion_main!(benches);
