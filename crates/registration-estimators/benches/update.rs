@@ -117,29 +117,24 @@ fn blocks_only(c: &mut Criterion) {
 fn bench_unscented(c: &mut Criterion) {
     let (pairs, sites, noise) = track(200);
     let mut group = c.benchmark_group("unscented");
-    let filters: [(&str, fn() -> UnscentedFilter); 3] = [
-        ("ukf-merged", || {
-            let o = UnscentedOptions {
-                form: UnscentedForm::Ukf,
-                ..UnscentedOptions::default()
-            };
-            UnscentedFilter::new(&BiasModel::merged(), &PriorSigmas::default(), o, 2).unwrap()
-        }),
-        ("srukf-merged", || {
-            let o = UnscentedOptions {
-                form: UnscentedForm::SquareRoot,
-                ..UnscentedOptions::default()
-            };
-            UnscentedFilter::new(&BiasModel::merged(), &PriorSigmas::default(), o, 2).unwrap()
-        }),
-        ("abcm-srukf", || {
-            UnscentedFilter::abcm(&PriorSigmas::default(), 2).unwrap()
-        }),
+    let form = |form| UnscentedOptions {
+        form,
+        ..UnscentedOptions::default()
+    };
+    let filters = [
+        ("ukf-merged", BiasModel::merged(), form(UnscentedForm::Ukf)),
+        (
+            "srukf-merged",
+            BiasModel::merged(),
+            form(UnscentedForm::SquareRoot),
+        ),
+        ("abcm-srukf", BiasModel::aam(), UnscentedOptions::abcm()),
     ];
-    for (name, make) in filters {
+    for (name, model, options) in filters {
         group.bench_function(name, |b| {
             b.iter(|| {
-                let mut f = make();
+                let mut f =
+                    UnscentedFilter::new(&model, &PriorSigmas::default(), options, 2).unwrap();
                 for m in black_box(&pairs) {
                     let sightings = [0, 1].map(|i| Sighting {
                         radar: i,

@@ -67,9 +67,10 @@
 //! (crate docs) and keeps its 3° prior; the transform's mean then carries that rotation's
 //! second-order effect, `½ tr(∇²y P)`, into every epoch, which the filter explains with the
 //! observable components (the common azimuth first) as if it were data. The resulting error does
-//! not shrink with the noise while the 1σ does: on noise-free plots of a fixed-baseline scene
-//! with zero biases the final NEES is about 6 at 0.05° and 40 at 0.005° (a turning baseline:
-//! 0.03). On the paper's own track (parallel courses, a constant baseline) the mean NEES is about
+//! not shrink with the noise while the 1σ does: on noise-free plots of fixed-baseline scenes with
+//! zero biases the final NEES is 5.9 at 0.05° and 37 at 0.005° (mean of 20 scenes; with a turning
+//! baseline 0.03), and with 0.05° noise the mean NEES of 50 runs is 13.9, just above the band's
+//! 13.86. On the paper's own track (parallel courses, a constant baseline) the mean NEES is about
 //! 27 at 0.5° and 230 at 0.05°, where the Kalman filter relinearised at the estimate gives 30 and
 //! 370. A single-pass Gaussian filter cannot tell that the same unknown rotation acts in every
 //! epoch; a batch estimate or an observable geometry can.
@@ -193,9 +194,10 @@ pub enum NoiseCentre {
     /// as with [`crate::Linearisation::Measured`].
     Measured,
     /// At the noise `v̂_i = m_i − h_i(X̂; b̂)` that the epoch's fused target `X̂` implies
-    /// ([`crate::fused_points`] at the linearisation point's biases), the mean moved back to the
-    /// noise's prior mean by the statistical slope in `v`: the slopes in `b` are taken at the
-    /// noise-reduced plots, as [`crate::Linearisation::Fused`] does for the Kalman filter.
+    /// ([`crate::fused_points`] at the current estimate, with the exact model whatever the plot
+    /// model), the mean moved back to the noise's prior mean by the statistical slope in `v`: the
+    /// slopes in `b` are taken at the noise-reduced plots, as [`crate::Linearisation::Fused`] does
+    /// for the Kalman filter.
     #[default]
     Fused,
 }
