@@ -130,6 +130,7 @@ mod model;
 mod observability;
 mod observation;
 mod registration;
+mod unscented;
 
 pub use bound::FisherInformation;
 pub use component::{
@@ -149,6 +150,10 @@ pub use observability::{
 };
 pub use observation::{Epoch, Linearisation, Observation, RadarBlock, Sighting, fused_points};
 pub use registration::{FULL_COLUMNS, PairBlocks, RadarObservation};
+pub use unscented::{
+    Kappa, NoiseCentre, PlotModel, SigmaScaling, UnscentedBatch, UnscentedFilter, UnscentedForm,
+    UnscentedOptions,
+};
 
 /// Errors of this crate.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
