@@ -6,7 +6,7 @@
 //! prior_range_m = 500.0          # prior 1σ (zero mean); these three are optional (defaults shown)
 //! prior_range_gain = 0.02
 //! prior_angle_deg = 3.0
-//! estimator = "map"              # optional: "map" (default), "ml" or "kalman"
+//! estimator = "map"              # optional: "map" (default), "ml", "ukf", "srukf" or "kalman"
 //! linearisation = "fused"        # "kalman" only: "fused" (default), "iterated" or "measured" (the paper's)
 //!
 //! [radar1]

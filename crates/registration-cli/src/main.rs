@@ -39,7 +39,8 @@ The configuration (TOML; unknown keys are refused; paths relative to it):
   prior_angle_deg = 3.0
   estimator = \"map\"           # optional: \"map\" (default; maximum a posteriori on the exact model,
                               # consistent and at the Cramér–Rao bound on the paper's scenarios),
-                              # \"ml\" (maximum likelihood: no prior; needs an observable model) or
+                              # \"ml\" (maximum likelihood: no prior; needs an observable model),
+                              # \"ukf\", \"srukf\" (unscented filters on the exact model) or
                               # \"kalman\" (the paper's linear Kalman filter, one or two passes)
   linearisation = \"fused\"     # \"kalman\" only: \"fused\" (default), \"iterated\" (two passes
                               # relinearised on the exact model) or \"measured\" (the paper's)

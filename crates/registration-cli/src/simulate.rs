@@ -159,7 +159,7 @@ pub fn estimate_toml(sc: &Scenario, model: &str) -> String {
     );
     let _ = writeln!(
         s,
-        "estimator = \"{}\"  # \"map\", \"ml\" or \"kalman\" (with linearisation)",
+        "estimator = \"{}\"  # \"map\", \"ml\", \"ukf\", \"srukf\" or \"kalman\" (with linearisation)",
         registration_estimators::Method::default().name()
     );
     let _ = writeln!(

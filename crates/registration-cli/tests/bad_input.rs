@@ -384,3 +384,34 @@ fn bad_scenario_and_foreign_output_folder() {
     assert!(stderr(&o).contains("`notes.txt`"), "{}", stderr(&o));
     assert_eq!(listing(&mine), ["notes.txt"]);
 }
+
+#[test]
+fn bad_estimator_choices() {
+    case(
+        &[
+            "estimate.toml:5:",
+            "key `estimator`",
+            "unknown estimator `kf`: use one of \"kalman\", \"ukf\", \"srukf\", \"ml\", \"map\"",
+        ],
+        |rec| {
+            let text = std::fs::read_to_string(rec.join("estimate.toml")).unwrap();
+            let text = text.replacen("estimator = \"map\"", "estimator = \"kf\"", 1);
+            std::fs::write(rec.join("estimate.toml"), text).unwrap();
+        },
+    );
+    case(
+        &[
+            "key `estimator`",
+            "linearisation applies to estimator = \"kalman\" only, not to \"map\"",
+        ],
+        |rec| {
+            let text = std::fs::read_to_string(rec.join("estimate.toml")).unwrap();
+            let text = text.replacen(
+                "estimator = \"map\"",
+                "estimator = \"map\"\nlinearisation = \"iterated\"",
+                1,
+            );
+            std::fs::write(rec.join("estimate.toml"), text).unwrap();
+        },
+    );
+}

@@ -206,3 +206,42 @@ fn simulate_writes_a_recording_ready_for_estimate() {
         std::fs::read(other.join("radar2_plots.csv")).unwrap()
     );
 }
+
+#[test]
+fn every_estimator_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = recording(dir.path(), "obem");
+    let cfg = std::fs::read_to_string(rec.join("estimate.toml")).unwrap();
+    let mut values = Vec::new();
+    for name in ["map", "ml", "ukf", "srukf", "kalman"] {
+        std::fs::write(
+            rec.join("estimate.toml"),
+            cfg.replacen("estimator = \"map\"", &format!("estimator = \"{name}\""), 1),
+        )
+        .unwrap();
+        let res = dir.path().join(format!("res-{name}"));
+        ok(&[
+            "estimate",
+            "--config",
+            rec.join("estimate.toml").to_str().unwrap(),
+            "--out",
+            res.to_str().unwrap(),
+        ]);
+        let b = toml_file(&res.join("biases.toml"));
+        assert_eq!(b["estimator"].as_str(), Some(name));
+        let e = &b["estimates"]["range_offset_1_m"];
+        values.push((
+            name,
+            e["value"].as_float().unwrap(),
+            e["sigma"].as_float().unwrap(),
+        ));
+    }
+    // Five estimators of one recording agree within their σ (they differ in how they use it).
+    let (_, v0, s0) = values[0];
+    for (name, v, s) in &values {
+        assert!(
+            (v - v0).abs() < 2.0 * s.max(s0),
+            "{name}: {v} ± {s} vs map {v0} ± {s0}"
+        );
+    }
+}

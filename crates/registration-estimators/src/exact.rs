@@ -16,6 +16,7 @@
 //! the information of the profile likelihood, summed over epochs by batch maximum likelihood
 //! ([`crate::MaximumLikelihood`]) and by the Cramér–Rao bound ([`crate::FisherInformation`]).
 
+use crate::observation::{check_radar_known, check_sightings};
 use crate::{BiasModel, Epoch, FilterError, PHYSICAL_PER_RADAR, TrueBiases};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use registration_frames::wrap_pi;
@@ -41,29 +42,12 @@ impl StateMap {
 }
 
 /// Refuses epochs that no estimator can use: fewer than two sightings, a radar twice, a radar
-/// beyond the data's `radars`.
+/// beyond the data's `radars` (the checks of [`crate::observation`]).
 pub(crate) fn check_epoch(epoch: &Epoch<'_>, radars: Option<usize>) -> Result<(), FilterError> {
-    let s = epoch.sightings;
-    if s.len() < 2 {
-        return Err(FilterError::InvalidObservation(format!(
-            "an epoch needs plots of two or more radars, got {}",
-            s.len()
-        )));
-    }
-    for (i, a) in s.iter().enumerate() {
-        if s[..i].iter().any(|b| b.radar == a.radar) {
-            return Err(FilterError::InvalidObservation(format!(
-                "radar {} appears twice in one epoch",
-                a.radar + 1
-            )));
-        }
-        if let Some(n) = radars
-            && a.radar >= n
-        {
-            return Err(FilterError::UnknownRadar {
-                component: format!("a plot of radar {}", a.radar + 1),
-                radars: n,
-            });
+    check_sightings(epoch.sightings)?;
+    if let Some(n) = radars {
+        for s in epoch.sightings {
+            check_radar_known(s.radar, n)?;
         }
     }
     Ok(())

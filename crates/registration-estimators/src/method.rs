@@ -3,7 +3,7 @@
 
 use crate::{
     BatchEstimator, BiasModel, EpochSource, KalmanBatch, Linearisation, MaximumLikelihood,
-    PriorSigmas, Solution, Step,
+    PriorSigmas, Solution, Step, UnscentedBatch, UnscentedForm, UnscentedOptions,
 };
 
 /// An estimation method.
@@ -11,6 +11,10 @@ use crate::{
 pub enum Method {
     /// The paper's linear Kalman filter on the first-order model, linearised as given.
     Kalman(Linearisation),
+    /// The unscented Kalman filter on the exact model.
+    Ukf,
+    /// The square-root unscented Kalman filter on the exact model.
+    Srukf,
     /// Batch maximum likelihood on the exact model.
     Ml,
     /// Batch maximum a posteriori estimation on the exact model (maximum likelihood with the
@@ -28,7 +32,7 @@ impl Default for Method {
 
 impl Method {
     /// Every method's name, as written in files.
-    pub const NAMES: [&'static str; 3] = ["kalman", "ml", "map"];
+    pub const NAMES: [&'static str; 5] = ["kalman", "ukf", "srukf", "ml", "map"];
 
     /// The method called `name`; `linearisation` applies to `"kalman"` only (default
     /// [`Linearisation::Fused`]). The error says what is allowed.
@@ -39,6 +43,8 @@ impl Method {
                     linearisation.unwrap_or(Linearisation::Fused),
                 ));
             }
+            "ukf" => Method::Ukf,
+            "srukf" => Method::Srukf,
             "ml" => Method::Ml,
             "map" => Method::Map,
             other => {
@@ -61,6 +67,8 @@ impl Method {
     pub fn name(&self) -> &'static str {
         match self {
             Method::Kalman(_) => "kalman",
+            Method::Ukf => "ukf",
+            Method::Srukf => "srukf",
             Method::Ml => "ml",
             Method::Map => "map",
         }
@@ -84,6 +92,19 @@ impl Method {
                 linearisation: l.clone(),
                 radars,
             }),
+            Method::Ukf | Method::Srukf => AnyBatch::Unscented(UnscentedBatch {
+                model: model.clone(),
+                prior: *prior,
+                options: UnscentedOptions {
+                    form: if *self == Method::Ukf {
+                        UnscentedForm::Ukf
+                    } else {
+                        UnscentedForm::SquareRoot
+                    },
+                    ..UnscentedOptions::default()
+                },
+                radars,
+            }),
             Method::Ml => AnyBatch::Ml(MaximumLikelihood::ml(model, radars)),
             Method::Map => AnyBatch::Ml(MaximumLikelihood::map(model, prior, radars)),
         }
@@ -95,6 +116,8 @@ impl Method {
 pub enum AnyBatch {
     /// The Kalman filter, one or two passes.
     Kalman(KalmanBatch),
+    /// An unscented filter, one pass.
+    Unscented(UnscentedBatch),
     /// Maximum likelihood or MAP.
     Ml(MaximumLikelihood),
 }
@@ -104,6 +127,7 @@ impl AnyBatch {
     pub fn passes(&self) -> Option<usize> {
         match self {
             AnyBatch::Kalman(k) => Some(k.passes()),
+            AnyBatch::Unscented(_) => Some(1),
             AnyBatch::Ml(_) => None,
         }
     }
@@ -117,6 +141,7 @@ impl BatchEstimator for AnyBatch {
     ) -> Result<Solution, S::Error> {
         match self {
             AnyBatch::Kalman(k) => k.estimate(source, observer),
+            AnyBatch::Unscented(u) => u.estimate(source, observer),
             AnyBatch::Ml(m) => m.estimate(source, observer),
         }
     }
