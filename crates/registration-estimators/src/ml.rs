@@ -53,10 +53,10 @@ pub struct GaussNewton {
 }
 
 impl Default for GaussNewton {
-    /// 50 iterations, steps below 10⁻⁴ σ.
+    /// 100 iterations, steps below 10⁻⁴ σ.
     fn default() -> Self {
         Self {
-            max_iterations: 50,
+            max_iterations: 100,
             step_tolerance: 1e-4,
         }
     }

@@ -44,6 +44,8 @@ pub use scenario::{
 
 mod metrics;
 
+pub mod compare;
+
 pub use metrics::{Accumulator, Metric, MetricSet, Quantity};
 pub use scenario::{EstimatorEntry, ModelName, toml_key_at};
 
