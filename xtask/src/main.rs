@@ -2,6 +2,7 @@
 
 mod check;
 mod claims;
+mod compare;
 mod outputs;
 mod paper_metrics;
 
@@ -63,11 +64,43 @@ enum Command {
         #[arg(long)]
         check: bool,
     },
+    /// Compare every estimator (kf-aam, kf-obem, kf-merged, kf-merged-iterated, ukf-merged,
+    /// srukf-merged, abcm-srukf, ml, map) with the Cramér–Rao bound over a scenario's runs:
+    /// comparison.json, comparison.csv, report.md and figures of RMSE over the bound.
+    ///
+    /// Example: cargo xtask compare-estimators --scenario scenarios/paper-2013-arcmin.toml --runs 100
+    CompareEstimators {
+        /// Scenario file (TOML).
+        #[arg(long, default_value = "scenarios/paper-2013.toml")]
+        scenario: PathBuf,
+        /// Override the number of Monte Carlo runs.
+        #[arg(long)]
+        runs: Option<usize>,
+        /// Override the seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Output folder [default: target/compare-estimators/NAME, NAME the scenario's name].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 fn main() {
     let cli = Cli::parse();
     match cli.command {
+        Command::CompareEstimators {
+            scenario,
+            runs,
+            seed,
+            out,
+        } => {
+            let (root, sc) = load_scenario(scenario, runs, seed);
+            let out = out.unwrap_or_else(|| root.join("target/compare-estimators").join(&sc.name));
+            if let Err(e) = compare::compare_estimators(sc, &out) {
+                eprintln!("error: {e}");
+                std::process::exit(1);
+            }
+        }
         Command::ReproducePaper {
             scenario,
             runs,
@@ -75,34 +108,8 @@ fn main() {
             out,
             check,
         } => {
-            // Paths are relative to the workspace root, wherever cargo was started.
-            let root = Path::new(env!("CARGO_MANIFEST_DIR"))
-                .parent()
-                .expect("workspace root");
-            let resolve = |p: PathBuf| {
-                if p.is_absolute() || p.exists() {
-                    p
-                } else {
-                    root.join(p)
-                }
-            };
-            let mut sc = match Scenario::load(&resolve(scenario)) {
-                Ok(s) => s,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    std::process::exit(2);
-                }
-            };
-            if let Some(r) = runs {
-                if r == 0 {
-                    eprintln!("error: --runs must be at least 1");
-                    std::process::exit(2);
-                }
-                sc.runs = r;
-            }
-            if let Some(s) = seed {
-                sc.seed = s;
-            }
+            let (root, sc) = load_scenario(scenario, runs, seed);
+            let root = root.as_path();
             if check {
                 let name = format!("docs/figures/{}", sc.name);
                 let committed = root.join(&name).join("summary.json");
@@ -131,6 +138,39 @@ fn main() {
             }
         }
     }
+}
+
+/// The workspace root and the scenario at `path` (relative to the root unless it exists as
+/// given) with `runs` and `seed` applied; exits with code 2 on a bad scenario or `--runs 0`.
+fn load_scenario(path: PathBuf, runs: Option<usize>, seed: Option<u64>) -> (PathBuf, Scenario) {
+    // Paths are relative to the workspace root, wherever cargo was started.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("workspace root")
+        .to_path_buf();
+    let path = if path.is_absolute() || path.exists() {
+        path
+    } else {
+        root.join(path)
+    };
+    let mut sc = match Scenario::load(&path) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(2);
+        }
+    };
+    if let Some(r) = runs {
+        if r == 0 {
+            eprintln!("error: --runs must be at least 1");
+            std::process::exit(2);
+        }
+        sc.runs = r;
+    }
+    if let Some(s) = seed {
+        sc.seed = s;
+    }
+    (root, sc)
 }
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;

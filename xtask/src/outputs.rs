@@ -4,6 +4,12 @@ use super::*;
 
 /// Writes every output into a fresh folder next to `out`, then moves it into place.
 pub(crate) fn write_all(sc: &Scenario, r: &Results, out: &Path) -> Res<()> {
+    write_folder(out, |dir| write_into(sc, r, dir))
+}
+
+/// Runs `write` on a fresh folder next to `out`, then moves it into place (replacing `out`);
+/// on failure the partial folder is removed and `out` is left as it was.
+pub(crate) fn write_folder(out: &Path, write: impl FnOnce(&Path) -> Res<()>) -> Res<()> {
     let parent = out.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(parent)?;
     let tmp = parent.join(format!(
@@ -13,7 +19,7 @@ pub(crate) fn write_all(sc: &Scenario, r: &Results, out: &Path) -> Res<()> {
     ));
     let _ = std::fs::remove_dir_all(&tmp);
     std::fs::create_dir_all(&tmp)?;
-    let result = write_into(sc, r, &tmp);
+    let result = write(&tmp);
     if let Err(e) = result {
         let _ = std::fs::remove_dir_all(&tmp);
         return Err(e);

@@ -1,0 +1,97 @@
+//! One 200-scan run of each estimator of `compare-estimators` on a recording of the paper's
+//! scenario (run 0 of `scenarios/paper-2013.toml` and of its arc-minute reading).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use registration_estimators::{
+    BatchEstimator, Epoch, EpochSource, FilterError, Linearisation, MaximumLikelihood,
+    UnscentedBatch,
+};
+use registration_sim::compare::{Approach, Contender};
+use registration_sim::{Scenario, Study};
+use std::hint::black_box;
+
+struct Slice<'a, 'b>(&'a [Epoch<'b>]);
+
+impl EpochSource for Slice<'_, '_> {
+    type Error = FilterError;
+    fn replay(
+        &mut self,
+        visit: &mut dyn FnMut(&Epoch<'_>) -> Result<(), FilterError>,
+    ) -> Result<(), FilterError> {
+        self.0.iter().try_for_each(visit)
+    }
+}
+
+fn bench_runs(c: &mut Criterion) {
+    for file in ["paper-2013.toml", "paper-2013-arcmin.toml"] {
+        let path = format!("{}/../../scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
+        let study = Study::new(Scenario::load(std::path::Path::new(&path)).unwrap()).unwrap();
+        let prior = study.scenario().estimator.prior();
+        let records = study.recording(0).unwrap();
+        let sites: Vec<_> = records.iter().map(|r| r.sites()).collect();
+        let sightings: Vec<_> = records
+            .iter()
+            .zip(&sites)
+            .map(|(r, s)| r.sightings(0, s, study.radars()))
+            .collect();
+        let epochs: Vec<Epoch<'_>> = records
+            .iter()
+            .zip(&sightings)
+            .filter(|(_, s)| s.len() >= 2)
+            .map(|(r, s)| Epoch {
+                track: 0,
+                time_s: r.scan as f64,
+                sightings: s,
+            })
+            .collect();
+        let mut group = c.benchmark_group(format!("run_{}", study.scenario().name));
+        group.sample_size(20);
+        for contender in Contender::standard(2) {
+            let m = &contender.model;
+            let run = |epochs: &[Epoch<'_>]| -> Result<Vec<f64>, FilterError> {
+                let mut src = Slice(epochs);
+                let s = match &contender.approach {
+                    Approach::Kalman(l) => registration_estimators::KalmanBatch {
+                        model: m.clone(),
+                        prior,
+                        linearisation: l.clone(),
+                        radars: 2,
+                    }
+                    .estimate(&mut src, &mut |_| {})?,
+                    Approach::KalmanIterated => registration_estimators::KalmanBatch {
+                        model: m.clone(),
+                        prior,
+                        linearisation: Linearisation::Iterated,
+                        radars: 2,
+                    }
+                    .estimate(&mut src, &mut |_| {})?,
+                    Approach::Unscented(o) => UnscentedBatch {
+                        model: m.clone(),
+                        prior,
+                        options: *o,
+                        radars: 2,
+                    }
+                    .estimate(&mut src, &mut |_| {})?,
+                    Approach::Likelihood { map: true } => MaximumLikelihood::map(m, &prior, 2)
+                        .estimate(&mut src, &mut |_| {})?,
+                    Approach::Likelihood { map: false } => {
+                        MaximumLikelihood::ml(m, 2).estimate(&mut src, &mut |_| {})?
+                    }
+                };
+                Ok(s.state)
+            };
+            // Estimators that do not converge on this recording are not timed.
+            if let Err(e) = run(&epochs) {
+                eprintln!("{}: {} not timed: {e}", study.scenario().name, contender.name);
+                continue;
+            }
+            group.bench_function(&contender.name, |b| {
+                b.iter(|| black_box(run(black_box(&epochs)).unwrap()))
+            });
+        }
+        group.finish();
+    }
+}
+
+criterion_group!(benches, bench_runs);
+criterion_main!(benches);

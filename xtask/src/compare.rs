@@ -1,0 +1,328 @@
+//! `compare-estimators`: every estimator against the Cramér–Rao bound (comparison.json,
+//! comparison.csv, report.md, figures).
+
+use super::*;
+use registration_estimators::Component;
+use registration_sim::compare::{Comparison, Contender, ContenderResult, compare};
+use statrs::distribution::{ChiSquared, ContinuousCDF};
+use std::fmt::Write as _;
+
+/// Runs the comparison of the standard estimators on `sc` and writes it into `out`.
+pub(crate) fn compare_estimators(sc: Scenario, out: &Path) -> Res<()> {
+    let study = Study::new(sc.clone())?;
+    let contenders = Contender::standard(study.radars().len());
+    eprintln!(
+        "{}: {} estimators × {} runs × {} scans ...",
+        sc.name,
+        contenders.len(),
+        sc.runs,
+        sc.scans
+    );
+    let t = Instant::now();
+    let c = compare(&study, &contenders)?;
+    let seconds = t.elapsed().as_secs_f64();
+    eprintln!("{}: compared in {seconds:.1} s", sc.name);
+    outputs::write_folder(out, |dir| write_comparison(&sc, &c, seconds, dir))
+}
+
+fn display(c: &Component, x: f64) -> f64 {
+    c.unit().display(x)
+}
+
+fn last<T: Copy>(v: &[T]) -> Option<T> {
+    v.last().copied()
+}
+
+/// The 95% band of the mean NEES over `runs` runs of `dof` states.
+fn nees_band(dof: usize, runs: usize) -> (f64, f64) {
+    let d = (dof * runs.max(1)) as f64;
+    let chi = ChiSquared::new(d).expect("positive degrees of freedom");
+    let r = runs.max(1) as f64;
+    (chi.inverse_cdf(0.025) / r, chi.inverse_cdf(0.975) / r)
+}
+
+fn write_comparison(sc: &Scenario, c: &Comparison, seconds: f64, dir: &Path) -> Res<()> {
+    let keys: Vec<String> = c.components.iter().map(|k| k.key()).collect();
+    let fin = c.checkpoints.len() - 1;
+    // comparison.json
+    let mut estimators = serde_json::Map::new();
+    for e in &c.contenders {
+        let mut rmse = serde_json::Map::new();
+        for (k, comp) in c.components.iter().enumerate() {
+            if let Some(v) = e.rmse[fin][k] {
+                rmse.insert(comp.key(), json!(display(comp, v)));
+            }
+        }
+        let band = nees_band(e.states, e.runs_used[fin]);
+        estimators.insert(
+            e.name.clone(),
+            json!({
+                "final_rmse": rmse,
+                "final_mean_nees": e.mean_nees[fin],
+                "nees_dof": e.states,
+                "nees_band_95": [band.0, band.1],
+                "runs_used": e.runs_used[fin],
+                "rectified_radar1_m": e.rectified_radar1_m,
+                "seconds_per_run": e.seconds_per_run,
+            }),
+        );
+    }
+    let bound = |b: &[Vec<f64>]| {
+        let mut m = serde_json::Map::new();
+        for (k, comp) in c.components.iter().enumerate() {
+            m.insert(comp.key(), json!(display(comp, b[fin][k])));
+        }
+        m
+    };
+    let summary = json!({
+        "scenario": c.scenario,
+        "runs": c.runs,
+        "scans": sc.scans,
+        "estimators": estimators,
+        "crlb_final_sd": bound(&c.crlb_sd),
+        "bayes_bound_final_sd": bound(&c.bayes_sd),
+        "seconds": seconds,
+    });
+    std::fs::write(
+        dir.join("comparison.json"),
+        serde_json::to_string_pretty(&summary)? + "\n",
+    )?;
+    // comparison.csv, long format, display units.
+    let mut csv = String::from(
+        "estimator,component,scan,time_s,rmse,crlb_sd,bayes_sd,rmse_over_crlb,rmse_over_bayes\n",
+    );
+    for e in &c.contenders {
+        for (i, scan) in c.checkpoints.iter().enumerate() {
+            for (k, comp) in c.components.iter().enumerate() {
+                let Some(v) = e.rmse[i][k] else { continue };
+                let (cr, ba) = (c.crlb_sd[i][k], c.bayes_sd[i][k]);
+                let _ = writeln!(
+                    csv,
+                    "{},{},{scan},{},{},{},{},{},{}",
+                    e.name,
+                    keys[k],
+                    c.times_s[i],
+                    display(comp, v),
+                    display(comp, cr),
+                    display(comp, ba),
+                    v / cr,
+                    v / ba
+                );
+            }
+        }
+    }
+    std::fs::write(dir.join("comparison.csv"), csv)?;
+    let figs = figures(c, dir)?;
+    std::fs::write(dir.join("report.md"), report(sc, c, seconds, &figs))?;
+    Ok(())
+}
+
+/// The figures: RMSE over the bound per component and checkpoint, one curve per estimator.
+fn figures(c: &Comparison, dir: &Path) -> Res<Vec<(String, String)>> {
+    let mut written = Vec::new();
+    for (stem, bound, name) in [
+        ("rmse_over_crlb", &c.crlb_sd, "the Cramér–Rao bound"),
+        (
+            "rmse_over_bayes",
+            &c.bayes_sd,
+            "the Bayesian bound (with the prior)",
+        ),
+    ] {
+        let ratios: Vec<Vec<Vec<f64>>> = c
+            .contenders
+            .iter()
+            .map(|e| {
+                (0..c.components.len())
+                    .map(|k| {
+                        (0..c.checkpoints.len())
+                            .map(|i| e.rmse[i][k].map_or(f64::NAN, |v| v / bound[i][k]))
+                            .collect()
+                    })
+                    .collect()
+            })
+            .collect();
+        let curves: Vec<Vec<registration_plot::Curve<'_>>> = (0..c.components.len())
+            .map(|k| {
+                c.contenders
+                    .iter()
+                    .zip(&ratios)
+                    .filter(|(_, r)| r[k].iter().any(|v| v.is_finite()))
+                    .map(|(e, r)| registration_plot::Curve {
+                        label: &e.name,
+                        values: &r[k],
+                    })
+                    .collect()
+            })
+            .collect();
+        let panels: Vec<registration_plot::ComparisonPanel<'_>> = c
+            .components
+            .iter()
+            .zip(&curves)
+            .map(|(comp, cv)| registration_plot::ComparisonPanel {
+                title: format!("{} ({})", comp.symbol(), comp.key()),
+                y_label: "RMSE / bound".into(),
+                x: &c.times_s,
+                curves: cv,
+            })
+            .collect();
+        let title = format!(
+            "RMSE over {name}: {}, {} runs (1 = efficient)",
+            c.scenario, c.runs
+        );
+        registration_plot::draw_comparison(
+            &dir.join(format!("{stem}.svg")),
+            &dir.join(format!("{stem}.png")),
+            &title,
+            &registration_plot::ComparisonStyle {
+                x_label: "time (s)".into(),
+                log_y: true,
+                reference: Some((1.0, "bound".into())),
+            },
+            &panels,
+        )?;
+        written.push((stem.to_string(), title));
+    }
+    Ok(written)
+}
+
+fn fmt(x: Option<f64>, digits: usize) -> String {
+    match x {
+        Some(v) if v.is_finite() => format!("{v:.digits$}"),
+        _ => "–".into(),
+    }
+}
+
+fn report(sc: &Scenario, c: &Comparison, seconds: f64, figs: &[(String, String)]) -> String {
+    let fin = c.checkpoints.len() - 1;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# Estimators against the Cramér–Rao bound: {}\n\n{} runs × {} scans (period {} s), seed {}; \
+         compared in {seconds:.1} s on this machine. Generated by `cargo xtask compare-estimators`.\n",
+        c.scenario, c.runs, sc.scans, sc.period_s, sc.seed
+    );
+    let _ = writeln!(
+        s,
+        "Errors are stated in the merged model's exact parametrisation (azimuth offset inside the \
+         attitude, yaw zero; see `registration_sensor::merged_equivalent`). Estimators that \
+         estimate azimuth and yaw apart (kf-aam, abcm-srukf) are converted exactly; kf-obem has no \
+         pitch and roll and is compared on its own components. The bound is the Fisher information \
+         of the merged model at the true biases and targets, per run; its root mean over runs is \
+         shown. ML and MAP are solved again on the recording up to each checkpoint.\n"
+    );
+    let header = |s: &mut String, first: &str| {
+        let _ = write!(s, "| {first} |");
+        for comp in &c.components {
+            let _ = write!(s, " {} |", comp.key());
+        }
+        let _ = write!(s, "\n|---|");
+        for _ in &c.components {
+            let _ = write!(s, "---:|");
+        }
+        s.push('\n');
+    };
+    let _ = writeln!(s, "## Final RMSE / √CRLB\n");
+    header(&mut s, "estimator");
+    for e in &c.contenders {
+        let _ = write!(s, "| {} |", e.name);
+        for k in 0..c.components.len() {
+            let _ = write!(
+                s,
+                " {} |",
+                fmt(e.rmse[fin][k].map(|v| v / c.crlb_sd[fin][k]), 2)
+            );
+        }
+        s.push('\n');
+    }
+    let _ = writeln!(s, "\n## Final RMSE (m, 1, deg) and the bounds\n");
+    header(&mut s, "estimator");
+    for e in &c.contenders {
+        let _ = write!(s, "| {} |", e.name);
+        for (k, comp) in c.components.iter().enumerate() {
+            let _ = write!(s, " {} |", fmt(e.rmse[fin][k].map(|v| display(comp, v)), 4));
+        }
+        s.push('\n');
+    }
+    for (name, b) in [("√CRLB", &c.crlb_sd), ("Bayesian bound", &c.bayes_sd)] {
+        let _ = write!(s, "| **{name}** |");
+        for (k, comp) in c.components.iter().enumerate() {
+            let _ = write!(s, " {} |", fmt(Some(display(comp, b[fin][k])), 4));
+        }
+        s.push('\n');
+    }
+    let _ = writeln!(
+        s,
+        "\n## Consistency: mean NEES against its 95% χ² band\n\n\
+         | estimator | states | runs | mean NEES | 95% band | in band |\n|---|---:|---:|---:|---|---|"
+    );
+    for e in &c.contenders {
+        let band = nees_band(e.states, e.runs_used[fin]);
+        let nees = e.mean_nees[fin];
+        let inside = nees.is_some_and(|v| v >= band.0 && v <= band.1);
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | [{:.2}, {:.2}] | {} |",
+            e.name,
+            e.states,
+            e.runs_used[fin],
+            fmt(nees, 2),
+            band.0,
+            band.1,
+            if inside { "yes" } else { "no" }
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n## Radar 1's plots rectified with the final estimate (last scan), RMSE (m)\n\n\
+         | estimator | east | north | up |\n|---|---:|---:|---:|"
+    );
+    for e in &c.contenders {
+        let r = e.rectified_radar1_m;
+        let _ = writeln!(
+            s,
+            "| {} | {:.1} | {:.1} | {:.1} |",
+            e.name, r[0], r[1], r[2]
+        );
+    }
+    let _ = writeln!(s, "\n{}", better_than_obem(&c.contenders));
+    let _ = writeln!(
+        s,
+        "\n## Time per 200-scan run\n\nWall clock of one estimate over a whole recording on this \
+         machine (criterion benches give the careful numbers):\n\n| estimator | ms per run |\n|---|---:|"
+    );
+    for e in &c.contenders {
+        let _ = writeln!(s, "| {} | {:.2} |", e.name, 1e3 * e.seconds_per_run);
+    }
+    let _ = writeln!(s, "\n## Figures\n");
+    for (stem, title) in figs {
+        let _ = writeln!(s, "![{title}]({stem}.png)\n");
+    }
+    let _ = last(&c.checkpoints);
+    s
+}
+
+/// Which estimators rectify radar 1's plots better than kf-obem on every axis, and by how much.
+fn better_than_obem(contenders: &[ContenderResult]) -> String {
+    let Some(obem) = contenders.iter().find(|e| e.name == "kf-obem") else {
+        return String::new();
+    };
+    let o = obem.rectified_radar1_m;
+    let better: Vec<String> = contenders
+        .iter()
+        .filter(|e| e.name != "kf-obem" && (0..3).all(|a| e.rectified_radar1_m[a] < o[a]))
+        .map(|e| {
+            let pct: Vec<String> = (0..3)
+                .map(|a| format!("{:.0}%", 100.0 * (1.0 - e.rectified_radar1_m[a] / o[a])))
+                .collect();
+            format!("{} ({} lower east/north/up)", e.name, pct.join("/"))
+        })
+        .collect();
+    if better.is_empty() {
+        "No estimator rectifies radar 1's plots better than kf-obem on all three axes.".into()
+    } else {
+        format!(
+            "Lower than kf-obem on all three axes: {}.",
+            better.join("; ")
+        )
+    }
+}
