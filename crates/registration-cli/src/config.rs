@@ -29,6 +29,7 @@
 use crate::error::{InputError, line_col};
 use registration_estimators::{BiasModel, Component, Linearisation, PriorSigmas};
 use registration_frames::Geodetic;
+use registration_recording::quoted;
 use registration_sensor::MeasurementNoise;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -176,8 +177,11 @@ impl EstimateConfig {
     /// Reads and validates a configuration file.
     pub fn load(path: &Path) -> Result<Self, InputError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| InputError::file(&file, format!("cannot read the file: {e}")))?;
+        let text = registration_recording::read_text_file(path).map_err(|e| {
+            let mut err = InputError::file(&file, e.message);
+            (err.line, err.col) = (e.line_col.map(|p| p.0), e.line_col.map(|p| p.1));
+            err
+        })?;
         let dir = path.parent().unwrap_or(Path::new(""));
         Self::from_toml_str(&text, &file, dir)
     }
@@ -194,19 +198,13 @@ impl EstimateConfig {
             ));
         }
         let raw: RawConfig = toml::from_str(text).map_err(|e| {
-            let message = e.message().trim().to_string();
-            match e.span() {
-                Some(s) => {
-                    let (l, c) = line_col(text, s.start);
-                    let mut err = InputError::at(file, l, message);
-                    if let Some(key) = registration_sim::toml_key_at(text, s.start) {
-                        err = err.key(&key);
-                    }
-                    err.col = Some(c);
-                    err
-                }
-                None => InputError::file(file, message),
+            let (at, key, message) = registration_sim::toml_error_parts(text, &e);
+            let mut err = InputError::file(file, message);
+            (err.line, err.col) = (at.map(|p| p.0), at.map(|p| p.1));
+            if let Some(key) = key {
+                err = err.key(&key);
             }
+            err
         })?;
         let bad = |span: std::ops::Range<usize>, key: &str, message: String| {
             at(file, text, span, key, message)
@@ -253,8 +251,9 @@ impl EstimateConfig {
                     raw.model.span(),
                     "model",
                     format!(
-                        "unknown model `{name}`: use \"obem\", \"aam\", \"merged\", or a list of \
-                         component keys such as [\"range_offset_1_m\", \"azimuth_minus_yaw_1_deg\"]"
+                        "unknown model `{}`: use \"obem\", \"aam\", \"merged\", or a list of \
+                         component keys such as [\"range_offset_1_m\", \"azimuth_minus_yaw_1_deg\"]",
+                        quoted(name)
                     ),
                 )
             })?,
@@ -270,7 +269,7 @@ impl EstimateConfig {
                                  range_gain_N, azimuth_N_deg, elevation_N_deg, \
                                  azimuth_minus_yaw_N_deg, yaw_N_deg, pitch_N_deg, roll_N_deg \
                                  with N the radar's number from 1 (the unit suffix may be left out)",
-                                k.get_ref()
+                                quoted(k.get_ref())
                             ),
                         )
                     })?;
@@ -332,6 +331,9 @@ impl EstimateConfig {
                         &format!("{name}.{key}"),
                         "empty file name".into(),
                     ));
+                }
+                if s.get_ref() == registration_recording::csvio::STDIN {
+                    return Ok((PathBuf::from(s.get_ref()), "<stdin>".to_string()));
                 }
                 let p = dir.join(s.get_ref());
                 Ok((p.clone(), p.display().to_string()))
@@ -418,7 +420,8 @@ impl EstimateConfig {
                         l.span(),
                         "linearisation",
                         format!(
-                            "unknown linearisation `{other}`: use \"fused\", \"iterated\" or \"measured\""
+                            "unknown linearisation `{}`: use \"fused\", \"iterated\" or \"measured\"",
+                            quoted(other)
                         ),
                     ));
                 }

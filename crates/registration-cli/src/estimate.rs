@@ -9,7 +9,7 @@
 //!    every radar at once), and the estimate history figure; then the folder is renamed into
 //!    place.
 
-use crate::config::{EstimateConfig, RadarInput};
+use crate::config::EstimateConfig;
 use crate::error::Error;
 use crate::figure;
 use crate::output;
@@ -81,11 +81,11 @@ pub fn run(config: &Path, out: &Path, ui: &Ui) -> Result<Outcome, Error> {
     let cfg = EstimateConfig::load(config)?;
     let files = output_files(cfg.radars.len());
     let names: Vec<&str> = files.iter().map(String::as_str).collect();
-    output::check_target(out, &names)?;
+    let staged = output::stage(out, &names)?;
     let survey = recording::survey(&cfg, ui)?;
     let outcome = estimate(&cfg, &survey, ui)?;
     let fixes = outcome.corrections()?;
-    output::write_atomically(out, &names, |dir| {
+    staged.write(|dir| {
         let biases = dir.join("biases.toml");
         std::fs::write(&biases, biases_toml(&cfg, &outcome))
             .map_err(|e| Error::write(&biases, e))?;
@@ -93,14 +93,13 @@ pub fn run(config: &Path, out: &Path, ui: &Ui) -> Result<Outcome, Error> {
         let bar = ui.bar(plots, "rectifying", "plots", plots >= PROGRESS_MIN_PLOTS);
         let bar = &bar;
         let written = std::thread::scope(|s| -> Result<(), Error> {
-            let jobs: Vec<_> = cfg
-                .radars
+            let jobs: Vec<_> = fixes
                 .iter()
-                .zip(&fixes)
                 .enumerate()
-                .map(|(i, (radar, fix))| {
+                .map(|(i, fix)| {
                     let path = dir.join(&files[1 + i]);
-                    s.spawn(move || rectify_file(radar, fix, &path, bar))
+                    let survey = &outcome.survey;
+                    s.spawn(move || rectify_file(survey, i, fix, &path, bar))
                 })
                 .collect();
             let title = format!(
@@ -321,15 +320,16 @@ pub fn biases_toml(cfg: &EstimateConfig, o: &Outcome) -> String {
 pub const RECTIFIED_HEADER: &str =
     "time_s,range_m,azimuth_deg,elevation_deg,east_m,north_m,up_m,x_m,y_m,z_m\n";
 
-/// Pass 3 for one radar: every plot rectified with `fix`, in the radar's local ENU frame and in
-/// ECEF, streamed from the input to `path`.
+/// Pass 3 for radar `radar` of the recording: every plot rectified with `fix`, in the radar's
+/// local ENU frame and in ECEF, streamed from the input to `path`.
 pub fn rectify_file(
-    radar: &RadarInput,
+    survey: &Survey,
+    radar: usize,
     fix: &TrueBiases,
     path: &Path,
     bar: &indicatif::ProgressBar,
 ) -> Result<u64, Error> {
-    let mut next = recording::located_plots(radar)?;
+    let mut next = recording::located_plots(survey, radar)?;
     let file = std::fs::File::create(path).map_err(|e| Error::write(path, e))?;
     let mut w = std::io::BufWriter::with_capacity(1 << 17, file);
     let io = |e: std::io::Error| Error::write(path, e);

@@ -23,18 +23,23 @@
 //!
 //! # Streaming
 //!
-//! Inputs are read as streams, twice: a cheap validation pass over every file first
+//! Inputs are read as streams: a cheap validation pass over every file first
 //! ([`recording::survey`]), so that bad input is refused before any estimation and before
-//! anything is written, then the estimation pass, then the rectification pass. Memory does not
-//! grow with the input: the grouping reads each radar about two tolerances ahead ([`pairing`]), the
-//! navigation two fixes ([`nav`]), the figure at most [`estimate::MAX_HISTORY`] points. Each
-//! radar's files are parsed on their own thread ([`stream`]).
+//! anything is written, then the estimation pass, then the rectification pass. Each input is read
+//! from its source once: a path may be a named pipe (`<(zcat plots.csv.gz)`), `-` for standard
+//! input, or a gzip file, which are copied (decompressed) into an unnamed temporary file in
+//! `TMPDIR` while first read; plain files are read again in place, and refused if they changed.
+//! A line longer than 64 KiB is refused at its line. Memory does not grow with the input: the
+//! grouping reads each radar about two tolerances ahead ([`pairing`]), the navigation two fixes
+//! ([`nav`]), the figure at most [`estimate::MAX_HISTORY`] points. Each radar's files are parsed
+//! on their own thread ([`stream`]).
 //!
 //! # Errors
 //!
 //! Bad input gives an error naming the file, line and column or key, exit code
-//! [`error::EXIT_BAD_INPUT`] (2), and no output. Output folders are written atomically
-//! ([`output`]).
+//! [`error::EXIT_BAD_INPUT`] (2), and no output; quoted input has its control characters
+//! escaped and is cut. Output folders are written atomically, concurrent runs into one folder
+//! take turns, and Ctrl-C or a dead run leaves nothing behind ([`output`]).
 
 pub mod config;
 pub mod error;

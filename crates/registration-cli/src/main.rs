@@ -15,7 +15,7 @@ Example session:
   radar-registration estimate --config rec/estimate.toml --out rec-result
 
 Exit codes: 0 success, 2 bad input or usage (nothing written), 1 other failure, 3 a poor fit
-with `estimate --strict` (outputs written).";
+with `estimate --strict` (outputs written), 130 interrupted (Ctrl-C; nothing written).";
 
 const SIMULATE_HELP: &str = "\
 Writes into DIR, per ship N: radarN_plots.csv (time_s,range_m,azimuth_deg,elevation_deg, and
@@ -52,7 +52,9 @@ Two or more radars can instead be [[radars]] entries with the same keys (and an 
 radar N is the N-th entry, named by the component keys (range_offset_3_m). A plot file may have a
 `track` column (an integer per target): plots of different tracks are never paired.
 
-The whole recording is checked first; bad input is reported with file and line, exit code 2, and
+A path may be `-` (standard input), a named pipe, or gzip-compressed (`.csv.gz`, found by its
+content); each input is read once (pipes, standard input and gzip are copied into TMPDIR). The whole
+recording is checked first; bad input is reported with file and line, exit code 2, and
 nothing is written. Pairs must be near-simultaneous: the target's motion between the two plots of
 a pair is not compensated. Writes into DIR (atomically): biases.toml, rectified_radarN.csv per
 radar, estimates.svg, estimates.png. The fit is tested after the estimate: the mean NIS per
@@ -121,6 +123,12 @@ enum Command {
     },
 }
 
+/// Prints to stdout; a closed pipe (`| head`) is not an error.
+fn out_text(text: &str) {
+    use std::io::Write;
+    let _ = std::io::stdout().write_all(text.as_bytes());
+}
+
 fn run(cli: Cli) -> Result<ExitCode, Error> {
     let ui = Ui::detect();
     match cli.command {
@@ -145,7 +153,7 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             strict,
         } => {
             let o = estimate::run(&config, &out, &ui)?;
-            print!("{}", estimate::summary(&o));
+            out_text(&estimate::summary(&o));
             for cause in o.fit.causes() {
                 eprintln!("warning: the data do not fit the model: {cause}");
             }
@@ -156,7 +164,7 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
         }
         Command::Observability { config } => {
             let (cfg, o) = observe::run(&config, &ui)?;
-            print!("{}", observe::text(&cfg, &o));
+            out_text(&observe::text(&cfg, &o));
         }
     }
     Ok(ExitCode::SUCCESS)
@@ -164,10 +172,15 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    registration_cli::output::clean_up_on_interrupt();
     match run(cli) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e}");
+            // Paths and values come from the user: no control characters reach the terminal.
+            eprintln!(
+                "error: {}",
+                registration_recording::printable(&e.to_string())
+            );
             ExitCode::from(e.exit_code())
         }
     }

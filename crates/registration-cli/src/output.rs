@@ -1,14 +1,262 @@
-//! Atomic output folders: everything is written into a temporary folder next to the target, which
-//! is then renamed into place. On error the temporary folder is removed and the target is left as
-//! it was (absent, or the previous result).
+//! Atomic output folders. Before any work, [`stage`] checks `--out` and creates a temporary folder
+//! `.NAME.partial-PID-XXXX` next to it (so that an unwritable place is found at once); the command
+//! writes into it, and [`Staged::write`] renames it into place. On error, and on Ctrl-C, the
+//! temporary folder is removed and the target is left as it was (absent, or the previous result).
+//!
+//! Concurrent runs into one `--out` take turns for the rename (a lock on `.NAME.lock`, removed
+//! after), so each succeeds and the last one's result stays. A run that died (killed, power cut)
+//! leaves its temporary folder: its lock file `.owner` inside is no longer locked, and the next
+//! run into the same `--out` removes it.
 
 use crate::error::{Error, InputError};
+use std::fs::{File, OpenOptions, TryLockError};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// The lock file inside a temporary folder, held by the run that writes it.
+const OWNER: &str = ".owner";
+
+/// Temporary folders of this process, removed on Ctrl-C. Held during the final renames, so that
+/// an interrupt waits until the target is whole.
+static STAGED: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn staged_list() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    STAGED.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Makes Ctrl-C (and SIGTERM) remove this process's temporary folders before it exits with
+/// status 130.
+pub fn clean_up_on_interrupt() {
+    let _ = ctrlc::set_handler(|| {
+        for p in staged_list().iter() {
+            let _ = std::fs::remove_dir_all(p);
+        }
+        eprintln!("interrupted; nothing written");
+        std::process::exit(130);
+    });
+}
+
+fn name_of(out: &Path) -> String {
+    out.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// An exclusive lock on `.NAME.lock` beside the target; the file is removed on release.
+struct NameLock {
+    path: PathBuf,
+    _file: File,
+}
+
+#[cfg(unix)]
+fn same_file(file: &File, path: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (file.metadata(), std::fs::metadata(path)) {
+        (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+        _ => false,
+    }
+}
+
+#[cfg(not(unix))]
+fn same_file(_: &File, _: &Path) -> bool {
+    true
+}
+
+impl NameLock {
+    fn acquire(parent: &Path, out: &Path) -> std::io::Result<Self> {
+        let path = parent.join(format!(".{}.lock", name_of(out)));
+        loop {
+            let file = OpenOptions::new()
+                .create(true)
+                .truncate(false)
+                .write(true)
+                .open(&path)?;
+            match file.try_lock() {
+                Ok(()) => {}
+                Err(TryLockError::WouldBlock) => {
+                    eprintln!(
+                        "note: another run is writing {}; waiting for it",
+                        out.display()
+                    );
+                    file.lock()?;
+                }
+                Err(TryLockError::Error(e)) => return Err(e),
+            }
+            // The holder before us removes the file on release: a lock on a removed file locks
+            // nothing, so open it again.
+            if same_file(&file, &path) {
+                return Ok(Self { path, _file: file });
+            }
+        }
+    }
+}
+
+impl Drop for NameLock {
+    fn drop(&mut self) {
+        // Removed while still held (the file is closed after), see `acquire`.
+        #[cfg(unix)]
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
 
 fn parent_of(out: &Path) -> PathBuf {
     match out.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
+    }
+}
+
+/// Removes what dead runs into `out` left in `parent`: temporary folders whose `.owner` is no
+/// longer locked, and a previous result renamed aside (`.NAME.old-PID`, put back when `out` is
+/// missing). Runs under the name lock, which every rename into `out` holds.
+fn remove_leftovers(parent: &Path, out: &Path) -> std::io::Result<()> {
+    let name = name_of(out);
+    let _lock = NameLock::acquire(parent, out)?;
+    let (partial, old) = (format!(".{name}.partial-"), format!(".{name}.old-"));
+    for entry in std::fs::read_dir(parent)?.flatten() {
+        let file_name = entry.file_name().to_string_lossy().into_owned();
+        let path = entry.path();
+        if file_name.starts_with(&partial) {
+            // No `.owner`: a folder being created this instant, or not ours; left alone.
+            let Ok(owner) = OpenOptions::new().write(true).open(path.join(OWNER)) else {
+                continue;
+            };
+            if owner.try_lock().is_ok() {
+                drop(owner);
+                std::fs::remove_dir_all(&path)?;
+                eprintln!(
+                    "note: removed {}, left by a run that did not finish",
+                    path.display()
+                );
+            }
+        } else if file_name.starts_with(&old) {
+            if std::fs::symlink_metadata(out).is_err() {
+                std::fs::rename(&path, out)?;
+                eprintln!(
+                    "note: put back {}, moved aside by a run that did not finish",
+                    out.display()
+                );
+            } else {
+                std::fs::remove_dir_all(&path)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A temporary output folder next to its target, removed unless [`Staged::write`] renames it
+/// into place.
+#[derive(Debug)]
+pub struct Staged {
+    out: PathBuf,
+    ours: Vec<String>,
+    dir: PathBuf,
+    owner: Option<File>,
+    created: Vec<PathBuf>,
+}
+
+/// Before any work: checks that `out` can receive the output ([`check_target`]), removes what
+/// dead runs left, and creates the temporary folder (and `out`'s missing parents). An unwritable
+/// place is bad usage (exit code 2), named by `out`.
+pub fn stage(out: &Path, ours: &[&str]) -> Result<Staged, Error> {
+    check_target(out, ours)?;
+    let shown = out.display().to_string();
+    let refuse = |what: &str, e: std::io::Error| -> Error {
+        InputError::file(
+            &shown,
+            format!("cannot {what}: {e}; choose another --out (a writable folder)"),
+        )
+        .into()
+    };
+    let parent = parent_of(out);
+    let mut created = Vec::new();
+    let mut missing = parent.as_path();
+    while std::fs::symlink_metadata(missing).is_err() {
+        created.push(missing.to_path_buf());
+        match missing.parent() {
+            Some(p) if !p.as_os_str().is_empty() => missing = p,
+            _ => break,
+        }
+    }
+    let mut staged = Staged {
+        out: out.to_path_buf(),
+        ours: ours.iter().map(|s| s.to_string()).collect(),
+        dir: PathBuf::new(),
+        owner: None,
+        created,
+    };
+    std::fs::create_dir_all(&parent)
+        .map_err(|e| refuse(&format!("create the folder {}", parent.display()), e))?;
+    let write_here = format!("write into the folder {}", parent.display());
+    remove_leftovers(&parent, out).map_err(|e| refuse(&write_here, e))?;
+    let tmp = tempfile::Builder::new()
+        .prefix(&format!(
+            ".{}.partial-{}-",
+            name_of(out),
+            std::process::id()
+        ))
+        .tempdir_in(&parent)
+        .map_err(|e| refuse(&write_here, e))?;
+    staged.dir = tmp.keep();
+    staged_list().push(staged.dir.clone());
+    let owner = File::create(staged.dir.join(OWNER)).map_err(|e| refuse(&write_here, e))?;
+    owner.lock().map_err(|e| refuse(&write_here, e))?;
+    staged.owner = Some(owner);
+    Ok(staged)
+}
+
+impl Staged {
+    /// The temporary folder to write into.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Runs `write(dir)`, then renames the folder to the target (replacing a previous result
+    /// that [`check_target`] accepts), in turn with other runs into the same target.
+    pub fn write(mut self, write: impl FnOnce(&Path) -> Result<(), Error>) -> Result<(), Error> {
+        write(&self.dir)?;
+        let ours: Vec<&str> = self.ours.iter().map(String::as_str).collect();
+        let out = self.out.clone();
+        let parent = parent_of(&out);
+        let _lock = NameLock::acquire(&parent, &out).map_err(|e| Error::write(&out, e))?;
+        check_target(&out, &ours)?;
+        let _ = std::fs::remove_file(self.dir.join(OWNER));
+        self.owner = None;
+        let mut list = staged_list();
+        let result = if std::fs::symlink_metadata(&out).is_ok() {
+            let old = parent.join(format!(".{}.old-{}", name_of(&out), std::process::id()));
+            std::fs::rename(&out, &old).and_then(|()| {
+                std::fs::rename(&self.dir, &out)
+                    .inspect_err(|_| {
+                        let _ = std::fs::rename(&old, &out);
+                    })
+                    .map(|()| {
+                        let _ = std::fs::remove_dir_all(&old);
+                    })
+            })
+        } else {
+            std::fs::rename(&self.dir, &out)
+        };
+        list.retain(|p| *p != self.dir);
+        drop(list);
+        result.map_err(|e| Error::write(&out, e))?;
+        self.created.clear();
+        self.dir = PathBuf::new();
+        Ok(())
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if self.dir.as_os_str().is_empty() {
+            return;
+        }
+        let _ = std::fs::remove_dir_all(&self.dir);
+        staged_list().retain(|p| *p != self.dir);
+        // Parents this run created, deepest first, if still empty.
+        for p in &self.created {
+            let _ = std::fs::remove_dir(p);
+        }
     }
 }
 
@@ -58,43 +306,13 @@ pub fn check_target(out: &Path, ours: &[&str]) -> Result<(), Error> {
     }
 }
 
-/// Runs `write(tmp)` on a fresh temporary folder next to `out`, then renames it to `out`
-/// (replacing a previous result that [`check_target`] accepted).
+/// [`stage`], then [`Staged::write`]: for callers with no work between the check and the write.
 pub fn write_atomically(
     out: &Path,
     ours: &[&str],
     write: impl FnOnce(&Path) -> Result<(), Error>,
 ) -> Result<(), Error> {
-    check_target(out, ours)?;
-    let parent = parent_of(out);
-    std::fs::create_dir_all(&parent).map_err(|e| Error::write(&parent, e))?;
-    let name = out
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = tempfile::Builder::new()
-        .prefix(&format!(".{name}.partial-"))
-        .tempdir_in(&parent)
-        .map_err(|e| Error::write(&parent, e))?;
-    write(tmp.path())?;
-    let tmp_path = tmp.keep();
-    let cleanup = |e: std::io::Error| {
-        let _ = std::fs::remove_dir_all(&tmp_path);
-        Error::write(out, e)
-    };
-    if out.exists() {
-        let old = parent.join(format!(".{name}.old-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&old);
-        std::fs::rename(out, &old).map_err(cleanup)?;
-        if let Err(e) = std::fs::rename(&tmp_path, out) {
-            let _ = std::fs::rename(&old, out);
-            return Err(cleanup(e));
-        }
-        let _ = std::fs::remove_dir_all(&old);
-    } else {
-        std::fs::rename(&tmp_path, out).map_err(cleanup)?;
-    }
-    Ok(())
+    stage(out, ours)?.write(write)
 }
 
 #[cfg(test)]

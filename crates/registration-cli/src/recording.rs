@@ -1,24 +1,28 @@
-//! A recording: N radars' plot files and where the radars were. Two streaming passes:
+//! A recording: N radars' plot files and where the radars were. Each input is read from its
+//! source once ([`Inputs`]; pipes, standard input and gzip files are copied while first read),
+//! in two streaming passes:
 //!
 //! 1. [`survey`] validates every row of every file (cheap: parsing and checks only), checks that
 //!    navigation covers every plot time, and groups the plots by time and track to count epochs.
 //!    Any problem in the input is found here, before any estimation and before anything is
 //!    written.
 //! 2. [`for_each_epoch`] streams the epochs again with each radar's ENU frame at its plot time
-//!    (`registration_recording::for_each_epoch`).
+//!    (`registration_recording::for_each_epoch`), as often as the commands need.
 //!
 //! Each radar's file is parsed on its own thread (see [`crate::stream`]); the main thread pairs.
 
-use crate::config::{EstimateConfig, RadarInput, SiteInput};
+use crate::config::{EstimateConfig, SiteInput};
 use crate::error::{Error, InputError};
 use crate::ui::{PROGRESS_MIN_BYTES, Ui};
 use indicatif::ProgressBar;
-use registration_frames::EnuFrame;
-use registration_recording::csvio::{NavReader, PlotReader};
+use registration_frames::{EnuFrame, Geodetic};
+use registration_recording::csvio::{Input, NavReader, PlotReader, STDIN};
 use registration_recording::{
     Event, Grouped, Grouper, Located, NavFix, NavTrack, Plot, SiteTrack, Timed, stream,
 };
 use registration_sensor::MeasurementNoise;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Rows between progress updates.
 const PROGRESS_EVERY: u64 = 8192;
@@ -36,9 +40,94 @@ pub struct NavExtent {
     pub fixes: u64,
 }
 
-/// What the validation pass found.
-#[derive(Debug, Clone, PartialEq)]
+/// Where a radar is: its navigation input, or a fixed site.
+#[derive(Debug, Clone, Copy)]
+enum SiteOf {
+    Navigation(usize),
+    Fixed(Geodetic),
+}
+
+/// The recording's input files, each once (a file named twice, e.g. the navigation of two radars
+/// on one ship, is one input), and which radar reads which.
+#[derive(Debug)]
+pub struct Inputs {
+    files: Vec<Input>,
+    plots: Vec<usize>,
+    sites: Vec<SiteOf>,
+}
+
+/// What identifies a file: standard input, or its canonical path (so that `a.csv` and `./a.csv`
+/// are one input).
+fn identity(path: &Path) -> PathBuf {
+    if path.as_os_str() == STDIN {
+        return path.to_path_buf();
+    }
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
+impl Inputs {
+    /// The inputs of `cfg`. Two radars reading one plot file are refused (a plot belongs to one
+    /// radar).
+    pub fn new(cfg: &EstimateConfig) -> Result<Self, InputError> {
+        let mut files: Vec<Input> = Vec::new();
+        let mut ids: Vec<PathBuf> = Vec::new();
+        let mut index = |path: &Path, name: &str| {
+            let id = identity(path);
+            match ids.iter().position(|i| *i == id) {
+                Some(k) => k,
+                None => {
+                    ids.push(id);
+                    files.push(Input::new(path, name));
+                    files.len() - 1
+                }
+            }
+        };
+        let mut plots = Vec::with_capacity(cfg.radars.len());
+        let mut sites = Vec::with_capacity(cfg.radars.len());
+        for (i, r) in cfg.radars.iter().enumerate() {
+            let k = index(&r.plots, &r.plots_file);
+            if let Some(j) = plots.iter().position(|&p| p == k) {
+                return Err(InputError::file(
+                    &cfg.file,
+                    format!(
+                        "{} and {} read the same plot file `{}`; each radar needs its own",
+                        cfg.radars[j].name, r.name, r.plots_file
+                    ),
+                ));
+            }
+            plots.push(k);
+            sites.push(match &r.site {
+                SiteInput::Navigation { path, file } => SiteOf::Navigation(index(path, file)),
+                SiteInput::Fixed(g) => SiteOf::Fixed(*g),
+            });
+            debug_assert_eq!(sites.len(), i + 1);
+        }
+        Ok(Self {
+            files,
+            plots,
+            sites,
+        })
+    }
+
+    /// Radar `radar`'s plot input.
+    pub fn plots(&self, radar: usize) -> &Input {
+        &self.files[self.plots[radar]]
+    }
+
+    /// Radar `radar`'s navigation input (`None` for a fixed site).
+    pub fn navigation(&self, radar: usize) -> Option<&Input> {
+        match self.sites[radar] {
+            SiteOf::Navigation(k) => Some(&self.files[k]),
+            SiteOf::Fixed(_) => None,
+        }
+    }
+}
+
+/// What the validation pass found, and the inputs to read again.
+#[derive(Debug, Clone)]
 pub struct Survey {
+    /// The inputs, read once (later passes read them from their copies).
+    pub inputs: Arc<Inputs>,
     /// Plots per radar.
     pub plots: Vec<u64>,
     /// Epochs (plots of one track by two or more radars within the tolerance; pairs for two
@@ -81,13 +170,9 @@ fn note_extra(ui: &Ui, file: &str, extra: &[String]) {
     }
 }
 
-fn survey_navigation(
-    path: &std::path::Path,
-    file: &str,
-    ui: &Ui,
-    bar: &ProgressBar,
-) -> Result<NavExtent, InputError> {
-    let mut r = NavReader::open(path, file)?;
+fn survey_navigation(input: &Input, ui: &Ui, bar: &ProgressBar) -> Result<NavExtent, InputError> {
+    let file = input.name();
+    let mut r = NavReader::from_reader(input.open()?, file)?;
     note_extra(ui, file, r.table().extra_columns());
     let first = r
         .next_fix()?
@@ -165,30 +250,42 @@ impl CheckedPlots<'_> {
 pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
     let bytes = total_bytes(cfg);
     let bar = ui.bar(bytes, "checking", "bytes", bytes >= PROGRESS_MIN_BYTES);
-    // Navigation first (every file at once), so that plot times can be checked against it.
-    let navigation: Vec<Result<Option<NavExtent>, InputError>> = std::thread::scope(|s| {
-        let jobs: Vec<_> = cfg
-            .radars
+    let inputs = Arc::new(Inputs::new(cfg)?);
+    // Navigation first (every file at once, each once), so that plot times can be checked
+    // against it.
+    let mut distinct: Vec<&Input> = Vec::new();
+    for i in 0..cfg.radars.len() {
+        if let Some(n) = inputs.navigation(i)
+            && !distinct.iter().any(|d| std::ptr::eq(*d, n))
+        {
+            distinct.push(n);
+        }
+    }
+    let extents: Vec<Result<NavExtent, InputError>> = std::thread::scope(|s| {
+        let jobs: Vec<_> = distinct
             .iter()
-            .map(|r| {
+            .map(|input| {
                 let bar = &bar;
-                s.spawn(move || match &r.site {
-                    SiteInput::Navigation { path, file } => {
-                        survey_navigation(path, file, ui, bar).map(Some)
-                    }
-                    SiteInput::Fixed(_) => Ok(None),
-                })
+                s.spawn(move || survey_navigation(input, ui, bar))
             })
             .collect();
         jobs.into_iter()
             .map(|j| j.join().expect("navigation survey thread panicked"))
             .collect()
     });
-    let navigation: Vec<Option<NavExtent>> = navigation.into_iter().collect::<Result<_, _>>()?;
+    let extents: Vec<NavExtent> = extents.into_iter().collect::<Result<_, _>>()?;
+    let navigation: Vec<Option<NavExtent>> = (0..cfg.radars.len())
+        .map(|i| {
+            inputs.navigation(i).map(|n| {
+                let k = distinct.iter().position(|d| std::ptr::eq(*d, n));
+                extents[k.expect("every navigation input was surveyed")].clone()
+            })
+        })
+        .collect();
 
     let mut readers = Vec::with_capacity(cfg.radars.len());
-    for r in &cfg.radars {
-        let reader = PlotReader::open(&r.plots, &r.plots_file)?;
+    for (i, r) in cfg.radars.iter().enumerate() {
+        let reader = PlotReader::from_reader(inputs.plots(i).open()?, &r.plots_file)?;
         note_extra(ui, &r.plots_file, reader.table().extra_columns());
         readers.push(reader);
     }
@@ -236,6 +333,7 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
             }
         }
         Ok(Survey {
+            inputs: inputs.clone(),
             plots,
             pairs,
             unpaired,
@@ -279,25 +377,31 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
     Ok(survey)
 }
 
-/// Opens a radar's site: its navigation track or its fixed site.
-pub fn open_site(r: &RadarInput) -> Result<SiteTrack, InputError> {
-    Ok(match &r.site {
-        SiteInput::Navigation { path, file } => {
-            SiteTrack::Moving(Box::new(NavTrack::open(path, file)?))
+/// Opens radar `radar`'s site: its navigation track or its fixed site.
+pub fn open_site(inputs: &Inputs, radar: usize) -> Result<SiteTrack, InputError> {
+    Ok(match inputs.sites[radar] {
+        SiteOf::Navigation(k) => {
+            let input = &inputs.files[k];
+            let mut reader = NavReader::from_reader(input.open()?, input.name())?;
+            let track = NavTrack::new(input.name(), Box::new(move || reader.next_fix()))?;
+            SiteTrack::Moving(Box::new(track))
         }
-        SiteInput::Fixed(g) => SiteTrack::Fixed(EnuFrame::at(*g)),
+        SiteOf::Fixed(g) => SiteTrack::Fixed(EnuFrame::at(g)),
     })
 }
 
-/// A producer of located plots for one radar (plots and navigation read as streams).
+/// A producer of located plots for radar `radar` of a surveyed recording (plots and navigation
+/// read again as streams).
 pub fn located_plots(
-    r: &RadarInput,
+    survey: &Survey,
+    radar: usize,
 ) -> Result<impl FnMut() -> Result<Option<Located>, InputError> + Send + use<>, InputError> {
-    let mut reader = PlotReader::open(&r.plots, &r.plots_file)?;
+    let input = survey.inputs.plots(radar);
+    let mut reader = PlotReader::from_reader(input.open()?, input.name())?;
     Ok(registration_recording::locate(
-        &r.plots_file,
+        input.name(),
         move || reader.next_plot(),
-        open_site(r)?,
+        open_site(&survey.inputs, radar)?,
     ))
 }
 
@@ -311,8 +415,8 @@ pub fn for_each_epoch(
     mut f: impl FnMut(u64, Event<'_>) -> Result<(), Error>,
 ) -> Result<(), Error> {
     let mut producers = Vec::with_capacity(cfg.radars.len());
-    for r in &cfg.radars {
-        producers.push(located_plots(r)?);
+    for i in 0..cfg.radars.len() {
+        producers.push(located_plots(survey, i)?);
     }
     let noise: Vec<MeasurementNoise> = cfg.radars.iter().map(|r| r.noise).collect();
     let bar = ui.bar(

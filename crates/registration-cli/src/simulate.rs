@@ -67,13 +67,13 @@ pub fn run(
     let n = sc.ships.len();
     let files = output_files(n);
     let names: Vec<&str> = files.iter().map(String::as_str).collect();
-    output::check_target(out, &names)?;
+    let staged = output::stage(out, &names)?;
     let study = Study::new(sc.clone()).map_err(|e| sim_error(&file, e))?;
     // Writing a recording needs no estimator: every scan, plots beyond the zenith left out.
     let records = study.recording(0).map_err(|e| sim_error(&file, e))?;
     let tracks = sc.all_targets().len();
     let mut written = vec![0usize; n];
-    output::write_atomically(out, &names, |dir| {
+    staged.write(|dir| {
         let open =
             |name: &str| -> Result<(std::path::PathBuf, std::io::BufWriter<std::fs::File>), Error> {
                 let p = dir.join(name);

@@ -5,9 +5,17 @@
 //! number; the first column (`time_s`) must increase strictly from row to row. Lines starting with
 //! `#` are comments, blank lines are skipped, and spaces around values are allowed (trimmed in
 //! place). One [`csv::ByteRecord`] is reused for every row: reading allocates nothing per row.
+//!
+//! Inputs may be files, pipes or standard input (`-`), gzip-compressed or not ([`open_source`]);
+//! an [`Input`] is read from its source once and then again from a copy. A line longer than
+//! [`MAX_LINE_BYTES`] is refused at its line before the rest is read.
 
+mod guard;
+mod input;
 mod table;
 
+pub use guard::MAX_LINE_BYTES;
+pub use input::{Bytes, Input, STDIN, decoded, open_source};
 pub use table::{TableReader, parse_number};
 
 use crate::error::InputError;
@@ -40,6 +48,11 @@ impl PlotReader {
     /// Opens a plot file.
     pub fn open(path: &Path, file: &str) -> Result<Self, InputError> {
         TableReader::open_with(path, file, PLOT_COLUMNS, Some(TRACK_COLUMN))
+            .map(|t| Self(t, HashMap::new()))
+    }
+    /// A plot table read from `bytes` (named `file` in errors).
+    pub fn from_reader(bytes: Bytes, file: &str) -> Result<Self, InputError> {
+        TableReader::from_reader(bytes, file, PLOT_COLUMNS, Some(TRACK_COLUMN))
             .map(|t| Self(t, HashMap::new()))
     }
     /// The underlying table.
@@ -117,6 +130,10 @@ impl NavReader {
     pub fn open(path: &Path, file: &str) -> Result<Self, InputError> {
         TableReader::open(path, file, NAV_COLUMNS).map(Self)
     }
+    /// A navigation table read from `bytes` (named `file` in errors).
+    pub fn from_reader(bytes: Bytes, file: &str) -> Result<Self, InputError> {
+        TableReader::from_reader(bytes, file, NAV_COLUMNS, None).map(Self)
+    }
     /// The underlying table.
     pub fn table(&self) -> &TableReader<4> {
         &self.0
@@ -165,7 +182,12 @@ mod tests {
     }
 
     fn read_all(text: &str) -> Result<Vec<Plot>, InputError> {
-        let f = file_with(text);
+        read_all_bytes(text.as_bytes())
+    }
+
+    fn read_all_bytes(bytes: &[u8]) -> Result<Vec<Plot>, InputError> {
+        let mut f = tempfile::NamedTempFile::new().unwrap();
+        f.write_all(bytes).unwrap();
         let mut r = PlotReader::open(f.path(), "p.csv")?;
         let mut out = Vec::new();
         while let Some(p) = r.next_plot()? {
@@ -340,15 +362,49 @@ mod tests {
             .to_string();
         assert!(!e.contains('\x1b') && e.contains("\\u{1b}[2J"), "{e}");
         let long = "x".repeat(12_000);
-        let e = read_all(&format!("{long}\r0,1,2,3\r"))
+        let e = read_all(&format!("a,{long}\n0,1\n"))
             .unwrap_err()
             .to_string();
         assert!(
-            e.len() < 600 && e.contains("characters)"),
+            e.len() < 600 && e.contains("(12002 characters)"),
             "{} bytes: {}",
             e.len(),
             &e[..200]
         );
+        // CR-only line ends: refused at line 1, whatever the length.
+        let h = "time_s,range_m,azimuth_deg,elevation_deg\r";
+        for rows in [1, 20_000] {
+            let e = read_all(&format!("{h}{}", "0,1,2,3\r".repeat(rows))).unwrap_err();
+            assert_eq!(e.line, Some(1), "{e}");
+            assert!(
+                e.message.contains("CR alone") && e.message.len() < 400,
+                "{e}"
+            );
+        }
+        // NUL bytes, with and without line breaks.
+        let e = read_all(&"\0".repeat(100_000)).unwrap_err();
+        assert!(e.line == Some(1) && e.message.contains("NUL bytes"), "{e}");
+        let e = read_all("\0\0\n0,1\n").unwrap_err();
+        assert!(e.line == Some(1) && e.message.contains("NUL bytes"), "{e}");
+        // Latin-1 values and headers are shown as bytes.
+        let e =
+            read_all_bytes(b"time_s,range_m,azimuth_deg,elevation_deg\n0,1\xe9,2,3\n").unwrap_err();
+        assert!(
+            e.to_string()
+                .contains(":2: column `range_m`: `1\\xE9` is not UTF-8 text"),
+            "{e}"
+        );
+        let e = read_all_bytes(b"time_s,r\xe9nge_m\n0,1\n").unwrap_err();
+        assert!(e.message.contains("`time_s,r\\xE9nge_m`"), "{e}");
+        // A long line is refused at its line, and an unclosed quote where it opens.
+        let h = "time_s,range_m,azimuth_deg,elevation_deg\n0,1,2,3\n";
+        let e = read_all(&format!("{h}{}\n", "1".repeat(70_000))).unwrap_err();
+        assert!(
+            e.line == Some(3) && e.message.contains("longer than 65536"),
+            "{e}"
+        );
+        let e = read_all(&format!("{h}1,\"1{}", ",2,3\n".repeat(30_000))).unwrap_err();
+        assert!(e.line == Some(3) && e.message.contains("not closed"), "{e}");
     }
 
     #[test]

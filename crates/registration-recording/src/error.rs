@@ -1,6 +1,9 @@
 //! Errors about input files, with their place: file, line, column or key.
 
+use crate::text::printable;
 use std::fmt;
+
+pub use crate::text::{MAX_QUOTED_CHARS, line_col, quoted};
 
 /// What inside a line an input error is about.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -61,7 +64,9 @@ impl InputError {
 
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file)?;
+        // Escaped here too, whatever the message's author quoted: file names and keys come
+        // from the user.
+        write!(f, "{}", printable(&self.file))?;
         if let Some(l) = self.line {
             write!(f, ":{l}")?;
             if let Some(c) = self.col {
@@ -69,49 +74,15 @@ impl fmt::Display for InputError {
             }
         }
         match &self.subject {
-            Some(Subject::Column(c)) => write!(f, ": column `{c}`")?,
-            Some(Subject::Key(k)) => write!(f, ": key `{k}`")?,
+            Some(Subject::Column(c)) => write!(f, ": column `{}`", printable(c))?,
+            Some(Subject::Key(k)) => write!(f, ": key `{}`", printable(k))?,
             None => {}
         }
-        write!(f, ": {}", self.message)
+        write!(f, ": {}", printable(&self.message))
     }
 }
 
 impl std::error::Error for InputError {}
-
-/// Longest piece of input quoted in a message, in characters.
-pub const MAX_QUOTED_CHARS: usize = 80;
-
-/// A piece of the user's input made safe to print in a message: control characters escaped (so
-/// that an escape sequence in a file cannot drive the terminal), and cut after
-/// [`MAX_QUOTED_CHARS`] characters with the total length said.
-pub fn quoted(text: &str) -> String {
-    let mut out = String::new();
-    let total = text.chars().count();
-    for c in text.chars().take(MAX_QUOTED_CHARS) {
-        if c.is_control() {
-            out.extend(c.escape_default());
-        } else {
-            out.push(c);
-        }
-    }
-    if total > MAX_QUOTED_CHARS {
-        out.push_str(&format!("… ({total} characters)"));
-    }
-    out
-}
-
-/// 1-based line and character column of a byte offset in `text`.
-pub fn line_col(text: &str, offset: usize) -> (u64, u64) {
-    let mut offset = offset.min(text.len());
-    while !text.is_char_boundary(offset) {
-        offset -= 1;
-    }
-    let before = &text[..offset];
-    let line = before.matches('\n').count() as u64 + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) as u64 + 1;
-    (line, col)
-}
 
 /// What can go wrong with a recording: its input, or the estimator on it.
 #[derive(Debug, Clone, PartialEq)]

@@ -13,8 +13,9 @@
 //!   rectification ([`rectified`]);
 //! * [`fit`]: whether the data fit the model (the innovations against their chi-square band);
 //! * [`csvio`] (cargo feature `csv`, default): streaming readers of plot and navigation files
-//!   whose errors name the file, line and column ([`InputError`]); [`stream`] parses them on
-//!   threads.
+//!   whose errors name the file, line and column ([`InputError`]), from files, pipes, standard
+//!   input or gzip, each read once ([`csvio::Input`]); [`stream`] parses them on threads;
+//! * [`text`]: input quoted safely in messages, text files read with encoding errors located.
 //!
 //! Conventions: azimuth from true North, clockwise, in \[0°, 360°); elevation above the
 //! horizontal; measured = true + bias; metres and radians inside, degrees at the edges.
@@ -63,6 +64,7 @@ pub mod located;
 pub mod nav;
 pub mod pipeline;
 pub mod stream;
+pub mod text;
 
 pub use error::{InputError, MAX_QUOTED_CHARS, RecordingError, Subject, line_col, quoted};
 pub use fit::{FIT_BAND_PROBABILITY, FitCounter, NisFit, NisTest};
@@ -70,3 +72,4 @@ pub use group::{Grouped, Grouper, Source, Timed};
 pub use located::{Event, FnSource, Located, Plot, for_each_epoch, locate};
 pub use nav::{NavFix, NavTrack, SiteTrack, interpolate, longitude_step_deg};
 pub use pipeline::{History, RadarRecording, Recording, Site, estimate_with_history, rectified};
+pub use text::{TextError, printable, quoted_bytes, read_text_file, shortened};

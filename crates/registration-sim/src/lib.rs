@@ -45,7 +45,7 @@ pub use scenario::{
 mod metrics;
 
 pub use metrics::{Accumulator, Metric, MetricSet, Quantity};
-pub use scenario::{EstimatorEntry, ModelName, toml_key_at};
+pub use scenario::{EstimatorEntry, ModelName, toml_error_parts, toml_key_at};
 
 use metrics::{bias_quantities, has_pitch_roll};
 use nalgebra::Vector3;

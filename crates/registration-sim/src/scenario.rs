@@ -311,14 +311,15 @@ pub struct ScenarioError {
 
 impl fmt::Display for ScenarioError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file)?;
+        use registration_recording::printable;
+        write!(f, "{}", printable(&self.file))?;
         if let Some((l, c)) = self.line_col {
             write!(f, ":{l}:{c}")?;
         }
         if !self.key.is_empty() {
-            write!(f, ": key `{}`", self.key)?;
+            write!(f, ": key `{}`", printable(&self.key))?;
         }
-        write!(f, ": {}", self.message)
+        write!(f, ": {}", printable(&self.message))
     }
 }
 
@@ -327,8 +328,8 @@ impl std::error::Error for ScenarioError {}
 mod locate;
 mod validate;
 
-pub use locate::toml_key_at;
 use locate::{line_col, path_string, span_of};
+pub use locate::{toml_error_parts, toml_key_at};
 
 impl Scenario {
     /// Parses and validates a scenario from TOML text; `file` names it in errors.
@@ -341,21 +342,22 @@ impl Scenario {
                 message: "the file is empty; a scenario needs name, seed, runs, scans, period_s, target (or targets) and ships".into(),
             });
         }
-        let scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError {
-            file: file.into(),
-            key: e
-                .span()
-                .and_then(|s| toml_key_at(text, s.start))
-                .unwrap_or_default(),
-            line_col: e.span().map(|s| line_col(text, s.start)),
-            message: e.message().trim().to_string(),
+        let scenario: Scenario = toml::from_str(text).map_err(|e| {
+            let (at, key, message) = toml_error_parts(text, &e);
+            ScenarioError {
+                file: file.into(),
+                key: key.unwrap_or_default(),
+                line_col: at.map(|(l, c)| (l as usize, c as usize)),
+                message,
+            }
         })?;
         if let Some(p) = scenario.problems().into_iter().next() {
             return Err(ScenarioError {
                 file: file.into(),
                 key: path_string(&p.path),
                 line_col: span_of(text, &p.path).map(|o| line_col(text, o)),
-                message: p.message,
+                // Problems quote names from the file (models, methods): cut them.
+                message: registration_recording::shortened(&p.message),
             });
         }
         Ok(scenario)
@@ -364,11 +366,11 @@ impl Scenario {
     /// Reads, parses and validates a scenario file.
     pub fn load(path: &std::path::Path) -> Result<Self, ScenarioError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+        let text = registration_recording::read_text_file(path).map_err(|e| ScenarioError {
             file: file.clone(),
             key: String::new(),
-            line_col: None,
-            message: format!("cannot read: {e}"),
+            line_col: e.line_col.map(|(l, c)| (l as usize, c as usize)),
+            message: e.message,
         })?;
         Self::from_toml_str(&text, &file)
     }

@@ -1,7 +1,9 @@
 //! A streaming CSV table: header by names, strictly checked rows, exact line numbers.
 
+use super::guard::Guard;
+use super::input::{Bytes, open_source};
 use crate::error::{InputError, quoted};
-use std::fs::File;
+use crate::text::quoted_bytes;
 use std::path::Path;
 
 /// A CSV table read row by row, with `N` required numeric columns, the first of which is time.
@@ -9,7 +11,7 @@ use std::path::Path;
 pub struct TableReader<const N: usize> {
     file: String,
     names: [&'static str; N],
-    reader: csv::Reader<File>,
+    reader: csv::Reader<Guard>,
     record: csv::ByteRecord,
     index: [usize; N],
     fields: usize,
@@ -19,23 +21,16 @@ pub struct TableReader<const N: usize> {
     rows: u64,
     last_time: Option<(f64, u64)>,
     header_line: u64,
-    size: u64,
-    ends_with_newline: bool,
 }
 
 /// The 1-based line on which `record`, just read, starts. The csv crate's own record positions do
 /// not count the comment and blank lines skipped before a record, so the line is derived from the
 /// reader's position after the record: the line after its terminator, minus one, minus the line
-/// breaks inside quoted fields (none without the terminator when the file's last line has none).
-fn line_of<R: std::io::Read>(
-    reader: &csv::Reader<R>,
-    record: &csv::ByteRecord,
-    size: u64,
-    ends_with_newline: bool,
-) -> u64 {
+/// breaks inside quoted fields (no terminator when the input's last line has none).
+fn line_of(reader: &csv::Reader<Guard>, record: &csv::ByteRecord) -> u64 {
     let end = reader.position();
     let inside = record.as_slice().iter().filter(|&&b| b == b'\n').count() as u64;
-    let unterminated = !ends_with_newline && end.byte() >= size;
+    let unterminated = reader.get_ref().ends_unterminated_at(end.byte());
     end.line()
         .saturating_sub(inside + u64::from(!unterminated))
         .max(1)
@@ -56,18 +51,19 @@ impl<const N: usize> TableReader<N> {
         names: [&'static str; N],
         optional: Option<&'static str>,
     ) -> Result<Self, InputError> {
-        let open_error =
-            |e: std::io::Error| InputError::file(file, format!("cannot open the file: {e}"));
-        let mut handle = File::open(path).map_err(open_error)?;
-        let size = handle.metadata().map_err(open_error)?.len();
-        let ends_with_newline = size == 0 || {
-            use std::io::{Read, Seek, SeekFrom};
-            let mut last = [0u8];
-            handle.seek(SeekFrom::End(-1)).map_err(open_error)?;
-            handle.read_exact(&mut last).map_err(open_error)?;
-            handle.seek(SeekFrom::Start(0)).map_err(open_error)?;
-            last[0] == b'\n'
-        };
+        let (bytes, _) = open_source(path)
+            .map_err(|e| InputError::file(file, format!("cannot open the file: {e}")))?;
+        Self::from_reader(bytes, file, names, optional)
+    }
+
+    /// As [`TableReader::open_with`], reading `bytes` (a file, a pipe, standard input, an
+    /// [`super::Input`]; see [`open_source`]).
+    pub fn from_reader(
+        bytes: Bytes,
+        file: &str,
+        names: [&'static str; N],
+        optional: Option<&'static str>,
+    ) -> Result<Self, InputError> {
         // Records end at `\n` only (a `\r` before it is trimmed with the last field), so that line
         // numbers can be derived from the reader's position after each record (see `line_of`).
         let mut reader = csv::ReaderBuilder::new()
@@ -75,8 +71,8 @@ impl<const N: usize> TableReader<N> {
             .flexible(true)
             .terminator(csv::Terminator::Any(b'\n'))
             .comment(Some(b'#'))
-            .buffer_capacity(1 << 16)
-            .from_reader(handle);
+            .buffer_capacity(super::guard::READ_CHUNK)
+            .from_reader(Guard::new(bytes));
         let mut header = csv::ByteRecord::new();
         let expected = names.join(",");
         let got = reader
@@ -89,7 +85,26 @@ impl<const N: usize> TableReader<N> {
                 format!("the file is empty; expected a header row `{expected}` and data rows"),
             ));
         }
-        let header_line = line_of(&reader, &header, size, ends_with_newline);
+        let header_line = line_of(&reader, &header);
+        reader.get_ref().record_ends(reader.position());
+        let raw = header.as_slice();
+        if raw.contains(&0) {
+            return Err(InputError::at(
+                file,
+                header_line,
+                "the file holds NUL bytes: it is not CSV text (a binary file, or UTF-16 text: \
+                 save it as UTF-8)",
+            ));
+        }
+        if raw.trim_ascii_end().contains(&b'\r') {
+            return Err(InputError::at(
+                file,
+                header_line,
+                "a carriage return (\\r) not followed by a line break: the lines of this file \
+                 end with CR alone (classic Mac OS); convert them to LF or CRLF line ends",
+            ));
+        }
+        let shown = quoted_bytes(&header.iter().collect::<Vec<_>>().join(&b',')[..]);
         let found: Vec<String> = header
             .iter()
             .map(|f| String::from_utf8_lossy(f.trim_ascii()).into_owned())
@@ -104,14 +119,12 @@ impl<const N: usize> TableReader<N> {
                     let message = if looks_like_data {
                         format!(
                             "the first row must be a header naming the columns `{expected}` \
-                             (in any order); it looks like data: `{}`",
-                            quoted(&found.join(","))
+                             (in any order); it looks like data: `{shown}`"
                         )
                     } else {
                         format!(
-                            "missing column `{name}` in the header `{}`; the columns must be \
-                             `{expected}` (in any order, extra columns are ignored)",
-                            quoted(&found.join(","))
+                            "missing column `{name}` in the header `{shown}`; the columns must \
+                             be `{expected}` (in any order, extra columns are ignored)"
                         )
                     };
                     return Err(InputError::at(file, header_line, message));
@@ -159,8 +172,6 @@ impl<const N: usize> TableReader<N> {
             rows: 0,
             last_time: None,
             header_line,
-            size,
-            ends_with_newline,
         })
     }
 
@@ -203,6 +214,7 @@ impl<const N: usize> TableReader<N> {
                 .reader
                 .read_byte_record(&mut self.record)
                 .map_err(|e| csv_error(&self.file, e))?;
+            self.reader.get_ref().record_ends(self.reader.position());
             // A line of spaces reads as one empty field: skip it like a blank line.
             if !(more && self.record.len() == 1 && self.record[0].trim_ascii().is_empty()) {
                 break more;
@@ -221,12 +233,7 @@ impl<const N: usize> TableReader<N> {
             }
             return Ok(None);
         }
-        let line = line_of(
-            &self.reader,
-            &self.record,
-            self.size,
-            self.ends_with_newline,
-        );
+        let line = line_of(&self.reader, &self.record);
         if self.record.len() != self.fields {
             return Err(InputError::at(
                 &self.file,
@@ -320,7 +327,12 @@ pub fn parse_number(field: &[u8]) -> Result<f64, String> {
     if let Some(v) = parse_plain_decimal(field) {
         return Ok(v);
     }
-    let text = std::str::from_utf8(field).map_err(|_| "the value is not valid UTF-8 text")?;
+    let text = std::str::from_utf8(field).map_err(|_| {
+        format!(
+            "`{}` is not UTF-8 text (a Latin-1 file? save it as UTF-8)",
+            quoted_bytes(field)
+        )
+    })?;
     match text.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
         Ok(_) => Err(format!("`{}` is not a finite number", quoted(text))),
@@ -330,6 +342,11 @@ pub fn parse_number(field: &[u8]) -> Result<f64, String> {
 }
 
 fn csv_error(file: &str, e: csv::Error) -> InputError {
+    if let csv::ErrorKind::Io(io) = e.kind()
+        && let Some(refused) = super::guard::Refused::of(io)
+    {
+        return InputError::at(file, refused.line, refused.message());
+    }
     let line = e.position().map(|p| p.line());
     let message = match e.kind() {
         csv::ErrorKind::Io(io) => format!("cannot read the file: {io}"),

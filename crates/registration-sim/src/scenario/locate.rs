@@ -92,14 +92,27 @@ pub fn toml_key_at(text: &str, offset: usize) -> Option<String> {
             .map_or(0, |i| i + 1);
         (start < s.len()).then(|| s[start..].to_string())
     };
-    let eq = prefix.rfind('=')?;
-    let mut key = ident(&prefix[..eq])?;
-    if let Some(brace) = prefix[..eq].rfind('{')
-        && let Some(outer_eq) = prefix[..brace].rfind('=')
-        && let Some(outer) = ident(&prefix[..outer_eq])
-    {
-        key = format!("{outer}.{key}");
-    }
+    let line_end = text[offset..].find('\n').map_or(text.len(), |i| offset + i);
+    let whole_line = text[line_start..line_end].trim();
+    let mut key = match prefix.rfind('=') {
+        Some(eq) => {
+            let mut key = ident(&prefix[..eq])?;
+            if let Some(brace) = prefix[..eq].rfind('{')
+                && let Some(outer_eq) = prefix[..brace].rfind('=')
+                && let Some(outer) = ident(&prefix[..outer_eq])
+            {
+                key = format!("{outer}.{key}");
+            }
+            key
+        }
+        // A table header given twice: the table is the key.
+        None if whole_line.starts_with('[') => {
+            let name = whole_line.split(']').next()?.trim_start_matches('[').trim();
+            return (!name.is_empty()).then(|| name.to_string());
+        }
+        // The position is at a key itself (a duplicate key): the key up to its `=`.
+        None => ident(text[offset..line_end].split('=').next()?)?,
+    };
     let mut table = String::new();
     let mut arrays: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
     for line in text[..line_start].lines() {
@@ -120,9 +133,29 @@ pub fn toml_key_at(text: &str, offset: usize) -> Option<String> {
             };
         }
     }
-    Some(if table.is_empty() {
-        key
-    } else {
-        format!("{table}.{key}")
-    })
+    if !table.is_empty() {
+        key = format!("{table}.{key}");
+    }
+    Some(key)
+}
+
+/// Where a TOML parse error is (line and column), the key it concerns when one can be found
+/// ([`toml_key_at`]), and its message with the input it quotes made safe
+/// ([`registration_recording::shortened`]) and a hint for duplicate keys.
+pub fn toml_error_parts(
+    text: &str,
+    e: &toml::de::Error,
+) -> (Option<(u64, u64)>, Option<String>, String) {
+    let mut message = registration_recording::shortened(e.message().trim());
+    if message.starts_with("duplicate key") {
+        message.push_str(": each key may be given once in a table");
+    }
+    match e.span() {
+        Some(s) => (
+            Some(registration_recording::line_col(text, s.start)),
+            toml_key_at(text, s.start).map(|k| registration_recording::quoted(&k)),
+            message,
+        ),
+        None => (None, None, message),
+    }
 }
