@@ -8,8 +8,17 @@ use registration_recording::{NavTrack, text::utf8_text};
 use registration_sim::Scenario;
 use std::path::{Path, PathBuf};
 
-/// Every input kept for `target`, with its path (for the failure message).
-fn inputs(target: &str) -> Vec<(PathBuf, Vec<u8>)> {
+/// What an input is expected to give: seeds named `valid*` (CSV) or `*.toml` are good files,
+/// the other seeds must be refused; inputs that found bugs need only not panic.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Expect {
+    Good,
+    Refused,
+    NoPanic,
+}
+
+/// Every input kept for `target`, with its path (for the failure message) and what it must give.
+fn inputs(target: &str) -> Vec<(PathBuf, Vec<u8>, Expect)> {
     let fuzz = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz");
     let mut out = Vec::new();
     for kind in ["seeds", "regressions"] {
@@ -17,12 +26,30 @@ fn inputs(target: &str) -> Vec<(PathBuf, Vec<u8>)> {
             continue;
         };
         for e in dir.flatten() {
-            out.push((e.path(), std::fs::read(e.path()).unwrap()));
+            let name = e.file_name().to_string_lossy().into_owned();
+            let expect = match kind {
+                "regressions" => Expect::NoPanic,
+                _ if name.starts_with("valid") || name.ends_with(".toml") => Expect::Good,
+                _ => Expect::Refused,
+            };
+            out.push((e.path(), std::fs::read(e.path()).unwrap(), expect));
         }
     }
-    out.sort();
+    out.sort_by(|a, b| a.0.cmp(&b.0));
     assert!(!out.is_empty(), "no inputs for {target}");
     out
+}
+
+/// Checks a result against what was expected of the input at `path`.
+fn check<T: std::fmt::Debug>(path: &Path, expect: Expect, r: Result<T, String>) {
+    match (expect, &r) {
+        (Expect::Good, Ok(_)) | (Expect::Refused | Expect::NoPanic, Err(_)) => {}
+        (Expect::NoPanic, Ok(_)) => {}
+        _ => panic!("{}: {expect:?}, got {r:?}", path.display()),
+    }
+    if let Err(e) = r {
+        assert!(e.len() < 600, "{}: a long message: {e}", path.display());
+    }
 }
 
 fn bytes(data: &[u8]) -> registration_recording::csvio::Bytes {
@@ -43,59 +70,50 @@ fn plots(data: &[u8]) -> Result<usize, String> {
 
 #[test]
 fn plot_inputs() {
-    for (path, data) in inputs("plots") {
-        let r = plots(&data);
-        // The seeds named `valid` are good files; the others must be refused, with a short
-        // message.
-        let valid = path
-            .file_name()
-            .unwrap()
-            .to_string_lossy()
-            .starts_with("valid");
-        match r {
-            Ok(n) => assert!(valid && n > 0, "{}: {n} plots", path.display()),
-            Err(e) => assert!(!valid && e.len() < 600, "{}: {e}", path.display()),
-        }
+    for (path, data, expect) in inputs("plots") {
+        check(
+            &path,
+            expect,
+            plots(&data).and_then(|n| match n {
+                0 => Err("no plots".into()),
+                n => Ok(n),
+            }),
+        );
     }
 }
 
 #[test]
 fn navigation_inputs() {
-    for (path, data) in inputs("navigation") {
-        let Ok(mut r) = NavReader::from_reader(bytes(&data), "n.csv") else {
-            continue;
-        };
-        let Ok(mut track) = NavTrack::new("n.csv", Box::new(move || r.next_fix())) else {
-            continue;
-        };
-        let ok = (0..64)
-            .filter(|k| track.at(f64::from(*k) * 0.5 - 1.0, "p.csv", 1).is_ok())
-            .count();
-        let valid = path
-            .file_name()
-            .unwrap()
-            .to_string_lossy()
-            .starts_with("valid");
-        assert!(!valid || ok > 0, "{}", path.display());
+    for (path, data, expect) in inputs("navigation") {
+        let r = NavReader::from_reader(bytes(&data), "n.csv")
+            .and_then(|mut r| NavTrack::new("n.csv", Box::new(move || r.next_fix())))
+            .map(|mut track| {
+                (0..64)
+                    .filter(|k| track.at(f64::from(*k) * 0.5 - 1.0, "p.csv", 1).is_ok())
+                    .count()
+            })
+            .map_err(|e| e.to_string());
+        check(&path, expect, r);
     }
 }
 
 #[test]
 fn configuration_inputs() {
-    for (path, data) in inputs("config") {
-        let Ok(text) = utf8_text(data) else { continue };
-        let r = EstimateConfig::from_toml_str(&text, "c.toml", Path::new("."));
-        let valid = path.extension().is_some_and(|e| e == "toml");
-        assert_eq!(r.is_ok(), valid, "{}: {r:?}", path.display());
+    for (path, data, expect) in inputs("config") {
+        let r = utf8_text(data).map_err(|e| e.message).and_then(|text| {
+            EstimateConfig::from_toml_str(&text, "c.toml", Path::new("."))
+                .map_err(|e| e.to_string())
+        });
+        check(&path, expect, r);
     }
 }
 
 #[test]
 fn scenario_inputs() {
-    for (path, data) in inputs("scenario") {
-        let Ok(text) = utf8_text(data) else { continue };
-        let r = Scenario::from_toml_str(&text, "s.toml");
-        let valid = path.extension().is_some_and(|e| e == "toml");
-        assert_eq!(r.is_ok(), valid, "{}: {:?}", path.display(), r.err());
+    for (path, data, expect) in inputs("scenario") {
+        let r = utf8_text(data)
+            .map_err(|e| e.message)
+            .and_then(|text| Scenario::from_toml_str(&text, "s.toml").map_err(|e| e.to_string()));
+        check(&path, expect, r);
     }
 }

@@ -307,8 +307,12 @@ fn parse_plain_decimal(b: &[u8]) -> Option<f64> {
     for (i, &c) in digits.iter().enumerate() {
         match c {
             b'0'..=b'9' => {
-                mantissa = mantissa * 10 + u64::from(c - b'0');
                 count += 1;
+                // Checked before the product: more digits would overflow (found by fuzzing).
+                if count > 15 {
+                    return None;
+                }
+                mantissa = mantissa * 10 + u64::from(c - b'0');
             }
             b'.' if decimals.is_none() => decimals = Some(digits.len() - i - 1),
             _ => return None,
@@ -393,7 +397,13 @@ mod tests {
             let theirs: f64 = s.trim().parse().unwrap();
             assert_eq!(ours.to_bits(), theirs.to_bits(), "{s}");
         }
-        for s in ["1e3", "1234567890.1234567", "-1.5E-3"] {
+        for s in [
+            "1e3",
+            "1234567890.1234567",
+            "-1.5E-3",
+            "123456789012345678901234567890",
+            "0.00000000000000000000000000001",
+        ] {
             assert_eq!(
                 parse_number(s.as_bytes()).unwrap(),
                 s.parse::<f64>().unwrap()
