@@ -92,3 +92,14 @@ fn a_huge_file_is_not_read_whole() {
     let e = Scenario::load(&p).unwrap_err();
     assert!(e.message.contains("larger than 1048576 bytes"), "{e}");
 }
+
+#[test]
+fn keys_after_wide_characters_are_found() {
+    // A bare key right after a two-byte character (was a panic: found by fuzzing).
+    let text = "\u{63b}scans = x";
+    assert_eq!(
+        registration_sim::toml_key_at(text, text.len()).as_deref(),
+        Some("scans")
+    );
+    assert!(Scenario::from_toml_str(text, "s").is_err());
+}

@@ -87,9 +87,12 @@ pub fn toml_key_at(text: &str, offset: usize) -> Option<String> {
     let prefix = &text[line_start..offset];
     let ident = |s: &str| -> Option<String> {
         let s = s.trim_end();
+        // After the last character that cannot be in a bare key (any width: found by fuzzing).
         let start = s
-            .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '-'))
-            .map_or(0, |i| i + 1);
+            .char_indices()
+            .rev()
+            .find(|(_, c)| !(c.is_ascii_alphanumeric() || *c == '_' || *c == '-'))
+            .map_or(0, |(i, c)| i + c.len_utf8());
         (start < s.len()).then(|| s[start..].to_string())
     };
     let line_end = text[offset..].find('\n').map_or(text.len(), |i| offset + i);
