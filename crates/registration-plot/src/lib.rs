@@ -5,9 +5,12 @@
 //! * [`draw`]: one line chart of several [`Series`] over a common time axis (the RMSE curves of
 //!   the paper reproduction), each in a [`Style`];
 //! * [`draw_panels`]: a grid of [`Panel`]s, one per series, each the value with its ±1σ band over
-//!   time (the estimate history of `radar-registration estimate`).
+//!   time (the estimate history of `radar-registration estimate`);
+//! * [`draw_comparison`]: a grid of [`ComparisonPanel`]s of several [`Curve`]s each, with one
+//!   shared legend and an optional reference line, on linear or log y axes
+//!   ([`ComparisonStyle`]): estimators compared against a bound.
 //!
-//! Both write the same figure to an SVG and a PNG file, with [`plotters`]' pure-Rust backends.
+//! All write the same figure to an SVG and a PNG file, with [`plotters`]' pure-Rust backends.
 //!
 //! # Font
 //!
@@ -20,9 +23,13 @@
 //! [`FONT_LICENSE`] (`assets/DejaVuSans-LICENSE.txt`). That license allows redistribution with
 //! its notice; modified fonts must be renamed.
 
+mod axis;
+mod compare;
+mod legend;
 mod line;
 mod panels;
 
+pub use compare::{ComparisonPanel, ComparisonStyle, Curve, MAX_CURVES, draw_comparison};
 pub use line::{Series, Style, draw};
 pub use panels::{Panel, draw_panels};
 
@@ -49,6 +56,14 @@ pub enum Error {
         path: PathBuf,
         /// What plotters reported.
         message: String,
+    },
+    /// A comparison has more curve labels than it can tell apart.
+    #[error("{count} curve labels, but a comparison tells at most {max} apart")]
+    TooManyCurves {
+        /// The distinct labels given.
+        count: usize,
+        /// [`MAX_CURVES`].
+        max: usize,
     },
 }
 

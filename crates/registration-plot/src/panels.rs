@@ -29,7 +29,7 @@ pub struct Panel<'a> {
 
 /// Rows and columns of the grid of `n` panels: one column for one panel, two up to eight, three
 /// beyond.
-fn grid(n: usize) -> (usize, usize) {
+pub(crate) fn grid(n: usize) -> (usize, usize) {
     let cols = match n {
         0 | 1 => 1,
         2..=8 => 2,
