@@ -20,6 +20,9 @@ pub enum Error {
     /// Something else failed (exit code 1): writing the output, or the filter.
     #[error("{0}")]
     Failure(String),
+    /// The estimator failed as a whole (exit code 1), e.g. did not converge.
+    #[error("{0}")]
+    Estimator(registration_estimators::FilterError),
 }
 
 impl From<InputError> for Error {
@@ -31,7 +34,7 @@ impl From<InputError> for Error {
 /// An estimator failure (exit code 1).
 impl From<registration_estimators::FilterError> for Error {
     fn from(e: registration_estimators::FilterError) -> Self {
-        Error::Failure(e.to_string())
+        Error::Estimator(e)
     }
 }
 
@@ -40,7 +43,7 @@ impl Error {
     pub fn exit_code(&self) -> u8 {
         match self {
             Error::Input(_) => EXIT_BAD_INPUT,
-            Error::Failure(_) => EXIT_FAILURE,
+            Error::Failure(_) | Error::Estimator(_) => EXIT_FAILURE,
         }
     }
 

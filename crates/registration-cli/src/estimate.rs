@@ -16,7 +16,10 @@ use crate::output;
 use crate::recording::{self, Survey};
 use crate::text::{push_fixed, toml_float};
 use crate::ui::Ui;
-use registration_estimators::{BiasModel, Epoch, EpochSource, Estimate, Estimator, TrueBiases};
+use registration_estimators::{
+    BiasModel, Epoch, EpochSource, Estimate, Estimator, FilterError, Linearisation, Method,
+    TrueBiases,
+};
 use registration_frames::Polar;
 use registration_recording::{Event, FIT_BAND_PROBABILITY, History, NisFit, NisTest};
 use std::fmt::Write as _;
@@ -45,6 +48,8 @@ pub struct Outcome {
     pub survey: Survey,
     /// The model estimated.
     pub model: BiasModel,
+    /// The estimator that gave the estimate (the configured one, or the Kalman fallback).
+    pub method: Method,
     /// Each component's final estimate and 1σ (display units).
     pub estimates: Vec<Estimate>,
     /// The final covariance (internal units m, 1, rad), in component order.
@@ -157,7 +162,8 @@ impl EpochSource for Files<'_> {
         recording::for_each_epoch(self.cfg, self.survey, self.ui, &label, |_, event| {
             if let Event::Epoch { epoch, plots } = event {
                 visit(epoch).map_err(|e| match e {
-                    Error::Failure(m) => {
+                    Error::Failure(_) | Error::Estimator(_) => {
+                        let m = e.to_string();
                         let at: Vec<String> = plots
                             .iter()
                             .map(|(r, p)| format!("{}:{}", files[*r], p.plot.line))
@@ -177,26 +183,54 @@ impl EpochSource for Files<'_> {
 
 /// Pass 2: the configured estimator over every epoch (as many passes as it needs).
 pub fn estimate(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Outcome, Error> {
-    let batch = cfg.method.batch(&cfg.model, &cfg.prior, cfg.radars.len());
-    let mut files = Files {
-        cfg,
-        survey,
-        ui,
-        pass: 0,
-        passes: batch.passes(),
-    };
     let stride = survey.pairs.div_ceil(MAX_HISTORY).max(1);
-    let (solution, history, fit) = registration_recording::estimate_with_history(
-        &batch,
-        cfg.model.len(),
-        &mut files,
-        survey.pairs,
-        stride,
-    )?;
+    let run = |method: &Method| {
+        let batch = method.batch(&cfg.model, &cfg.prior, cfg.radars.len());
+        let mut files = Files {
+            cfg,
+            survey,
+            ui,
+            pass: 0,
+            passes: batch.passes(),
+        };
+        registration_recording::estimate_with_history(
+            &batch,
+            cfg.model.len(),
+            &mut files,
+            survey.pairs,
+            stride,
+        )
+    };
+    // Maximum likelihood and MAP can fail to converge where the data determine the model only
+    // weakly or do not fit it: the two-pass Kalman estimate is then reported, and said so.
+    let (method, (solution, history, fit)) = match run(&cfg.method) {
+        Err(Error::Estimator(
+            e @ (FilterError::NotConverged { .. } | FilterError::NotObservable(_)),
+        )) if matches!(cfg.method, Method::Map | Method::Ml) => {
+            let fallback = Method::Kalman(Linearisation::Iterated);
+            ui.warn(&format!(
+                "estimator \"{}\" failed ({e}); the two-pass Kalman estimate \
+                 (estimator = \"kalman\", linearisation = \"iterated\") is reported instead",
+                cfg.method.name()
+            ));
+            let r = run(&fallback)?;
+            (fallback, r)
+        }
+        r => (cfg.method.clone(), r?),
+    };
     let n = solution.state.len();
+    if solution.updates < survey.pairs as usize {
+        ui.warn(&format!(
+            "{} of {} pairs left out: the exact model cannot predict them at the estimator's \
+             starting point (plots at the zenith, or data that do not fit the model)",
+            survey.pairs as usize - solution.updates,
+            survey.pairs
+        ));
+    }
     Ok(Outcome {
         survey: survey.clone(),
         model: cfg.model.clone(),
+        method,
         estimates: solution.estimates(),
         covariance: (0..n)
             .map(|i| (0..n).map(|j| solution.covariance[(i, j)]).collect())
@@ -219,8 +253,16 @@ pub fn biases_toml(cfg: &EstimateConfig, o: &Outcome) -> String {
     );
     let _ = writeln!(s, "# Configuration: {}", cfg.file);
     let _ = writeln!(s, "model = \"{}\"", o.model.name());
-    let _ = writeln!(s, "estimator = \"{}\"", cfg.method.name());
-    if let Some(l) = cfg.method.linearisation() {
+    let _ = write!(s, "estimator = \"{}\"", o.method.name());
+    if o.method != cfg.method {
+        let _ = write!(
+            s,
+            "  # \"{}\" was configured but failed: see the warning it printed",
+            cfg.method.name()
+        );
+    }
+    s.push('\n');
+    if let Some(l) = o.method.linearisation() {
         let name = match l {
             registration_estimators::Linearisation::Measured => "measured",
             registration_estimators::Linearisation::Iterated => "iterated",

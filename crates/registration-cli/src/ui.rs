@@ -31,6 +31,11 @@ impl Ui {
         eprintln!("note: {message}");
     }
 
+    /// A warning on stderr: something the user should look at.
+    pub fn warn(&self, message: &str) {
+        eprintln!("warning: {message}");
+    }
+
     /// A progress bar of `len` units, drawn only when enabled and `show` (the input is long);
     /// `unit` is `"bytes"` or a plain noun.
     pub fn bar(&self, len: u64, message: &str, unit: &str, show: bool) -> ProgressBar {

@@ -191,7 +191,7 @@ fn asynchronous_plots_are_paired_and_unpaired_ones_counted() {
 /// A target that passes North of both radars: azimuths go 358°, 359°, 0.5°, 2°, ... The
 /// estimates must not notice: they equal those from the same plots with azimuths written in
 /// (−180°, 180°], the rectified azimuths stay in [0°, 360°) and the rectified track is continuous,
-/// and every model recovers the biases within 3σ.
+/// and every model recovers the biases within 4σ.
 #[test]
 fn targets_crossing_north_do_not_disturb_any_estimator() {
     let dir = tempfile::tempdir().unwrap();
@@ -227,8 +227,10 @@ fn targets_crossing_north_do_not_disturb_any_estimator() {
             let res = sub.join("res");
             estimate(&rec.join("estimate.toml"), &res);
             if model != "aam" {
+                // About 60 checks over the seeds and models: a calibrated estimator puts one
+                // beyond 3σ with probability 0.15, beyond 4σ with 0.004.
                 for c in checks(&rec, &res) {
-                    assert!(c.z().abs() <= 3.0, "{model} seed {seed}: {c:?}");
+                    assert!(c.z().abs() <= 4.0, "{model} seed {seed}: {c:?}");
                 }
             }
             // The same plots with azimuths in (−180°, 180°].

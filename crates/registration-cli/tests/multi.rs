@@ -176,12 +176,8 @@ fn three_radars_end_to_end() {
                             let cfg = rec.join("estimate.toml");
                             let text = std::fs::read_to_string(&cfg).unwrap();
                             assert!(text.contains("[[radars]]"));
-                            let text = text.replacen(
-                                "model = \"merged\"",
-                                "model = \"merged\"\nlinearisation = \"iterated\"",
-                                1,
-                            );
-                            std::fs::write(&cfg, text).unwrap();
+                            // The default estimator (MAP on the exact model).
+                            assert!(text.contains("estimator = \"map\""));
                             let res = dir.join(format!("res-{seed}"));
                             estimate(&rec, &res);
                             for i in 1..=3 {
@@ -262,5 +258,10 @@ fn the_fit_is_tested_and_a_swapped_navigation_is_named() {
         assert!(err.contains("navigation of the wrong ship"), "{err}");
         let b = toml_file(&out.join("biases.toml"));
         assert_eq!(b["fit"].as_str(), Some("poor"));
+        // MAP does not converge on data that do not fit: the Kalman estimate is reported, and
+        // both the warning and biases.toml say so.
+        assert!(err.contains("estimator \"map\" failed"), "{err}");
+        assert_eq!(b["estimator"].as_str(), Some("kalman"));
+        assert_eq!(b["linearisation"].as_str(), Some("iterated"));
     }
 }

@@ -19,6 +19,11 @@
 //! information of the profile likelihood at the solution (with the prior's information for
 //! MAP).
 //!
+//! The start is the warm start if given, else the two-pass Kalman estimate, else zero: the one at
+//! which the exact model can predict the most epochs. An epoch it cannot predict there (a plot
+//! at or beyond the zenith at those biases, or data that do not fit the model at all) is left
+//! out of every pass; [`Solution::updates`](crate::Solution) counts the epochs used.
+//!
 //! Far from the solution, and where a direction is only weakly determined (the merged model's
 //! common rotation of both platforms about the baseline, with 0.5° plots), the likelihood is far
 //! from quadratic at the scale of a Gauss–Newton step; convergence can then take many
@@ -85,6 +90,18 @@ pub struct WarmStart {
     pub targets: Vec<Vector3<f64>>,
 }
 
+/// Epochs left out because the exact model cannot predict them at the starting point (a plot
+/// at the zenith, or data that do not fit the model at all).
+#[derive(Debug, Clone, Default)]
+struct Exclusions {
+    list: Vec<bool>,
+    count: usize,
+    deciding: bool,
+}
+
+/// A starting point that could be evaluated: state, targets, its pass, its exclusions.
+type Started = (Vec<f64>, Vec<Vector3<f64>>, Pass, Exclusions);
+
 struct Pass {
     cost: f64,
     info: DMatrix<f64>,
@@ -138,7 +155,9 @@ impl MaximumLikelihood {
     }
 
     /// One pass at `state`: the cost, the reduced normal equations and the target steps. Filter
-    /// errors (an epoch outside the sensor model at this state) come back as the inner error.
+    /// errors (an epoch outside the sensor model at this state) come back as the inner error,
+    /// except while `excluded` is being decided (the first pass): an epoch the exact model
+    /// cannot predict there is then marked and left out of every pass.
     fn pass<S: EpochSource>(
         &self,
         source: &mut S,
@@ -146,6 +165,7 @@ impl MaximumLikelihood {
         targets: &mut Vec<Vector3<f64>>,
         map: &StateMap,
         prior_info: Option<&[f64]>,
+        excluded: &mut Exclusions,
     ) -> Result<Result<Pass, FilterError>, S::Error> {
         let n = self.model.len();
         let biases = match biases_of(self.model.components(), state, self.radars) {
@@ -171,8 +191,14 @@ impl MaximumLikelihood {
             if i == targets.len() {
                 targets.push(initial_target(epoch, &biases));
             }
-            let result = profile_target(epoch, &biases, &mut targets[i], map, n)
-                .and_then(|t| t.reduce(&mut p.info, Some(&mut p.grad)).map(|s| (t, s)));
+            let skip = excluded.list.get(i).copied().unwrap_or(false);
+            let result = if skip {
+                Err(FilterError::InvalidObservation("excluded".into()))
+            } else {
+                // `reduce` fails before it adds anything (the target's information first).
+                profile_target(epoch, &biases, &mut targets[i], map, n)
+                    .and_then(|t| t.reduce(&mut p.info, Some(&mut p.grad)).map(|s| (t, s)))
+            };
             match result {
                 Ok((terms, (ufr, uv))) => {
                     let c = terms.r.norm_squared();
@@ -181,6 +207,17 @@ impl MaximumLikelihood {
                     p.rows.push(3 * (epoch.sightings.len() - 1));
                     p.steps.extend(ufr.iter());
                     p.steps.extend(uv.iter());
+                }
+                Err(e) if skip || excluded.deciding => {
+                    if !skip {
+                        excluded.list.resize(i + 1, false);
+                        excluded.list[i] = true;
+                        excluded.count += 1;
+                        let _ = e;
+                    }
+                    p.nis.push(f64::NAN);
+                    p.rows.push(0);
+                    p.steps.extend(std::iter::repeat_n(0.0, 3 + 3 * n));
                 }
                 Err(e) => failed = Some(e),
             }
@@ -214,17 +251,48 @@ impl MaximumLikelihood {
         let map = StateMap::new(&self.model, self.radars);
         let prior_info = self.prior_information()?;
         let prior_info = prior_info.as_deref();
-        let mut state = if start.state.len() == n {
-            start.state.clone()
+        // The start: the warm start, else the Kalman estimate, else zero, whichever the exact
+        // model can predict the most epochs at; those it cannot are left out.
+        let mut starts = Vec::new();
+        if start.state.len() == n {
+            starts.push((start.state.clone(), start.targets.clone()));
         } else {
-            self.kalman_start(source)?
+            if let Ok(k) = self.kalman_start(source) {
+                starts.push((k, Vec::new()));
+            }
+            starts.push((vec![0.0; n], Vec::new()));
+        }
+        let mut best: Option<Started> = None;
+        let mut first_error = None;
+        for (s0, mut t0) in starts {
+            let mut ex = Exclusions {
+                deciding: true,
+                ..Exclusions::default()
+            };
+            match self.pass(source, &s0, &mut t0, &map, prior_info, &mut ex)? {
+                Ok(p) if best.as_ref().is_none_or(|b| ex.count < b.3.count) => {
+                    let done = ex.count == 0;
+                    best = Some((s0, t0, p, ex));
+                    if done {
+                        break;
+                    }
+                }
+                Ok(_) => {}
+                Err(e) => {
+                    first_error.get_or_insert(e);
+                }
+            }
+        }
+        let Some((mut state, mut targets, mut current, mut excluded)) = best else {
+            return Err(first_error
+                .unwrap_or_else(|| FilterError::NotObservable("no epochs".into()))
+                .into());
         };
-        let mut targets = start.targets.clone();
-        let mut current = self.pass(source, &state, &mut targets, &map, prior_info)??;
+        excluded.deciding = false;
         let mut passes = 1;
         let mut iterations = 0;
         let covariance = loop {
-            if current.nis.is_empty() && prior_info.is_none() {
+            if current.nis.len() == excluded.count && prior_info.is_none() {
                 return Err(FilterError::NotObservable(
                     "maximum likelihood needs at least one epoch".into(),
                 )
@@ -266,7 +334,14 @@ impl MaximumLikelihood {
             let mut accepted = false;
             for _ in 0..MAX_SHORTENINGS {
                 let (trial, mut trial_targets) = along(&state, &targets, &current, &step, alpha);
-                let result = self.pass(source, &trial, &mut trial_targets, &map, prior_info)?;
+                let result = self.pass(
+                    source,
+                    &trial,
+                    &mut trial_targets,
+                    &map,
+                    prior_info,
+                    &mut excluded,
+                )?;
                 passes += 1;
                 match result {
                     Ok(p) if p.cost <= current.cost => {
@@ -301,7 +376,14 @@ impl MaximumLikelihood {
                         .map(|(x, d)| x + (m - 1.0) * d)
                         .collect();
                     let mut trial_targets = targets.clone();
-                    let r = self.pass(source, &trial, &mut trial_targets, &map, prior_info)?;
+                    let r = self.pass(
+                        source,
+                        &trial,
+                        &mut trial_targets,
+                        &map,
+                        prior_info,
+                        &mut excluded,
+                    )?;
                     passes += 1;
                     match r {
                         Ok(p) if p.cost < current.cost => {
@@ -315,8 +397,8 @@ impl MaximumLikelihood {
                 }
             }
         };
-        let epochs = current.nis.len();
-        let total_nis: f64 = current.nis.iter().sum();
+        let epochs = current.nis.len() - excluded.count;
+        let total_nis: f64 = current.nis.iter().filter(|v| v.is_finite()).sum();
         let total_rows: usize = current.rows.iter().sum();
         let solution = Solution {
             model: self.model.clone(),
@@ -329,7 +411,9 @@ impl MaximumLikelihood {
         };
         let mut i = 0usize;
         source.replay(&mut |epoch| {
-            if let (Some(nis), Some(rows)) = (current.nis.get(i), current.rows.get(i)) {
+            if let (Some(nis), Some(rows)) = (current.nis.get(i), current.rows.get(i))
+                && nis.is_finite()
+            {
                 observer(&Step {
                     pass: solution.passes,
                     passes: solution.passes,

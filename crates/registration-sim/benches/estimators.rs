@@ -72,8 +72,9 @@ fn bench_runs(c: &mut Criterion) {
                         radars: 2,
                     }
                     .estimate(&mut src, &mut |_| {})?,
-                    Approach::Likelihood { map: true } => MaximumLikelihood::map(m, &prior, 2)
-                        .estimate(&mut src, &mut |_| {})?,
+                    Approach::Likelihood { map: true } => {
+                        MaximumLikelihood::map(m, &prior, 2).estimate(&mut src, &mut |_| {})?
+                    }
                     Approach::Likelihood { map: false } => {
                         MaximumLikelihood::ml(m, 2).estimate(&mut src, &mut |_| {})?
                     }
@@ -82,7 +83,11 @@ fn bench_runs(c: &mut Criterion) {
             };
             // Estimators that do not converge on this recording are not timed.
             if let Err(e) = run(&epochs) {
-                eprintln!("{}: {} not timed: {e}", study.scenario().name, contender.name);
+                eprintln!(
+                    "{}: {} not timed: {e}",
+                    study.scenario().name,
+                    contender.name
+                );
                 continue;
             }
             group.bench_function(&contender.name, |b| {

@@ -527,16 +527,14 @@ fn contender_run(
         for (t, row) in rec.measurements.iter().enumerate() {
             if let Some(Some(m)) = row.first() {
                 let x = rectify(m, &b[0].offset, &b[0].attitude) - rec.target_enu_m[t][0];
-                for a in 0..3 {
-                    s[a] += x[a] * x[a];
+                for (a, v) in s.iter_mut().zip(x.iter()) {
+                    *a += v * v;
                 }
                 k += 1;
             }
         }
         if k > 0 {
-            for a in 0..3 {
-                sums.rectified[a] = s[a] / k as f64;
-            }
+            sums.rectified = s.map(|v| v / k as f64);
             sums.rectified_runs = 1;
         }
     }
