@@ -273,7 +273,7 @@ fn report(sc: &Scenario, c: &Comparison, seconds: f64, figs: &[(String, String)]
     }
     let _ = writeln!(
         s,
-        "\n## Radar 1's plots rectified with the final estimate (last scan), RMSE (m)\n\n\
+        "\n## Radar 1's plots rectified with the final estimate (every scan), RMSE (m)\n\n\
          | estimator | east | north | up |\n|---|---:|---:|---:|"
     );
     for e in &c.contenders {
@@ -285,6 +285,7 @@ fn report(sc: &Scenario, c: &Comparison, seconds: f64, figs: &[(String, String)]
         );
     }
     let _ = writeln!(s, "\n{}", better_than_obem(&c.contenders));
+    let _ = writeln!(s, "\n{}", attitude_bound(sc, c));
     let _ = writeln!(
         s,
         "\n## Time per 200-scan run\n\nWall clock of one estimate over a whole recording on this \
@@ -299,6 +300,38 @@ fn report(sc: &Scenario, c: &Comparison, seconds: f64, figs: &[(String, String)]
     }
     let _ = last(&c.checkpoints);
     s
+}
+
+/// The bound on pitch and roll against their true values: where the bound is larger, estimating
+/// them cannot be expected to improve the rectification over leaving them at zero (OBEM).
+fn attitude_bound(sc: &Scenario, c: &Comparison) -> String {
+    let fin = c.checkpoints.len() - 1;
+    let mut parts = Vec::new();
+    for (k, comp) in c.components.iter().enumerate() {
+        if matches!(
+            comp.kind,
+            registration_estimators::ComponentKind::Pitch
+                | registration_estimators::ComponentKind::Roll
+        ) {
+            let r = &sc.ships[comp.radar].radar;
+            let truth = if comp.kind == registration_estimators::ComponentKind::Pitch {
+                r.pitch_deg
+            } else {
+                r.roll_deg
+            };
+            parts.push(format!(
+                "{}: true {truth}°, √CRLB {:.3}°, Bayesian bound {:.3}°",
+                comp.key(),
+                c.crlb_sd[fin][k].to_degrees(),
+                c.bayes_sd[fin][k].to_degrees()
+            ));
+        }
+    }
+    format!(
+        "What the bound says of pitch and roll at the end (a rectification with them helps only \
+         where their error is below their size): {}.",
+        parts.join("; ")
+    )
 }
 
 /// Which estimators rectify radar 1's plots better than kf-obem on every axis, and by how much.

@@ -38,6 +38,22 @@
 //! through an [`EpochSource`] that it may replay ([`KalmanBatch`]: one pass, or two with the
 //! iterated linearisation).
 //!
+//! On the exact model (no first-order truncation; see each module):
+//!
+//! * [`MaximumLikelihood`]: batch maximum likelihood or MAP, each epoch's target position a
+//!   nuisance eliminated by its Schur complement, Gauss–Newton on the profile likelihood; its
+//!   covariance is the inverse Fisher information at the solution. MAP is the command line's
+//!   default ([`Method`]).
+//! * [`UnscentedFilter`]: the UKF and the square-root UKF with the measurement noise in the
+//!   augmented state and the differences of the rectified plots observed as zero; with
+//!   [`PlotModel::AttitudeConversion`] the ABCM-SRUKF baseline of Chen et al. (2012).
+//! * [`FisherInformation`]: the Cramér–Rao bound of any model's components (targets as
+//!   nuisance) and its Bayesian form with the prior.
+//!
+//! The merged model's angles are stated exactly: its `Δθ−Δφ` is an azimuth offset inside the
+//! attitude with yaw zero, and its truth is the rotation-equivalent triple of
+//! `registration_sensor::merged_equivalent` ([`BiasModel::true_state`]).
+//!
 //! # Bias models are layouts
 //!
 //! A model is a list of named [`Component`]s; each names the column it uses and how its true value

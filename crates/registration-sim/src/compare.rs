@@ -120,8 +120,9 @@ pub struct ContenderResult {
     pub mean_nees: Vec<Option<f64>>,
     /// Per checkpoint: runs with an estimate.
     pub runs_used: Vec<usize>,
-    /// Radar 1's plots of the last scan rectified with the final estimate, against the true
-    /// target position in radar 1's ENU frame: RMSE per axis (east, north, up), metres.
+    /// Radar 1's plots of every scan rectified with the final estimate, against the true target
+    /// position in radar 1's ENU frame: RMSE per axis (east, north, up) over scans and runs,
+    /// metres.
     pub rectified_radar1_m: [f64; 3],
     /// Wall-clock seconds of one estimate over a whole recording, averaged over runs.
     pub seconds_per_run: f64,
@@ -518,19 +519,21 @@ fn contender_run(
         }
     }
     sums.seconds = seconds;
-    // Radar 1's plots of the last scan, rectified with the final estimate on the exact model.
-    if let (Some(state), Some(rec)) = (last, records.last())
+    // Radar 1's plots of every scan, rectified with the final estimate on the exact model.
+    if let Some(state) = last
         && let Ok(b) = biases_of(c.model.components(), &state, radars)
     {
         let mut s = [0.0; 3];
         let mut k = 0;
-        for (t, row) in rec.measurements.iter().enumerate() {
-            if let Some(Some(m)) = row.first() {
-                let x = rectify(m, &b[0].offset, &b[0].attitude) - rec.target_enu_m[t][0];
-                for (a, v) in s.iter_mut().zip(x.iter()) {
-                    *a += v * v;
+        for rec in records {
+            for (t, row) in rec.measurements.iter().enumerate() {
+                if let Some(Some(m)) = row.first() {
+                    let x = rectify(m, &b[0].offset, &b[0].attitude) - rec.target_enu_m[t][0];
+                    for (a, v) in s.iter_mut().zip(x.iter()) {
+                        *a += v * v;
+                    }
+                    k += 1;
                 }
-                k += 1;
             }
         }
         if k > 0 {
