@@ -194,19 +194,8 @@ fn merged_is_consistent_where_the_first_order_model_holds() {
 #[test]
 fn the_cli_estimate_is_the_in_process_filters() {
     use registration_estimators::{
-        BatchEstimator, BiasModel, Epoch, EpochSource, Estimator, FilterError, Method,
+        BatchEstimator, BiasModel, Epoch, EpochSlice, Estimator, Method,
     };
-    /// Epochs in memory as a source.
-    struct Epochs<'a, 'b>(&'a mut [Epoch<'b>]);
-    impl EpochSource for Epochs<'_, '_> {
-        type Error = FilterError;
-        fn replay(
-            &mut self,
-            visit: &mut dyn FnMut(&Epoch<'_>) -> Result<(), FilterError>,
-        ) -> Result<(), FilterError> {
-            self.0.replay(visit)
-        }
-    }
     use registration_sim::{Scenario, Study};
     let dir = tempfile::tempdir().unwrap();
     let scenario = write(dir.path(), "paper.toml", &paper_scenario());
@@ -237,7 +226,7 @@ fn the_cli_estimate_is_the_in_process_filters() {
             .zip(&sites)
             .map(|(r, s)| r.sightings(0, s, study.radars()))
             .collect();
-        let mut epochs: Vec<Epoch<'_>> = records
+        let epochs: Vec<Epoch<'_>> = records
             .iter()
             .zip(&sightings)
             .map(|(r, s)| Epoch {
@@ -248,7 +237,7 @@ fn the_cli_estimate_is_the_in_process_filters() {
             .collect();
         let f = Method::default()
             .batch(&bias_model, &sc.estimator.prior(), 2)
-            .estimate(&mut Epochs(&mut epochs), &mut |_| {})
+            .estimate(&mut EpochSlice(&epochs), &mut |_| {})
             .unwrap();
         let biases = toml_file(&res.join("biases.toml"));
         for e in f.estimates() {

@@ -202,13 +202,16 @@ impl BatchEstimator for KalmanBatch {
     }
 }
 
-/// Epochs held in memory are a source: a slice of owned sightings per epoch.
-impl<'a> EpochSource for [Epoch<'a>] {
+/// Epochs held in memory, as a source (replayed from the slice).
+#[derive(Debug, Clone, Copy)]
+pub struct EpochSlice<'s, 'a>(pub &'s [Epoch<'a>]);
+
+impl EpochSource for EpochSlice<'_, '_> {
     type Error = FilterError;
     fn replay(
         &mut self,
         visit: &mut dyn FnMut(&Epoch<'_>) -> Result<(), FilterError>,
     ) -> Result<(), FilterError> {
-        self.iter().try_for_each(visit)
+        self.0.iter().try_for_each(visit)
     }
 }

@@ -155,7 +155,8 @@ pub use component::{
 };
 pub use dynamic::{BiasFilter, DynKalmanFilter, Update, nees};
 pub use estimator::{
-    BatchEstimator, EpochSource, Estimator, KalmanBatch, RecursiveEstimator, Solution, Step,
+    BatchEstimator, EpochSlice, EpochSource, Estimator, KalmanBatch, RecursiveEstimator, Solution,
+    Step,
 };
 pub use filter::{CovarianceUpdate, Estimate, KalmanFilter, RegistrationFilter, UpdateInfo};
 pub use method::{AnyBatch, Method};

@@ -276,16 +276,6 @@ fn abcm_estimates_offsets_and_the_azimuth_minus_yaw_only() {
 
 #[test]
 fn batch_wrapper_is_one_pass_of_the_filter() {
-    struct Replay<'a, 'b>(&'b [Epoch<'a>]);
-    impl EpochSource for Replay<'_, '_> {
-        type Error = FilterError;
-        fn replay(
-            &mut self,
-            visit: &mut dyn FnMut(&Epoch<'_>) -> Result<(), FilterError>,
-        ) -> Result<(), FilterError> {
-            self.0.iter().try_for_each(visit)
-        }
-    }
     let model = BiasModel::merged();
     let scene = turning(4, 60, paper_noise());
     let plots = scene.plots(Some(2));
@@ -322,7 +312,7 @@ fn batch_wrapper_is_one_pass_of_the_filter() {
     let mut steps = 0;
     let mut nis = 0.0;
     let solution = batch
-        .estimate(&mut Replay(&epochs), &mut |step| {
+        .estimate(&mut EpochSlice(&epochs), &mut |step| {
             assert_eq!((step.pass, step.passes), (1, 1));
             steps += 1;
             nis += step.update.nis;

@@ -3,24 +3,12 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use registration_estimators::{
-    BatchEstimator, Epoch, EpochSource, FilterError, Linearisation, MaximumLikelihood,
+    BatchEstimator, Epoch, EpochSlice, FilterError, Linearisation, MaximumLikelihood,
     UnscentedBatch,
 };
 use registration_sim::compare::{Approach, Contender};
 use registration_sim::{Scenario, Study};
 use std::hint::black_box;
-
-struct Slice<'a, 'b>(&'a [Epoch<'b>]);
-
-impl EpochSource for Slice<'_, '_> {
-    type Error = FilterError;
-    fn replay(
-        &mut self,
-        visit: &mut dyn FnMut(&Epoch<'_>) -> Result<(), FilterError>,
-    ) -> Result<(), FilterError> {
-        self.0.iter().try_for_each(visit)
-    }
-}
 
 fn bench_runs(c: &mut Criterion) {
     for file in ["paper-2013.toml", "paper-2013-arcmin.toml"] {
@@ -49,7 +37,7 @@ fn bench_runs(c: &mut Criterion) {
         for contender in Contender::standard(2) {
             let m = &contender.model;
             let run = |epochs: &[Epoch<'_>]| -> Result<Vec<f64>, FilterError> {
-                let mut src = Slice(epochs);
+                let mut src = EpochSlice(epochs);
                 let s = match &contender.approach {
                     Approach::Kalman(l) => registration_estimators::KalmanBatch {
                         model: m.clone(),

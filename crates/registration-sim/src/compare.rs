@@ -22,8 +22,8 @@
 use crate::{ScanRecord, SimError, Study};
 use rayon::prelude::*;
 use registration_estimators::{
-    BatchEstimator, BiasFilter, BiasModel, Component, ComponentKind, Epoch, Estimator, FilterError,
-    FisherInformation, Linearisation, MaximumLikelihood, Method, RecursiveEstimator,
+    BatchEstimator, BiasFilter, BiasModel, Component, ComponentKind, Epoch, EpochSlice, Estimator,
+    FilterError, FisherInformation, Linearisation, MaximumLikelihood, Method, RecursiveEstimator,
     UnscentedFilter, UnscentedForm, UnscentedOptions, WarmStart, biases_of,
 };
 use registration_frames::EnuFrame;
@@ -483,7 +483,7 @@ fn contender_run(
             let mut warm = WarmStart::default();
             for (i, &k) in checkpoints.iter().enumerate() {
                 let prefix = &epochs[..upto[k]];
-                let mut src = Slice(prefix);
+                let mut src = EpochSlice(prefix);
                 let t0 = Instant::now();
                 let result = match &c.approach {
                     Approach::KalmanIterated => Method::Kalman(Linearisation::Iterated)
@@ -546,17 +546,4 @@ fn contender_run(
 
 fn filter_error(run: usize, scan: usize, source: FilterError) -> SimError {
     SimError::Filter { run, scan, source }
-}
-
-/// Epochs in memory as an [`registration_estimators::EpochSource`].
-struct Slice<'a, 'b>(&'a [Epoch<'b>]);
-
-impl registration_estimators::EpochSource for Slice<'_, '_> {
-    type Error = FilterError;
-    fn replay(
-        &mut self,
-        visit: &mut dyn FnMut(&Epoch<'_>) -> Result<(), FilterError>,
-    ) -> Result<(), FilterError> {
-        self.0.iter().try_for_each(visit)
-    }
 }
