@@ -1,0 +1,167 @@
+//! Unit tests of the sensor model.
+
+use super::*;
+
+#[test]
+fn bad_inputs_are_typed_errors() {
+    assert!(matches!(
+        Measurement::new(f64::NAN, 0.0, 0.0),
+        Err(SensorError::NonFinite { field: "range", .. })
+    ));
+    assert!(matches!(
+        Measurement::new(-1.0, 0.0, 0.0),
+        Err(SensorError::NegativeRange { .. })
+    ));
+    assert!(matches!(
+        Measurement::from_degrees(1.0, 0.0, 90.5),
+        Err(SensorError::ElevationOutOfRange { .. })
+    ));
+    assert!(matches!(
+        MeasurementNoise::new(1.0, -0.1, 0.0),
+        Err(SensorError::NegativeSigma {
+            field: "azimuth sigma",
+            ..
+        })
+    ));
+    assert!(matches!(
+        OffsetBiases::new(0.0, -1.0, 0.0, 0.0),
+        Err(SensorError::RangeGainOutOfRange { .. })
+    ));
+    assert!(AttitudeBiases::new(0.0, f64::INFINITY, 0.0).is_err());
+    assert!(OffsetBiases::new(f64::NAN, 0.0, 0.0, 0.0).is_err());
+}
+
+#[test]
+fn negative_forward_range_is_an_error_not_zero() {
+    // A range offset of −500 m on a target 100 m away.
+    let radar = Radar {
+        offset: OffsetBiases::new(-500.0, 0.0, 0.0, 0.0).unwrap(),
+        ..Radar::default()
+    };
+    let target = polar_to_cartesian(100.0, 0.3, 0.1);
+    let e = radar.measure_exact(&target).unwrap_err();
+    let SensorError::NegativeMeasuredRange {
+        range_m,
+        true_range_m,
+    } = e
+    else {
+        panic!("{e:?}");
+    };
+    assert!((range_m + 400.0).abs() < 1e-9 && (true_range_m - 100.0).abs() < 1e-9);
+    assert!(e.to_string().contains("-400"), "{e}");
+    // Range noise alone can do it for a target within a few σ of the radar.
+    let unbiased = Radar::default();
+    assert!(matches!(
+        unbiased.measure_with_errors(&target, [-150.0, 0.0, 0.0]),
+        Err(SensorError::NegativeMeasuredRange { .. })
+    ));
+    // Zero is a valid range; a NaN target is reported as such, not as range 0.
+    let m = unbiased.measure_exact(&Vector3::zeros()).unwrap();
+    assert_eq!(m.range_m(), 0.0);
+    assert!(matches!(
+        unbiased.measure_exact(&Vector3::new(f64::NAN, 1.0, 1.0)),
+        Err(SensorError::NonFinite { field: "range", .. })
+    ));
+}
+
+#[test]
+fn rectification_keeps_a_negative_corrected_range() {
+    // Δr larger than the measured range: ρ = (100 − 300)/1 = −200, not clamped to 0.
+    let m = Measurement::new(100.0, 0.3, 0.1).unwrap();
+    let o = OffsetBiases::new(300.0, 0.0, 0.0, 0.0).unwrap();
+    let a = AttitudeBiases::default();
+    let expected = -polar_to_cartesian(200.0, 0.3, 0.1);
+    assert!((rectify(&m, &o, &a) - expected).norm() < 1e-9);
+    assert!((rectify_with_jacobian(&m, &o, &a).x - expected).norm() < 1e-9);
+    assert!((rectify_merged(&m, 300.0, 0.0, 0.0, 0.0, None) - expected).norm() < 1e-9);
+}
+
+#[test]
+fn other_frame_errors_keep_their_cause() {
+    let e = SensorError::from(FrameError::NearEarthCentre { distance_m: 12.5 });
+    assert_eq!(
+        e,
+        SensorError::Frame(FrameError::NearEarthCentre { distance_m: 12.5 })
+    );
+    let message = e.to_string();
+    assert!(
+        message.contains("12.5 m from the Earth's centre"),
+        "{message}"
+    );
+    assert!(!message.contains("NaN"), "{message}");
+    let source = std::error::Error::source(&e).expect("the frame error is the source");
+    assert!(source.to_string().contains("Earth's centre"));
+    let e = SensorError::from(FrameError::LatitudeOutOfRange { lat_deg: 95.0 });
+    assert!(e.to_string().contains("latitude"), "{e}");
+    // The shared input checks still map to this crate's own variants.
+    assert_eq!(
+        SensorError::from(FrameError::NegativeRange { range_m: -1.0 }),
+        SensorError::NegativeRange { range_m: -1.0 }
+    );
+}
+
+#[test]
+fn single_rotations_have_the_papers_signs() {
+    let d = 0.1f64;
+    let t = AttitudeBiases::new(d, 0.0, 0.0).unwrap().platform_to_enu();
+    assert!((t[(0, 1)] - d.sin()).abs() < 1e-15 && (t[(1, 0)] + d.sin()).abs() < 1e-15);
+    let t = AttitudeBiases::new(0.0, d, 0.0).unwrap().platform_to_enu();
+    assert!((t[(1, 2)] + d.sin()).abs() < 1e-15 && (t[(2, 1)] - d.sin()).abs() < 1e-15);
+    let t = AttitudeBiases::new(0.0, 0.0, d).unwrap().platform_to_enu();
+    assert!((t[(0, 2)] + d.sin()).abs() < 1e-15 && (t[(2, 0)] - d.sin()).abs() < 1e-15);
+}
+
+#[test]
+fn merged_equivalent_rectifies_as_the_full_model() {
+    let deg = |d: f64| d.to_radians();
+    // The numbers: yaw 2°, pitch 1°, roll 1°, no azimuth offset.
+    let a = AttitudeBiases::from_degrees(2.0, 1.0, 1.0).unwrap();
+    let m = merged_equivalent(0.0, &a);
+    assert!(
+        (m.azimuth_minus_yaw_rad.to_degrees() + 2.00002).abs() < 5e-6,
+        "{m:?}"
+    );
+    assert!((m.pitch_rad.to_degrees() - 0.9645).abs() < 5e-4, "{m:?}");
+    assert!((m.roll_rad.to_degrees() - 1.0343).abs() < 5e-4, "{m:?}");
+    // Any plot is rectified to the same point by both parametrisations.
+    for (az, yaw, pitch, roll) in [
+        (2.0, 2.0, 1.0, 1.0),
+        (-3.0, 5.0, -4.0, 2.5),
+        (0.7, 0.0, 0.0, -8.0),
+    ] {
+        let o = OffsetBiases::new(120.0, 0.004, deg(az), deg(1.5)).unwrap();
+        let a = AttitudeBiases::from_degrees(yaw, pitch, roll).unwrap();
+        let e = merged_equivalent(o.azimuth_rad(), &a);
+        for (r, t, el) in [(5e4, 10.0, 3.0), (1.2e5, 200.0, 0.5), (3e4, 300.0, 20.0)] {
+            let p = Measurement::from_degrees(r, t, el).unwrap();
+            let full = rectify(&p, &o, &a);
+            let merged = rectify_merged(
+                &p,
+                o.range_m(),
+                o.range_gain(),
+                e.azimuth_minus_yaw_rad,
+                o.elevation_rad(),
+                Some((e.pitch_rad, e.roll_rad)),
+            );
+            assert!((full - merged).norm() < 1e-9 * r, "{full} vs {merged}");
+        }
+    }
+    // No yaw, no azimuth offset: nothing moves.
+    let a = AttitudeBiases::from_degrees(0.0, 1.0, -2.0).unwrap();
+    let e = merged_equivalent(0.0, &a);
+    assert!((e.pitch_rad - deg(1.0)).abs() < 1e-15 && (e.roll_rad + deg(2.0)).abs() < 1e-15);
+    assert!(e.azimuth_minus_yaw_rad.abs() < 1e-15);
+}
+
+#[test]
+fn north_crossing_azimuth_is_wrapped() {
+    let radar = Radar {
+        offset: OffsetBiases::from_degrees(0.0, 0.0, 2.0, 0.0).unwrap(),
+        ..Radar::default()
+    };
+    // True azimuth 359°: measured 1°, not 361°.
+    let target = polar_to_cartesian(1e4, 359f64.to_radians(), 0.0);
+    let m = radar.measure_exact(&target).unwrap();
+    assert!((m.azimuth_deg() - 1.0).abs() < 1e-9);
+    assert!((m.azimuth_residual_rad(359f64.to_radians()).to_degrees() - 2.0).abs() < 1e-9);
+}
