@@ -195,7 +195,7 @@ fn three_radars_end_to_end() {
     assert_eq!(all.len(), 360);
     let inside = all.iter().filter(|c| c.z().abs() <= 3.0).count();
     let worst = all.iter().map(|c| c.z().abs()).fold(0.0, f64::max);
-    println!("three ships, merged, iterated: {inside} of 360 within 3σ, worst {worst:.2}σ");
+    println!("three ships, merged, MAP: {inside} of 360 within 3σ, worst {worst:.2}σ");
     assert!(inside * 100 >= 97 * 360, "{inside} of 360 within 3σ");
 }
 
