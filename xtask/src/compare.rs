@@ -29,10 +29,6 @@ fn display(c: &Component, x: f64) -> f64 {
     c.unit().display(x)
 }
 
-fn last<T: Copy>(v: &[T]) -> Option<T> {
-    v.last().copied()
-}
-
 /// The 95% band of the mean NEES over `runs` runs of `dof` states.
 fn nees_band(dof: usize, runs: usize) -> (f64, f64) {
     let d = (dof * runs.max(1)) as f64;
@@ -298,7 +294,6 @@ fn report(sc: &Scenario, c: &Comparison, seconds: f64, figs: &[(String, String)]
     for (stem, title) in figs {
         let _ = writeln!(s, "![{title}]({stem}.png)\n");
     }
-    let _ = last(&c.checkpoints);
     s
 }
 

@@ -169,37 +169,50 @@ impl BatchEstimator for KalmanBatch {
         let mut last = None;
         for pass in 1..=passes {
             let mut f = BiasFilter::new(&self.model, &self.prior, lin.clone(), self.radars)?;
-            let mut nis = 0.0;
-            let mut rows = 0usize;
-            source.replay(&mut |epoch| {
-                let update = RecursiveEstimator::update(&mut f, epoch)?;
-                nis += update.nis;
-                rows += update.rows;
-                observer(&Step {
-                    pass,
-                    passes,
-                    epoch,
-                    update,
-                    estimator: &f,
-                });
-                Ok(())
-            })?;
+            let solution = one_pass(&mut f, source, observer, pass, passes)?;
             if pass < passes {
                 lin = Linearisation::At(f.current_biases()?);
             }
-            let updates = f.updates();
-            last = Some(Solution {
-                model: self.model.clone(),
-                state: f.state().to_vec(),
-                covariance: f.covariance().clone(),
-                updates,
-                mean_nis_per_row: nis / rows.max(1) as f64,
-                mean_nis: nis / updates.max(1) as f64,
-                passes,
-            });
+            last = Some(solution);
         }
         Ok(last.expect("at least one pass"))
     }
+}
+
+/// One pass of a recursive estimator `f` over `source` (pass `pass` of `passes`, shown to
+/// `observer`), as a [`Solution`].
+pub(crate) fn one_pass<S: EpochSource, F: RecursiveEstimator>(
+    f: &mut F,
+    source: &mut S,
+    observer: &mut dyn FnMut(&Step<'_>),
+    pass: usize,
+    passes: usize,
+) -> Result<Solution, S::Error> {
+    let mut nis = 0.0;
+    let mut rows = 0usize;
+    source.replay(&mut |epoch| {
+        let update = f.update(epoch)?;
+        nis += update.nis;
+        rows += update.rows;
+        observer(&Step {
+            pass,
+            passes,
+            epoch,
+            update,
+            estimator: &*f,
+        });
+        Ok(())
+    })?;
+    let updates = f.updates();
+    Ok(Solution {
+        model: f.model().clone(),
+        state: f.state().to_vec(),
+        covariance: f.covariance().clone(),
+        updates,
+        mean_nis_per_row: nis / rows.max(1) as f64,
+        mean_nis: nis / updates.max(1) as f64,
+        passes,
+    })
 }
 
 /// Epochs held in memory, as a source (replayed from the slice).

@@ -208,12 +208,11 @@ impl MaximumLikelihood {
                     p.steps.extend(ufr.iter());
                     p.steps.extend(uv.iter());
                 }
-                Err(e) if skip || excluded.deciding => {
+                Err(_) if skip || excluded.deciding => {
                     if !skip {
                         excluded.list.resize(i + 1, false);
                         excluded.list[i] = true;
                         excluded.count += 1;
-                        let _ = e;
                     }
                     p.nis.push(f64::NAN);
                     p.rows.push(0);
@@ -264,7 +263,9 @@ impl MaximumLikelihood {
         }
         let mut best: Option<Started> = None;
         let mut first_error = None;
+        let mut passes = 0;
         for (s0, mut t0) in starts {
+            passes += 1;
             let mut ex = Exclusions {
                 deciding: true,
                 ..Exclusions::default()
@@ -289,7 +290,6 @@ impl MaximumLikelihood {
                 .into());
         };
         excluded.deciding = false;
-        let mut passes = 1;
         let mut iterations = 0;
         let covariance = loop {
             if current.nis.len() == excluded.count && prior_info.is_none() {
@@ -303,7 +303,7 @@ impl MaximumLikelihood {
                     "the Fisher information of model '{}' over {} epochs is singular; \
                      estimate fewer components or use MAP",
                     self.model.name(),
-                    current.nis.len()
+                    current.nis.len() - excluded.count
                 ))
             })?;
             let step = chol.solve(&current.grad);
@@ -370,11 +370,7 @@ impl MaximumLikelihood {
                 let base = state.clone();
                 let mut m = 2.0;
                 while m <= MAX_EXPANSION {
-                    let trial: Vec<f64> = base
-                        .iter()
-                        .zip(step.iter())
-                        .map(|(x, d)| x + (m - 1.0) * d)
-                        .collect();
+                    let trial = shifted(&base, &step, m - 1.0);
                     let mut trial_targets = targets.clone();
                     let r = self.pass(
                         source,
@@ -432,6 +428,15 @@ impl MaximumLikelihood {
     }
 }
 
+/// `state + alpha · step`.
+fn shifted(state: &[f64], step: &DVector<f64>, alpha: f64) -> Vec<f64> {
+    state
+        .iter()
+        .zip(step.iter())
+        .map(|(x, d)| x + alpha * d)
+        .collect()
+}
+
 /// The state and targets a fraction `alpha` of the way along a Gauss–Newton step.
 fn along(
     state: &[f64],
@@ -441,11 +446,7 @@ fn along(
     alpha: f64,
 ) -> (Vec<f64>, Vec<Vector3<f64>>) {
     let n = state.len();
-    let trial = state
-        .iter()
-        .zip(step.iter())
-        .map(|(x, d)| x + alpha * d)
-        .collect();
+    let trial = shifted(state, step, alpha);
     let moved = targets
         .iter()
         .enumerate()

@@ -2,11 +2,8 @@
 //! scenario (run 0 of `scenarios/paper-2013.toml` and of its arc-minute reading).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use registration_estimators::{
-    BatchEstimator, Epoch, EpochSlice, FilterError, Linearisation, MaximumLikelihood,
-    UnscentedBatch,
-};
-use registration_sim::compare::{Approach, Contender};
+use registration_estimators::{BatchEstimator, Epoch, EpochSlice, FilterError};
+use registration_sim::compare::Contender;
 use registration_sim::{Scenario, Study};
 use std::hint::black_box;
 
@@ -35,39 +32,9 @@ fn bench_runs(c: &mut Criterion) {
         let mut group = c.benchmark_group(format!("run_{}", study.scenario().name));
         group.sample_size(20);
         for contender in Contender::standard(2) {
-            let m = &contender.model;
             let run = |epochs: &[Epoch<'_>]| -> Result<Vec<f64>, FilterError> {
-                let mut src = EpochSlice(epochs);
-                let s = match &contender.approach {
-                    Approach::Kalman(l) => registration_estimators::KalmanBatch {
-                        model: m.clone(),
-                        prior,
-                        linearisation: l.clone(),
-                        radars: 2,
-                    }
-                    .estimate(&mut src, &mut |_| {})?,
-                    Approach::KalmanIterated => registration_estimators::KalmanBatch {
-                        model: m.clone(),
-                        prior,
-                        linearisation: Linearisation::Iterated,
-                        radars: 2,
-                    }
-                    .estimate(&mut src, &mut |_| {})?,
-                    Approach::Unscented(o) => UnscentedBatch {
-                        model: m.clone(),
-                        prior,
-                        options: *o,
-                        radars: 2,
-                    }
-                    .estimate(&mut src, &mut |_| {})?,
-                    Approach::Likelihood { map: true } => {
-                        MaximumLikelihood::map(m, &prior, 2).estimate(&mut src, &mut |_| {})?
-                    }
-                    Approach::Likelihood { map: false } => {
-                        MaximumLikelihood::ml(m, 2).estimate(&mut src, &mut |_| {})?
-                    }
-                };
-                Ok(s.state)
+                let batch = contender.batch(&prior, 2);
+                Ok(batch.estimate(&mut EpochSlice(epochs), &mut |_| {})?.state)
             };
             // Estimators that do not converge on this recording are not timed.
             if let Err(e) = run(&epochs) {

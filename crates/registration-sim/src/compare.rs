@@ -22,9 +22,10 @@
 use crate::{ScanRecord, SimError, Study};
 use rayon::prelude::*;
 use registration_estimators::{
-    BatchEstimator, BiasFilter, BiasModel, Component, ComponentKind, Epoch, EpochSlice, Estimator,
-    FilterError, FisherInformation, Linearisation, MaximumLikelihood, Method, RecursiveEstimator,
-    UnscentedFilter, UnscentedForm, UnscentedOptions, WarmStart, biases_of,
+    AnyBatch, BatchEstimator, BiasFilter, BiasModel, Component, ComponentKind, Epoch, EpochSlice,
+    Estimator, FilterError, FisherInformation, Linearisation, MaximumLikelihood, Method,
+    PriorSigmas, RecursiveEstimator, UnscentedBatch, UnscentedFilter, UnscentedForm,
+    UnscentedOptions, WarmStart, biases_of,
 };
 use registration_frames::EnuFrame;
 use registration_sensor::{merged_equivalent, rectify};
@@ -106,6 +107,28 @@ impl Contender {
     }
 }
 
+impl Contender {
+    /// The contender as a batch estimator over a whole recording, with the prior `prior`, for
+    /// data of `radars` radars (recursive filters make one pass).
+    pub fn batch(&self, prior: &PriorSigmas, radars: usize) -> AnyBatch {
+        let method = match &self.approach {
+            Approach::Kalman(l) => Method::Kalman(l.clone()),
+            Approach::KalmanIterated => Method::Kalman(Linearisation::Iterated),
+            Approach::Likelihood { map: true } => Method::Map,
+            Approach::Likelihood { map: false } => Method::Ml,
+            Approach::Unscented(o) => {
+                return AnyBatch::Unscented(UnscentedBatch {
+                    model: self.model.clone(),
+                    prior: *prior,
+                    options: *o,
+                    radars,
+                });
+            }
+        };
+        method.batch(&self.model, prior, radars)
+    }
+}
+
 /// One contender's statistics over the runs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContenderResult {
@@ -124,7 +147,9 @@ pub struct ContenderResult {
     /// position in radar 1's ENU frame: RMSE per axis (east, north, up) over scans and runs,
     /// metres.
     pub rectified_radar1_m: [f64; 3],
-    /// Wall-clock seconds of one estimate over a whole recording, averaged over runs.
+    /// Wall-clock seconds of one estimate over a whole recording, averaged over runs (ML and
+    /// MAP warm-started from the previous checkpoint's solution; criterion benches time cold
+    /// starts).
     pub seconds_per_run: f64,
 }
 
@@ -338,11 +363,7 @@ fn one_run(
     let radars = study.radars().len();
     let records = study.recording(run)?;
     let sites: Vec<Vec<EnuFrame>> = records.iter().map(|r| r.sites()).collect();
-    let ferr = |source: FilterError| SimError::Filter {
-        run,
-        scan: sc.scans,
-        source,
-    };
+    let ferr = |source| filter_error(run, sc.scans, source);
     let sightings: Vec<Vec<Vec<registration_estimators::Sighting<'_>>>> = records
         .iter()
         .zip(&sites)
@@ -486,9 +507,9 @@ fn contender_run(
                 let mut src = EpochSlice(prefix);
                 let t0 = Instant::now();
                 let result = match &c.approach {
-                    Approach::KalmanIterated => Method::Kalman(Linearisation::Iterated)
-                        .batch(&c.model, &prior, radars)
-                        .estimate(&mut src, &mut |_| {}),
+                    Approach::KalmanIterated => {
+                        c.batch(&prior, radars).estimate(&mut src, &mut |_| {})
+                    }
                     Approach::Likelihood { map } => {
                         let m = if *map {
                             MaximumLikelihood::map(&c.model, &prior, radars)
