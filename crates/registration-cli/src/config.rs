@@ -8,6 +8,7 @@
 //! prior_angle_deg = 3.0
 //! estimator = "map"              # optional: "map" (default), "ml", "ukf", "srukf" or "kalman"
 //! linearisation = "fused"        # "kalman" only: "fused" (default), "iterated" or "measured" (the paper's)
+//! gate = 1e-4                    # outlier gate probability (default 1e-4; 0 turns the gate off)
 //!
 //! [radar1]
 //! plots = "radar1_plots.csv"     # paths relative to this file
@@ -28,7 +29,9 @@
 //! Unknown keys are refused. Errors name the file, line, column and key.
 
 use crate::error::{InputError, line_col};
-use registration_estimators::{BiasModel, Component, Linearisation, Method, PriorSigmas};
+use registration_estimators::{
+    BiasModel, Component, Linearisation, MAX_GATE_PROBABILITY, Method, OutlierGate, PriorSigmas,
+};
 use registration_frames::Geodetic;
 use registration_recording::quoted;
 use registration_sensor::MeasurementNoise;
@@ -109,6 +112,7 @@ struct RawConfig {
     prior_angle_deg: Option<Spanned<f64>>,
     estimator: Option<Spanned<String>>,
     linearisation: Option<Spanned<String>>,
+    gate: Option<Spanned<f64>>,
     radar1: Option<RawRadar>,
     radar2: Option<RawRadar>,
     radars: Option<Spanned<Vec<RawRadar>>>,
@@ -160,6 +164,8 @@ pub struct EstimateConfig {
     /// linearisation (at the fused, rectified plots by default, or at the measurements as in
     /// the paper).
     pub method: Method,
+    /// The outlier gate (see [`registration_estimators::estimate_gated`]).
+    pub gate: OutlierGate,
     tolerance_at: (u64, u64),
 }
 
@@ -436,6 +442,20 @@ impl EstimateConfig {
             Some(e) => Method::parse(e.get_ref(), linearisation)
                 .map_err(|m| bad(e.span(), "estimator", m))?,
         };
+        let gate = match &raw.gate {
+            None => OutlierGate::default(),
+            Some(g) => OutlierGate::new(*g.get_ref()).ok_or_else(|| {
+                bad(
+                    g.span(),
+                    "gate",
+                    format!(
+                        "the outlier gate is the probability that a good pair is rejected: 0 \
+                         (no gate) or a number in (0, {MAX_GATE_PROBABILITY}], got {}",
+                        g.get_ref()
+                    ),
+                )
+            })?,
+        };
         Ok(Self {
             file: file.to_string(),
             model,
@@ -443,6 +463,7 @@ impl EstimateConfig {
             prior,
             radars,
             method,
+            gate,
             tolerance_at: line_col(text, tol.span().start),
         })
     }

@@ -18,7 +18,7 @@ use crate::text::{push_fixed, toml_float};
 use crate::ui::Ui;
 use registration_estimators::{
     BiasModel, Epoch, EpochSource, Estimate, Estimator, FilterError, Linearisation, Method,
-    TrueBiases,
+    OutlierGate, Rejection, TrueBiases, estimate_gated,
 };
 use registration_frames::Polar;
 use registration_recording::{Event, FIT_BAND_PROBABILITY, History, NisFit, NisTest};
@@ -32,10 +32,10 @@ const PROGRESS_MIN_PLOTS: u64 = 100_000;
 /// Most points kept of the estimate history (for the figure).
 pub const MAX_HISTORY: u64 = 2000;
 
-/// The files `estimate` writes for `radars` radars: `biases.toml`, `rectified_radarN.csv` per
-/// radar, the figure as SVG and PNG.
+/// The files `estimate` writes for `radars` radars: `biases.toml`, `rejected.csv` (the pairs
+/// the outlier gate left out), `rectified_radarN.csv` per radar, the figure as SVG and PNG.
 pub fn output_files(radars: usize) -> Vec<String> {
-    let mut v = vec!["biases.toml".to_string()];
+    let mut v = vec!["biases.toml".to_string(), "rejected.csv".to_string()];
     v.extend((1..=radars).map(|i| format!("rectified_radar{i}.csv")));
     v.extend(["estimates.svg".to_string(), "estimates.png".to_string()]);
     v
@@ -64,6 +64,10 @@ pub struct Outcome {
     pub history: History,
     /// Whether the data fit the model (the last pass's innovations).
     pub fit: NisFit,
+    /// The outlier gate used.
+    pub gate: OutlierGate,
+    /// The pairs it left out.
+    pub rejected: Vec<RejectedPair>,
 }
 
 impl Outcome {
@@ -92,6 +96,9 @@ pub fn run(config: &Path, out: &Path, ui: &Ui) -> Result<Outcome, Error> {
         let biases = dir.join("biases.toml");
         std::fs::write(&biases, biases_toml(&cfg, &outcome))
             .map_err(|e| Error::write(&biases, e))?;
+        let rejected = dir.join("rejected.csv");
+        std::fs::write(&rejected, rejected_csv(&cfg, &outcome.rejected))
+            .map_err(|e| Error::write(&rejected, e))?;
         let plots: u64 = outcome.survey.plots.iter().sum();
         let bar = ui.bar(plots, "rectifying", "plots", plots >= PROGRESS_MIN_PLOTS);
         let bar = &bar;
@@ -100,7 +107,7 @@ pub fn run(config: &Path, out: &Path, ui: &Ui) -> Result<Outcome, Error> {
                 .iter()
                 .enumerate()
                 .map(|(i, fix)| {
-                    let path = dir.join(&files[1 + i]);
+                    let path = dir.join(&files[2 + i]);
                     let survey = &outcome.survey;
                     s.spawn(move || rectify_file(survey, i, fix, &path, bar))
                 })
@@ -181,56 +188,114 @@ impl EpochSource for Files<'_> {
     }
 }
 
-/// Pass 2: the configured estimator over every epoch (as many passes as it needs).
+/// The result of one estimate (one round of the gate).
+struct Round {
+    method: Method,
+    solution: registration_estimators::Solution,
+    history: History,
+    fit: NisFit,
+    /// Why the configured estimator was not used (its error), if it was not.
+    failed: Option<FilterError>,
+}
+
+/// Pass 2: the configured estimator over every epoch (as many passes as it needs), gated
+/// (`registration_estimators::estimate_gated`): rounds without the pairs that do not fit the
+/// estimate until the rejected set settles.
 pub fn estimate(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Outcome, Error> {
-    let stride = survey.pairs.div_ceil(MAX_HISTORY).max(1);
-    let run = |method: &Method| {
-        let batch = method.batch(&cfg.model, &cfg.prior, cfg.radars.len());
-        let mut files = Files {
-            cfg,
-            survey,
-            ui,
-            pass: 0,
-            passes: batch.passes(),
-        };
-        registration_recording::estimate_with_history(
-            &batch,
-            cfg.model.len(),
-            &mut files,
-            survey.pairs,
-            stride,
-        )
+    let radars = cfg.radars.len();
+    let batch = cfg.method.batch(&cfg.model, &cfg.prior, radars);
+    let mut files = Files {
+        cfg,
+        survey,
+        ui,
+        pass: 0,
+        // Gating adds passes (its checks, maybe more rounds): their number is not known.
+        passes: if cfg.gate.is_on() {
+            None
+        } else {
+            batch.passes()
+        },
     };
-    // Maximum likelihood and MAP can fail to converge where the data determine the model only
-    // weakly or do not fit it: the two-pass Kalman estimate is then reported, and said so.
-    let (method, (solution, history, fit)) = match run(&cfg.method) {
-        Err(Error::Estimator(
-            e @ (FilterError::NotConverged { .. } | FilterError::NotObservable(_)),
-        )) if matches!(cfg.method, Method::Map | Method::Ml) => {
-            let fallback = Method::Kalman(Linearisation::Iterated);
-            ui.warn(&format!(
-                "estimator \"{}\" failed ({e}); the two-pass Kalman estimate \
-                 (estimator = \"kalman\", linearisation = \"iterated\") is reported instead",
-                cfg.method.name()
-            ));
-            let r = run(&fallback)?;
-            (fallback, r)
-        }
-        r => (cfg.method.clone(), r?),
-    };
-    let n = solution.state.len();
-    if solution.updates < survey.pairs as usize {
+    let gated = estimate_gated(
+        &mut files,
+        &cfg.gate,
+        &cfg.model,
+        radars,
+        |src, rejected| {
+            let epochs = survey.pairs - rejected as u64;
+            let stride = epochs.div_ceil(MAX_HISTORY).max(1);
+            let mut attempt = |method: &Method| {
+                let batch = method.batch(&cfg.model, &cfg.prior, radars);
+                registration_recording::estimate_with_history(
+                    &batch,
+                    cfg.model.len(),
+                    &mut *src,
+                    epochs,
+                    stride,
+                )
+            };
+            // Maximum likelihood and MAP can fail to converge where the data determine the model
+            // only weakly or do not fit it: the two-pass Kalman estimate is then reported, and said so.
+            let round = match attempt(&cfg.method) {
+                Err(Error::Estimator(
+                    e @ (FilterError::NotConverged { .. } | FilterError::NotObservable(_)),
+                )) if matches!(cfg.method, Method::Map | Method::Ml) => {
+                    let method = Method::Kalman(Linearisation::Iterated);
+                    let (solution, history, fit) = attempt(&method)?;
+                    Round {
+                        method,
+                        solution,
+                        history,
+                        fit,
+                        failed: Some(e),
+                    }
+                }
+                r => {
+                    let (solution, history, fit) = r?;
+                    Round {
+                        method: cfg.method.clone(),
+                        solution,
+                        history,
+                        fit,
+                        failed: None,
+                    }
+                }
+            };
+            let state = round.solution.state.clone();
+            Ok((round, state))
+        },
+    )?;
+    let round = gated.result;
+    if let Some(e) = &round.failed {
         ui.warn(&format!(
-            "{} of {} pairs left out: the exact model cannot predict them at the estimator's \
-             starting point (plots at the zenith, or data that do not fit the model)",
-            survey.pairs as usize - solution.updates,
-            survey.pairs
+            "estimator \"{}\" failed ({e}); the two-pass Kalman estimate \
+             (estimator = \"kalman\", linearisation = \"iterated\") is reported instead",
+            cfg.method.name()
         ));
     }
+    if !gated.settled {
+        ui.warn(&format!(
+            "the outlier gate did not settle in {} estimates: the {} pairs rejected by the last \
+             are left out (see rejected.csv); the data may not fit the model",
+            gated.rounds,
+            gated.rejected.len()
+        ));
+    }
+    let rejected = rejected_pairs(cfg, survey, ui, &gated.rejected)?;
+    let kept = survey.pairs as usize - rejected.len();
+    let solution = &round.solution;
+    if solution.updates < kept {
+        ui.warn(&format!(
+            "{} of {kept} pairs left out: the exact model cannot predict them at the estimator's \
+             starting point (plots at the zenith, or data that do not fit the model)",
+            kept - solution.updates,
+        ));
+    }
+    let n = solution.state.len();
     Ok(Outcome {
         survey: survey.clone(),
         model: cfg.model.clone(),
-        method,
+        method: round.method.clone(),
         estimates: solution.estimates(),
         covariance: (0..n)
             .map(|i| (0..n).map(|j| solution.covariance[(i, j)]).collect())
@@ -238,9 +303,85 @@ pub fn estimate(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Outcom
         state: solution.state.clone(),
         mean_nis: solution.mean_nis,
         mean_nis_per_row: solution.mean_nis_per_row,
-        history,
-        fit,
+        history: round.history,
+        fit: round.fit,
+        gate: cfg.gate,
+        rejected,
     })
+}
+
+/// A pair the outlier gate left out.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RejectedPair {
+    /// The pair's time (its first plot's), seconds.
+    pub time_s: f64,
+    /// Its track.
+    pub track: u32,
+    /// Its plots: radar index and line in that radar's plot file.
+    pub plots: Vec<(usize, u64)>,
+    /// What the gate found.
+    pub rejection: Rejection,
+}
+
+/// The rejected pairs with their plots' lines (one more grouping pass, only if there are any).
+fn rejected_pairs(
+    cfg: &EstimateConfig,
+    survey: &Survey,
+    ui: &Ui,
+    rejected: &[Rejection],
+) -> Result<Vec<RejectedPair>, Error> {
+    let mut out = Vec::with_capacity(rejected.len());
+    if rejected.is_empty() {
+        return Ok(out);
+    }
+    let mut next = rejected.iter().peekable();
+    recording::for_each_epoch(cfg, survey, ui, "listing rejected pairs", |k, event| {
+        if let Event::Epoch { epoch, plots } = event
+            && let Some(r) = next.next_if(|r| r.epoch as u64 == k)
+        {
+            out.push(RejectedPair {
+                time_s: epoch.time_s,
+                track: epoch.track,
+                plots: plots.iter().map(|(i, p)| (*i, p.plot.line)).collect(),
+                rejection: *r,
+            });
+        }
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+/// The text of `rejected.csv`: one row per plot of each rejected pair.
+pub fn rejected_csv(cfg: &EstimateConfig, rejected: &[RejectedPair]) -> String {
+    let mut s = String::from("pair,time_s,track,radar,file,line,misfit,dof,threshold,scale\n");
+    for (k, p) in rejected.iter().enumerate() {
+        let r = &p.rejection;
+        for (radar, line) in &p.plots {
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{},{line},{},{},{},{}",
+                k + 1,
+                toml_float(p.time_s),
+                p.track,
+                radar + 1,
+                csv_field(&cfg.radars[*radar].plots_file),
+                toml_float(r.misfit.chi2),
+                r.misfit.dof,
+                toml_float(r.threshold),
+                toml_float(r.scale)
+            );
+        }
+    }
+    s
+}
+
+/// A CSV field, quoted when it holds a separator, a quote or a line break.
+fn csv_field(v: &str) -> String {
+    if v.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", v.replace('"', "\"\""))
+    } else {
+        v.to_string()
+    }
 }
 
 /// The text of `biases.toml`.
@@ -270,7 +411,21 @@ pub fn biases_toml(cfg: &EstimateConfig, o: &Outcome) -> String {
         };
         let _ = writeln!(s, "linearisation = \"{name}\"");
     }
-    let _ = writeln!(s, "pairs_used = {}", o.survey.pairs);
+    let _ = writeln!(
+        s,
+        "pairs_used = {}  # pairs of the recording less those the outlier gate rejected",
+        o.survey.pairs as usize - o.rejected.len()
+    );
+    let _ = writeln!(
+        s,
+        "gate = {}  # outlier gate: the probability that a good pair is rejected (0: no gate)",
+        toml_float(o.gate.probability())
+    );
+    let _ = writeln!(
+        s,
+        "rejected_pairs = {}  # pairs whose plots do not fit the estimate (listed in rejected.csv)",
+        o.rejected.len()
+    );
     let _ = writeln!(
         s,
         "mean_nis = {}  # mean normalised innovation squared per pair: about 3 (two radars) when the noise σ and the model fit the data",
@@ -430,10 +585,11 @@ pub fn summary(o: &Outcome) -> String {
         .collect();
     let _ = writeln!(
         s,
-        "model {}: {} pairs (unpaired plots: {}), mean NIS {:.2}",
+        "model {}: {} pairs (unpaired plots: {}; rejected by the outlier gate: {}), mean NIS {:.2}",
         o.model.name(),
         o.survey.pairs,
         unpaired.join(", "),
+        o.rejected.len(),
         o.mean_nis
     );
     for e in &o.estimates {

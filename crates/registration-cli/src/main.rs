@@ -44,6 +44,8 @@ The configuration (TOML; unknown keys are refused; paths relative to it):
                               # \"kalman\" (the paper's linear Kalman filter, one or two passes)
   linearisation = \"fused\"     # \"kalman\" only: \"fused\" (default), \"iterated\" (two passes
                               # relinearised on the exact model) or \"measured\" (the paper's)
+  gate = 1e-4                 # optional: the outlier gate, the probability that a good pair is
+                              # rejected (default 1e-4; 0 turns it off; at most 0.05)
   [radar1]
   plots = \"radar1_plots.csv\"  # time_s,range_m,azimuth_deg,elevation_deg (any column order)
   navigation = \"ship1_nav.csv\" # time_s,lat_deg,lon_deg,height_m; or, for a fixed radar:
@@ -61,8 +63,10 @@ A path may be `-` (standard input), a named pipe, or gzip-compressed (`.csv.gz`,
 content); each input is read once (pipes, standard input and gzip are copied into TMPDIR). The whole
 recording is checked first; bad input is reported with file and line, exit code 2, and
 nothing is written. Pairs must be near-simultaneous: the target's motion between the two plots of
-a pair is not compensated. Writes into DIR (atomically): biases.toml, rectified_radarN.csv per
-radar, estimates.svg, estimates.png. The fit is tested after the estimate: the mean NIS per
+a pair is not compensated. Writes into DIR (atomically): biases.toml, rejected.csv,
+rectified_radarN.csv per radar, estimates.svg, estimates.png. Pairs whose plots do not fit the estimate (their misfit on the
+exact model beyond the gate's chi-square quantile, after a robust scale) are left out and the
+estimate made again without them; rejected.csv lists their plots (file, line, misfit). The fit is tested after the estimate: the mean NIS per
 measurement of the whole recording and of its last fifth against their 99.9% chi-square bands;
 outside, `warning:` lines on stderr name the likely causes, biases.toml says fit = \"poor\", and
 --strict exits with 3.

@@ -97,6 +97,18 @@ fn print(title: &str, seeds: u64, t: &BTreeMap<String, (f64, u64, f64)>) {
     }
 }
 
+/// Over the seeds' results in `dir`: how many fit well, and the pairs the gate rejected.
+fn fit_and_gate(dir: &Path, seeds: u64) -> (u64, i64) {
+    let mut good = 0;
+    let mut rejected = 0;
+    for seed in 1..=seeds {
+        let b = toml_file(&dir.join(format!("res-{seed}")).join("biases.toml"));
+        good += u64::from(b["fit"].as_str() == Some("good"));
+        rejected += b["rejected_pairs"].as_integer().unwrap();
+    }
+    (good, rejected)
+}
+
 fn beyond(results: &[(u64, Vec<Check>)], z: f64) -> Vec<(u64, String, f64)> {
     results
         .iter()
@@ -121,6 +133,13 @@ fn obem_recovers_biases_when_pitch_and_roll_are_zero() {
     let results = study(&scenario, "obem", "map", dir.path(), seeds);
     let t = table(&results);
     print("OBEM, paper-2013 with pitch = roll = 0", seeds, &t);
+    let (good, rejected) = fit_and_gate(dir.path(), seeds);
+    println!("fit good in {good} of {seeds}; {rejected} pairs rejected by the gate in all");
+    assert!(good >= 38, "fit good in only {good} of {seeds}");
+    assert!(
+        rejected as u64 <= seeds,
+        "{rejected} pairs rejected over {seeds} seeds"
+    );
     assert_eq!(t.len(), 8);
     let checks = results.iter().map(|(_, c)| c.len()).sum::<usize>();
     let out3 = beyond(&results, 3.0);
@@ -137,6 +156,25 @@ fn obem_recovers_biases_when_pitch_and_roll_are_zero() {
             "{k}: mean (error/σ)² = {mean_sq:.2}"
         );
     }
+}
+
+#[test]
+fn clean_recordings_of_the_paper_scenario_fit_and_pass_the_gate() {
+    // The full paper scenario with the model that holds all of its biases (merged), MAP.
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = write(dir.path(), "paper.toml", &paper_scenario());
+    let seeds = 40;
+    let results = study(&scenario, "merged", "map", dir.path(), seeds);
+    let (good, rejected) = fit_and_gate(dir.path(), seeds);
+    println!("merged, MAP: fit good in {good} of {seeds}; {rejected} pairs rejected in all");
+    assert!(good >= 38, "fit good in only {good} of {seeds}");
+    assert!(
+        rejected as u64 <= seeds,
+        "{rejected} pairs rejected over {seeds} seeds"
+    );
+    let all: Vec<&Check> = results.iter().flat_map(|(_, c)| c).collect();
+    let inside = all.iter().filter(|c| c.z().abs() <= 3.0).count();
+    println!("{inside} of {} estimates within 3σ", all.len());
 }
 
 #[test]

@@ -354,12 +354,20 @@ fn outputs_are_complete_and_rectification_uses_the_estimates() {
             "estimates.png",
             "estimates.svg",
             "rectified_radar1.csv",
-            "rectified_radar2.csv"
+            "rectified_radar2.csv",
+            "rejected.csv"
         ]
     );
     let b = toml_file(&res.join("biases.toml"));
     assert_eq!(b["model"].as_str(), Some("merged"));
     assert_eq!(b["pairs_used"].as_integer(), Some(50));
+    assert_eq!(b["gate"].as_float(), Some(1e-4));
+    // A good pair is rejected with probability 1e-4: none of these 50.
+    assert_eq!(b["rejected_pairs"].as_integer(), Some(0));
+    assert_eq!(
+        std::fs::read_to_string(res.join("rejected.csv")).unwrap(),
+        "pair,time_s,track,radar,file,line,misfit,dof,threshold,scale\n"
+    );
     let order: Vec<&str> = b["covariance"]["order"]
         .as_array()
         .unwrap()
@@ -433,5 +441,5 @@ fn outputs_are_complete_and_rectification_uses_the_estimates() {
     }
     // A second run into the same folder replaces the previous result.
     estimate(&rec.join("estimate.toml"), &res);
-    assert_eq!(listing(&res).len(), 5);
+    assert_eq!(listing(&res).len(), 6);
 }

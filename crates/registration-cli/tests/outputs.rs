@@ -162,7 +162,8 @@ fn concurrent_runs_into_one_folder_succeed_in_turn() {
             "estimates.png",
             "estimates.svg",
             "rectified_radar1.csv",
-            "rectified_radar2.csv"
+            "rectified_radar2.csv",
+            "rejected.csv"
         ]
     );
     assert!(beside(&out).is_empty(), "{:?}", beside(&out));

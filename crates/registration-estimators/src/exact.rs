@@ -191,10 +191,22 @@ pub(crate) fn linearise_exact(
 /// The target of an epoch in the reference radar's ENU frame from its plots rectified with
 /// `biases`, weighted by their range noise (a start for Gauss–Newton).
 pub(crate) fn initial_target(epoch: &Epoch<'_>, biases: &[TrueBiases]) -> Vector3<f64> {
+    target_from_plots(epoch, biases, None)
+}
+
+/// [`initial_target`] from every plot, or from the `only`-th sighting's plot alone.
+pub(crate) fn target_from_plots(
+    epoch: &Epoch<'_>,
+    biases: &[TrueBiases],
+    only: Option<usize>,
+) -> Vector3<f64> {
     let reference = epoch.sightings[0].observation.site;
     let mut sum = Vector3::zeros();
     let mut weight = 0.0;
-    for s in epoch.sightings {
+    for (k, s) in epoch.sightings.iter().enumerate() {
+        if only.is_some_and(|o| o != k) {
+            continue;
+        }
         let o = &s.observation;
         let b = biases.get(s.radar).copied().unwrap_or_default();
         let p = o
@@ -205,6 +217,35 @@ pub(crate) fn initial_target(epoch: &Epoch<'_>, biases: &[TrueBiases]) -> Vector
         weight += w;
     }
     sum / weight
+}
+
+/// Most Gauss–Newton steps of one target per pass.
+const TARGET_ITERATIONS: usize = 5;
+
+/// Moves `u` to the epoch's best target position at fixed biases (Gauss–Newton in `u` alone,
+/// until its step is below a millimetre) and returns the epoch linearised there, so that every
+/// pass evaluates the profile likelihood of the biases.
+pub(crate) fn profile_target(
+    epoch: &Epoch<'_>,
+    biases: &[crate::TrueBiases],
+    u: &mut Vector3<f64>,
+    map: &StateMap,
+    n: usize,
+) -> Result<EpochTerms, FilterError> {
+    let mut terms = linearise_exact(epoch, biases, u, map, n)?;
+    for _ in 0..TARGET_ITERATIONS {
+        let Some(chol) = terms.target_information() else {
+            break;
+        };
+        let fr = terms.f.tr_mul(&terms.r);
+        let du = chol.solve(&Vector3::new(fr[0], fr[1], fr[2]));
+        *u += du;
+        terms = linearise_exact(epoch, biases, u, map, n)?;
+        if du.norm() < 1e-3 {
+            break;
+        }
+    }
+    Ok(terms)
 }
 
 #[cfg(test)]

@@ -49,6 +49,9 @@
 //!   [`PlotModel::AttitudeConversion`] the ABCM-SRUKF baseline of Chen et al. (2012).
 //! * [`FisherInformation`]: the Cramér–Rao bound of any model's components (targets as
 //!   nuisance) and its Bayesian form with the prior.
+//! * [`estimate_gated`]: any estimator with an outlier gate on each epoch's exact-model misfit
+//!   ([`MisfitModel`], χ² with `3(k − 1)` degrees of freedom at the truth), robust to an outlier
+//!   among the first updates (module docs in `gate.rs`).
 //!
 //! The merged model's angles are stated exactly: its `Δθ−Δφ` is an azimuth offset inside the
 //! attitude with yaw zero, and its truth is the rotation-equivalent triple of
@@ -140,6 +143,7 @@ mod dynamic;
 mod estimator;
 mod exact;
 mod filter;
+mod gate;
 mod method;
 mod ml;
 mod model;
@@ -159,6 +163,10 @@ pub use estimator::{
     Step,
 };
 pub use filter::{CovarianceUpdate, Estimate, KalmanFilter, RegistrationFilter, UpdateInfo};
+pub use gate::{
+    DEFAULT_GATE_PROBABILITY, GateDecision, Gated, MAX_GATE_PROBABILITY, MAX_GATE_ROUNDS, Misfit,
+    MisfitModel, OutlierGate, Rejection, WithoutEpochs, estimate_gated,
+};
 pub use method::{AnyBatch, Method};
 pub use ml::{GaussNewton, MaximumLikelihood, WarmStart};
 pub use model::{BiasModel, PriorSigmas};

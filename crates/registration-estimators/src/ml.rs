@@ -34,7 +34,7 @@
 //! offsets and yaws are not separable (Proposition 1), is refused ([`FilterError::NotObservable`])
 //! and so is a recording too short to determine the model; MAP is always defined.
 
-use crate::exact::{StateMap, check_epoch, initial_target, linearise_exact};
+use crate::exact::{StateMap, check_epoch, initial_target, profile_target};
 use crate::{
     BatchEstimator, BiasModel, Epoch, EpochSource, FilterError, KalmanBatch, Linearisation,
     PriorSigmas, Solution, Step, Update, biases_of,
@@ -460,40 +460,11 @@ fn along(
     (trial, moved)
 }
 
-/// Moves `u` to the epoch's best target position at fixed biases (Gauss–Newton in `u` alone,
-/// until its step is below a millimetre) and returns the epoch linearised there, so that every
-/// pass evaluates the profile likelihood of the biases.
-fn profile_target(
-    epoch: &Epoch<'_>,
-    biases: &[crate::TrueBiases],
-    u: &mut Vector3<f64>,
-    map: &StateMap,
-    n: usize,
-) -> Result<crate::exact::EpochTerms, FilterError> {
-    let mut terms = linearise_exact(epoch, biases, u, map, n)?;
-    for _ in 0..TARGET_ITERATIONS {
-        let Some(chol) = terms.target_information() else {
-            break;
-        };
-        let fr = terms.f.tr_mul(&terms.r);
-        let du = chol.solve(&Vector3::new(fr[0], fr[1], fr[2]));
-        *u += du;
-        terms = linearise_exact(epoch, biases, u, map, n)?;
-        if du.norm() < 1e-3 {
-            break;
-        }
-    }
-    Ok(terms)
-}
-
 /// Most shortenings of a step that does not lower the cost.
 const MAX_SHORTENINGS: usize = 12;
 
 /// Longest multiple of a Gauss–Newton step tried along its direction.
 const MAX_EXPANSION: f64 = 64.0;
-
-/// Most Gauss–Newton steps of one target per pass.
-const TARGET_ITERATIONS: usize = 5;
 
 impl BatchEstimator for MaximumLikelihood {
     fn estimate<S: EpochSource>(

@@ -3,59 +3,13 @@
 
 mod common;
 
-use common::{paper, scenario};
+use common::{Source, epochs_of, paper, scenario};
 use registration_estimators::{
-    AnyBatch, BatchEstimator, BiasModel, Component, Epoch, EpochSource, Estimator, FilterError,
-    FisherInformation, MaximumLikelihood, Method, Solution, WarmStart,
+    AnyBatch, BatchEstimator, BiasModel, Component, Estimator, FilterError, FisherInformation,
+    MaximumLikelihood, Method, Solution, WarmStart,
 };
-use registration_frames::Ecef;
-use registration_sim::{ScanRecord, Scenario, Study};
+use registration_sim::{Scenario, Study};
 use statrs::distribution::{ChiSquared, ContinuousCDF};
-
-/// Runs `visit` with every epoch of a recording and the target's true position.
-fn epochs_of(study: &Study, records: &[ScanRecord], mut visit: impl FnMut(&Epoch<'_>, &Ecef)) {
-    let sc = study.scenario();
-    for rec in records {
-        let sites = rec.sites();
-        for track in 0..rec.measurements.len() {
-            let sightings = rec.sightings(track, &sites, study.radars());
-            if sightings.len() < 2 {
-                continue;
-            }
-            let epoch = Epoch {
-                track: track as u32,
-                time_s: rec.scan as f64 * sc.period_s,
-                sightings: &sightings,
-            };
-            visit(
-                &epoch,
-                &sites[0].point(rec.target_enu_m[track][0]).to_ecef(),
-            );
-        }
-    }
-}
-
-/// One run's recording as an epoch source.
-struct Source<'a> {
-    study: &'a Study,
-    records: Vec<ScanRecord>,
-}
-
-impl EpochSource for Source<'_> {
-    type Error = FilterError;
-    fn replay(
-        &mut self,
-        visit: &mut dyn FnMut(&Epoch<'_>) -> Result<(), FilterError>,
-    ) -> Result<(), FilterError> {
-        let mut out = Ok(());
-        epochs_of(self.study, &self.records, |e, _| {
-            if out.is_ok() {
-                out = visit(e);
-            }
-        });
-        out
-    }
-}
 
 /// Per run: the estimate and the CRLB's diagonal.
 struct Outcome {

@@ -4,8 +4,10 @@
 #![allow(dead_code)]
 
 use registration_estimators::{
-    BiasFilter, BiasModel, Epoch, Estimator, Linearisation, RecursiveEstimator,
+    BiasFilter, BiasModel, Epoch, EpochSource, Estimator, FilterError, Linearisation,
+    RecursiveEstimator,
 };
+use registration_frames::Ecef;
 use registration_sim::{ScanRecord, Scenario, Study};
 
 /// A scenario of `scenarios/`.
@@ -66,4 +68,49 @@ pub fn z_scores(study: &Study, f: &BiasFilter) -> Vec<f64> {
         .enumerate()
         .map(|(i, (x, t))| (x - t) / p[(i, i)].sqrt())
         .collect()
+}
+
+/// Runs `visit` with every epoch of a recording and the target's true position.
+pub fn epochs_of(study: &Study, records: &[ScanRecord], mut visit: impl FnMut(&Epoch<'_>, &Ecef)) {
+    let sc = study.scenario();
+    for rec in records {
+        let sites = rec.sites();
+        for track in 0..rec.measurements.len() {
+            let sightings = rec.sightings(track, &sites, study.radars());
+            if sightings.len() < 2 {
+                continue;
+            }
+            let epoch = Epoch {
+                track: track as u32,
+                time_s: rec.scan as f64 * sc.period_s,
+                sightings: &sightings,
+            };
+            visit(
+                &epoch,
+                &sites[0].point(rec.target_enu_m[track][0]).to_ecef(),
+            );
+        }
+    }
+}
+
+/// One run's recording as an epoch source.
+pub struct Source<'a> {
+    pub study: &'a Study,
+    pub records: Vec<ScanRecord>,
+}
+
+impl EpochSource for Source<'_> {
+    type Error = FilterError;
+    fn replay(
+        &mut self,
+        visit: &mut dyn FnMut(&Epoch<'_>) -> Result<(), FilterError>,
+    ) -> Result<(), FilterError> {
+        let mut out = Ok(());
+        epochs_of(self.study, &self.records, |e, _| {
+            if out.is_ok() {
+                out = visit(e);
+            }
+        });
+        out
+    }
 }
