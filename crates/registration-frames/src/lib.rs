@@ -560,3 +560,8 @@ mod tests {
         assert_eq!(g.lon_deg(), 180.0);
     }
 }
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

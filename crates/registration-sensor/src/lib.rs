@@ -534,3 +534,8 @@ fn cartesian_to_polar(v: &Vector3<f64>) -> (f64, f64, f64) {
 
 #[cfg(test)]
 mod tests;
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
