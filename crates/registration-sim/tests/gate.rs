@@ -89,11 +89,12 @@ fn one_turned_plot_is_rejected_and_the_estimate_is_the_clean_ones() {
     let study = study(1);
     let model = BiasModel::obem_for(2);
     let clean = study.recording(0).unwrap();
-    // An outlier in the middle, and one among the first updates (the prior still wide).
+    // An outlier in the middle, and at the very first updates (the prior still wide).
     for (k, method) in [
         (100, Method::Map),
-        (1, Method::Map),
-        (1, Method::Kalman(Linearisation::Iterated)),
+        (0, Method::Map),
+        (0, Method::Kalman(Linearisation::Iterated)),
+        (1, Method::Ukf),
     ] {
         let mut bad = clean.clone();
         turn_azimuth(&mut bad, k);
