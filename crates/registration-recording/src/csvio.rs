@@ -10,10 +10,12 @@
 //! an [`Input`] is read from its source once and then again from a copy. A line longer than
 //! [`MAX_LINE_BYTES`] is refused at its line before the rest is read.
 
+mod format;
 mod guard;
 mod input;
 mod table;
 
+pub use format::{ColumnChoice, Quantity, TableFormat, Unit, parse_iso8601};
 pub use guard::MAX_LINE_BYTES;
 pub use input::{Bytes, Input, STDIN, decoded, open_source};
 pub use table::{TableReader, parse_number};
@@ -39,20 +41,50 @@ pub const HEIGHT_LIMITS_M: (f64, f64) = (-11_000.0, 40_000_000.0);
 /// The optional track-id column of a plot file.
 pub const TRACK_COLUMN: &str = "track";
 
+/// The quantities of a plot file, in [`PLOT_COLUMNS`] order.
+pub const PLOT_QUANTITIES: [Quantity; 4] = [
+    Quantity::Time,
+    Quantity::Range,
+    Quantity::Azimuth,
+    Quantity::Elevation,
+];
+/// The quantities of a navigation file, in [`NAV_COLUMNS`] order.
+pub const NAV_QUANTITIES: [Quantity; 4] = [
+    Quantity::Time,
+    Quantity::Latitude,
+    Quantity::Longitude,
+    Quantity::Height,
+];
+
 /// A radar plot file: `time_s,range_m,azimuth_deg,elevation_deg`, optionally `track` (an
-/// integer id of the target; rows then in non-decreasing time, strictly increasing per track).
+/// integer id of the target; rows then in non-decreasing time, strictly increasing per track),
+/// or the same quantities as a [`TableFormat`] says.
 #[derive(Debug)]
 pub struct PlotReader(TableReader<4>, HashMap<u32, (f64, u64)>);
 
 impl PlotReader {
     /// Opens a plot file.
     pub fn open(path: &Path, file: &str) -> Result<Self, InputError> {
-        TableReader::open_with(path, file, PLOT_COLUMNS, Some(TRACK_COLUMN))
-            .map(|t| Self(t, HashMap::new()))
+        TableReader::open(
+            path,
+            file,
+            PLOT_QUANTITIES,
+            Some(Quantity::Track),
+            &TableFormat::default(),
+        )
+        .map(|t| Self(t, HashMap::new()))
     }
     /// A plot table read from `bytes` (named `file` in errors).
     pub fn from_reader(bytes: Bytes, file: &str) -> Result<Self, InputError> {
-        TableReader::from_reader(bytes, file, PLOT_COLUMNS, Some(TRACK_COLUMN))
+        Self::from_reader_as(bytes, file, &TableFormat::default())
+    }
+    /// A plot table read from `bytes` as `format` says.
+    pub fn from_reader_as(
+        bytes: Bytes,
+        file: &str,
+        format: &TableFormat,
+    ) -> Result<Self, InputError> {
+        TableReader::from_reader(bytes, file, PLOT_QUANTITIES, Some(Quantity::Track), format)
             .map(|t| Self(t, HashMap::new()))
     }
     /// The underlying table.
@@ -71,7 +103,7 @@ impl PlotReader {
                 line,
                 format!("range must be > 0 m and <= {MAX_RANGE_M} m (40,000 km), got {r} m"),
             )
-            .column("range_m"));
+            .column(self.0.header(1)));
         }
         if el.abs() > 90.0 {
             return Err(InputError::at(
@@ -79,11 +111,12 @@ impl PlotReader {
                 line,
                 format!("elevation must be within [-90, 90] degrees, got {el}"),
             )
-            .column("elevation_deg"));
+            .column(self.0.header(3)));
         }
         let measurement = Measurement::from_degrees(r, az, el).map_err(|e| {
             InputError::at(self.0.file(), line, format!("invalid measurement: {e}"))
         })?;
+        let track_header = self.0.optional_header().unwrap_or(TRACK_COLUMN).to_string();
         let track = match self.0.optional_value() {
             None => 0,
             Some(v) => {
@@ -93,7 +126,7 @@ impl PlotReader {
                         line,
                         format!("track must be an integer from 0 to {}, got {v}", u32::MAX),
                     )
-                    .column(TRACK_COLUMN));
+                    .column(&track_header));
                 }
                 let track = v as u32;
                 if let Some((t0, l0)) = self.1.insert(track, (t, line))
@@ -107,7 +140,7 @@ impl PlotReader {
                              must increase strictly within a track"
                         ),
                     )
-                    .column("time_s"));
+                    .column(self.0.header(0)));
                 }
                 track
             }
@@ -128,11 +161,19 @@ pub struct NavReader(TableReader<4>);
 impl NavReader {
     /// Opens a navigation file.
     pub fn open(path: &Path, file: &str) -> Result<Self, InputError> {
-        TableReader::open(path, file, NAV_COLUMNS).map(Self)
+        TableReader::open(path, file, NAV_QUANTITIES, None, &TableFormat::default()).map(Self)
     }
     /// A navigation table read from `bytes` (named `file` in errors).
     pub fn from_reader(bytes: Bytes, file: &str) -> Result<Self, InputError> {
-        TableReader::from_reader(bytes, file, NAV_COLUMNS, None).map(Self)
+        Self::from_reader_as(bytes, file, &TableFormat::default())
+    }
+    /// A navigation table read from `bytes` as `format` says.
+    pub fn from_reader_as(
+        bytes: Bytes,
+        file: &str,
+        format: &TableFormat,
+    ) -> Result<Self, InputError> {
+        TableReader::from_reader(bytes, file, NAV_QUANTITIES, None, format).map(Self)
     }
     /// The underlying table.
     pub fn table(&self) -> &TableReader<4> {
@@ -149,7 +190,7 @@ impl NavReader {
                 line,
                 format!("latitude must be within [-90, 90] degrees, got {lat}"),
             )
-            .column("lat_deg"));
+            .column(self.0.header(1)));
         }
         let (low, high) = HEIGHT_LIMITS_M;
         if !(low..=high).contains(&h) {
@@ -158,7 +199,7 @@ impl NavReader {
                 line,
                 format!("height must be within [{low}, {high}] m (−11 km to 40,000 km), got {h} m"),
             )
-            .column("height_m"));
+            .column(self.0.header(3)));
         }
         Ok(Some(NavFix {
             time_s: t,
@@ -405,6 +446,97 @@ mod tests {
         );
         let e = read_all(&format!("{h}1,\"1{}", ",2,3\n".repeat(30_000))).unwrap_err();
         assert!(e.line == Some(3) && e.message.contains("not closed"), "{e}");
+    }
+
+    fn read_as(text: &str, format: &TableFormat) -> Result<Vec<Plot>, InputError> {
+        let f = file_with(text);
+        let (bytes, _) = open_source(f.path()).unwrap();
+        let mut r = PlotReader::from_reader_as(bytes, "p.csv", format)?;
+        let mut out = Vec::new();
+        while let Some(p) = r.next_plot()? {
+            out.push(p);
+        }
+        Ok(out)
+    }
+
+    #[test]
+    fn unit_suffixes_are_understood_without_a_map() {
+        let p = read_all(
+            "time_utc,range_km,azimuth_rad,elevation_deg,track_id\n\
+             2026-12-15T08:30:00Z,100.5,1.5707963267948966,2,7\n\
+             2026-12-15T09:30:01.5+01:00,100.25,0.0,2.5,7\n",
+        )
+        .unwrap();
+        assert_eq!(p[0].time_s, 1_797_323_400.0);
+        assert_eq!(p[1].time_s - p[0].time_s, 1.5);
+        assert_eq!(p[0].measurement.range_m(), 100_500.0);
+        assert!((p[0].measurement.azimuth_deg() - 90.0).abs() < 1e-12);
+        assert_eq!(p[1].track, 7);
+        let e =
+            read_all("time_s,range_m,range_km,azimuth_deg,elevation_deg\n0,1,1,2,3\n").unwrap_err();
+        assert!(
+            e.message
+                .contains("columns `range_m` and `range_km` all give the range"),
+            "{e}"
+        );
+        let e =
+            read_all("time_utc,range_m,azimuth_deg,elevation_deg\n08:30:00,1,2,3\n").unwrap_err();
+        assert_eq!(e.line, Some(2));
+        assert!(
+            e.to_string()
+                .contains("column `time_utc`: `08:30:00` is not an ISO 8601"),
+            "{e}"
+        );
+        let e = read_all("t,range_m,azimuth_deg,elevation_deg\n0,1,2,3\n").unwrap_err();
+        assert!(
+            e.message.contains("`time_unix_s`, `time_utc`, `time_iso`")
+                && e.message.contains("columns = { time = \"...\" }"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_column_map_with_units_filter_and_clock_offset() {
+        let choose = |h: &str, u: Option<Unit>| ColumnChoice {
+            header: Some(h.into()),
+            unit: u,
+        };
+        let format = TableFormat {
+            columns: vec![
+                (Quantity::Time, choose("stamp", Some(Unit::Iso8601))),
+                (Quantity::Range, choose("rng", Some(Unit::Scaled(1852.0)))),
+                (Quantity::Azimuth, choose("az", None)),
+                (Quantity::Elevation, choose("el", None)),
+                (Quantity::Track, choose("tid", None)),
+            ],
+            filter: vec![("quality".into(), "OK".into())],
+            time_offset_s: 1.7,
+        };
+        let text = "stamp,rng,az,el,tid,quality\n\
+                    2026-12-15T08:30:00Z,10,45,1,3,OK\n\
+                    2026-12-15T08:30:05Z,10,45,1,3,BAD\n\
+                    2026-12-15T08:30:10Z,10,46,1,3, OK \n";
+        let p = read_as(text, &format).unwrap();
+        assert_eq!(p.len(), 2);
+        assert_eq!(p[0].time_s, 1_797_323_400.0 + 1.7);
+        assert_eq!((p[0].line, p[1].line), (2, 4));
+        assert_eq!(p[0].measurement.range_m(), 18_520.0);
+        assert_eq!(p[1].track, 3);
+        // Every row filtered out; a mapped column missing; a filter column missing.
+        let none = text.replace(",OK", ",NO").replace(", OK ", ",NO");
+        let e = read_as(&none, &format).unwrap_err();
+        assert!(e.message.contains("(3 rows skipped by the filter)"), "{e}");
+        let e = read_as(&text.replace("rng", "range"), &format).unwrap_err();
+        assert!(
+            e.message
+                .contains("missing column `rng` (columns.range in the configuration)"),
+            "{e}"
+        );
+        let e = read_as(&text.replace("quality", "q"), &format).unwrap_err();
+        assert!(e.message.contains("the filter's column `quality`"), "{e}");
+        // A value error names the mapped header.
+        let e = read_as(&text.replace(",10,46,", ",x,46,"), &format).unwrap_err();
+        assert!(e.to_string().contains("p.csv:4: column `rng`"), "{e}");
     }
 
     #[test]

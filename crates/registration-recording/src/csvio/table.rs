@@ -1,23 +1,32 @@
 //! A streaming CSV table: header by names, strictly checked rows, exact line numbers.
 
+use super::format::{ColumnChoice, Quantity, TableFormat, Unit, parse_iso8601};
 use super::guard::Guard;
 use super::input::{Bytes, open_source};
 use crate::error::{InputError, quoted};
 use crate::text::quoted_bytes;
 use std::path::Path;
 
-/// A CSV table read row by row, with `N` required numeric columns, the first of which is time.
+/// A CSV table read row by row, with `N` required columns (quantities), the first of which is
+/// time, converted to the reader's units as a [`TableFormat`] says.
 #[derive(Debug)]
 pub struct TableReader<const N: usize> {
     file: String,
-    names: [&'static str; N],
+    /// The header each quantity is read from.
+    headers: [String; N],
+    units: [Unit; N],
+    /// The canonical headers, for messages.
+    canonical: [&'static str; N],
     reader: csv::Reader<Guard>,
     record: csv::ByteRecord,
     index: [usize; N],
     fields: usize,
     extra: Vec<String>,
-    optional: Option<(&'static str, usize)>,
+    optional: Option<(String, usize)>,
     optional_value: Option<f64>,
+    filter: Vec<(usize, String)>,
+    filtered: u64,
+    offset_s: f64,
     rows: u64,
     last_time: Option<(f64, u64)>,
     header_line: u64,
@@ -36,33 +45,92 @@ fn line_of(reader: &csv::Reader<Guard>, record: &csv::ByteRecord) -> u64 {
         .max(1)
 }
 
-impl<const N: usize> TableReader<N> {
-    /// Opens `path` (named `file` in errors) and reads its header.
-    pub fn open(path: &Path, file: &str, names: [&'static str; N]) -> Result<Self, InputError> {
-        Self::open_with(path, file, names, None)
-    }
+/// Where `q` is in the header `found`, and its unit, as `choice` says (see [`super::format`]).
+/// `Ok(None)`: absent (an error for a required quantity, decided by the caller).
+fn resolve(
+    found: &[String],
+    q: Quantity,
+    choice: &ColumnChoice,
+) -> Result<Option<(usize, String, Unit)>, String> {
+    let positions =
+        |name: &str| -> Vec<usize> { (0..found.len()).filter(|&i| found[i] == name).collect() };
+    let (at, name, suffix_unit) = match &choice.header {
+        Some(h) => match positions(h).as_slice() {
+            [i] => (*i, h.clone(), q.unit_of_header(h)),
+            [] => {
+                return Err(format!(
+                    "missing column `{}` (columns.{} in the configuration)",
+                    quoted(h),
+                    q.key()
+                ));
+            }
+            more => {
+                return Err(format!(
+                    "column `{}` appears {} times in the header",
+                    quoted(h),
+                    more.len()
+                ));
+            }
+        },
+        None => {
+            let mut hits = Vec::new();
+            for (h, u) in q.headers() {
+                match positions(h).as_slice() {
+                    [] => {}
+                    [i] => hits.push((*i, h.to_string(), Some(*u))),
+                    more => {
+                        return Err(format!(
+                            "column `{h}` appears {} times in the header",
+                            more.len()
+                        ));
+                    }
+                }
+            }
+            match hits.len() {
+                0 => return Ok(None),
+                1 => hits.remove(0),
+                _ => {
+                    let names: Vec<String> = hits.iter().map(|h| format!("`{}`", h.1)).collect();
+                    return Err(format!(
+                        "columns {} all give the {}: keep one, or name the one to use with \
+                         columns = {{ {} = \"...\" }} in the configuration",
+                        names.join(" and "),
+                        q.key(),
+                        q.key()
+                    ));
+                }
+            }
+        }
+    };
+    let unit = choice.unit.or(suffix_unit).unwrap_or(q.headers()[0].1);
+    Ok(Some((at, name, unit)))
+}
 
-    /// As [`TableReader::open`], with an optional numeric column `optional` (read by
-    /// [`TableReader::optional_value`]). When that column is present, times need only not
-    /// decrease (the caller checks the rest, e.g. strictly increasing per track).
-    pub fn open_with(
+impl<const N: usize> TableReader<N> {
+    /// Opens `path` (named `file` in errors) and reads its header: the `quantities`, an optional
+    /// numeric one (read by [`TableReader::optional_value`]; when present, times need only not
+    /// decrease: the caller checks the rest, e.g. strictly increasing per track), as `format`
+    /// says.
+    pub fn open(
         path: &Path,
         file: &str,
-        names: [&'static str; N],
-        optional: Option<&'static str>,
+        quantities: [Quantity; N],
+        optional: Option<Quantity>,
+        format: &TableFormat,
     ) -> Result<Self, InputError> {
         let (bytes, _) = open_source(path)
             .map_err(|e| InputError::file(file, format!("cannot open the file: {e}")))?;
-        Self::from_reader(bytes, file, names, optional)
+        Self::from_reader(bytes, file, quantities, optional, format)
     }
 
-    /// As [`TableReader::open_with`], reading `bytes` (a file, a pipe, standard input, an
+    /// As [`TableReader::open`], reading `bytes` (a file, a pipe, standard input, an
     /// [`super::Input`]; see [`open_source`]).
     pub fn from_reader(
         bytes: Bytes,
         file: &str,
-        names: [&'static str; N],
-        optional: Option<&'static str>,
+        quantities: [Quantity; N],
+        optional: Option<Quantity>,
+        format: &TableFormat,
     ) -> Result<Self, InputError> {
         // Records end at `\n` only (a `\r` before it is trimmed with the last field), so that line
         // numbers can be derived from the reader's position after each record (see `line_of`).
@@ -74,7 +142,8 @@ impl<const N: usize> TableReader<N> {
             .buffer_capacity(super::guard::READ_CHUNK)
             .from_reader(Guard::new(bytes));
         let mut header = csv::ByteRecord::new();
-        let expected = names.join(",");
+        let canonical = quantities.map(|q| q.headers()[0].0);
+        let expected = canonical.join(",");
         let got = reader
             .read_byte_record(&mut header)
             .map_err(|e| csv_error(file, e))?;
@@ -110,65 +179,86 @@ impl<const N: usize> TableReader<N> {
             .map(|f| String::from_utf8_lossy(f.trim_ascii()).into_owned())
             .collect();
         let looks_like_data = found.iter().all(|f| f.parse::<f64>().is_ok());
+        let at_header = |m: String| InputError::at(file, header_line, m);
         let mut index = [0usize; N];
-        for (k, name) in names.iter().enumerate() {
-            let at: Vec<usize> = (0..found.len()).filter(|&i| found[i] == *name).collect();
-            match at.as_slice() {
-                [i] => index[k] = *i,
-                [] => {
-                    let message = if looks_like_data {
-                        format!(
-                            "the first row must be a header naming the columns `{expected}` \
-                             (in any order); it looks like data: `{shown}`"
-                        )
-                    } else {
-                        format!(
-                            "missing column `{name}` in the header `{shown}`; the columns must \
-                             be `{expected}` (in any order, extra columns are ignored)"
-                        )
-                    };
-                    return Err(InputError::at(file, header_line, message));
+        let mut headers: [String; N] = std::array::from_fn(|_| String::new());
+        let mut units = [Unit::Scaled(1.0); N];
+        for (k, q) in quantities.iter().enumerate() {
+            match resolve(&found, *q, &format.choice(*q)).map_err(at_header)? {
+                Some((i, name, unit)) => (index[k], headers[k], units[k]) = (i, name, unit),
+                None if looks_like_data => {
+                    return Err(at_header(format!(
+                        "the first row must be a header naming the columns `{expected}` \
+                         (in any order); it looks like data: `{shown}`"
+                    )));
                 }
-                _ => {
-                    return Err(InputError::at(
-                        file,
-                        header_line,
-                        format!("column `{name}` appears {} times in the header", at.len()),
-                    ));
+                None => {
+                    let others: Vec<String> = q.headers()[1..]
+                        .iter()
+                        .map(|(h, _)| format!("`{h}`"))
+                        .collect();
+                    return Err(at_header(format!(
+                        "missing column `{}` in the header `{shown}`; the columns must be \
+                         `{expected}` (in any order, extra columns are ignored; in other units: \
+                         {}; or map yours with columns = {{ {} = \"...\" }})",
+                        canonical[k],
+                        others.join(", "),
+                        q.key()
+                    )));
                 }
             }
         }
-        let mut optional_at = None;
-        if let Some(name) = optional {
-            let at: Vec<usize> = (0..found.len()).filter(|&i| found[i] == name).collect();
+        let optional = match optional {
+            Some(q) => resolve(&found, q, &format.choice(q))
+                .map_err(at_header)?
+                .map(|(i, name, _)| (name, i)),
+            None => None,
+        };
+        let mut filter = Vec::with_capacity(format.filter.len());
+        for (column, value) in &format.filter {
+            let at: Vec<usize> = (0..found.len()).filter(|&i| found[i] == *column).collect();
             match at.as_slice() {
-                [] => {}
-                [i] => optional_at = Some((name, *i)),
-                _ => {
-                    return Err(InputError::at(
-                        file,
-                        header_line,
-                        format!("column `{name}` appears {} times in the header", at.len()),
-                    ));
+                [i] => filter.push((*i, value.clone())),
+                [] => {
+                    return Err(at_header(format!(
+                        "the filter's column `{}` is not in the header `{shown}`",
+                        quoted(column)
+                    )));
+                }
+                more => {
+                    return Err(at_header(format!(
+                        "the filter's column `{}` appears {} times in the header",
+                        quoted(column),
+                        more.len()
+                    )));
                 }
             }
         }
         let extra = found
             .iter()
             .enumerate()
-            .filter(|(i, _)| !index.contains(i) && optional_at.is_none_or(|(_, o)| o != *i))
+            .filter(|(i, _)| {
+                !index.contains(i)
+                    && optional.as_ref().is_none_or(|(_, o)| o != i)
+                    && !filter.iter().any(|(f, _)| f == i)
+            })
             .map(|(_, f)| f.clone())
             .collect();
         Ok(Self {
             file: file.to_string(),
-            names,
+            headers,
+            units,
+            canonical,
             reader,
             record: csv::ByteRecord::new(),
             index,
             fields: found.len(),
             extra,
-            optional: optional_at,
+            optional,
             optional_value: None,
+            filter,
+            filtered: 0,
+            offset_s: format.time_offset_s,
             rows: 0,
             last_time: None,
             header_line,
@@ -178,6 +268,11 @@ impl<const N: usize> TableReader<N> {
     /// The file's name as used in errors.
     pub fn file(&self) -> &str {
         &self.file
+    }
+
+    /// The header the `k`-th quantity is read from (to name it in errors).
+    pub fn header(&self, k: usize) -> &str {
+        &self.headers[k]
     }
 
     /// Header columns that are not used.
@@ -191,14 +286,24 @@ impl<const N: usize> TableReader<N> {
         self.optional_value
     }
 
+    /// The optional column's header, when the file has it.
+    pub fn optional_header(&self) -> Option<&str> {
+        self.optional.as_ref().map(|(n, _)| n.as_str())
+    }
+
     /// Whether the optional column is present.
     pub fn has_optional(&self) -> bool {
         self.optional.is_some()
     }
 
-    /// Data rows read so far.
+    /// Data rows read so far (those the filter skipped not counted).
     pub fn rows(&self) -> u64 {
         self.rows
+    }
+
+    /// Rows skipped by the filter so far.
+    pub fn filtered(&self) -> u64 {
+        self.filtered
     }
 
     /// Bytes consumed so far.
@@ -206,53 +311,76 @@ impl<const N: usize> TableReader<N> {
         self.reader.position().byte()
     }
 
-    /// The next row: its line and the required columns' values in the order of `names`; `None` at
-    /// the end. A file with a header and no data rows is an error.
+    /// The next row: its line and the required quantities' values in order, converted
+    /// (seconds with the time offset added, metres, degrees); `None` at the end. A file with a
+    /// header and no data rows (after the filter) is an error.
     pub fn next_row(&mut self) -> Result<Option<(u64, [f64; N])>, InputError> {
-        let more = loop {
+        let (more, line) = loop {
             let more = self
                 .reader
                 .read_byte_record(&mut self.record)
                 .map_err(|e| csv_error(&self.file, e))?;
             self.reader.get_ref().record_ends(self.reader.position());
             // A line of spaces reads as one empty field: skip it like a blank line.
-            if !(more && self.record.len() == 1 && self.record[0].trim_ascii().is_empty()) {
-                break more;
+            if more && self.record.len() == 1 && self.record[0].trim_ascii().is_empty() {
+                continue;
             }
+            if !more {
+                break (false, 0);
+            }
+            let line = line_of(&self.reader, &self.record);
+            if self.record.len() != self.fields {
+                return Err(InputError::at(
+                    &self.file,
+                    line,
+                    format!(
+                        "{} fields, but the header has {}",
+                        self.record.len(),
+                        self.fields
+                    ),
+                ));
+            }
+            let record = &self.record;
+            if self
+                .filter
+                .iter()
+                .all(|(i, v)| record[*i].trim_ascii() == v.as_bytes())
+            {
+                break (true, line);
+            }
+            self.filtered += 1;
         };
         if !more {
             if self.rows == 0 {
+                let kept = if self.filtered > 0 {
+                    format!(" ({} rows skipped by the filter)", self.filtered)
+                } else {
+                    String::new()
+                };
                 return Err(InputError::at(
                     &self.file,
                     self.header_line + 1,
                     format!(
-                        "no data rows after the header (the file is empty of data; expected rows of `{}`)",
-                        self.names.join(",")
+                        "no data rows after the header{kept} (expected rows of `{}`)",
+                        self.canonical.join(",")
                     ),
                 ));
             }
             return Ok(None);
         }
-        let line = line_of(&self.reader, &self.record);
-        if self.record.len() != self.fields {
-            return Err(InputError::at(
-                &self.file,
-                line,
-                format!(
-                    "{} fields, but the header has {}",
-                    self.record.len(),
-                    self.fields
-                ),
-            ));
-        }
         let mut values = [0.0; N];
         for (k, v) in values.iter_mut().enumerate() {
-            *v = parse_number(&self.record[self.index[k]])
-                .map_err(|m| InputError::at(&self.file, line, m).column(self.names[k]))?;
+            let field = &self.record[self.index[k]];
+            *v = match self.units[k] {
+                Unit::Scaled(f) => parse_number(field).map(|x| x * f),
+                Unit::Iso8601 => parse_time_text(field),
+            }
+            .map_err(|m| InputError::at(&self.file, line, m).column(&self.headers[k]))?;
         }
-        if let Some((name, i)) = self.optional {
+        values[0] += self.offset_s;
+        if let Some((name, i)) = &self.optional {
             self.optional_value = Some(
-                parse_number(&self.record[i])
+                parse_number(&self.record[*i])
                     .map_err(|m| InputError::at(&self.file, line, m).column(name))?,
             );
         }
@@ -266,7 +394,7 @@ impl<const N: usize> TableReader<N> {
                         values[0]
                     ),
                 )
-                .column(self.names[0]));
+                .column(&self.headers[0]));
             }
             if values[0] < t {
                 return Err(InputError::at(
@@ -277,13 +405,28 @@ impl<const N: usize> TableReader<N> {
                         values[0]
                     ),
                 )
-                .column(self.names[0]));
+                .column(&self.headers[0]));
             }
         }
         self.last_time = Some((values[0], line));
         self.rows += 1;
         Ok(Some((line, values)))
     }
+}
+
+/// An ISO 8601 field (spaces around it allowed) as Unix seconds.
+fn parse_time_text(field: &[u8]) -> Result<f64, String> {
+    let field = field.trim_ascii();
+    let text = std::str::from_utf8(field).map_err(|_| {
+        format!(
+            "`{}` is not UTF-8 text (a Latin-1 file? save it as UTF-8)",
+            quoted_bytes(field)
+        )
+    })?;
+    if text.is_empty() {
+        return Err("the value is missing".to_string());
+    }
+    parse_iso8601(text)
 }
 
 /// Powers of ten that are exact in `f64`.

@@ -1,0 +1,223 @@
+//! How a logger wrote its columns: which header holds each quantity, in which unit or time
+//! format, which rows to keep, and a known clock offset.
+//!
+//! Without a map, each quantity is found by its name with a unit suffix ([`Quantity::headers`]):
+//! `range_m`, `range_km` or `range_nmi`; `azimuth_deg` or `azimuth_rad`; `time_s` (seconds of any
+//! epoch), `time_unix_s` (seconds since 1970-01-01T00:00:00Z) or `time_utc` / `time_iso` (ISO 8601
+//! with a zone, e.g. `2026-12-15T08:30:00.25Z` or `...+01:00`), and so on. A map names the header
+//! (`columns = { range = "rng" }`) and the unit (`units = { range = "km" }`) where the name says
+//! none. Values are converted on reading: metres, degrees (the tables' edge unit) and seconds.
+
+use std::f64::consts::PI;
+
+/// A unit a column can be written in, with its factor to the reader's unit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Unit {
+    /// A number times `factor` (metres, degrees or seconds).
+    Scaled(f64),
+    /// ISO 8601 date-time with a zone (`Z` or `±hh:mm`), to seconds since the Unix epoch.
+    Iso8601,
+}
+
+/// A quantity of a plot or navigation table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    /// Time (seconds).
+    Time,
+    /// Range (metres).
+    Range,
+    /// Azimuth (degrees).
+    Azimuth,
+    /// Elevation (degrees).
+    Elevation,
+    /// Latitude (degrees).
+    Latitude,
+    /// Longitude (degrees).
+    Longitude,
+    /// Ellipsoidal height (metres).
+    Height,
+    /// A track id (an integer).
+    Track,
+}
+
+const DEG_PER_RAD: f64 = 180.0 / PI;
+
+impl Quantity {
+    /// Its key in `columns` and `units` maps.
+    pub fn key(self) -> &'static str {
+        match self {
+            Quantity::Time => "time",
+            Quantity::Range => "range",
+            Quantity::Azimuth => "azimuth",
+            Quantity::Elevation => "elevation",
+            Quantity::Latitude => "lat",
+            Quantity::Longitude => "lon",
+            Quantity::Height => "height",
+            Quantity::Track => "track",
+        }
+    }
+
+    /// The headers it is found under without a map, with their units; the first is the
+    /// canonical one (the tables' own format).
+    pub fn headers(self) -> &'static [(&'static str, Unit)] {
+        use Unit::*;
+        match self {
+            Quantity::Time => &[
+                ("time_s", Scaled(1.0)),
+                ("time_unix_s", Scaled(1.0)),
+                ("time_utc", Iso8601),
+                ("time_iso", Iso8601),
+            ],
+            Quantity::Range => &[
+                ("range_m", Scaled(1.0)),
+                ("range_km", Scaled(1000.0)),
+                ("range_nmi", Scaled(1852.0)),
+            ],
+            Quantity::Azimuth => &[
+                ("azimuth_deg", Scaled(1.0)),
+                ("azimuth_rad", Scaled(DEG_PER_RAD)),
+            ],
+            Quantity::Elevation => &[
+                ("elevation_deg", Scaled(1.0)),
+                ("elevation_rad", Scaled(DEG_PER_RAD)),
+            ],
+            Quantity::Latitude => &[("lat_deg", Scaled(1.0)), ("lat_rad", Scaled(DEG_PER_RAD))],
+            Quantity::Longitude => &[("lon_deg", Scaled(1.0)), ("lon_rad", Scaled(DEG_PER_RAD))],
+            Quantity::Height => &[("height_m", Scaled(1.0)), ("height_ft", Scaled(0.3048))],
+            Quantity::Track => &[("track", Scaled(1.0)), ("track_id", Scaled(1.0))],
+        }
+    }
+
+    /// The units a map may give it (`units = { <key> = "<name>" }`), with their conversion.
+    pub fn units(self) -> &'static [(&'static str, Unit)] {
+        use Unit::*;
+        match self {
+            Quantity::Time => &[
+                ("s", Scaled(1.0)),
+                ("unix_s", Scaled(1.0)),
+                ("iso8601", Iso8601),
+            ],
+            Quantity::Range => &[
+                ("m", Scaled(1.0)),
+                ("km", Scaled(1000.0)),
+                ("nmi", Scaled(1852.0)),
+            ],
+            Quantity::Azimuth | Quantity::Elevation | Quantity::Latitude | Quantity::Longitude => {
+                &[("deg", Scaled(1.0)), ("rad", Scaled(DEG_PER_RAD))]
+            }
+            Quantity::Height => &[("m", Scaled(1.0)), ("ft", Scaled(0.3048))],
+            Quantity::Track => &[("id", Scaled(1.0))],
+        }
+    }
+
+    /// The unit named `name` for this quantity, or the list of allowed names.
+    pub fn unit_named(self, name: &str) -> Result<Unit, String> {
+        self.units()
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, u)| *u)
+            .ok_or_else(|| {
+                let allowed: Vec<String> = self
+                    .units()
+                    .iter()
+                    .map(|(n, _)| format!("\"{n}\""))
+                    .collect();
+                format!(
+                    "unknown unit `{name}` for {}: use {}",
+                    self.key(),
+                    allowed.join(", ")
+                )
+            })
+    }
+
+    /// The unit a header's suffix names, if it is one of [`Quantity::headers`].
+    pub fn unit_of_header(self, header: &str) -> Option<Unit> {
+        self.headers()
+            .iter()
+            .find(|(h, _)| *h == header)
+            .map(|(_, u)| *u)
+    }
+}
+
+/// Where one quantity is and in which unit (both `None`: found by [`Quantity::headers`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ColumnChoice {
+    /// The header that holds it.
+    pub header: Option<String>,
+    /// Its unit (else the header's suffix says, else the canonical unit).
+    pub unit: Option<Unit>,
+}
+
+/// The columns of a plot or navigation table as a logger wrote them.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TableFormat {
+    /// Per quantity of the table, where it is (absent: found by name).
+    pub columns: Vec<(Quantity, ColumnChoice)>,
+    /// Rows are kept only when every one of these columns holds its value (compared as text,
+    /// spaces around it trimmed); the others are skipped and counted.
+    pub filter: Vec<(String, String)>,
+    /// Added to every time, seconds (a known clock offset: the plots' clock minus true time is
+    /// `−time_offset_s`).
+    pub time_offset_s: f64,
+}
+
+impl TableFormat {
+    /// The choice made for `q` (the default when none).
+    pub fn choice(&self, q: Quantity) -> ColumnChoice {
+        self.columns
+            .iter()
+            .find(|(k, _)| *k == q)
+            .map(|(_, c)| c.clone())
+            .unwrap_or_default()
+    }
+}
+
+/// Seconds since the Unix epoch of an ISO 8601 date-time with a zone.
+pub fn parse_iso8601(text: &str) -> Result<f64, String> {
+    let ts: jiff::Timestamp = text.parse().map_err(|e: jiff::Error| {
+        format!(
+            "`{}` is not an ISO 8601 date-time with a zone (e.g. 2026-12-15T08:30:00.25Z): {e}",
+            crate::error::quoted(text)
+        )
+    })?;
+    Ok(ts.as_second() as f64 + f64::from(ts.subsec_nanosecond()) * 1e-9)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn iso_times_are_unix_seconds() {
+        assert_eq!(parse_iso8601("1970-01-01T00:00:00Z").unwrap(), 0.0);
+        assert_eq!(
+            parse_iso8601("2026-12-15T08:30:00.25Z").unwrap(),
+            1_797_323_400.25
+        );
+        // The same instant in another zone.
+        assert_eq!(
+            parse_iso8601("2026-12-15T09:30:00.25+01:00").unwrap(),
+            1_797_323_400.25
+        );
+        for bad in ["2026-12-15T08:30:00", "15/12/2026 08:30", "1797323400"] {
+            let e = parse_iso8601(bad).unwrap_err();
+            assert!(e.contains("not an ISO 8601 date-time with a zone"), "{e}");
+        }
+    }
+
+    #[test]
+    fn units_by_name_and_suffix() {
+        assert_eq!(Quantity::Range.unit_named("km"), Ok(Unit::Scaled(1000.0)));
+        let e = Quantity::Range.unit_named("ft").unwrap_err();
+        assert!(e.contains("\"m\", \"km\", \"nmi\""), "{e}");
+        assert_eq!(
+            Quantity::Azimuth.unit_of_header("azimuth_rad"),
+            Some(Unit::Scaled(180.0 / PI))
+        );
+        assert_eq!(
+            Quantity::Time.unit_of_header("time_utc"),
+            Some(Unit::Iso8601)
+        );
+        assert_eq!(Quantity::Range.unit_of_header("rng"), None);
+    }
+}
