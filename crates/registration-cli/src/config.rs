@@ -17,6 +17,15 @@
 //! sigma_azimuth_deg = 0.5
 //! sigma_elevation_deg = 0.5
 //!
+//! # optional, for files as a logger wrote them (see registration_recording::csvio::format):
+//! columns = { time = "timestamp", range = "rng", track = "track_id" }  # headers of the quantities
+//! units = { time = "iso8601", range = "km", angles = "deg" }           # "s", "unix_s", "iso8601";
+//!                                                                      # "m", "km", "nmi"; "deg", "rad"
+//! filter = { quality = "OK" }    # keep only the rows whose column holds this value
+//! time_offset_s = 1.7            # added to every plot time (a known clock offset)
+//! navigation_columns = { lat = "latitude" }  # the same for the navigation file (time, lat,
+//! navigation_units = { height = "ft" }       # lon, height; "m" or "ft")
+//!
 //! [radar2]
 //! # ... the same keys
 //! ```
@@ -33,6 +42,7 @@ use registration_estimators::{
     BiasModel, Component, Linearisation, MAX_GATE_PROBABILITY, Method, OutlierGate, PriorSigmas,
 };
 use registration_frames::Geodetic;
+use registration_recording::csvio::{ColumnChoice, Quantity, TableFormat};
 use registration_recording::quoted;
 use registration_sensor::MeasurementNoise;
 use serde::Deserialize;
@@ -100,7 +110,17 @@ struct RawRadar {
     sigma_range_m: Spanned<f64>,
     sigma_azimuth_deg: Spanned<f64>,
     sigma_elevation_deg: Spanned<f64>,
+    columns: Option<Spanned<TextMap>>,
+    units: Option<Spanned<TextMap>>,
+    filter: Option<Spanned<TextMap>>,
+    time_offset_s: Option<Spanned<f64>>,
+    navigation_columns: Option<Spanned<TextMap>>,
+    navigation_units: Option<Spanned<TextMap>>,
+    navigation_filter: Option<Spanned<TextMap>>,
 }
+
+/// A TOML table of text values, in file order of keys (sorted).
+type TextMap = std::collections::BTreeMap<String, Spanned<String>>;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -145,6 +165,11 @@ pub struct RadarInput {
     pub site: SiteInput,
     /// The measurement noise σ.
     pub noise: MeasurementNoise,
+    /// How the plot file's columns are written (`columns`, `units`, `filter`,
+    /// `time_offset_s`).
+    pub plot_format: TableFormat,
+    /// How the navigation file's columns are written (`navigation_columns`, ...).
+    pub nav_format: TableFormat,
 }
 
 /// A validated configuration.
@@ -406,12 +431,112 @@ impl EstimateConfig {
             }
             let noise = MeasurementNoise::from_degrees(sig[0], sig[1], sig[2])
                 .map_err(|e| bad(r.sigma_range_m.span(), name, e.to_string()))?;
+            let table = |columns: &Option<Spanned<TextMap>>,
+                         units: &Option<Spanned<TextMap>>,
+                         filter: &Option<Spanned<TextMap>>,
+                         prefix: &str,
+                         quantities: &[Quantity]|
+             -> Result<TableFormat, InputError> {
+                let key = |k: &str| format!("{name}.{prefix}{k}");
+                let mut format = TableFormat::default();
+                let find = |k: &str, what: &str, span: std::ops::Range<usize>| {
+                    quantities
+                        .iter()
+                        .copied()
+                        .find(|q| q.key() == k)
+                        .ok_or_else(|| {
+                            let allowed: Vec<&str> = quantities.iter().map(|q| q.key()).collect();
+                            bad(
+                                span,
+                                &key(what),
+                                format!(
+                                    "unknown quantity `{}`: use {}",
+                                    quoted(k),
+                                    allowed.join(", ")
+                                ),
+                            )
+                        })
+                };
+                fn choice(format: &mut TableFormat, q: Quantity) -> &mut ColumnChoice {
+                    let i = match format.columns.iter().position(|(k, _)| *k == q) {
+                        Some(i) => i,
+                        None => {
+                            format.columns.push((q, ColumnChoice::default()));
+                            format.columns.len() - 1
+                        }
+                    };
+                    &mut format.columns[i].1
+                }
+                for (k, v) in columns.iter().flat_map(|c| c.get_ref()) {
+                    let q = find(k, "columns", v.span())?;
+                    if v.get_ref().trim().is_empty() {
+                        return Err(bad(v.span(), &key("columns"), "empty column name".into()));
+                    }
+                    choice(&mut format, q).header = Some(v.get_ref().trim().to_string());
+                }
+                for (k, v) in units.iter().flat_map(|c| c.get_ref()) {
+                    // `angles` sets every angle of the table at once.
+                    let targets: Vec<Quantity> = if k == "angles" {
+                        quantities
+                            .iter()
+                            .copied()
+                            .filter(|q| q.units().iter().any(|(n, _)| *n == "rad"))
+                            .collect()
+                    } else {
+                        vec![find(k, "units", v.span())?]
+                    };
+                    for q in targets {
+                        let unit = q
+                            .unit_named(v.get_ref())
+                            .map_err(|m| bad(v.span(), &key("units"), m))?;
+                        choice(&mut format, q).unit = Some(unit);
+                    }
+                }
+                for (k, v) in filter.iter().flat_map(|c| c.get_ref()) {
+                    format
+                        .filter
+                        .push((k.clone(), v.get_ref().trim().to_string()));
+                }
+                Ok(format)
+            };
+            let mut plot_format = table(
+                &r.columns,
+                &r.units,
+                &r.filter,
+                "",
+                &registration_recording::csvio::PLOT_QUANTITIES
+                    .into_iter()
+                    .chain([Quantity::Track])
+                    .collect::<Vec<_>>(),
+            )?;
+            if let Some(t) = &r.time_offset_s {
+                if !t.get_ref().is_finite() {
+                    return Err(bad(
+                        t.span(),
+                        &format!("{name}.time_offset_s"),
+                        format!(
+                            "a clock offset must be a finite number of seconds, got {}",
+                            t.get_ref()
+                        ),
+                    ));
+                }
+                plot_format.time_offset_s = *t.get_ref();
+            }
+            let nav_format = table(
+                &r.navigation_columns,
+                &r.navigation_units,
+                &r.navigation_filter,
+                "navigation_",
+                &registration_recording::csvio::NAV_QUANTITIES,
+            )?;
             Ok(RadarInput {
                 name: r.name.clone().unwrap_or_else(|| format!("radar {number}")),
                 plots,
                 plots_file,
                 site,
                 noise,
+                plot_format,
+                nav_format,
             })
         };
         let mut radars = Vec::with_capacity(n_radars);

@@ -16,9 +16,10 @@ use crate::error::{Error, InputError};
 use crate::ui::{PROGRESS_MIN_BYTES, Ui};
 use indicatif::ProgressBar;
 use registration_frames::{EnuFrame, Geodetic};
-use registration_recording::csvio::{Input, NavReader, PlotReader, STDIN};
+use registration_recording::csvio::{Input, NavReader, PlotReader, STDIN, TableFormat};
 use registration_recording::{
-    Event, Grouped, Grouper, Located, NavFix, NavTrack, Plot, SiteTrack, Timed, stream,
+    Event, Grouped, Grouper, Located, NavFix, NavStats, NavTrack, Plot, PlotStats, SiteTrack,
+    Timed, stream,
 };
 use registration_sensor::MeasurementNoise;
 use std::path::{Path, PathBuf};
@@ -38,6 +39,8 @@ pub struct NavExtent {
     pub last: NavFix,
     /// Number of fixes.
     pub fixes: u64,
+    /// What looks implausible in it ([`registration_recording::plausible`]).
+    pub findings: Vec<String>,
 }
 
 /// Where a radar is: its navigation input, or a fixed site.
@@ -54,6 +57,8 @@ pub struct Inputs {
     files: Vec<Input>,
     plots: Vec<usize>,
     sites: Vec<SiteOf>,
+    /// Per input file, how its columns are written.
+    formats: Vec<TableFormat>,
 }
 
 /// What identifies a file: standard input, or its canonical path (so that `a.csv` and `./a.csv`
@@ -71,21 +76,30 @@ impl Inputs {
     pub fn new(cfg: &EstimateConfig) -> Result<Self, InputError> {
         let mut files: Vec<Input> = Vec::new();
         let mut ids: Vec<PathBuf> = Vec::new();
-        let mut index = |path: &Path, name: &str| {
+        let mut formats: Vec<TableFormat> = Vec::new();
+        let mut index = |path: &Path, name: &str, format: &TableFormat| {
             let id = identity(path);
             match ids.iter().position(|i| *i == id) {
-                Some(k) => k,
+                Some(k) if formats[k] != *format => Err(InputError::file(
+                    &cfg.file,
+                    format!(
+                        "`{name}` is read by two radars with different column maps, units or \
+                         filters; give both the same"
+                    ),
+                )),
+                Some(k) => Ok(k),
                 None => {
                     ids.push(id);
                     files.push(Input::new(path, name));
-                    files.len() - 1
+                    formats.push(format.clone());
+                    Ok(files.len() - 1)
                 }
             }
         };
         let mut plots = Vec::with_capacity(cfg.radars.len());
         let mut sites = Vec::with_capacity(cfg.radars.len());
         for (i, r) in cfg.radars.iter().enumerate() {
-            let k = index(&r.plots, &r.plots_file);
+            let k = index(&r.plots, &r.plots_file, &r.plot_format)?;
             if let Some(j) = plots.iter().position(|&p| p == k) {
                 return Err(InputError::file(
                     &cfg.file,
@@ -97,7 +111,9 @@ impl Inputs {
             }
             plots.push(k);
             sites.push(match &r.site {
-                SiteInput::Navigation { path, file } => SiteOf::Navigation(index(path, file)),
+                SiteInput::Navigation { path, file } => {
+                    SiteOf::Navigation(index(path, file, &r.nav_format)?)
+                }
                 SiteInput::Fixed(g) => SiteOf::Fixed(*g),
             });
             debug_assert_eq!(sites.len(), i + 1);
@@ -106,12 +122,30 @@ impl Inputs {
             files,
             plots,
             sites,
+            formats,
         })
     }
 
     /// Radar `radar`'s plot input.
     pub fn plots(&self, radar: usize) -> &Input {
         &self.files[self.plots[radar]]
+    }
+
+    /// A reader of radar `radar`'s plots, from the start.
+    pub fn plot_reader(&self, radar: usize) -> Result<PlotReader, InputError> {
+        let k = self.plots[radar];
+        let input = &self.files[k];
+        PlotReader::from_reader_as(input.open()?, input.name(), &self.formats[k])
+    }
+
+    /// A reader of navigation input `input` (one of [`Inputs::navigation`]), from the start.
+    pub fn nav_reader(&self, input: &Input) -> Result<NavReader, InputError> {
+        let k = self
+            .files
+            .iter()
+            .position(|f| std::ptr::eq(f, input))
+            .expect("an input of these inputs");
+        NavReader::from_reader_as(input.open()?, input.name(), &self.formats[k])
     }
 
     /// Radar `radar`'s navigation input (`None` for a fixed site).
@@ -141,6 +175,8 @@ pub struct Survey {
     pub navigation: Vec<Option<NavExtent>>,
     /// Number of distinct tracks seen in epochs.
     pub tracks: usize,
+    /// What looks like a unit mistake (printed as warnings).
+    pub findings: Vec<String>,
 }
 
 fn file_size(path: &std::path::Path) -> u64 {
@@ -170,9 +206,14 @@ fn note_extra(ui: &Ui, file: &str, extra: &[String]) {
     }
 }
 
-fn survey_navigation(input: &Input, ui: &Ui, bar: &ProgressBar) -> Result<NavExtent, InputError> {
+fn survey_navigation(
+    inputs: &Inputs,
+    input: &Input,
+    ui: &Ui,
+    bar: &ProgressBar,
+) -> Result<NavExtent, InputError> {
     let file = input.name();
-    let mut r = NavReader::from_reader(input.open()?, file)?;
+    let mut r = inputs.nav_reader(input)?;
     note_extra(ui, file, r.table().extra_columns());
     let first = r
         .next_fix()?
@@ -180,7 +221,10 @@ fn survey_navigation(input: &Input, ui: &Ui, bar: &ProgressBar) -> Result<NavExt
     let mut last = first;
     let mut fixes = 1u64;
     let mut reported = 0u64;
+    let mut stats = NavStats::default();
+    stats.add(&first);
     while let Some(f) = r.next_fix()? {
+        stats.add(&f);
         last = f;
         fixes += 1;
         if fixes.is_multiple_of(PROGRESS_EVERY) {
@@ -195,6 +239,7 @@ fn survey_navigation(input: &Input, ui: &Ui, bar: &ProgressBar) -> Result<NavExt
         first,
         last,
         fixes,
+        findings: stats.findings(file),
     })
 }
 
@@ -233,7 +278,7 @@ impl CheckedPlots<'_> {
                         p.time_s, nav.file, fix.line, fix.time_s
                     ),
                 )
-                .column("time_s"));
+                .column(self.reader.table().header(0)));
             }
         }
         if self.reader.table().rows().is_multiple_of(PROGRESS_EVERY) {
@@ -266,7 +311,8 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
             .iter()
             .map(|input| {
                 let bar = &bar;
-                s.spawn(move || survey_navigation(input, ui, bar))
+                let inputs = &inputs;
+                s.spawn(move || survey_navigation(inputs, input, ui, bar))
             })
             .collect();
         jobs.into_iter()
@@ -285,7 +331,7 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
 
     let mut readers = Vec::with_capacity(cfg.radars.len());
     for (i, r) in cfg.radars.iter().enumerate() {
-        let reader = PlotReader::from_reader(inputs.plots(i).open()?, &r.plots_file)?;
+        let reader = inputs.plot_reader(i)?;
         note_extra(ui, &r.plots_file, reader.table().extra_columns());
         readers.push(reader);
     }
@@ -310,7 +356,10 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
         let mut pairs = 0u64;
         let mut span = vec![(f64::NAN, f64::NAN); n];
         let mut tracks = std::collections::BTreeSet::new();
-        let mut seen = |i: usize, t: f64| {
+        let mut stats = vec![PlotStats::default(); n];
+        let mut seen = |i: usize, p: &Plot| {
+            let t = p.time_s;
+            stats[i].add(p);
             plots[i] += 1;
             if plots[i] == 1 {
                 span[i].0 = t;
@@ -323,17 +372,31 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
                     pairs += 1;
                     tracks.insert(members[0].1.track());
                     for (r, p) in members {
-                        seen(r, p.time_s());
+                        seen(r, &p);
                     }
                 }
                 Grouped::Unpaired(r, p) => {
                     unpaired[r] += 1;
-                    seen(r, p.time_s());
+                    seen(r, &p);
                 }
             }
         }
+        // Unit mistakes no single value shows: the radar's height from its site or navigation.
+        let mut findings = Vec::new();
+        for (i, r) in cfg.radars.iter().enumerate() {
+            let height_m = match (&r.site, &navigation[i]) {
+                (SiteInput::Fixed(g), _) => g.height_m(),
+                (_, Some(nav)) => nav.first.height_m,
+                (_, None) => 0.0,
+            };
+            findings.extend(stats[i].findings(&r.plots_file, height_m));
+        }
+        for nav in extents.iter() {
+            findings.extend(nav.findings.iter().cloned());
+        }
         Ok(Survey {
             inputs: inputs.clone(),
+            findings,
             plots,
             pairs,
             unpaired,
@@ -359,6 +422,9 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
             spans.join(", "),
         )));
     }
+    for f in &survey.findings {
+        ui.warn(f);
+    }
     if survey.unpaired.iter().any(|&u| u > 0) {
         let counts: Vec<String> = cfg
             .radars
@@ -382,7 +448,7 @@ pub fn open_site(inputs: &Inputs, radar: usize) -> Result<SiteTrack, InputError>
     Ok(match inputs.sites[radar] {
         SiteOf::Navigation(k) => {
             let input = &inputs.files[k];
-            let mut reader = NavReader::from_reader(input.open()?, input.name())?;
+            let mut reader = inputs.nav_reader(input)?;
             let track = NavTrack::new(input.name(), Box::new(move || reader.next_fix()))?;
             SiteTrack::Moving(Box::new(track))
         }
@@ -397,7 +463,7 @@ pub fn located_plots(
     radar: usize,
 ) -> Result<impl FnMut() -> Result<Option<Located>, InputError> + Send + use<>, InputError> {
     let input = survey.inputs.plots(radar);
-    let mut reader = PlotReader::from_reader(input.open()?, input.name())?;
+    let mut reader = survey.inputs.plot_reader(radar)?;
     Ok(registration_recording::locate(
         input.name(),
         move || reader.next_plot(),

@@ -63,6 +63,7 @@ pub mod group;
 pub mod located;
 pub mod nav;
 pub mod pipeline;
+pub mod plausible;
 pub mod stream;
 pub mod text;
 
@@ -72,4 +73,5 @@ pub use group::{Grouped, Grouper, Source, Timed};
 pub use located::{Event, FnSource, Located, Plot, for_each_epoch, locate};
 pub use nav::{NavFix, NavTrack, SiteTrack, interpolate, longitude_step_deg};
 pub use pipeline::{History, RadarRecording, Recording, Site, estimate_with_history, rectified};
+pub use plausible::{NavStats, PlotStats};
 pub use text::{TextError, printable, quoted_bytes, read_text_file, shortened};

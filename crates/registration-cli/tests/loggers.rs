@@ -1,0 +1,233 @@
+//! Recordings as loggers write them: ISO 8601 UTC times, ranges in km, a track id column, a
+//! quality column to filter on, a radar whose clock is 1.7 s late, read through the
+//! configuration's column maps without a converter; and unit mistakes warned about.
+
+mod common;
+
+use common::*;
+use std::path::Path;
+
+/// `seconds` after 2026-12-15T08:00:00Z (within that day) as ISO 8601 UTC, to the millisecond.
+fn iso(seconds: f64) -> String {
+    let ms = ((8.0 * 3600.0 + seconds) * 1000.0).round() as i64;
+    let (h, rest) = (ms / 3_600_000, ms % 3_600_000);
+    let (m, rest) = (rest / 60_000, rest % 60_000);
+    format!(
+        "2026-12-15T{h:02}:{m:02}:{:02}.{:03}Z",
+        rest / 1000,
+        rest % 1000
+    )
+}
+
+fn rows(path: &Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect()
+}
+
+/// Writes radar `k`'s plots as a logger would: ISO times shifted by `−late_s` (a clock that
+/// is late), range in km, a track id, and a bad row (quality `BAD`) after every tenth.
+fn logger_plots(from: &Path, to: &Path, header: &str, late_s: f64) {
+    let mut text = format!("{header}\n");
+    for (i, r) in rows(from).iter().enumerate() {
+        let t = iso(r[0] - late_s);
+        text += &format!("{t},{},{},{},5,OK\n", r[1] / 1000.0, r[2], r[3]);
+        if i % 10 == 0 {
+            text += &format!("{t},0.001,400,99,5,BAD\n");
+        }
+    }
+    std::fs::write(to, text).unwrap();
+}
+
+fn logger_navigation(from: &Path, to: &Path) {
+    let mut text = "time_utc,lat_deg,lon_deg,height_m\n".to_string();
+    for r in rows(from) {
+        text += &format!("{},{},{},{}\n", iso(r[0]), r[1], r[2], r[3]);
+    }
+    std::fs::write(to, text).unwrap();
+}
+
+fn estimates(res: &Path) -> Vec<(String, f64, f64)> {
+    let b = toml_file(&res.join("biases.toml"));
+    b["estimates"]
+        .as_table()
+        .unwrap()
+        .iter()
+        .map(|(k, v)| {
+            let f = |n: &str| v[n].as_float().unwrap();
+            (k.clone(), f("value"), f("sigma"))
+        })
+        .collect()
+}
+
+#[test]
+fn a_logger_recording_needs_no_converter() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = write(dir.path(), "paper.toml", &paper_scenario());
+    let rec = simulate(dir.path(), &scenario, 2, "obem");
+    let clean = dir.path().join("clean");
+    ok(&[
+        "estimate",
+        "--config",
+        rec.join("estimate.toml").to_str().unwrap(),
+        "--out",
+        clean.to_str().unwrap(),
+    ]);
+
+    // Radar 1 with unit-suffixed headers, radar 2 with a column map and a late clock.
+    logger_plots(
+        &rec.join("radar1_plots.csv"),
+        &rec.join("r1.log.csv"),
+        "time_utc,range_km,azimuth_deg,elevation_deg,track_id,quality",
+        0.0,
+    );
+    logger_plots(
+        &rec.join("radar2_plots.csv"),
+        &rec.join("r2.log.csv"),
+        "stamp,rng,az,el,tid,quality",
+        1.7,
+    );
+    for k in [1, 2] {
+        logger_navigation(
+            &rec.join(format!("ship{k}_nav.csv")),
+            &rec.join(format!("ship{k}.log.csv")),
+        );
+    }
+    let cfg = std::fs::read_to_string(rec.join("estimate.toml"))
+        .unwrap()
+        .replace("\"radar1_plots.csv\"", "\"r1.log.csv\"\nfilter = { quality = \"OK\" }")
+        .replace(
+            "\"radar2_plots.csv\"",
+            "\"r2.log.csv\"\nfilter = { quality = \"OK\" }\n\
+             columns = { time = \"stamp\", range = \"rng\", azimuth = \"az\", elevation = \"el\", track = \"tid\" }\n\
+             units = { time = \"iso8601\", range = \"km\", angles = \"deg\" }\n\
+             time_offset_s = 1.7",
+        )
+        .replace("ship1_nav.csv", "ship1.log.csv")
+        .replace("ship2_nav.csv", "ship2.log.csv");
+    let logger = write(&rec, "logger.toml", &cfg);
+    let res = dir.path().join("logger");
+    let o = run(&[
+        "estimate",
+        "--config",
+        logger.to_str().unwrap(),
+        "--out",
+        res.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    let b = toml_file(&res.join("biases.toml"));
+    assert_eq!(b["pairs_used"].as_integer(), Some(200));
+    for ((k, v, s), (k0, v0, s0)) in estimates(&res).iter().zip(&estimates(&clean)) {
+        assert_eq!(k, k0);
+        assert!(
+            (v - v0).abs() < 1e-4 * s0 && (s / s0 - 1.0).abs() < 1e-6,
+            "{k}: {v} ± {s} against {v0} ± {s0}"
+        );
+    }
+
+    // Without the clock offset radar 2's first plot is 1.7 s before its ship's first fix
+    // (2026-12-15T08:00:00Z is 1797321600 Unix seconds).
+    let no_offset = write(
+        &rec,
+        "no-offset.toml",
+        &cfg.replace("time_offset_s = 1.7", ""),
+    );
+    let o = run(&[
+        "estimate",
+        "--config",
+        no_offset.to_str().unwrap(),
+        "--out",
+        dir.path().join("x").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(
+            "r2.log.csv:2: column `stamp`: time 1797321598.3 s is before the first navigation fix"
+        ),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn kilometres_under_a_metre_header_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = write(dir.path(), "paper.toml", &paper_scenario());
+    let rec = simulate(dir.path(), &scenario, 1, "obem");
+    let plots = rec.join("radar1_plots.csv");
+    let mut text = "time_s,range_m,azimuth_deg,elevation_deg\n".to_string();
+    for r in rows(&plots) {
+        text += &format!("{},{},{},{}\n", r[0], r[1] / 1000.0, r[2], r[3]);
+    }
+    std::fs::write(&plots, text).unwrap();
+    let o = run(&[
+        "estimate",
+        "--config",
+        rec.join("estimate.toml").to_str().unwrap(),
+        "--out",
+        dir.path().join("res").to_str().unwrap(),
+    ]);
+    let err = stderr(&o);
+    assert!(
+        err.contains("warning: ")
+            && err.contains("radar1_plots.csv: the median range is")
+            && err.contains("are the ranges in kilometres"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bad_column_maps_are_refused_at_their_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = write(
+        dir.path(),
+        "paper.toml",
+        &set(&paper_scenario(), "scans", "20"),
+    );
+    let rec = simulate(dir.path(), &scenario, 1, "obem");
+    let text = std::fs::read_to_string(rec.join("estimate.toml")).unwrap();
+    for (add, what) in [
+        (
+            "units = { range = \"ft\" }",
+            "unknown unit `ft` for range: use \"m\", \"km\", \"nmi\"",
+        ),
+        ("columns = { speed = \"v\" }", "unknown quantity `speed`"),
+        (
+            "columns = { range = \"rng\" }",
+            "missing column `rng` (columns.range",
+        ),
+        (
+            "time_offset_s = nan",
+            "a clock offset must be a finite number",
+        ),
+        (
+            "navigation_units = { height = \"km\" }",
+            "unknown unit `km` for height",
+        ),
+    ] {
+        let cfg = write(
+            &rec,
+            "bad.toml",
+            &text.replacen(
+                "\"radar1_plots.csv\"",
+                &format!("\"radar1_plots.csv\"\n{add}"),
+                1,
+            ),
+        );
+        let out = dir.path().join("out");
+        let o = run(&[
+            "estimate",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{add}: {}", stderr(&o));
+        assert!(stderr(&o).contains(what), "{add}: {}", stderr(&o));
+        assert!(!out.exists());
+    }
+}
