@@ -53,7 +53,24 @@ The configuration (TOML; unknown keys are refused; paths relative to it):
   sigma_range_m = 50.0        # measurement noise 1σ
   sigma_azimuth_deg = 0.5
   sigma_elevation_deg = 0.5
+  # optional, for files as loggers write them:
+  columns = { time = \"stamp\", range = \"rng\", track = \"tid\" }  # the headers of the quantities
+  units = { time = \"iso8601\", range = \"km\", angles = \"rad\" }  # time: s, unix_s, iso8601;
+                              # range: m, km, nmi; angles (azimuth, elevation): deg, rad
+  filter = { quality = \"OK\" } # keep only rows whose column holds this value
+  time_offset_s = 1.7         # added to every plot time (a known clock offset)
+  navigation_columns = { lat = \"latitude\" }  # the same for the navigation file
+  navigation_units = { height = \"ft\" }       # (time, lat, lon, height: m, ft)
   [radar2]                    # the same keys
+
+Headers with a unit suffix need no map: range_km, range_nmi, azimuth_rad, elevation_rad,
+lat_rad, lon_rad, height_ft, track_id; time_unix_s (Unix seconds), time_utc or time_iso (ISO 8601
+with a zone, e.g. 2026-12-15T08:30:00.25Z). A navigation file starting with `$` is an NMEA 0183
+log: GGA fixes (quality 0 dropped) dated by RMC or ZDA, checksums checked, times in Unix seconds;
+its height is ellipsoidal = altitude + geoid separation. Every height the tool reads is WGS-84
+ellipsoidal, in CSV files too. Values that look like unit mistakes (a median range below 1 km,
+ranges beyond the radio horizon, angles that look like radians, ships faster than 100 m/s) are
+warned about.
 
 Two or more radars can instead be [[radars]] entries with the same keys (and an optional name);
 radar N is the N-th entry, named by the component keys (range_offset_3_m). A plot file may have a

@@ -214,7 +214,7 @@ fn survey_navigation(
 ) -> Result<NavExtent, InputError> {
     let file = input.name();
     let mut r = inputs.nav_reader(input)?;
-    note_extra(ui, file, r.table().extra_columns());
+    note_extra(ui, file, r.extra_columns());
     let first = r
         .next_fix()?
         .expect("a table without data rows is an error");
@@ -228,12 +228,12 @@ fn survey_navigation(
         last = f;
         fixes += 1;
         if fixes.is_multiple_of(PROGRESS_EVERY) {
-            let b = r.table().bytes_read();
+            let b = r.bytes_read();
             bar.inc(b - reported);
             reported = b;
         }
     }
-    bar.inc(r.table().bytes_read() - reported);
+    bar.inc(r.bytes_read() - reported);
     Ok(NavExtent {
         file: file.to_string(),
         first,

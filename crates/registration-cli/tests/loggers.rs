@@ -231,3 +231,109 @@ fn bad_column_maps_are_refused_at_their_keys() {
         assert!(!out.exists());
     }
 }
+
+/// An NMEA sentence with its checksum.
+fn sentence(body: &str) -> String {
+    let sum = body.bytes().fold(0u8, |a, b| a ^ b);
+    format!("${body}*{sum:02X}")
+}
+
+/// Degrees as NMEA `ddmm.mmmmmmm` (or `dddmm...`) and the degrees that text stands for.
+fn nmea_angle(deg: f64, width: usize) -> (String, f64) {
+    let d = deg.abs().trunc();
+    let minutes = (deg.abs() - d) * 60.0;
+    let text = format!("{:0width$}{:010.7}", d as u32, minutes);
+    let back: f64 = d + text[width..].parse::<f64>().unwrap() / 60.0;
+    (text, back.copysign(deg))
+}
+
+#[test]
+fn nmea_navigation_at_one_hertz() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = write(dir.path(), "paper.toml", &paper_scenario());
+    let rec = simulate(dir.path(), &scenario, 4, "obem");
+    // Plots with Unix times (2026-12-15T08:00:00Z + t).
+    for k in [1, 2] {
+        let mut text = "time_unix_s,range_m,azimuth_deg,elevation_deg\n".to_string();
+        for r in rows(&rec.join(format!("radar{k}_plots.csv"))) {
+            text += &format!("{},{},{},{}\n", 1_797_321_600.0 + r[0], r[1], r[2], r[3]);
+        }
+        std::fs::write(rec.join(format!("r{k}.csv")), text).unwrap();
+    }
+    // Navigation at 1 Hz (linear between the simulated 5 s fixes), as NMEA GGA + RMC with a
+    // geoid separation of −8.5 m, and the same fixes as CSV.
+    for k in [1, 2] {
+        let fixes = rows(&rec.join(format!("ship{k}_nav.csv")));
+        let mut nmea = String::new();
+        let mut csv = "time_unix_s,lat_deg,lon_deg,height_m\n".to_string();
+        for w in fixes.windows(2) {
+            let last = w[1][0] == fixes.last().unwrap()[0];
+            for s in 0..(if last { 6 } else { 5 }) {
+                let t = w[0][0] + s as f64;
+                let a = s as f64 / (w[1][0] - w[0][0]);
+                let at = |i: usize| w[0][i] + a * (w[1][i] - w[0][i]);
+                let (lat, lat_deg) = nmea_angle(at(1), 2);
+                let (lon, lon_deg) = nmea_angle(at(2), 3);
+                let sep = -8.5;
+                let alt = ((at(3) - sep) * 1000.0).round() / 1000.0;
+                let secs = 8 * 3600 + t as u32;
+                let hms = format!("{:02}{:02}{:02}.00", secs / 3600, secs / 60 % 60, secs % 60);
+                nmea += &sentence(&format!(
+                    "GPRMC,{hms},A,{lat},N,{lon},E,19.4,45.0,151226,,,A"
+                ));
+                nmea += "\r\n";
+                nmea += &sentence(&format!(
+                    "GPGGA,{hms},{lat},N,{lon},E,1,09,0.9,{alt:.3},M,{sep:.1},M,,"
+                ));
+                nmea += "\r\n";
+                csv += &format!(
+                    "{},{lat_deg},{lon_deg},{}\n",
+                    1_797_321_600.0 + t,
+                    alt + sep
+                );
+            }
+        }
+        std::fs::write(rec.join(format!("ship{k}.nmea")), nmea).unwrap();
+        std::fs::write(rec.join(format!("ship{k}_1hz.csv")), csv).unwrap();
+    }
+    let base = std::fs::read_to_string(rec.join("estimate.toml"))
+        .unwrap()
+        .replace("radar1_plots.csv", "r1.csv")
+        .replace("radar2_plots.csv", "r2.csv");
+    let mut results = Vec::new();
+    for (name, nav) in [("nmea", ".nmea"), ("csv", "_1hz.csv")] {
+        let cfg = base
+            .replace("ship1_nav.csv", &format!("ship1{nav}"))
+            .replace("ship2_nav.csv", &format!("ship2{nav}"));
+        let cfg = write(&rec, &format!("{name}.toml"), &cfg);
+        let res = dir.path().join(name);
+        let o = run(&[
+            "estimate",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            res.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        results.push(estimates(&res));
+    }
+    for ((k, v, s), (_, v0, _)) in results[0].iter().zip(&results[1]) {
+        assert!((v - v0).abs() < 1e-6 * s, "{k}: NMEA {v}, CSV {v0} (σ {s})");
+    }
+    // And the simulated recording itself (5 s fixes, seconds from 0): the same biases, to the
+    // interpolation and the rounding of the NMEA text.
+    let clean = dir.path().join("clean");
+    ok(&[
+        "estimate",
+        "--config",
+        rec.join("estimate.toml").to_str().unwrap(),
+        "--out",
+        clean.to_str().unwrap(),
+    ]);
+    for ((k, v, _), (_, v0, s0)) in results[0].iter().zip(&estimates(&clean)) {
+        assert!(
+            (v - v0).abs() < 0.01 * s0,
+            "{k}: NMEA {v}, simulated {v0} (σ {s0})"
+        );
+    }
+}

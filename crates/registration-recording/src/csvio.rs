@@ -13,11 +13,13 @@
 mod format;
 mod guard;
 mod input;
+mod nmea;
 mod table;
 
 pub use format::{ColumnChoice, Quantity, TableFormat, Unit, parse_iso8601};
 pub use guard::MAX_LINE_BYTES;
 pub use input::{Bytes, Input, STDIN, decoded, open_source};
+pub use nmea::{NmeaReader, looks_like_nmea};
 pub use table::{TableReader, parse_number};
 
 use crate::error::InputError;
@@ -25,6 +27,7 @@ use crate::located::Plot;
 use crate::nav::NavFix;
 use registration_sensor::Measurement;
 use std::collections::HashMap;
+use std::io::Read;
 use std::path::Path;
 
 /// The columns of a radar plot file.
@@ -154,52 +157,114 @@ impl PlotReader {
     }
 }
 
-/// A navigation file: `time_s,lat_deg,lon_deg,height_m`.
+/// A navigation file: `time_s,lat_deg,lon_deg,height_m` (or the same quantities as a
+/// [`TableFormat`] says), or an NMEA 0183 log (found by its content: see [`NmeaReader`]).
 #[derive(Debug)]
-pub struct NavReader(TableReader<4>);
+pub struct NavReader(NavInner);
+
+#[derive(Debug)]
+enum NavInner {
+    Table(Box<TableReader<4>>),
+    Nmea(NmeaReader),
+}
+
+/// How many bytes are looked at to tell an NMEA log from a table.
+const SNIFF_BYTES: usize = 256;
+
+/// The first bytes of `bytes` (up to `n`), and the whole input again.
+fn sniff(mut bytes: Bytes, n: usize) -> std::io::Result<(Vec<u8>, Bytes)> {
+    let mut head = Vec::with_capacity(n);
+    (&mut bytes).take(n as u64).read_to_end(&mut head)?;
+    let again: Bytes = Box::new(std::io::Cursor::new(head.clone()).chain(bytes));
+    Ok((head, again))
+}
 
 impl NavReader {
     /// Opens a navigation file.
     pub fn open(path: &Path, file: &str) -> Result<Self, InputError> {
-        TableReader::open(path, file, NAV_QUANTITIES, None, &TableFormat::default()).map(Self)
+        let (bytes, _) = open_source(path)
+            .map_err(|e| InputError::file(file, format!("cannot open the file: {e}")))?;
+        Self::from_reader(bytes, file)
     }
     /// A navigation table read from `bytes` (named `file` in errors).
     pub fn from_reader(bytes: Bytes, file: &str) -> Result<Self, InputError> {
         Self::from_reader_as(bytes, file, &TableFormat::default())
     }
-    /// A navigation table read from `bytes` as `format` says.
+    /// A navigation table read from `bytes` as `format` says, or an NMEA log (the format then
+    /// does not apply; a column map given for one is refused).
     pub fn from_reader_as(
         bytes: Bytes,
         file: &str,
         format: &TableFormat,
     ) -> Result<Self, InputError> {
-        TableReader::from_reader(bytes, file, NAV_QUANTITIES, None, format).map(Self)
+        let (head, bytes) = sniff(bytes, SNIFF_BYTES)
+            .map_err(|e| InputError::file(file, format!("cannot read the file: {e}")))?;
+        if looks_like_nmea(&head) {
+            if *format != TableFormat::default() {
+                return Err(InputError::file(
+                    file,
+                    "an NMEA 0183 log has no columns: its navigation_columns, navigation_units \
+                     or navigation_filter do not apply",
+                ));
+            }
+            return Ok(Self(NavInner::Nmea(NmeaReader::new(bytes, file))));
+        }
+        TableReader::from_reader(bytes, file, NAV_QUANTITIES, None, format)
+            .map(|t| Self(NavInner::Table(Box::new(t))))
     }
-    /// The underlying table.
-    pub fn table(&self) -> &TableReader<4> {
-        &self.0
+    /// Whether the file is an NMEA log.
+    pub fn is_nmea(&self) -> bool {
+        matches!(self.0, NavInner::Nmea(_))
+    }
+    /// Header columns that are not used (none for NMEA).
+    pub fn extra_columns(&self) -> &[String] {
+        match &self.0 {
+            NavInner::Table(t) => t.extra_columns(),
+            NavInner::Nmea(_) => &[],
+        }
+    }
+    /// Bytes consumed so far.
+    pub fn bytes_read(&self) -> u64 {
+        match &self.0 {
+            NavInner::Table(t) => t.bytes_read(),
+            NavInner::Nmea(n) => n.bytes_read(),
+        }
     }
     /// The next fix. Refuses latitudes outside \[−90°, 90°\].
     pub fn next_fix(&mut self) -> Result<Option<NavFix>, InputError> {
-        let Some((line, [t, lat, lon, h])) = self.0.next_row()? else {
+        let (low, high) = HEIGHT_LIMITS_M;
+        let height = |h: f64| {
+            format!("height must be within [{low}, {high}] m (−11 km to 40,000 km), got {h} m")
+        };
+        let table = match &mut self.0 {
+            NavInner::Table(t) => t,
+            NavInner::Nmea(n) => {
+                return match n.next_fix()? {
+                    Some(f) if !(low..=high).contains(&f.height_m) => Err(InputError::at(
+                        n.file(),
+                        f.line,
+                        format!(
+                            "{} (GGA altitude plus geoid separation)",
+                            height(f.height_m)
+                        ),
+                    )),
+                    f => Ok(f),
+                };
+            }
+        };
+        let Some((line, [t, lat, lon, h])) = table.next_row()? else {
             return Ok(None);
         };
         if lat.abs() > 90.0 {
             return Err(InputError::at(
-                self.0.file(),
+                table.file(),
                 line,
                 format!("latitude must be within [-90, 90] degrees, got {lat}"),
             )
-            .column(self.0.header(1)));
+            .column(table.header(1)));
         }
-        let (low, high) = HEIGHT_LIMITS_M;
         if !(low..=high).contains(&h) {
-            return Err(InputError::at(
-                self.0.file(),
-                line,
-                format!("height must be within [{low}, {high}] m (−11 km to 40,000 km), got {h} m"),
-            )
-            .column(self.0.header(3)));
+            return Err(InputError::at(table.file(), line, height(h)).column(table.header(3)));
         }
         Ok(Some(NavFix {
             time_s: t,

@@ -106,7 +106,13 @@ impl Guard {
 
     /// Records where the parser's last record ended.
     pub(super) fn record_ends(&self, at: &csv::Position) {
-        self.record_end.set((at.byte(), at.line()));
+        self.line_ends(at.byte(), at.line());
+    }
+
+    /// Records where a line reader's last line ended: byte offset after it, and the next line's
+    /// number.
+    pub(super) fn line_ends(&self, byte: u64, line: u64) {
+        self.record_end.set((byte, line));
     }
 
     /// Whether a record ending at byte `end` is the input's last line, without a line break.
