@@ -165,7 +165,7 @@ pub struct NavReader(NavInner);
 #[derive(Debug)]
 enum NavInner {
     Table(Box<TableReader<4>>),
-    Nmea(NmeaReader),
+    Nmea(Box<NmeaReader>),
 }
 
 /// How many bytes are looked at to tell an NMEA log from a table.
@@ -207,7 +207,7 @@ impl NavReader {
                      or navigation_filter do not apply",
                 ));
             }
-            return Ok(Self(NavInner::Nmea(NmeaReader::new(bytes, file))));
+            return Ok(Self(NavInner::Nmea(Box::new(NmeaReader::new(bytes, file)))));
         }
         TableReader::from_reader(bytes, file, NAV_QUANTITIES, None, format)
             .map(|t| Self(NavInner::Table(Box::new(t))))
