@@ -6,8 +6,9 @@
 //!   targets up to [`MAX_TARGET_HEIGHT_M`] (4/3-Earth refraction) suggests feet or metres under a
 //!   larger unit's header.
 //! * Angles: every azimuth within 2π and every elevation within π/2 "degrees" suggests radians.
-//! * Navigation: a speed between fixes beyond [`MAX_SHIP_SPEED_MPS`] suggests times in other units
-//!   (milliseconds), or the fixes of two ships in one file.
+//! * Speeds: a target faster than [`MAX_TARGET_SPEED_MPS`] between two plots of its track, or a
+//!   ship faster than [`MAX_SHIP_SPEED_MPS`] between navigation fixes, suggests times in other
+//!   units (milliseconds), or two targets (ships) under one id (file).
 //!
 //! Each finding is a sentence that says what it suspects, for a `warning:` line.
 
@@ -21,6 +22,9 @@ pub const MIN_PLAUSIBLE_MEDIAN_RANGE_M: f64 = 1000.0;
 pub const MAX_TARGET_HEIGHT_M: f64 = 30_000.0;
 /// The fastest a ship's navigation may move between fixes, m/s (about 200 knots).
 pub const MAX_SHIP_SPEED_MPS: f64 = 100.0;
+/// The fastest a target may move between two plots of its track, m/s (Mach 6, in the radar's
+/// frame: the radar's own motion is far slower).
+pub const MAX_TARGET_SPEED_MPS: f64 = 2000.0;
 /// Earth radius for the radio horizon, metres (times 4/3 for standard refraction).
 const EARTH_RADIUS_M: f64 = 6_371_000.0;
 
@@ -38,6 +42,9 @@ pub struct PlotStats {
     max_range: Option<(f64, u64)>,
     max_azimuth_deg: f64,
     max_abs_elevation_deg: f64,
+    /// Per track: the last plot's time and position in the radar's frame.
+    last: std::collections::HashMap<u32, (f64, nalgebra::Vector3<f64>)>,
+    fastest: Option<(f64, u64)>,
 }
 
 /// Ranges kept for the median (a sample: every plot up to this many, then every other...).
@@ -57,6 +64,16 @@ impl PlotStats {
         self.max_abs_elevation_deg = self
             .max_abs_elevation_deg
             .max(p.measurement.elevation_deg().abs());
+        let x = p.measurement.polar().to_cartesian();
+        if let Some((t, y)) = self.last.insert(p.track, (p.time_s, x)) {
+            let dt = p.time_s - t;
+            if dt > 0.0 {
+                let v = (x - y).norm() / dt;
+                if self.fastest.is_none_or(|(m, _)| v > m) {
+                    self.fastest = Some((v, p.line));
+                }
+            }
+        }
     }
 
     /// The findings for the plots of `file`, taken by a radar at `radar_height_m`.
@@ -87,6 +104,15 @@ impl PlotStats {
                 max / 1e3,
                 horizon / 1e3,
                 MAX_TARGET_HEIGHT_M / 1e3
+            ));
+        }
+        if let Some((v, line)) = self.fastest
+            && v > MAX_TARGET_SPEED_MPS
+        {
+            out.push(format!(
+                "{file}:{line}: the target would move at {v:.0} m/s from its plot before, faster \
+                 than any aircraft ({MAX_TARGET_SPEED_MPS} m/s); are the times in other units \
+                 (milliseconds), or two targets under one track id?"
             ));
         }
         if self.max_azimuth_deg <= 2.0 * std::f64::consts::PI
@@ -171,21 +197,38 @@ mod tests {
         let mut ok = PlotStats::default();
         let mut rad = PlotStats::default();
         let mut far = PlotStats::default();
+        let mut ms = PlotStats::default();
+        let mut fast_ok = PlotStats::default();
         for k in 0..50 {
+            // 200 m/s, then the same plots with their times in milliseconds read as seconds.
+            let mut p = plot(80e3 + 1000.0 * k as f64, 30.0, 2.0, k);
+            p.time_s = 5.0 * k as f64;
+            fast_ok.add(&p);
+            p.time_s /= 1000.0;
+            ms.add(&p);
             let r = 80.0 + k as f64;
-            km.add(&plot(r, 30.0 + k as f64, 2.0, k));
-            ok.add(&plot(r * 1e3, 30.0 + k as f64, 2.0, k));
+            km.add(&plot(r, 30.0 + 0.1 * k as f64, 2.0, k));
+            ok.add(&plot(r * 1e3, 30.0 + 0.1 * k as f64, 2.0, k));
             rad.add(&plot(r * 1e3, 0.5 + 0.01 * k as f64, 0.03, k));
             far.add(&plot(if k == 7 { 3.0e6 } else { r * 1e3 }, 30.0, 2.0, k));
         }
         assert!(ok.findings("p.csv", 20.0).is_empty());
+        assert!(fast_ok.findings("p.csv", 20.0).is_empty());
+        let f = ms.findings("p.csv", 20.0);
+        assert!(
+            f.len() == 1 && f[0].contains("faster than any aircraft"),
+            "{f:?}"
+        );
         let f = km.findings("p.csv", 20.0);
         assert!(f.len() == 1 && f[0].contains("in kilometres"), "{f:?}");
         let f = rad.findings("p.csv", 20.0);
         assert!(f.len() == 1 && f[0].contains("in radians"), "{f:?}");
+        // One plot 3000 km out: beyond the horizon, and a jump no target makes.
         let f = far.findings("p.csv", 20.0);
         assert!(
-            f.len() == 1 && f[0].starts_with("p.csv:7: a range of 3000 km is beyond"),
+            f.len() == 2
+                && f[0].starts_with("p.csv:7: a range of 3000 km is beyond")
+                && f[1].starts_with("p.csv:7: the target would move at"),
             "{f:?}"
         );
     }
