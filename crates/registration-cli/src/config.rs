@@ -42,7 +42,7 @@ use registration_estimators::{
     BiasModel, Component, Linearisation, MAX_GATE_PROBABILITY, Method, OutlierGate, PriorSigmas,
 };
 use registration_frames::Geodetic;
-use registration_recording::csvio::{ColumnChoice, Quantity, TableFormat};
+use registration_recording::csvio::{Quantity, TableFormat};
 use registration_recording::quoted;
 use registration_sensor::MeasurementNoise;
 use serde::Deserialize;
@@ -119,7 +119,7 @@ struct RawRadar {
     navigation_filter: Option<Spanned<TextMap>>,
 }
 
-/// A TOML table of text values, in file order of keys (sorted).
+/// A TOML table of text values, by key.
 type TextMap = std::collections::BTreeMap<String, Spanned<String>>;
 
 #[derive(Debug, Deserialize)]
@@ -435,69 +435,19 @@ impl EstimateConfig {
                          units: &Option<Spanned<TextMap>>,
                          filter: &Option<Spanned<TextMap>>,
                          prefix: &str,
-                         quantities: &[Quantity]|
-             -> Result<TableFormat, InputError> {
-                let key = |k: &str| format!("{name}.{prefix}{k}");
-                let mut format = TableFormat::default();
-                let find = |k: &str, what: &str, span: std::ops::Range<usize>| {
-                    quantities
-                        .iter()
-                        .copied()
-                        .find(|q| q.key() == k)
-                        .ok_or_else(|| {
-                            let allowed: Vec<&str> = quantities.iter().map(|q| q.key()).collect();
-                            bad(
-                                span,
-                                &key(what),
-                                format!(
-                                    "unknown quantity `{}`: use {}",
-                                    quoted(k),
-                                    allowed.join(", ")
-                                ),
-                            )
-                        })
+                         quantities: &[Quantity]| {
+                let maps = format::Maps {
+                    columns,
+                    units,
+                    filter,
                 };
-                fn choice(format: &mut TableFormat, q: Quantity) -> &mut ColumnChoice {
-                    let i = match format.columns.iter().position(|(k, _)| *k == q) {
-                        Some(i) => i,
-                        None => {
-                            format.columns.push((q, ColumnChoice::default()));
-                            format.columns.len() - 1
-                        }
-                    };
-                    &mut format.columns[i].1
-                }
-                for (k, v) in columns.iter().flat_map(|c| c.get_ref()) {
-                    let q = find(k, "columns", v.span())?;
-                    if v.get_ref().trim().is_empty() {
-                        return Err(bad(v.span(), &key("columns"), "empty column name".into()));
-                    }
-                    choice(&mut format, q).header = Some(v.get_ref().trim().to_string());
-                }
-                for (k, v) in units.iter().flat_map(|c| c.get_ref()) {
-                    // `angles` sets every angle of the table at once.
-                    let targets: Vec<Quantity> = if k == "angles" {
-                        quantities
-                            .iter()
-                            .copied()
-                            .filter(|q| q.units().iter().any(|(n, _)| *n == "rad"))
-                            .collect()
-                    } else {
-                        vec![find(k, "units", v.span())?]
-                    };
-                    for q in targets {
-                        let unit = q
-                            .unit_named(v.get_ref())
-                            .map_err(|m| bad(v.span(), &key("units"), m))?;
-                        choice(&mut format, q).unit = Some(unit);
-                    }
-                }
-                for (k, v) in filter.iter().flat_map(|c| c.get_ref()) {
-                    format
-                        .filter
-                        .push((k.clone(), v.get_ref().trim().to_string()));
-                }
-                Ok(format)
+                format::table_format(
+                    &|span, key, m| bad(span, key, m),
+                    name,
+                    prefix,
+                    maps,
+                    quantities,
+                )
             };
             let mut plot_format = table(
                 &r.columns,
@@ -601,6 +551,8 @@ impl EstimateConfig {
         e
     }
 }
+
+mod format;
 
 #[cfg(test)]
 mod tests;

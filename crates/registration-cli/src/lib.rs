@@ -48,6 +48,7 @@ pub mod figure;
 pub mod observe;
 pub mod output;
 pub mod recording;
+pub mod results;
 pub mod simulate;
 pub mod text;
 pub mod ui;

@@ -179,7 +179,7 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             strict,
         } => {
             let o = estimate::run(&config, &out, &ui)?;
-            out_text(&estimate::summary(&o));
+            out_text(&registration_cli::results::summary(&o));
             for cause in o.fit.causes() {
                 eprintln!("warning: the data do not fit the model: {cause}");
             }
