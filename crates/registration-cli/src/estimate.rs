@@ -14,7 +14,7 @@ use crate::error::Error;
 use crate::figure;
 use crate::output;
 use crate::recording::{self, Survey};
-use crate::text::push_fixed;
+use crate::text::{push_fixed, toml_float};
 use crate::ui::Ui;
 use registration_estimators::{
     BiasModel, Epoch, EpochSource, Estimate, Estimator, FilterError, Linearisation, Method,
@@ -22,6 +22,7 @@ use registration_estimators::{
 };
 use registration_frames::Polar;
 use registration_recording::{Event, History, NisFit};
+use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
 
@@ -31,10 +32,20 @@ const PROGRESS_MIN_PLOTS: u64 = 100_000;
 /// Most points kept of the estimate history (for the figure).
 pub const MAX_HISTORY: u64 = 2000;
 
-/// The files `estimate` writes for `radars` radars: `biases.toml`, `rejected.csv` (the pairs
-/// the outlier gate left out), `rectified_radarN.csv` per radar, the figure as SVG and PNG.
+/// The files `estimate` writes for `radars` radars: `biases.toml` and `biases.json`,
+/// `history.csv` (the estimates over the last pass), `residuals.csv` (every pair's NIS and
+/// misfit), `rejected.csv` (the pairs the outlier gate left out), `rectified_radarN.csv` per
+/// radar, the figure as SVG and PNG.
 pub fn output_files(radars: usize) -> Vec<String> {
-    let mut v = vec!["biases.toml".to_string(), "rejected.csv".to_string()];
+    let mut v: Vec<String> = [
+        "biases.toml",
+        "biases.json",
+        "history.csv",
+        "residuals.csv",
+        "rejected.csv",
+    ]
+    .map(String::from)
+    .to_vec();
     v.extend((1..=radars).map(|i| format!("rectified_radar{i}.csv")));
     v.extend(["estimates.svg".to_string(), "estimates.png".to_string()]);
     v
@@ -95,12 +106,18 @@ pub fn run(config: &Path, out: &Path, ui: &Ui) -> Result<Outcome, Error> {
         let biases = dir.join("biases.toml");
         std::fs::write(&biases, crate::results::biases_toml(&cfg, &outcome))
             .map_err(|e| Error::write(&biases, e))?;
-        let rejected = dir.join("rejected.csv");
-        std::fs::write(
-            &rejected,
-            crate::results::rejected_csv(&cfg, &outcome.rejected),
-        )
-        .map_err(|e| Error::write(&rejected, e))?;
+        for (name, text) in [
+            ("biases.json", crate::results::biases_json(&cfg, &outcome)),
+            ("history.csv", crate::results::history_csv(&outcome)),
+            (
+                "rejected.csv",
+                crate::results::rejected_csv(&cfg, &outcome.rejected),
+            ),
+        ] {
+            let path = dir.join(name);
+            std::fs::write(&path, text).map_err(|e| Error::write(&path, e))?;
+        }
+        write_residuals(&cfg, &outcome, ui, &dir.join("residuals.csv"))?;
         let plots: u64 = outcome.survey.plots.iter().sum();
         let bar = ui.bar(plots, "rectifying", "plots", plots >= PROGRESS_MIN_PLOTS);
         let bar = &bar;
@@ -109,7 +126,7 @@ pub fn run(config: &Path, out: &Path, ui: &Ui) -> Result<Outcome, Error> {
                 .iter()
                 .enumerate()
                 .map(|(i, fix)| {
-                    let path = dir.join(&files[2 + i]);
+                    let path = dir.join(&files[5 + i]);
                     let survey = &outcome.survey;
                     s.spawn(move || rectify_file(survey, i, fix, &path, bar))
                 })
@@ -310,6 +327,54 @@ pub fn estimate(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Outcom
         gate: cfg.gate,
         rejected,
     })
+}
+
+/// The header of `residuals.csv`.
+pub const RESIDUALS_HEADER: &str = "pair,time_s,track,nis,misfit,dof,rejected\n";
+
+/// Writes `residuals.csv`: per pair of the recording, its NIS in the last pass (empty for a
+/// rejected pair), its misfit at the final estimate (the gate's statistic; empty where the exact
+/// model cannot predict it) with its degrees of freedom, and whether the gate rejected it.
+fn write_residuals(cfg: &EstimateConfig, o: &Outcome, ui: &Ui, path: &Path) -> Result<(), Error> {
+    let file = std::fs::File::create(path).map_err(|e| Error::write(path, e))?;
+    let mut w = std::io::BufWriter::with_capacity(1 << 17, file);
+    let io = |e: std::io::Error| Error::write(path, e);
+    w.write_all(RESIDUALS_HEADER.as_bytes()).map_err(io)?;
+    let at = registration_estimators::MisfitModel::new(&o.model, &o.state, cfg.radars.len())
+        .map_err(|e| Error::Failure(format!("the estimate cannot be evaluated: {e}")))?;
+    let mut rejected = o.rejected.iter().map(|r| r.rejection.epoch).peekable();
+    let mut used = 0usize;
+    let mut line = String::with_capacity(128);
+    recording::for_each_epoch(cfg, &o.survey, ui, "writing residuals", |k, event| {
+        let Event::Epoch { epoch, .. } = event else {
+            return Ok(());
+        };
+        let is_rejected = rejected.next_if(|&r| r as u64 == k).is_some();
+        let nis = if is_rejected {
+            String::new()
+        } else {
+            used += 1;
+            o.history
+                .nis
+                .get(used - 1)
+                .filter(|v| v.is_finite())
+                .map_or(String::new(), |v| toml_float(*v))
+        };
+        let m = at.misfit(epoch)?;
+        line.clear();
+        let _ = writeln!(
+            line,
+            "{},{},{},{nis},{},{},{}",
+            k + 1,
+            toml_float(epoch.time_s),
+            epoch.track,
+            m.map_or(String::new(), |m| toml_float(m.chi2)),
+            3 * (epoch.sightings.len() - 1),
+            u8::from(is_rejected)
+        );
+        w.write_all(line.as_bytes()).map_err(io)
+    })?;
+    w.flush().map_err(io)
 }
 
 /// A pair the outlier gate left out.

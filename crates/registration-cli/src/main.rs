@@ -80,8 +80,11 @@ A path may be `-` (standard input), a named pipe, or gzip-compressed (`.csv.gz`,
 content); each input is read once (pipes, standard input and gzip are copied into TMPDIR). The whole
 recording is checked first; bad input is reported with file and line, exit code 2, and
 nothing is written. Pairs must be near-simultaneous: the target's motion between the two plots of
-a pair is not compensated. Writes into DIR (atomically): biases.toml, rejected.csv,
-rectified_radarN.csv per radar, estimates.svg, estimates.png. Pairs whose plots do not fit the estimate (their misfit on the
+a pair is not compensated. Writes into DIR (atomically): biases.toml (estimates, covariance, fit,
+and [settings]: everything used, with the version), biases.json (the same, the covariance also in
+the keys' units), history.csv (the estimates over the last pass), residuals.csv (per pair: NIS,
+misfit at the estimate, rejected), rejected.csv, rectified_radarN.csv per radar, estimates.svg,
+estimates.png. Pairs whose plots do not fit the estimate (their misfit on the
 exact model beyond the gate's chi-square quantile, after a robust scale) are left out and the
 estimate made again without them; rejected.csv lists their plots (file, line, misfit). The fit is tested after the estimate: the mean NIS per
 measurement of the whole recording and of its last fifth against their 99.9% chi-square bands;

@@ -1,8 +1,9 @@
 //! What `estimate` writes and prints: `biases.toml`, `rejected.csv`, the summary.
 
-use crate::config::EstimateConfig;
+use crate::config::{EstimateConfig, SiteInput};
 use crate::estimate::{Outcome, RejectedPair};
 use crate::text::toml_float;
+use registration_estimators::{GaussNewton, Method};
 use registration_recording::{FIT_BAND_PROBABILITY, NisTest};
 use std::fmt::Write as _;
 
@@ -93,6 +94,7 @@ pub fn biases_toml(cfg: &EstimateConfig, o: &Outcome) -> String {
     for (i, u) in o.survey.unpaired.iter().enumerate() {
         let _ = writeln!(s, "radar{} = {u}", i + 1);
     }
+    settings(&mut s, cfg, o);
     let _ = writeln!(
         s,
         "\n[estimates]  # value and 1σ of each estimated component, in the unit of its key (m, 1 or deg)"
@@ -139,6 +141,151 @@ pub fn biases_toml(cfg: &EstimateConfig, o: &Outcome) -> String {
     }
     let _ = writeln!(s, "]");
     s
+}
+
+/// The `[settings]` of `biases.toml`: everything the estimate used, to rerun it.
+fn settings(s: &mut String, cfg: &EstimateConfig, o: &Outcome) {
+    let _ = writeln!(
+        s,
+        "\n[settings]  # what the estimate used\nversion = \"radar-registration {}\"",
+        env!("CARGO_PKG_VERSION")
+    );
+    let _ = writeln!(s, "estimator = \"{}\"", o.method.name());
+    if matches!(o.method, Method::Map | Method::Ml) {
+        let gn = GaussNewton::default();
+        let _ = writeln!(
+            s,
+            "gauss_newton = {{ max_iterations = {}, step_tolerance_sigma = {} }}",
+            gn.max_iterations,
+            toml_float(gn.step_tolerance)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "prior = {{ used = {}, range_m = {}, range_gain = {}, angle_deg = {} }}",
+        o.method != Method::Ml,
+        toml_float(cfg.prior.range_m),
+        toml_float(cfg.prior.range_gain),
+        toml_float(degrees(cfg.prior.angle_rad))
+    );
+    let _ = writeln!(
+        s,
+        "pairing_tolerance_s = {}\ngate = {}",
+        toml_float(cfg.pairing_tolerance_s),
+        toml_float(o.gate.probability())
+    );
+    for (i, r) in cfg.radars.iter().enumerate() {
+        let nav = match &r.site {
+            SiteInput::Navigation { file, .. } => format!("navigation = {}", toml_string(file)),
+            SiteInput::Fixed(g) => format!(
+                "site = {{ lat_deg = {}, lon_deg = {}, height_m = {} }}",
+                toml_float(g.lat_deg()),
+                toml_float(g.lon_deg()),
+                toml_float(g.height_m())
+            ),
+        };
+        let _ = writeln!(
+            s,
+            "radar{} = {{ name = {}, plots = {}, {nav}, sigma_range_m = {}, sigma_azimuth_deg = {}, sigma_elevation_deg = {}, time_offset_s = {} }}",
+            i + 1,
+            toml_string(&r.name),
+            toml_string(&r.plots_file),
+            toml_float(r.noise.range_m()),
+            toml_float(degrees(r.noise.azimuth_rad())),
+            toml_float(degrees(r.noise.elevation_rad())),
+            toml_float(r.plot_format.time_offset_s)
+        );
+    }
+}
+
+/// Radians as the degrees they were given in (the round trip's last bits dropped).
+fn degrees(rad: f64) -> f64 {
+    let d = rad.to_degrees();
+    let scale = 10f64.powi(12 - d.abs().log10().ceil() as i32);
+    if d == 0.0 || !scale.is_finite() {
+        d
+    } else {
+        (d * scale).round() / scale
+    }
+}
+
+/// A TOML basic string.
+fn toml_string(v: &str) -> String {
+    toml::Value::String(v.to_string()).to_string()
+}
+
+/// The text of `history.csv`: the estimates and 1σ after the kept updates of the last pass
+/// (display units; the same points as the figure).
+pub fn history_csv(o: &Outcome) -> String {
+    let mut s = String::from("time_s");
+    for c in o.model.components() {
+        let _ = write!(s, ",{},{}_sigma", c.key(), c.key());
+    }
+    s.push('\n');
+    let h = &o.history;
+    for (k, t) in h.time_s.iter().enumerate() {
+        s.push_str(&toml_float(*t));
+        for (v, sd) in h.values.iter().zip(&h.sigmas) {
+            let _ = write!(s, ",{},{}", toml_float(v[k]), toml_float(sd[k]));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The text of `biases.json`: the estimates, and the covariance both in the units of the keys
+/// (m, 1, deg) and in internal units (m, 1, rad).
+pub fn biases_json(cfg: &EstimateConfig, o: &Outcome) -> String {
+    let comps = o.model.components();
+    let scale: Vec<f64> = comps.iter().map(|c| c.unit().display(1.0)).collect();
+    let internal = &o.covariance;
+    let display: Vec<Vec<f64>> = internal
+        .iter()
+        .enumerate()
+        .map(|(i, row)| {
+            row.iter()
+                .enumerate()
+                .map(|(j, v)| v * scale[i] * scale[j])
+                .collect()
+        })
+        .collect();
+    let estimates: serde_json::Map<String, serde_json::Value> = o
+        .estimates
+        .iter()
+        .map(|e| {
+            (
+                e.component.key(),
+                serde_json::json!({
+                    "value": e.value,
+                    "sigma": e.sigma,
+                    "unit": e.component.unit().name(),
+                    "symbol": e.component.symbol(),
+                }),
+            )
+        })
+        .collect();
+    let order: Vec<String> = comps.iter().map(|c| c.key()).collect();
+    let v = serde_json::json!({
+        "version": format!("radar-registration {}", env!("CARGO_PKG_VERSION")),
+        "configuration": cfg.file,
+        "model": o.model.name(),
+        "estimator": o.method.name(),
+        "pairs_used": o.survey.pairs as usize - o.rejected.len(),
+        "rejected_pairs": o.rejected.len(),
+        "gate": o.gate.probability(),
+        "mean_nis": o.mean_nis,
+        "mean_nis_per_measurement": o.mean_nis_per_row,
+        "fit": if o.fit.good() { "good" } else { "poor" },
+        "estimates": estimates,
+        "covariance": {
+            "order": order,
+            "units_of_keys": display,
+            "internal": internal,
+        },
+    });
+    let mut text = serde_json::to_string_pretty(&v).expect("plain JSON values");
+    text.push('\n');
+    text
 }
 
 /// The text of `rejected.csv`: one row per plot of each rejected pair.

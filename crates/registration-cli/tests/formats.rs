@@ -350,12 +350,15 @@ fn outputs_are_complete_and_rectification_uses_the_estimates() {
     assert_eq!(
         listing(&res),
         [
+            "biases.json",
             "biases.toml",
             "estimates.png",
             "estimates.svg",
+            "history.csv",
             "rectified_radar1.csv",
             "rectified_radar2.csv",
-            "rejected.csv"
+            "rejected.csv",
+            "residuals.csv"
         ]
     );
     let b = toml_file(&res.join("biases.toml"));
@@ -396,6 +399,56 @@ fn outputs_are_complete_and_rectification_uses_the_estimates() {
         };
         assert!((p.sqrt() - internal).abs() <= 1e-9 * internal, "{k}");
     }
+    // What the estimate used, to rerun it.
+    let set = b["settings"].as_table().unwrap();
+    assert_eq!(set["estimator"].as_str(), Some("map"));
+    assert_eq!(set["prior"]["angle_deg"].as_float(), Some(3.0));
+    assert_eq!(set["radar2"]["sigma_azimuth_deg"].as_float(), Some(0.5));
+    assert!(
+        set["version"]
+            .as_str()
+            .unwrap()
+            .starts_with("radar-registration 0.")
+    );
+    // biases.json: the same estimates, the covariance in the keys' units and internal ones.
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(res.join("biases.json")).unwrap()).unwrap();
+    for (i, k) in order.iter().enumerate() {
+        assert_eq!(
+            j["estimates"][*k]["value"].as_f64(),
+            b["estimates"][*k]["value"].as_float(),
+            "{k}"
+        );
+        let internal = j["covariance"]["internal"][i][i].as_f64().unwrap();
+        let keys = j["covariance"]["units_of_keys"][i][i].as_f64().unwrap();
+        let sigma = b["estimates"][*k]["sigma"].as_float().unwrap();
+        assert!((keys.sqrt() - sigma).abs() <= 1e-9 * sigma, "{k}");
+        let f = if k.ends_with("_deg") {
+            180.0 / std::f64::consts::PI
+        } else {
+            1.0
+        };
+        assert!((internal.sqrt() * f - sigma).abs() <= 1e-9 * sigma, "{k}");
+    }
+    // residuals.csv: every pair, its NIS and misfit; history.csv: the estimates over time.
+    let residuals = std::fs::read_to_string(res.join("residuals.csv")).unwrap();
+    let rows: Vec<&str> = residuals.lines().collect();
+    assert_eq!(rows[0], "pair,time_s,track,nis,misfit,dof,rejected");
+    assert_eq!(rows.len(), 51);
+    let nis: f64 = rows[1..]
+        .iter()
+        .map(|r| r.split(',').nth(3).unwrap().parse::<f64>().unwrap())
+        .sum();
+    assert!(
+        (nis / 50.0 - b["mean_nis"].as_float().unwrap()).abs() < 1e-9,
+        "{nis}"
+    );
+    let history = std::fs::read_to_string(res.join("history.csv")).unwrap();
+    assert!(
+        history.starts_with("time_s,range_offset_1_m,range_offset_1_m_sigma,"),
+        "{history}"
+    );
+    assert_eq!(history.lines().count(), 51);
     // The rectified plots: one row per plot, the corrected polar triple matches the ENU columns,
     // ECEF is the ENU point through the radar's frame.
     let rect = std::fs::read_to_string(res.join("rectified_radar1.csv")).unwrap();
@@ -441,5 +494,5 @@ fn outputs_are_complete_and_rectification_uses_the_estimates() {
     }
     // A second run into the same folder replaces the previous result.
     estimate(&rec.join("estimate.toml"), &res);
-    assert_eq!(listing(&res).len(), 6);
+    assert_eq!(listing(&res).len(), 9);
 }

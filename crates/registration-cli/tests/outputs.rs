@@ -158,12 +158,15 @@ fn concurrent_runs_into_one_folder_succeed_in_turn() {
     assert_eq!(
         listing(&out),
         [
+            "biases.json",
             "biases.toml",
             "estimates.png",
             "estimates.svg",
+            "history.csv",
             "rectified_radar1.csv",
             "rectified_radar2.csv",
-            "rejected.csv"
+            "rejected.csv",
+            "residuals.csv"
         ]
     );
     assert!(beside(&out).is_empty(), "{:?}", beside(&out));

@@ -116,6 +116,9 @@ pub struct History {
     pub values: Vec<Vec<f64>>,
     /// Per component, its 1σ.
     pub sigmas: Vec<Vec<f64>>,
+    /// The NIS of every epoch of the last pass, in order (not decimated): the innovation's for
+    /// a recursive estimator, the epoch's residual at the solution for a batch one.
+    pub nis: Vec<f64>,
 }
 
 /// Runs `batch` (of a model of `n` components) over `source` and keeps the last pass's
@@ -133,6 +136,7 @@ pub fn estimate_with_history<S: EpochSource, B: BatchEstimator>(
         time_s: Vec::new(),
         values: vec![Vec::new(); n],
         sigmas: vec![Vec::new(); n],
+        nis: Vec::new(),
     };
     let stride = stride.max(1);
     let mut k = 0u64;
@@ -142,6 +146,7 @@ pub fn estimate_with_history<S: EpochSource, B: BatchEstimator>(
             return;
         }
         fit.add(step.update.nis, step.update.rows);
+        history.nis.push(step.update.nis);
         if k.is_multiple_of(stride) || k + 1 == epochs {
             history.time_s.push(step.epoch.time_s);
             for (i, e) in step.estimator.estimates().iter().enumerate() {
