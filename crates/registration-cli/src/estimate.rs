@@ -9,7 +9,7 @@
 //!    every radar at once), and the estimate history figure; then the folder is renamed into
 //!    place.
 
-use crate::config::EstimateConfig;
+use crate::config::{EstimateConfig, SiteInput};
 use crate::error::Error;
 use crate::figure;
 use crate::output;
@@ -17,11 +17,13 @@ use crate::recording::{self, Survey};
 use crate::text::{push_fixed, toml_float};
 use crate::ui::Ui;
 use registration_estimators::{
-    BiasModel, Epoch, EpochSource, Estimate, Estimator, FilterError, Linearisation, Method,
-    OutlierGate, Rejection, TrueBiases, estimate_gated,
+    BiasModel, Correction, Epoch, EpochSource, Estimate, Estimator, FilterError, Linearisation,
+    Method, OutlierGate, Rejection, TrueBiases, estimate_gated,
 };
 use registration_frames::Polar;
+use registration_frames::{EnuFrame, Geodetic};
 use registration_recording::{Event, History, NisFit};
+use registration_sensor::MeasurementNoise;
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
@@ -81,6 +83,14 @@ pub struct Outcome {
 }
 
 impl Outcome {
+    /// The correction of each radar's plots by the estimate, with its uncertainty.
+    pub fn correction(&self) -> Result<Correction, Error> {
+        let n = self.state.len();
+        let p = nalgebra::DMatrix::from_fn(n, n, |i, j| self.covariance[i][j]);
+        Correction::new(&self.model, &self.state, &p, self.survey.plots.len())
+            .map_err(|e| Error::Failure(format!("the estimates cannot rectify: {e}")))
+    }
+
     /// The biases that rectify each radar's plots (yaw folded into the azimuth; what the model
     /// does not estimate is zero).
     pub fn corrections(&self) -> Result<Vec<TrueBiases>, Error> {
@@ -101,7 +111,8 @@ pub fn run(config: &Path, out: &Path, ui: &Ui) -> Result<Outcome, Error> {
     let staged = output::stage(out, &names)?;
     let survey = recording::survey(&cfg, ui)?;
     let outcome = estimate(&cfg, &survey, ui)?;
-    let fixes = outcome.corrections()?;
+    let correction = outcome.correction()?;
+    let centre = fusion_centre(&cfg, &survey)?;
     staged.write(|dir| {
         let biases = dir.join("biases.toml");
         std::fs::write(&biases, crate::results::biases_toml(&cfg, &outcome))
@@ -122,13 +133,13 @@ pub fn run(config: &Path, out: &Path, ui: &Ui) -> Result<Outcome, Error> {
         let bar = ui.bar(plots, "rectifying", "plots", plots >= PROGRESS_MIN_PLOTS);
         let bar = &bar;
         let written = std::thread::scope(|s| -> Result<(), Error> {
-            let jobs: Vec<_> = fixes
-                .iter()
-                .enumerate()
-                .map(|(i, fix)| {
+            let jobs: Vec<_> = (0..cfg.radars.len())
+                .map(|i| {
                     let path = dir.join(&files[5 + i]);
                     let survey = &outcome.survey;
-                    s.spawn(move || rectify_file(survey, i, fix, &path, bar))
+                    let (correction, centre) = (&correction, &centre);
+                    let noise = &cfg.radars[i].noise;
+                    s.spawn(move || rectify_file(survey, i, correction, noise, centre, &path, bar))
                 })
                 .collect();
             let title = format!(
@@ -419,15 +430,35 @@ fn rejected_pairs(
 }
 
 /// The header of the rectified plot files.
-pub const RECTIFIED_HEADER: &str =
-    "time_s,range_m,azimuth_deg,elevation_deg,east_m,north_m,up_m,x_m,y_m,z_m\n";
+pub const RECTIFIED_HEADER: &str = "time_s,track,range_m,azimuth_deg,elevation_deg,\
+east_m,north_m,up_m,cov_ee_m2,cov_en_m2,cov_eu_m2,cov_nn_m2,cov_nu_m2,cov_uu_m2,\
+lat_deg,lon_deg,height_m,x_m,y_m,z_m,centre_east_m,centre_north_m,centre_up_m\n";
 
-/// Pass 3 for radar `radar` of the recording: every plot rectified with `fix`, in the radar's
-/// local ENU frame and in ECEF, streamed from the input to `path`.
+/// The fusion centre: radar 1's site at its first navigation fix (or its fixed site), the ENU
+/// frame every radar's rectified plots are also given in.
+pub fn fusion_centre(cfg: &EstimateConfig, survey: &Survey) -> Result<EnuFrame, Error> {
+    let g = match (&cfg.radars[0].site, &survey.navigation[0]) {
+        (SiteInput::Fixed(g), _) => *g,
+        (_, Some(nav)) => {
+            let f = &nav.first;
+            Geodetic::from_degrees(f.lat_deg, f.lon_deg, f.height_m)
+                .map_err(|e| Error::Failure(format!("the fusion centre: {e}")))?
+        }
+        (_, None) => return Err(Error::Failure("radar 1 has no site".into())),
+    };
+    Ok(EnuFrame::at(g))
+}
+
+/// Pass 3 for radar `radar` of the recording: every plot rectified with the estimate
+/// (`correction`), with its covariance (the plot's noise and the estimate's uncertainty, in the
+/// radar's ENU frame), in the radar's local ENU frame, as latitude, longitude and ellipsoidal
+/// height, in ECEF and in the fusion centre's ENU frame, streamed from the input to `path`.
 pub fn rectify_file(
     survey: &Survey,
     radar: usize,
-    fix: &TrueBiases,
+    correction: &Correction,
+    noise: &MeasurementNoise,
+    centre: &EnuFrame,
     path: &Path,
     bar: &indicatif::ProgressBar,
 ) -> Result<u64, Error> {
@@ -436,17 +467,27 @@ pub fn rectify_file(
     let mut w = std::io::BufWriter::with_capacity(1 << 17, file);
     let io = |e: std::io::Error| Error::write(path, e);
     w.write_all(RECTIFIED_HEADER.as_bytes()).map_err(io)?;
-    let mut line: Vec<u8> = Vec::with_capacity(256);
+    let mut line: Vec<u8> = Vec::with_capacity(384);
     let mut rows = 0u64;
     while let Some(loc) = next().map_err(Error::Input)? {
-        let (enu, ecef) = registration_recording::rectified(&loc, fix);
+        let (enu, cov) = correction.rectify(radar, &loc.plot.measurement, noise);
+        let point = loc.frame.point(enu);
+        let ecef = point.to_ecef().vector();
+        let geo = point.to_geodetic().map_err(|e| {
+            Error::Failure(format!(
+                "{}:{}: the rectified plot has no geodetic position: {e}",
+                survey.inputs.plots(radar).name(),
+                loc.plot.line
+            ))
+        })?;
+        let in_centre = centre.point_from_ecef(&point.to_ecef()).xyz();
         let polar = Polar::from_cartesian(&enu);
         let mut az = polar.azimuth_deg();
         if az >= 360.0 - 5e-8 {
             az = 0.0; // would print as 360.0000000
         }
         line.clear();
-        let _ = write!(line, "{}", loc.plot.time_s);
+        let _ = write!(line, "{},{}", loc.plot.time_s, loc.plot.track);
         for (x, d) in [
             (polar.range_m(), 3),
             (az, 7),
@@ -454,9 +495,21 @@ pub fn rectify_file(
             (enu.x, 3),
             (enu.y, 3),
             (enu.z, 3),
+            (cov[(0, 0)], 3),
+            (cov[(0, 1)], 3),
+            (cov[(0, 2)], 3),
+            (cov[(1, 1)], 3),
+            (cov[(1, 2)], 3),
+            (cov[(2, 2)], 3),
+            (geo.lat_deg(), 9),
+            (geo.lon_deg(), 9),
+            (geo.height_m(), 3),
             (ecef.x, 3),
             (ecef.y, 3),
             (ecef.z, 3),
+            (in_centre.x, 3),
+            (in_centre.y, 3),
+            (in_centre.z, 3),
         ] {
             line.push(b',');
             push_fixed(&mut line, x, d);

@@ -174,6 +174,16 @@ fn settings(s: &mut String, cfg: &EstimateConfig, o: &Outcome) {
         toml_float(cfg.pairing_tolerance_s),
         toml_float(o.gate.probability())
     );
+    if let Ok(c) = crate::estimate::fusion_centre(cfg, &o.survey) {
+        let g = c.origin();
+        let _ = writeln!(
+            s,
+            "fusion_centre = {{ lat_deg = {}, lon_deg = {}, height_m = {} }}  # radar 1 at its first fix: the ENU frame of the rectified files' centre_* columns",
+            toml_float(g.lat_deg()),
+            toml_float(g.lon_deg()),
+            toml_float(g.height_m())
+        );
+    }
     for (i, r) in cfg.radars.iter().enumerate() {
         let nav = match &r.site {
             SiteInput::Navigation { file, .. } => format!("navigation = {}", toml_string(file)),

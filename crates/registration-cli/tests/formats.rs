@@ -260,8 +260,8 @@ fn targets_crossing_north_do_not_disturb_any_estimator() {
                 .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
                 .collect();
             for w in rows.windows(2) {
-                assert!((0.0..360.0).contains(&w[1][2]), "azimuth {}", w[1][2]);
-                let step = ((w[1][4] - w[0][4]).powi(2) + (w[1][5] - w[0][5]).powi(2)).sqrt();
+                assert!((0.0..360.0).contains(&w[1][3]), "azimuth {}", w[1][3]);
+                let step = ((w[1][5] - w[0][5]).powi(2) + (w[1][6] - w[0][6]).powi(2)).sqrt();
                 assert!(
                     step < 10_000.0,
                     "rectified track jumps {step} m at t = {}",
@@ -450,29 +450,59 @@ fn outputs_are_complete_and_rectification_uses_the_estimates() {
     );
     assert_eq!(history.lines().count(), 51);
     // The rectified plots: one row per plot, the corrected polar triple matches the ENU columns,
-    // ECEF is the ENU point through the radar's frame.
+    // the covariance is positive definite and larger than the plot noise alone, latitude,
+    // longitude, height and the fusion centre's ENU are the same point as ECEF.
     let rect = std::fs::read_to_string(res.join("rectified_radar1.csv")).unwrap();
     let mut lines = rect.lines();
     assert_eq!(
         lines.next(),
-        Some("time_s,range_m,azimuth_deg,elevation_deg,east_m,north_m,up_m,x_m,y_m,z_m")
+        Some(
+            "time_s,track,range_m,azimuth_deg,elevation_deg,east_m,north_m,up_m,\
+             cov_ee_m2,cov_en_m2,cov_eu_m2,cov_nn_m2,cov_nu_m2,cov_uu_m2,\
+             lat_deg,lon_deg,height_m,x_m,y_m,z_m,centre_east_m,centre_north_m,centre_up_m"
+        )
     );
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
         .collect();
     assert_eq!(rows.len(), 50);
+    let nav = std::fs::read_to_string(rec.join("ship1_nav.csv")).unwrap();
+    let first: Vec<f64> = nav
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let centre = registration_frames::EnuFrame::at(
+        registration_frames::Geodetic::from_degrees(first[1], first[2], first[3]).unwrap(),
+    );
     for r in &rows {
-        let (rg, az, el) = (r[1], r[2].to_radians(), r[3].to_radians());
+        assert_eq!(r[1], 0.0, "track");
+        let (rg, az, el) = (r[2], r[3].to_radians(), r[4].to_radians());
         let enu = [
             rg * az.sin() * el.cos(),
             rg * az.cos() * el.cos(),
             rg * el.sin(),
         ];
         for k in 0..3 {
-            assert!((enu[k] - r[4 + k]).abs() < 0.05, "{r:?}");
+            assert!((enu[k] - r[5 + k]).abs() < 0.05, "{r:?}");
         }
-        let ecef = (r[7] * r[7] + r[8] * r[8] + r[9] * r[9]).sqrt();
-        assert!((6.35e6..6.40e6).contains(&ecef), "{r:?}");
+        let cov =
+            nalgebra::Matrix3::new(r[8], r[9], r[10], r[9], r[11], r[12], r[10], r[12], r[13]);
+        let eig = cov.symmetric_eigenvalues();
+        // The plot noise alone (50 m in range) is below; the bias σ adds to it.
+        assert!(eig.min() > 0.0 && eig.max() > 50.0 * 50.0, "{cov}");
+        let geo = registration_frames::Geodetic::from_degrees(r[14], r[15], r[16]).unwrap();
+        let ecef = nalgebra::Vector3::new(r[17], r[18], r[19]);
+        assert!((geo.to_ecef().vector() - ecef).norm() < 0.01, "{r:?}");
+        let c = centre
+            .point_from_ecef(&registration_frames::Ecef::from_vector(ecef))
+            .xyz();
+        assert!(
+            (c - nalgebra::Vector3::new(r[20], r[21], r[22])).norm() < 0.01,
+            "{r:?}"
+        );
     }
     for f in ["estimates.svg", "estimates.png"] {
         assert!(

@@ -139,6 +139,7 @@
 
 mod bound;
 mod component;
+mod correct;
 mod dynamic;
 mod estimator;
 mod exact;
@@ -157,6 +158,7 @@ pub use component::{
     Component, ComponentKind, KindSpec, PHYSICAL_PER_RADAR, Physical, TrueBiases, Unit, biases_of,
     corrections_of, physical_key,
 };
+pub use correct::Correction;
 pub use dynamic::{BiasFilter, DynKalmanFilter, Update, nees};
 pub use estimator::{
     BatchEstimator, EpochSlice, EpochSource, Estimator, KalmanBatch, RecursiveEstimator, Solution,
