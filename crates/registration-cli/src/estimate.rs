@@ -9,6 +9,7 @@
 //!    every radar at once), and the estimate history figure; then the folder is renamed into
 //!    place.
 
+use crate::compare::Comparison;
 use crate::config::{EstimateConfig, SiteInput};
 use crate::error::Error;
 use crate::figure;
@@ -104,13 +105,26 @@ impl Outcome {
 }
 
 /// Runs `estimate --config CONFIG --out OUT`.
-pub fn run(config: &Path, out: &Path, ui: &Ui) -> Result<Outcome, Error> {
+pub fn run(
+    config: &Path,
+    out: &Path,
+    ui: &Ui,
+    compare: bool,
+) -> Result<(Outcome, Option<Comparison>), Error> {
     let cfg = EstimateConfig::load(config)?;
     let files = output_files(cfg.radars.len());
-    let names: Vec<&str> = files.iter().map(String::as_str).collect();
+    let mut names: Vec<&str> = files.iter().map(String::as_str).collect();
+    if compare {
+        names.push("models.csv");
+    }
     let staged = output::stage(out, &names)?;
     let survey = recording::survey(&cfg, ui)?;
     let outcome = estimate(&cfg, &survey, ui)?;
+    let comparison = if compare {
+        Some(crate::compare::compare(&cfg, &survey, ui)?)
+    } else {
+        None
+    };
     let correction = outcome.correction()?;
     let centre = fusion_centre(&cfg, &survey)?;
     staged.write(|dir| {
@@ -129,6 +143,10 @@ pub fn run(config: &Path, out: &Path, ui: &Ui) -> Result<Outcome, Error> {
             std::fs::write(&path, text).map_err(|e| Error::write(&path, e))?;
         }
         write_residuals(&cfg, &outcome, ui, &dir.join("residuals.csv"))?;
+        if let Some(c) = &comparison {
+            let path = dir.join("models.csv");
+            std::fs::write(&path, crate::compare::csv(c)).map_err(|e| Error::write(&path, e))?;
+        }
         let plots: u64 = outcome.survey.plots.iter().sum();
         let bar = ui.bar(plots, "rectifying", "plots", plots >= PROGRESS_MIN_PLOTS);
         let bar = &bar;
@@ -165,7 +183,7 @@ pub fn run(config: &Path, out: &Path, ui: &Ui) -> Result<Outcome, Error> {
         bar.finish_and_clear();
         written
     })?;
-    Ok(outcome)
+    Ok((outcome, comparison))
 }
 
 /// The recording's files as an [`EpochSource`]: each replay streams every file again, with a

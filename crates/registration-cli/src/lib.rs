@@ -41,6 +41,7 @@
 //! escaped and is cut. Output folders are written atomically, concurrent runs into one folder
 //! take turns, and Ctrl-C or a dead run leaves nothing behind ([`output`]).
 
+pub mod compare;
 pub mod config;
 pub mod error;
 pub mod estimate;

@@ -91,6 +91,11 @@ measurement of the whole recording and of its last fifth against their 99.9% chi
 outside, `warning:` lines on stderr name the likely causes, biases.toml says fit = \"poor\", and
 --strict exits with 3.
 
+With --compare, every candidate model (offsets, OBEM, merged, AAM) is also estimated and scored
+(misfit on the exact model, BIC, evidence, fit, observability), a model is recommended with its
+reason (lowest BIC among the observable models that fit; a caution when the data cannot rule out a
+richer one), and the table is written as models.csv.
+
 Example:
   radar-registration estimate --config rec/estimate.toml --out rec-result";
 
@@ -142,6 +147,10 @@ enum Command {
         /// Exit with code 3 (after writing the outputs) when the data do not fit the model.
         #[arg(long)]
         strict: bool,
+        /// Also estimate every candidate model (offsets, OBEM, merged, AAM) and recommend one:
+        /// a table on stdout and models.csv.
+        #[arg(long)]
+        compare: bool,
     },
     /// Report which combinations of biases the recording can and cannot separate.
     #[command(after_help = OBSERVABILITY_HELP)]
@@ -180,9 +189,13 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             config,
             out,
             strict,
+            compare,
         } => {
-            let o = estimate::run(&config, &out, &ui)?;
+            let (o, comparison) = estimate::run(&config, &out, &ui, compare)?;
             out_text(&registration_cli::results::summary(&o));
+            if let Some(c) = &comparison {
+                out_text(&registration_cli::compare::text(c));
+            }
             for cause in o.fit.causes() {
                 eprintln!("warning: the data do not fit the model: {cause}");
             }

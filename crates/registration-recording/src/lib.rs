@@ -55,6 +55,7 @@
 //! # Ok::<(), registration_frames::FrameError>(())
 //! ```
 
+pub mod advice;
 #[cfg(feature = "csv")]
 pub mod csvio;
 pub mod error;
@@ -67,6 +68,7 @@ pub mod plausible;
 pub mod stream;
 pub mod text;
 
+pub use advice::{ModelScore, candidate_models, recommend};
 pub use error::{InputError, MAX_QUOTED_CHARS, RecordingError, Subject, line_col, quoted};
 pub use fit::{FIT_BAND_PROBABILITY, FitCounter, NisFit, NisTest};
 pub use group::{Grouped, Grouper, Source, Timed};
