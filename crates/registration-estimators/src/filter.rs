@@ -1,5 +1,6 @@
 //! The constant-state Kalman filter and its registration wrapper.
 
+use crate::lanes::{Factors, kalman_update, ldl_factors, nees_from_factors};
 use crate::{BiasModel, Component, FilterError, PairBlocks, PriorSigmas, TrueBiases};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
@@ -25,61 +26,17 @@ fn symmetrise<const N: usize>(p: &mut SMatrix<f64, N, N>) {
     }
 }
 
-/// Whether a symmetric matrix is positive definite: an `LDLᵀ` factorisation (no square roots,
-/// one division per column, about `N³/3` multiply-adds, no allocation) whose pivots must all be
-/// > 0.
+/// Whether a symmetric matrix is positive definite (the `LDLᵀ` pivots of
+/// [`crate::lanes::ldl_factors`] all > 0).
 #[cfg(test)]
 fn positive_definite<const N: usize>(p: &SMatrix<f64, N, N>) -> bool {
-    positive_definite_factors(p, None).is_some()
+    ldl_factors(&p.data.0, &mut Factors::zeros())
 }
 
-/// The `LDLᵀ` factors of a symmetric positive definite matrix: `l[i][k] = L(i,k)·D(k)` below
-/// the diagonal and `1/D(k)`; `None` when a pivot is not > 0.
-#[allow(clippy::type_complexity)]
-fn positive_definite_factors<const N: usize>(
-    p: &SMatrix<f64, N, N>,
-    reuse: Option<Box<([[f64; N]; N], [f64; N])>>,
-) -> Option<Box<([[f64; N]; N], [f64; N])>> {
-    // Every entry read below is written first, so a reused buffer needs no clearing.
-    let mut f = reuse.unwrap_or_else(|| Box::new(([[0.0f64; N]; N], [0.0f64; N])));
-    let (l, inv_d) = &mut *f;
-    for j in 0..N {
-        let mut dj = p[(j, j)];
-        for k in 0..j {
-            dj -= l[j][k] * l[j][k] * inv_d[k];
-        }
-        if !(dj > 0.0 && dj.is_finite()) {
-            return None;
-        }
-        inv_d[j] = 1.0 / dj;
-        for i in (j + 1)..N {
-            let mut v = p[(i, j)];
-            for k in 0..j {
-                v -= l[i][k] * l[j][k] * inv_d[k];
-            }
-            l[i][j] = v;
-        }
-    }
-    Some(f)
-}
-
-/// Inverse of a symmetric 3×3 matrix if it is positive definite (Sylvester's criterion on the
-/// leading minors, then the adjugate).
+#[cfg(test)]
 fn spd_inverse3(s: &Matrix3<f64>) -> Option<Matrix3<f64>> {
-    let (a, b, c) = (s[(0, 0)], s[(0, 1)], s[(0, 2)]);
-    let (e, f, i) = (s[(1, 1)], s[(1, 2)], s[(2, 2)]);
-    let m11 = e * i - f * f;
-    let m12 = c * f - b * i;
-    let m13 = b * f - c * e;
-    let det = a * m11 + b * m12 + c * m13;
-    if !(a > 0.0 && a * e - b * b > 0.0 && det > 0.0 && det.is_finite()) {
-        return None;
-    }
-    let inv = 1.0 / det;
-    let m22 = a * i - c * c;
-    let m23 = b * c - a * f;
-    let m33 = a * e - b * b;
-    Some(Matrix3::new(m11, m12, m13, m12, m22, m23, m13, m23, m33) * inv)
+    let (inv, ok) = crate::lanes::spd_inverse3(&s.data.0);
+    ok.then(|| Matrix3::from_data(nalgebra::ArrayStorage(inv)))
 }
 
 /// What one measurement update did.
@@ -92,32 +49,44 @@ pub struct UpdateInfo {
 }
 
 /// A linear Kalman filter for a constant state of dimension `N` with 3-D measurements.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct KalmanFilter<const N: usize> {
     x: SVector<f64, N>,
     p: SMatrix<f64, N, N>,
     form: CovarianceUpdate,
     updates: usize,
     /// The `LDLᵀ` factors of `p` from the last check (for an `O(N²)` NEES).
-    #[allow(clippy::type_complexity)]
-    factors: Option<Box<([[f64; N]; N], [f64; N])>>,
+    factors: Box<Factors<f64, N>>,
+    /// Working space of an update (the next covariance and its factors).
+    work: Box<([[f64; N]; N], Factors<f64, N>)>,
+}
+
+/// Equal filters have the same state, covariance, factors, form and update count (the working
+/// space of an update is not compared).
+impl<const N: usize> PartialEq for KalmanFilter<N> {
+    fn eq(&self, o: &Self) -> bool {
+        (self.x, self.p, self.form, self.updates) == (o.x, o.p, o.form, o.updates)
+            && self.factors == o.factors
+    }
 }
 
 impl<const N: usize> KalmanFilter<N> {
     /// A filter with prior mean `x0` and covariance `p0` (symmetric positive definite).
     pub fn new(x0: SVector<f64, N>, p0: SMatrix<f64, N, N>) -> Result<Self, FilterError> {
-        let Some(factors) = positive_definite_factors(&p0, None) else {
+        let mut factors = Box::new(Factors::zeros());
+        if !ldl_factors(&p0.data.0, &mut factors) {
             return Err(FilterError::NotPositiveDefinite {
                 which: "state",
                 update: 0,
             });
-        };
+        }
         Ok(Self {
             x: x0,
             p: p0,
             form: CovarianceUpdate::default(),
             updates: 0,
-            factors: Some(factors),
+            factors,
+            work: Box::new(([[0.0; N]; N], Factors::zeros())),
         })
     }
 
@@ -150,70 +119,70 @@ impl<const N: usize> KalmanFilter<N> {
         h: &SMatrix<f64, 3, N>,
         r: &Matrix3<f64>,
     ) -> Result<UpdateInfo, FilterError> {
-        for (what, finite) in [
-            ("z", z.iter().all(|x| x.is_finite())),
-            ("H", h.iter().all(|x| x.is_finite())),
-            ("R", r.iter().all(|x| x.is_finite())),
-        ] {
-            if !finite {
-                return Err(FilterError::NonFiniteInput {
-                    what,
-                    update: self.updates,
-                });
+        let update = self.updates;
+        let fail = |which| FilterError::NotPositiveDefinite { which, update };
+        let non_finite = |what| FilterError::NonFiniteInput { what, update };
+        let (next, scratch) = &mut *self.work;
+        let (innovation, nis) = match self.form {
+            CovarianceUpdate::JosephExpanded => {
+                // The update shared with the lanes of a study (crate::lanes).
+                let m = kalman_update(
+                    &mut self.x.data.0[0],
+                    &mut self.p.data.0,
+                    &mut self.factors,
+                    next,
+                    scratch,
+                    &z.data.0[0],
+                    &h.data.0,
+                    &r.data.0,
+                    true,
+                );
+                for (ok, what) in [(m.finite_z, "z"), (m.finite_h, "H"), (m.finite_r, "R")] {
+                    if !ok {
+                        return Err(non_finite(what));
+                    }
+                }
+                if !m.innovation {
+                    return Err(fail("innovation"));
+                }
+                if !m.state {
+                    return Err(fail("state"));
+                }
+                (Vector3::from(m.innovation_m), m.nis)
             }
-        }
-        let innovation = z - h * self.x;
-        let hp = h * self.p; // 3×N
-        let s = hp * h.transpose() + r;
-        let fail = |which| FilterError::NotPositiveDefinite {
-            which,
-            update: self.updates,
-        };
-        let s_inv = spd_inverse3(&s).ok_or_else(|| fail("innovation"))?;
-        // K = P Hᵀ S⁻¹ = (HP)ᵀ S⁻¹, P symmetric.
-        let k = hp.transpose() * s_inv; // N×3
-        let nis = innovation.dot(&(s_inv * innovation));
-        let x = self.x + k * innovation;
-        let p = match self.form {
             CovarianceUpdate::Joseph => {
+                for (what, finite) in [
+                    ("z", z.iter().all(|x| x.is_finite())),
+                    ("H", h.iter().all(|x| x.is_finite())),
+                    ("R", r.iter().all(|x| x.is_finite())),
+                ] {
+                    if !finite {
+                        return Err(non_finite(what));
+                    }
+                }
+                let innovation = z - h * self.x;
+                let hp = h * self.p; // 3×N
+                let s = hp * h.transpose() + r;
+                let (s_inv, ok) = crate::lanes::spd_inverse3(&s.data.0);
+                if !ok {
+                    return Err(fail("innovation"));
+                }
+                let s_inv = Matrix3::from_data(nalgebra::ArrayStorage(s_inv));
+                // K = P Hᵀ S⁻¹ = (HP)ᵀ S⁻¹, P symmetric.
+                let k = hp.transpose() * s_inv; // N×3
+                let nis = innovation.dot(&(s_inv * innovation));
                 let l = SMatrix::<f64, N, N>::identity() - k * h;
                 let mut p = l * self.p * l.transpose() + k * r * k.transpose();
                 symmetrise(&mut p);
-                p
-            }
-            CovarianceUpdate::JosephExpanded => {
-                // P − K(HP) − (K(HP))ᵀ + ½(K(SKᵀ) + (K(SKᵀ))ᵀ) = P + KE + (KE)ᵀ with
-                // E = ½SKᵀ − HP: every term kept and symmetric by construction; the upper
-                // triangle is computed, then mirrored. (Regrouping through KSKᵀ = K(HP), true
-                // only for the exact gain, was seen to lose positive definiteness sooner.)
-                let e = (s * k.transpose()) * 0.5 - hp; // 3×N
-                let mut p = self.p;
-                for j in 0..N {
-                    for i in 0..=j {
-                        let mut acc = 0.0;
-                        for c in 0..3 {
-                            acc += k[(i, c)] * e[(c, j)] + k[(j, c)] * e[(c, i)];
-                        }
-                        p[(i, j)] += acc;
-                    }
+                if !ldl_factors(&p.data.0, scratch) {
+                    return Err(fail("state"));
                 }
-                for j in 0..N {
-                    for i in (j + 1)..N {
-                        p[(i, j)] = p[(j, i)];
-                    }
-                }
-                p
+                std::mem::swap(&mut *self.factors, scratch);
+                self.x += k * innovation;
+                self.p = p;
+                (innovation, nis)
             }
         };
-        // The old factors' buffer is reused; on the (rare) failure they are computed again, so
-        // that a refused update leaves the filter exactly as it was.
-        let Some(factors) = positive_definite_factors(&p, self.factors.take()) else {
-            self.factors = positive_definite_factors(&self.p, None);
-            return Err(fail("state"));
-        };
-        self.x = x;
-        self.p = p;
-        self.factors = Some(factors);
         self.updates += 1;
         Ok(UpdateInfo { innovation, nis })
     }
@@ -222,25 +191,7 @@ impl<const N: usize> KalmanFilter<N> {
     /// (χ² with `N` degrees of freedom when the filter is consistent).
     pub fn nees(&self, truth: &SVector<f64, N>) -> f64 {
         let e = self.x - truth;
-        let Some(f) = &self.factors else {
-            return match self.p.cholesky() {
-                Some(c) => e.dot(&c.solve(&e)),
-                None => f64::INFINITY,
-            };
-        };
-        // L y = e with L(i,k) = l[i][k]/D(k); NEES = Σ y_k²/D_k.
-        let (l, inv_d) = &**f;
-        let mut y = [0.0f64; N];
-        let mut nees = 0.0;
-        for i in 0..N {
-            let mut v = e[i];
-            for k in 0..i {
-                v -= l[i][k] * inv_d[k] * y[k];
-            }
-            y[i] = v;
-            nees += v * v * inv_d[i];
-        }
-        nees
+        nees_from_factors(&self.factors, &e.data.0[0])
     }
 }
 

@@ -140,6 +140,8 @@ mod dynamic;
 mod estimator;
 mod exact;
 mod filter;
+mod lane_filter;
+pub mod lanes;
 mod method;
 mod ml;
 mod model;
@@ -159,6 +161,7 @@ pub use estimator::{
     Step,
 };
 pub use filter::{CovarianceUpdate, Estimate, KalmanFilter, RegistrationFilter, UpdateInfo};
+pub use lane_filter::{BiasFilterLanes, KalmanLanes};
 pub use method::{AnyBatch, Method};
 pub use ml::{GaussNewton, MaximumLikelihood, WarmStart};
 pub use model::{BiasModel, PriorSigmas};

@@ -75,7 +75,7 @@ pub use first_order::{
 };
 pub use rectify::{
     MergedAngles, RectifyJacobian, merged_equivalent, rectify, rectify_ecef, rectify_merged,
-    rectify_with_jacobian,
+    rectify_offsets, rectify_with_jacobian,
 };
 
 /// Errors of this crate.
@@ -482,6 +482,30 @@ impl Radar {
         )
     }
 
+    /// [`Radar::measure`] with the platform rotation given: `platform_to_enu` must be
+    /// `self.attitude.platform_to_enu()`, which callers that measure often compute once (the
+    /// same numbers as [`Radar::measure`]).
+    pub fn measure_rotated<R: Rng + ?Sized>(
+        &self,
+        platform_to_enu: &Matrix3<f64>,
+        target_enu_m: &Vector3<f64>,
+        rng: &mut R,
+    ) -> Result<Measurement, SensorError> {
+        let d: [f64; 3] = [
+            StandardNormal.sample(rng),
+            StandardNormal.sample(rng),
+            StandardNormal.sample(rng),
+        ];
+        self.measure_in_platform(
+            &platform_to_enu.tr_mul(target_enu_m),
+            [
+                d[0] * self.noise.range_m,
+                d[1] * self.noise.azimuth_rad,
+                d[2] * self.noise.elevation_rad,
+            ],
+        )
+    }
+
     /// A noisy measurement of a target given in ECEF, the radar's site given as its ENU frame.
     pub fn measure_ecef<R: Rng + ?Sized>(
         &self,
@@ -504,8 +528,19 @@ impl Radar {
         target_enu_m: &Vector3<f64>,
         errors: [f64; 3],
     ) -> Result<Measurement, SensorError> {
-        let xp = self.attitude.platform_to_enu().tr_mul(target_enu_m);
-        let (rt, tt, et) = cartesian_to_polar(&xp);
+        self.measure_in_platform(
+            &self.attitude.platform_to_enu().tr_mul(target_enu_m),
+            errors,
+        )
+    }
+
+    /// The forward model from the target's position in the platform frame, `xp = T_p2ENUᵀ X_ENU`.
+    fn measure_in_platform(
+        &self,
+        xp: &Vector3<f64>,
+        errors: [f64; 3],
+    ) -> Result<Measurement, SensorError> {
+        let (rt, tt, et) = cartesian_to_polar(xp);
         let o = &self.offset;
         let elevation = et + o.elevation_rad + errors[2];
         if elevation.abs() > FRAC_PI_2 {

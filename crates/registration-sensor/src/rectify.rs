@@ -19,6 +19,14 @@ pub fn rectify(m: &Measurement, offset: &OffsetBiases, attitude: &AttitudeBiases
     attitude.platform_to_enu() * xp
 }
 
+/// The first step of [`rectify`]: the plot with its offset biases removed, in the platform frame
+/// (`rectify(m, o, a) = a.platform_to_enu() * rectify_offsets(m, o)`, the same numbers), for
+/// callers that rectify a plot with one offset and several attitudes, or many plots with one
+/// attitude.
+pub fn rectify_offsets(m: &Measurement, offset: &OffsetBiases) -> Vector3<f64> {
+    remove_offsets(m, offset)
+}
+
 /// [`rectify`] and its exact Jacobians at the given bias values (for filters that relinearise at
 /// their estimate rather than at zero bias).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -42,6 +42,7 @@ pub use scenario::{
     AngleUnit, EstimatorSpec, GeodeticDeg, RadarSpec, Scenario, ScenarioError, ShipSpec, TargetSpec,
 };
 
+mod engine;
 mod metrics;
 
 pub mod compare;
@@ -49,17 +50,16 @@ pub mod compare;
 pub use metrics::{Accumulator, Metric, MetricSet, Quantity};
 pub use scenario::{EstimatorEntry, ModelName, toml_error_parts, toml_key_at};
 
+use engine::Mode;
 use metrics::{bias_quantities, has_pitch_roll};
 use nalgebra::Vector3;
-use rand_distr::{Distribution, StandardNormal};
-use rand_pcg::Pcg64;
 use rayon::prelude::*;
 use registration_estimators::{
-    BiasFilter, BiasModel, Component, ComponentKind, Epoch, Estimator, FilterError, Linearisation,
-    Observation, RadarObservation, RecursiveEstimator, Sighting, TrueBiases,
+    BiasModel, Component, ComponentKind, FilterError, Linearisation, RadarObservation, Sighting,
+    TrueBiases,
 };
 use registration_frames::{EnuFrame, FrameError, Geodetic};
-use registration_sensor::{Measurement, Radar, SensorError, rectify};
+use registration_sensor::{Measurement, Radar, SensorError};
 use std::sync::Arc;
 
 /// Runs per block: the unit of work and of summation order.
@@ -104,36 +104,6 @@ pub enum SimError {
         /// The cause.
         source: FilterError,
     },
-}
-
-/// Constant-velocity state with piecewise-constant white acceleration noise.
-#[derive(Debug, Clone, Copy)]
-struct Mover {
-    p: Vector3<f64>,
-    v: Vector3<f64>,
-    sigma: Vector3<f64>,
-}
-
-impl Mover {
-    fn step<R: rand::Rng>(&mut self, t: f64, rng: &mut R) {
-        let a = Vector3::from_fn(|i, _| {
-            let n: f64 = StandardNormal.sample(rng);
-            n * self.sigma[i]
-        });
-        self.p += self.v * t + a * (0.5 * t * t);
-        self.v += a * t;
-    }
-}
-
-/// What one simulated run is for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Mode {
-    /// Truth and plots only.
-    Recording,
-    /// Also the estimators, their estimates and the metrics, per scan.
-    Replay,
-    /// The estimators and the metrics only (the study).
-    Accumulate,
 }
 
 /// One estimator of a prepared study.
@@ -183,6 +153,8 @@ pub struct Study {
     centre: EnuFrame,
     estimators: Vec<StudyEstimator>,
     metrics: Arc<MetricSet>,
+    /// Whether the paper's filters run several runs in SIMD lanes ([`Study::with_lanes`]).
+    lanes: bool,
 }
 
 /// One scan of one run: the simulated truth and plots (and, from [`Study::replay`], the
@@ -318,7 +290,17 @@ impl Study {
             centre,
             estimators,
             metrics,
+            lanes: true,
         })
+    }
+
+    /// Whether the filters of the paper's models (8, 12 or 14 components, linearised at the
+    /// measurements, two radars) update several runs at a time in SIMD lanes (the default), or
+    /// every run on its own filter. The numbers are the same bit for bit; off is slower, for
+    /// tests and profiles.
+    pub fn with_lanes(mut self, lanes: bool) -> Self {
+        self.lanes = lanes;
+        self
     }
 
     /// The scenario.
@@ -367,12 +349,13 @@ impl Study {
                 .par_iter()
                 .map(|block| {
                     let mut acc = Accumulator::new(self.metrics.clone(), scans);
-                    for run in block.clone() {
-                        self.simulate(run, Mode::Accumulate, |r| {
-                            if !r.metrics.is_empty() {
-                                acc.push(r.scan, &r.metrics)
-                            }
-                        })?;
+                    let block: Vec<usize> = block.clone().collect();
+                    self.simulate(&block, Mode::Accumulate, |_, r| {
+                        if !r.metrics.is_empty() {
+                            acc.push(r.scan, &r.metrics)
+                        }
+                    })?;
+                    for _ in &block {
                         acc.count_run();
                         progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
                     }
@@ -390,7 +373,7 @@ impl Study {
     /// report some target are absent).
     pub fn replay(&self, run: usize) -> Result<Vec<ScanRecord>, SimError> {
         let mut out = Vec::with_capacity(self.scenario.scans);
-        self.simulate(run, Mode::Replay, |r| {
+        self.simulate(&[run], Mode::Replay, |_, r| {
             if r.complete() {
                 out.push(r.clone())
             }
@@ -403,214 +386,7 @@ impl Study {
     /// `None`.
     pub fn recording(&self, run: usize) -> Result<Vec<ScanRecord>, SimError> {
         let mut out = Vec::with_capacity(self.scenario.scans);
-        self.simulate(run, Mode::Recording, |r| out.push(r.clone()))?;
+        self.simulate(&[run], Mode::Recording, |_, r| out.push(r.clone()))?;
         Ok(out)
-    }
-
-    /// One run: truth, measurements, the estimators (if `estimate`), metrics; `sink` per scan.
-    fn simulate(
-        &self,
-        run: usize,
-        mode: Mode,
-        mut sink: impl FnMut(&ScanRecord),
-    ) -> Result<(), SimError> {
-        let estimate = mode != Mode::Recording;
-        let sc = &self.scenario;
-        let n = self.radars.len();
-        let mut rng = Pcg64::new(sc.seed as u128, run as u128);
-        let prior = sc.estimator.prior();
-        let ferr = |scan, source| SimError::Filter { run, scan, source };
-        let mut filters = Vec::new();
-        if estimate {
-            for e in &self.estimators {
-                filters.push(
-                    BiasFilter::new(&e.model, &prior, e.linearisation.clone(), n)
-                        .map_err(|e| ferr(0, e))?,
-                );
-            }
-        }
-        let v3 = Vector3::from;
-        let mut ships: Vec<Mover> = sc
-            .ships
-            .iter()
-            .map(|s| Mover {
-                p: v3(s.position_m),
-                v: v3(s.velocity_mps),
-                sigma: v3(s.process_noise_mps2),
-            })
-            .collect();
-        let mut targets: Vec<Mover> = sc
-            .all_targets()
-            .iter()
-            .map(|t| Mover {
-                p: v3(t.position_m),
-                v: v3(t.velocity_mps),
-                sigma: v3(t.process_noise_mps2),
-            })
-            .collect();
-        let mut metrics = vec![0.0; if estimate { self.metrics.len() } else { 0 }];
-        for scan in 0..sc.scans {
-            if scan > 0 {
-                for s in ships.iter_mut() {
-                    s.step(sc.period_s, &mut rng);
-                }
-                for t in targets.iter_mut() {
-                    t.step(sc.period_s, &mut rng);
-                }
-            }
-            let mut geo = Vec::with_capacity(n);
-            for (frame, ship) in self.ship_frames.iter().zip(&ships) {
-                geo.push(
-                    frame
-                        .point(ship.p)
-                        .to_geodetic()
-                        .map_err(|source| SimError::Frame { run, scan, source })?,
-                );
-            }
-            let sites: Vec<EnuFrame> = geo.iter().map(|g| EnuFrame::at(*g)).collect();
-            let mut truth_enu = Vec::with_capacity(targets.len());
-            let mut plots = Vec::with_capacity(targets.len());
-            for target in &targets {
-                let ecef = self.centre.point(target.p).to_ecef();
-                let enu: Vec<Vector3<f64>> = sites
-                    .iter()
-                    .map(|s| s.point_from_ecef(&ecef).xyz())
-                    .collect();
-                // Every radar always draws its noise, so that the random stream does not depend
-                // on whether a plot could be formed.
-                let mut row = Vec::with_capacity(n);
-                for (radar, x) in self.radars.iter().zip(&enu) {
-                    match radar.measure(x, &mut rng) {
-                        Ok(m) => row.push(Some(m)),
-                        // Beyond the zenith (the biased elevation passes 90°) no radar reports
-                        // the plot.
-                        Err(SensorError::ElevationOutOfRange { .. }) => row.push(None),
-                        Err(source) => return Err(SimError::Sensor { run, scan, source }),
-                    }
-                }
-                truth_enu.push(enu);
-                plots.push(row);
-            }
-            let mut record = ScanRecord {
-                scan,
-                metrics: Vec::new(),
-                measurements: plots,
-                ships: geo,
-                target_enu_m: truth_enu,
-                estimates: Vec::new(),
-            };
-            if estimate {
-                for track in 0..record.measurements.len() {
-                    let sightings = record.sightings(track, &sites, &self.radars);
-                    if sightings.len() < 2 {
-                        continue;
-                    }
-                    let epoch = Epoch {
-                        track: track as u32,
-                        time_s: scan as f64 * sc.period_s,
-                        sightings: &sightings,
-                    };
-                    // Linearised at the measurements, an epoch is the same for every model: once.
-                    let mut measured = None;
-                    for f in filters.iter_mut() {
-                        if *f.linearisation() == Linearisation::Measured {
-                            if measured.is_none() {
-                                measured = Some(
-                                    Observation::linearise(&epoch, &Linearisation::Measured, &[])
-                                        .map_err(|e| ferr(scan, e))?,
-                                );
-                            }
-                            let obs = measured.as_ref().expect("just set");
-                            f.update_observation(obs).map_err(|e| ferr(scan, e))?;
-                        } else {
-                            f.update(&epoch).map_err(|e| ferr(scan, e))?;
-                        }
-                    }
-                }
-                if mode == Mode::Replay {
-                    record.estimates = filters.iter().map(|f| f.state().to_vec()).collect();
-                }
-                if record.complete() {
-                    self.scan_metrics(&filters, &record, &mut metrics)
-                        .map_err(|e| ferr(scan, e))?;
-                    record.metrics = std::mem::take(&mut metrics);
-                }
-            }
-            sink(&record);
-            if !record.metrics.is_empty() {
-                metrics = std::mem::take(&mut record.metrics);
-            }
-        }
-        Ok(())
-    }
-
-    /// The metrics of one complete scan, in [`MetricSet`] order.
-    fn scan_metrics(
-        &self,
-        filters: &[BiasFilter],
-        record: &ScanRecord,
-        out: &mut [f64],
-    ) -> Result<(), FilterError> {
-        let n = self.radars.len();
-        let targets = record.measurements.len() as f64;
-        let sq = |x: f64| x * x;
-        let plot = |t: usize, r: usize| record.measurements[t][r].expect("complete scan");
-        let mut k = 0;
-        let mut put = |v: f64| {
-            out[k] = v;
-            k += 1;
-        };
-        for (e, f) in self.estimators.iter().zip(filters) {
-            let x = f.state();
-            for (_, read, truth) in &e.quantities {
-                put(sq(read.value(x) - truth));
-            }
-            for (r, gross) in e.gross.iter().enumerate() {
-                if let Some((dr, kr)) = gross {
-                    let t = &self.truth[r];
-                    let mut s = 0.0;
-                    for (ti, enu) in record.target_enu_m.iter().enumerate() {
-                        let gross_true = t.offset.range_m() + t.offset.range_gain() * enu[r].norm();
-                        s += sq(x[*dr] + x[*kr] * plot(ti, r).range_m() - gross_true);
-                    }
-                    put(s / targets);
-                }
-            }
-            let fixes = f.corrections(n)?;
-            let variants: &[bool] = if e.pitch_roll {
-                &[false, true]
-            } else {
-                &[false]
-            };
-            for &without in variants {
-                for (r, fix) in fixes.iter().enumerate() {
-                    let attitude = if without {
-                        registration_sensor::AttitudeBiases::default()
-                    } else {
-                        fix.attitude
-                    };
-                    let mut s = Vector3::zeros();
-                    for (ti, enu) in record.target_enu_m.iter().enumerate() {
-                        let x = rectify(&plot(ti, r), &fix.offset, &attitude);
-                        s += (x - enu[r]).map(sq);
-                    }
-                    for axis in 0..3 {
-                        put(s[axis] / targets);
-                    }
-                }
-            }
-            put(f.filter().nees(&e.truth));
-        }
-        for r in 0..n {
-            let mut s = Vector3::zeros();
-            for (ti, enu) in record.target_enu_m.iter().enumerate() {
-                s += (plot(ti, r).cartesian() - enu[r]).map(sq);
-            }
-            for axis in 0..3 {
-                put(s[axis] / targets);
-            }
-        }
-        debug_assert_eq!(k, self.metrics.len());
-        Ok(())
     }
 }

@@ -232,6 +232,9 @@ fn plots_beyond_the_zenith_are_dropped_and_counted() {
     let study = Study::new(sc).unwrap();
     let acc = study.run(&|_| {}).unwrap();
     assert!(acc.dropped_pairs() > 0);
+    // Runs that lose a plot while the others of their SIMD lanes do not: the same numbers as
+    // one filter per run.
+    assert_eq!(acc, study.clone().with_lanes(false).run(&|_| {}).unwrap());
     let short: Vec<usize> = (0..40).filter(|k| acc.count(*k) < 4).collect();
     assert!(!short.is_empty() && short.len() < 40, "{short:?}");
     for (i, m) in acc.metrics().metrics().iter().enumerate() {
@@ -270,4 +273,18 @@ fn toml_type_errors_name_the_key() {
         assert_eq!(e.key, key, "{e}");
         assert!(e.line_col.is_some(), "{e}");
     }
+}
+
+#[test]
+fn simd_lanes_give_the_numbers_of_one_filter_per_run() {
+    // 7 runs: one full group of lanes and one of three (lanes without runs). Lanes without
+    // data at some scans: `plots_beyond_the_zenith_are_dropped_and_counted`.
+    let study = Study::new(with_runs(paper(), 7, 60)).unwrap();
+    let lanes = study.run(&|_| {}).unwrap();
+    let each = study.clone().with_lanes(false).run(&|_| {}).unwrap();
+    assert_eq!(lanes, each);
+    assert_eq!(lanes.runs(), 7);
+    let replay = study.replay(5).unwrap();
+    let replay_each = study.clone().with_lanes(false).replay(5).unwrap();
+    assert_eq!(replay, replay_each);
 }

@@ -1,0 +1,351 @@
+//! [`LANES`] registration Kalman filters of one model, updated together in SIMD lanes (one lane
+//! per Monte Carlo run): the arithmetic of [`crate::KalmanFilter`] on [`F64x4`], lane for lane
+//! bit-identical to [`crate::BiasFilter`] fed the same observations (tested).
+
+use crate::lanes::{F64x4, Factors, LANES, Real, kalman_update, ldl_factors, nees_from_factors};
+use crate::{BiasModel, FilterError, Observation, PriorSigmas};
+
+/// [`LANES`] Kalman filters of a constant state of dimension `N` with 3-D measurements, stored
+/// as a structure of arrays (every number is an [`F64x4`], one lane per filter).
+#[derive(Debug, Clone)]
+pub struct KalmanLanes<const N: usize> {
+    x: [F64x4; N],
+    p: [[F64x4; N]; N],
+    factors: Factors<F64x4, N>,
+    next: [[F64x4; N]; N],
+    scratch: Factors<F64x4, N>,
+    updates: [usize; LANES],
+}
+
+impl<const N: usize> KalmanLanes<N> {
+    /// Every lane with prior mean `x0` and covariance `p0` (column-major, symmetric positive
+    /// definite).
+    pub fn new(x0: &[f64; N], p0: &[[f64; N]; N]) -> Result<Self, FilterError> {
+        let x = x0.map(F64x4::splat);
+        let p = p0.map(|c| c.map(F64x4::splat));
+        let mut factors = Factors::zeros();
+        if !ldl_factors(&p, &mut factors).iter().all(|ok| *ok) {
+            return Err(FilterError::NotPositiveDefinite {
+                which: "state",
+                update: 0,
+            });
+        }
+        Ok(Self {
+            x,
+            p,
+            factors,
+            next: [[F64x4::default(); N]; N],
+            scratch: Factors::zeros(),
+            updates: [0; LANES],
+        })
+    }
+
+    /// One update of the lanes of `active` with `z = Hx + v`, `v ~ N(0, R)` (column-major, one
+    /// lane per filter); per lane, what [`crate::KalmanFilter::update`] would return (an
+    /// inactive lane: `Ok`, unchanged). A refused lane is left unchanged.
+    pub fn update(
+        &mut self,
+        z: &[F64x4; 3],
+        h: &[[F64x4; 3]; N],
+        r: &[[F64x4; 3]; 3],
+        active: [bool; LANES],
+    ) -> [Result<(), FilterError>; LANES] {
+        let m = kalman_update(
+            &mut self.x,
+            &mut self.p,
+            &mut self.factors,
+            &mut self.next,
+            &mut self.scratch,
+            z,
+            h,
+            r,
+            active,
+        );
+        std::array::from_fn(|l| {
+            if !active[l] {
+                return Ok(());
+            }
+            let update = self.updates[l];
+            for (ok, what) in [(m.finite_z, "z"), (m.finite_h, "H"), (m.finite_r, "R")] {
+                if !ok[l] {
+                    return Err(FilterError::NonFiniteInput { what, update });
+                }
+            }
+            for (ok, which) in [(m.innovation, "innovation"), (m.state, "state")] {
+                if !ok[l] {
+                    return Err(FilterError::NotPositiveDefinite { which, update });
+                }
+            }
+            self.updates[l] += 1;
+            Ok(())
+        })
+    }
+
+    /// The state of lane `lane`.
+    pub fn state(&self, lane: usize) -> [f64; N] {
+        self.x.map(|v| v.0[lane])
+    }
+
+    /// Every lane's NEES against the same true state.
+    pub fn nees(&self, truth: &[f64; N]) -> [f64; LANES] {
+        let e: [F64x4; N] = std::array::from_fn(|i| self.x[i] - F64x4::splat(truth[i]));
+        nees_from_factors(&self.factors, &e).0
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Sized {
+    S8(Box<KalmanLanes<8>>),
+    S12(Box<KalmanLanes<12>>),
+    S14(Box<KalmanLanes<14>>),
+}
+
+/// [`LANES`] registration filters on one bias model (of 8, 12 or 14 components: the paper's
+/// OBEM, merged model and AAM), updated together with already linearised two-radar observations
+/// (3 rows): lane for lane the numbers of [`crate::BiasFilter::update_observation`].
+#[derive(Debug, Clone)]
+pub struct BiasFilterLanes {
+    model: BiasModel,
+    radars: usize,
+    filters: Sized,
+    h: Vec<f64>,
+}
+
+fn gather<const N: usize>(
+    obs: &[Option<&Observation>; LANES],
+    model: &BiasModel,
+    h_buf: &mut Vec<f64>,
+) -> ([F64x4; 3], [[F64x4; 3]; N], [[F64x4; 3]; 3]) {
+    // Lanes without data get z = 0, H = 0, R = I (a harmless update that is not committed).
+    let mut z = [F64x4::default(); 3];
+    let mut h = [[F64x4::default(); 3]; N];
+    let mut r = [[F64x4::default(); 3]; 3];
+    for (c, col) in r.iter_mut().enumerate() {
+        col[c] = F64x4::splat(1.0);
+    }
+    h_buf.resize(3 * N, 0.0);
+    for (l, o) in obs.iter().enumerate() {
+        let Some(o) = o else { continue };
+        let mut zl = [0.0; 3];
+        o.z_into(&mut zl);
+        let mut rl = [0.0; 9];
+        o.r_into(&mut rl);
+        o.h_into(model, h_buf);
+        for c in 0..3 {
+            z[c].0[l] = zl[c];
+            for d in 0..3 {
+                r[d][c].0[l] = rl[d * 3 + c];
+            }
+        }
+        for (k, col) in h.iter_mut().enumerate() {
+            for (c, v) in col.iter_mut().enumerate() {
+                v.0[l] = h_buf[k * 3 + c];
+            }
+        }
+    }
+    (z, h, r)
+}
+
+impl BiasFilterLanes {
+    /// [`LANES`] filters on `model` with zero prior mean and the prior 1σ `prior`, for data of
+    /// `radars` radars; `None` when the model's size has no lane filter (then use
+    /// [`crate::BiasFilter`] per run).
+    pub fn new(
+        model: &BiasModel,
+        prior: &PriorSigmas,
+        radars: usize,
+    ) -> Result<Option<Self>, FilterError> {
+        model.check_radars(radars)?;
+        let var = model.prior_variances(prior)?;
+        fn make<const N: usize>(var: &[f64]) -> Result<Box<KalmanLanes<N>>, FilterError> {
+            let mut p0 = [[0.0; N]; N];
+            for (i, v) in var.iter().enumerate() {
+                p0[i][i] = *v;
+            }
+            KalmanLanes::new(&[0.0; N], &p0).map(Box::new)
+        }
+        let filters = match var.len() {
+            8 => Sized::S8(make(&var)?),
+            12 => Sized::S12(make(&var)?),
+            14 => Sized::S14(make(&var)?),
+            _ => return Ok(None),
+        };
+        Ok(Some(Self {
+            model: model.clone(),
+            radars,
+            filters,
+            h: Vec::new(),
+        }))
+    }
+
+    /// The bias model.
+    pub fn model(&self) -> &BiasModel {
+        &self.model
+    }
+
+    /// One update of every lane that has an observation; per lane, what
+    /// [`crate::BiasFilter::update_observation`] would return (`Ok` for a lane without one). An
+    /// observation of other than two radars is refused for its lane.
+    pub fn update_observations(
+        &mut self,
+        obs: [Option<&Observation>; LANES],
+    ) -> [Result<(), FilterError>; LANES] {
+        let mut out: [Result<(), FilterError>; LANES] = std::array::from_fn(|_| Ok(()));
+        let mut usable = obs;
+        for (l, o) in obs.iter().enumerate() {
+            let Some(o) = o else { continue };
+            let checked = o
+                .blocks
+                .iter()
+                .try_for_each(|b| crate::observation::check_radar_known(b.radar, self.radars))
+                .and_then(|_| match o.rows() {
+                    3 => Ok(()),
+                    m => Err(FilterError::InvalidObservation(format!(
+                        "the lane filters take observations of two radars (3 rows), got {m}"
+                    ))),
+                });
+            if let Err(e) = checked {
+                out[l] = Err(e);
+                usable[l] = None;
+            }
+        }
+        let active = usable.map(|o| o.is_some());
+        let done = match &mut self.filters {
+            Sized::S8(f) => {
+                let (z, h, r) = gather::<8>(&usable, &self.model, &mut self.h);
+                f.update(&z, &h, &r, active)
+            }
+            Sized::S12(f) => {
+                let (z, h, r) = gather::<12>(&usable, &self.model, &mut self.h);
+                f.update(&z, &h, &r, active)
+            }
+            Sized::S14(f) => {
+                let (z, h, r) = gather::<14>(&usable, &self.model, &mut self.h);
+                f.update(&z, &h, &r, active)
+            }
+        };
+        for (o, d) in out.iter_mut().zip(done) {
+            if o.is_ok() {
+                *o = d;
+            }
+        }
+        out
+    }
+
+    /// Writes lane `lane`'s state (m, 1, rad; the model's order) into `out`.
+    pub fn state_into(&self, lane: usize, out: &mut Vec<f64>) {
+        out.clear();
+        match &self.filters {
+            Sized::S8(f) => out.extend(f.state(lane)),
+            Sized::S12(f) => out.extend(f.state(lane)),
+            Sized::S14(f) => out.extend(f.state(lane)),
+        }
+    }
+
+    /// Every lane's NEES against the true state `truth` (m, 1, rad; the model's order).
+    pub fn nees(&self, truth: &[f64]) -> [f64; LANES] {
+        fn of<const N: usize>(f: &KalmanLanes<N>, t: &[f64]) -> [f64; LANES] {
+            match <&[f64; N]>::try_from(t) {
+                Ok(t) => f.nees(t),
+                Err(_) => [f64::INFINITY; LANES],
+            }
+        }
+        match &self.filters {
+            Sized::S8(f) => of(f, truth),
+            Sized::S12(f) => of(f, truth),
+            Sized::S14(f) => of(f, truth),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::KalmanFilter;
+    use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+    /// A small deterministic generator (no dependency on the rand streams).
+    fn numbers(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed;
+        move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    #[test]
+    fn every_lane_is_the_scalar_filter_bit_for_bit() {
+        const N: usize = 5;
+        let mut p0 = [[0.0; N]; N];
+        for (i, c) in p0.iter_mut().enumerate() {
+            c[i] = 1.0 + i as f64;
+        }
+        let mut lanes = KalmanLanes::<N>::new(&[0.0; N], &p0).unwrap();
+        let scalar0 = KalmanFilter::<N>::new(
+            SVector::zeros(),
+            SMatrix::from_data(nalgebra::ArrayStorage(p0)),
+        )
+        .unwrap();
+        let mut scalar = [(); LANES].map(|_| scalar0.clone());
+        let mut rnd = numbers(7);
+        for step in 0..40 {
+            let mut z = [F64x4::default(); 3];
+            let mut h = [[F64x4::default(); 3]; N];
+            let mut r = [[F64x4::default(); 3]; 3];
+            // Lane 1 skips every third update; lane 3 gets a non-finite z once and an R that is
+            // not positive definite once: both refused, for that lane only.
+            let active = [true, step % 3 != 0, true, true];
+            let mut expected = Vec::new();
+            for l in 0..LANES {
+                let zl = Vector3::from_fn(|_, _| rnd() * 10.0);
+                let hl = SMatrix::<f64, 3, N>::from_fn(|_, _| rnd());
+                let mut rl = Matrix3::from_fn(|_, _| 0.1 * rnd());
+                rl = rl * rl.transpose() + Matrix3::identity() * 0.5;
+                let zl = if l == 3 && step == 10 {
+                    Vector3::new(f64::NAN, 0.0, 0.0)
+                } else {
+                    zl
+                };
+                if l == 3 && step == 20 {
+                    rl = -Matrix3::identity() * 1e6;
+                }
+                for c in 0..3 {
+                    z[c].0[l] = zl[c];
+                    for d in 0..3 {
+                        r[d][c].0[l] = rl[(c, d)];
+                    }
+                    for k in 0..N {
+                        h[k][c].0[l] = hl[(c, k)];
+                    }
+                }
+                expected.push(if active[l] {
+                    scalar[l].update(&zl, &hl, &rl).map(|_| ())
+                } else {
+                    Ok(())
+                });
+            }
+            let got = lanes.update(&z, &h, &r, active);
+            assert_eq!(got.to_vec(), expected, "step {step}");
+            let truth = [0.1; N];
+            let nees = lanes.nees(&truth);
+            for l in 0..LANES {
+                let s = scalar[l].state();
+                let lane = lanes.state(l);
+                assert!(
+                    (0..N).all(|i| s[i].to_bits() == lane[i].to_bits()),
+                    "step {step}, lane {l}"
+                );
+                let sn = scalar[l].nees(&SVector::from(truth));
+                assert_eq!(sn.to_bits(), nees[l].to_bits(), "step {step}, lane {l}");
+            }
+        }
+        assert!(expected_refusals(&lanes));
+    }
+
+    fn expected_refusals(f: &KalmanLanes<5>) -> bool {
+        // Lane 3 was refused twice, lane 1 skipped 14 of 40.
+        f.updates == [40, 26, 40, 38]
+    }
+}

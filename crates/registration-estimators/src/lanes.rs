@@ -1,0 +1,404 @@
+//! The Kalman update of [`crate::KalmanFilter`] written once, for one filter (`f64`) or for
+//! [`LANES`] filters at a time in SIMD lanes ([`F64x4`]).
+//!
+//! A Monte Carlo study runs the same filter on many runs whose data differ but whose arithmetic
+//! does not: with the runs' numbers side by side (a structure of arrays, `[F64x4; N]` for a
+//! state), every multiply and add of the update serves four runs in one vector instruction, and
+//! each lane computes exactly what [`crate::KalmanFilter`] computes for that run alone (the same
+//! operations in the same order: IEEE arithmetic is lane-wise, and no operation is fused), so the
+//! results are bit for bit those of the scalar filter. Where a lane's update must be refused (a
+//! non-finite input, an innovation or state covariance that is not positive definite, or simply
+//! no data for that run at this epoch) the lane keeps its old state: every step is computed for
+//! all lanes, and the lanes are committed or not by masks at the end.
+//!
+//! Matrices are stored as nalgebra stores them, column-major: `p[j][i]` is `P(i, j)`, `h[k][c]`
+//! is `H(c, k)`, so that [`crate::KalmanFilter`] passes its own storage without copying.
+
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
+
+/// Number of lanes of [`F64x4`] (and of runs updated together by [`crate::KalmanLanes`]).
+pub const LANES: usize = 4;
+
+/// A number type the Kalman update is written for: `f64` (one filter) or [`F64x4`] (four).
+pub trait Real:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+{
+    /// Per-lane booleans.
+    type Mask: Copy;
+    /// Every lane `v`.
+    fn splat(v: f64) -> Self;
+    /// Lanes `> 0`.
+    fn positive(self) -> Self::Mask;
+    /// Lanes `> 0` and finite.
+    fn positive_finite(self) -> Self::Mask;
+    /// Lanes finite.
+    fn finite(self) -> Self::Mask;
+    /// Lane-wise and.
+    fn and(a: Self::Mask, b: Self::Mask) -> Self::Mask;
+    /// Lane-wise `if m { a } else { b }`.
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    /// Every lane true.
+    fn all_true() -> Self::Mask;
+    /// Whether every lane is true.
+    fn all(m: Self::Mask) -> bool;
+}
+
+impl Real for f64 {
+    type Mask = bool;
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn positive(self) -> bool {
+        self > 0.0
+    }
+    #[inline(always)]
+    fn positive_finite(self) -> bool {
+        self > 0.0 && self.is_finite()
+    }
+    #[inline(always)]
+    fn finite(self) -> bool {
+        self.is_finite()
+    }
+    #[inline(always)]
+    fn and(a: bool, b: bool) -> bool {
+        a && b
+    }
+    #[inline(always)]
+    fn select(m: bool, a: f64, b: f64) -> f64 {
+        if m { a } else { b }
+    }
+    #[inline(always)]
+    fn all_true() -> bool {
+        true
+    }
+    #[inline(always)]
+    fn all(m: bool) -> bool {
+        m
+    }
+}
+
+/// Four `f64`, one per lane, with lane-wise arithmetic (the compiler maps it to SIMD
+/// registers: two SSE2 or one AVX operation per arithmetic operation).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C, align(32))]
+pub struct F64x4(pub [f64; LANES]);
+
+macro_rules! lane_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl $tr for F64x4 {
+            type Output = F64x4;
+            #[inline(always)]
+            fn $f(self, o: F64x4) -> F64x4 {
+                let (a, b) = (self.0, o.0);
+                F64x4([a[0] $op b[0], a[1] $op b[1], a[2] $op b[2], a[3] $op b[3]])
+            }
+        }
+    };
+}
+lane_op!(Add, add, +);
+lane_op!(Sub, sub, -);
+lane_op!(Mul, mul, *);
+lane_op!(Div, div, /);
+
+impl AddAssign for F64x4 {
+    #[inline(always)]
+    fn add_assign(&mut self, o: F64x4) {
+        *self = *self + o;
+    }
+}
+impl SubAssign for F64x4 {
+    #[inline(always)]
+    fn sub_assign(&mut self, o: F64x4) {
+        *self = *self - o;
+    }
+}
+
+impl Neg for F64x4 {
+    type Output = F64x4;
+    #[inline(always)]
+    fn neg(self) -> F64x4 {
+        F64x4(self.0.map(|v| -v))
+    }
+}
+
+impl Real for F64x4 {
+    type Mask = [bool; LANES];
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        F64x4([v; LANES])
+    }
+    #[inline(always)]
+    fn positive(self) -> [bool; LANES] {
+        self.0.map(|v| v > 0.0)
+    }
+    #[inline(always)]
+    fn positive_finite(self) -> [bool; LANES] {
+        self.0.map(|v| v > 0.0 && v.is_finite())
+    }
+    #[inline(always)]
+    fn finite(self) -> [bool; LANES] {
+        self.0.map(f64::is_finite)
+    }
+    #[inline(always)]
+    fn and(a: [bool; LANES], b: [bool; LANES]) -> [bool; LANES] {
+        std::array::from_fn(|l| a[l] && b[l])
+    }
+    #[inline(always)]
+    fn select(m: [bool; LANES], a: F64x4, b: F64x4) -> F64x4 {
+        F64x4(std::array::from_fn(|l| if m[l] { a.0[l] } else { b.0[l] }))
+    }
+    #[inline(always)]
+    fn all_true() -> [bool; LANES] {
+        [true; LANES]
+    }
+    #[inline(always)]
+    fn all(m: [bool; LANES]) -> bool {
+        m.iter().all(|b| *b)
+    }
+}
+
+/// The `LDLᵀ` factors of a symmetric `N×N` matrix: `l[i][k] = L(i,k)·D(k)` below the diagonal,
+/// and `1/D(k)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Factors<T, const N: usize> {
+    /// `L(i,k)·D(k)` for `k < i` (other entries unused).
+    pub l: [[T; N]; N],
+    /// `1/D(k)`.
+    pub inv_d: [T; N],
+}
+
+impl<T: Real, const N: usize> Factors<T, N> {
+    /// All zeros (to be overwritten by [`ldl_factors`]).
+    pub fn zeros() -> Self {
+        Self {
+            l: [[T::splat(0.0); N]; N],
+            inv_d: [T::splat(0.0); N],
+        }
+    }
+}
+
+/// Writes the `LDLᵀ` factors of the symmetric `p` (column-major, `p[j][i] = P(i,j)`) into `f`
+/// (no square roots, one division per column, about `N³/6` multiply-adds); the mask tells the
+/// lanes whose pivots were all finite and > 0 (positive definite). A lane that fails keeps
+/// computing (its values are then meaningless).
+#[inline(always)]
+pub fn ldl_factors<T: Real, const N: usize>(p: &[[T; N]; N], f: &mut Factors<T, N>) -> T::Mask {
+    let mut ok = T::all_true();
+    for j in 0..N {
+        let mut dj = p[j][j];
+        for k in 0..j {
+            dj -= f.l[j][k] * f.l[j][k] * f.inv_d[k];
+        }
+        ok = T::and(ok, dj.positive_finite());
+        f.inv_d[j] = T::splat(1.0) / dj;
+        for i in (j + 1)..N {
+            let mut v = p[j][i];
+            for k in 0..j {
+                v -= f.l[i][k] * f.l[j][k] * f.inv_d[k];
+            }
+            f.l[i][j] = v;
+        }
+    }
+    ok
+}
+
+/// `eᵀP⁻¹e` from the `LDLᵀ` factors of `P`: `L y = e`, `Σ y_k²/D_k`.
+#[inline(always)]
+pub fn nees_from_factors<T: Real, const N: usize>(f: &Factors<T, N>, e: &[T; N]) -> T {
+    let mut y = [T::splat(0.0); N];
+    let mut nees = T::splat(0.0);
+    for i in 0..N {
+        let mut v = e[i];
+        for k in 0..i {
+            v -= f.l[i][k] * f.inv_d[k] * y[k];
+        }
+        y[i] = v;
+        nees += v * v * f.inv_d[i];
+    }
+    nees
+}
+
+/// Inverse of a symmetric 3×3 matrix (column-major; only the upper triangle is read) where it is
+/// positive definite (Sylvester's criterion on the leading minors, then the adjugate); the mask
+/// tells where.
+#[inline(always)]
+pub fn spd_inverse3<T: Real>(s: &[[T; 3]; 3]) -> ([[T; 3]; 3], T::Mask) {
+    let (a, b, c) = (s[0][0], s[1][0], s[2][0]);
+    let (e, f, i) = (s[1][1], s[2][1], s[2][2]);
+    let m11 = e * i - f * f;
+    let m12 = c * f - b * i;
+    let m13 = b * f - c * e;
+    let det = a * m11 + b * m12 + c * m13;
+    let m22 = a * i - c * c;
+    let m23 = b * c - a * f;
+    let m33 = a * e - b * b;
+    let ok = T::and(T::and(a.positive(), m33.positive()), det.positive_finite());
+    let inv = T::splat(1.0) / det;
+    (
+        [
+            [m11 * inv, m12 * inv, m13 * inv],
+            [m12 * inv, m22 * inv, m23 * inv],
+            [m13 * inv, m23 * inv, m33 * inv],
+        ],
+        ok,
+    )
+}
+
+/// What [`kalman_update`] did, per lane.
+#[derive(Debug, Clone, Copy)]
+pub struct UpdateMasks<T: Real> {
+    /// `z`, `H`, `R` were finite (in that order of checking).
+    pub finite_z: T::Mask,
+    /// `H` was finite.
+    pub finite_h: T::Mask,
+    /// `R` was finite.
+    pub finite_r: T::Mask,
+    /// `S = HPHᵀ + R` was positive definite.
+    pub innovation: T::Mask,
+    /// The updated state covariance was positive definite.
+    pub state: T::Mask,
+    /// The lanes committed: active, finite, both positive definite.
+    pub committed: T::Mask,
+    /// `ν = z − Hx̂⁻`.
+    pub innovation_m: [T; 3],
+    /// `νᵀS⁻¹ν`.
+    pub nis: T,
+}
+
+fn all_finite<T: Real>(v: &[T]) -> T::Mask {
+    v.iter().fold(T::all_true(), |m, x| T::and(m, x.finite()))
+}
+
+/// One measurement update `z = Hx + v`, `v ~ N(0, R)`, of the constant state `x`, `P` with the
+/// expanded Joseph form `P + KE + (KE)ᵀ`, `E = ½SKᵀ − HP` (see
+/// [`crate::CovarianceUpdate::JosephExpanded`]), checked positive definite by `LDLᵀ` (whose
+/// factors are kept in `factors` for NEES). Only the lanes of `active` that pass every check are
+/// changed; `next_p` and `scratch` are working space (their contents on entry do not matter).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn kalman_update<T: Real, const N: usize>(
+    x: &mut [T; N],
+    p: &mut [[T; N]; N],
+    factors: &mut Factors<T, N>,
+    next_p: &mut [[T; N]; N],
+    scratch: &mut Factors<T, N>,
+    z: &[T; 3],
+    h: &[[T; 3]; N],
+    r: &[[T; 3]; 3],
+    active: T::Mask,
+) -> UpdateMasks<T> {
+    let finite_z = all_finite(z);
+    let finite_h = all_finite(h.as_flattened());
+    let finite_r = all_finite(r.as_flattened());
+    // ν = z − Hx
+    let mut nu = *z;
+    for k in 0..N {
+        for c in 0..3 {
+            nu[c] -= h[k][c] * x[k];
+        }
+    }
+    // HP (3×N), hp[j][c] = Σ_k H(c,k) P(k,j)
+    let zero = T::splat(0.0);
+    let mut hp = [[zero; 3]; N];
+    for j in 0..N {
+        for k in 0..N {
+            let pkj = p[j][k];
+            for c in 0..3 {
+                hp[j][c] += h[k][c] * pkj;
+            }
+        }
+    }
+    // S = HPHᵀ + R (upper triangle, mirrored)
+    let mut s = *r;
+    for d in 0..3 {
+        for c in 0..=d {
+            let mut v = zero;
+            for k in 0..N {
+                v += hp[k][c] * h[k][d];
+            }
+            s[d][c] = r[d][c] + v;
+            s[c][d] = s[d][c];
+        }
+    }
+    let (s_inv, innovation) = spd_inverse3(&s);
+    // K = (HP)ᵀ S⁻¹ (N×3), k[c][i] = K(i,c)
+    let mut k = [[zero; N]; 3];
+    for c in 0..3 {
+        for i in 0..N {
+            k[c][i] = hp[i][0] * s_inv[c][0] + hp[i][1] * s_inv[c][1] + hp[i][2] * s_inv[c][2];
+        }
+    }
+    let mut nis = zero;
+    for c in 0..3 {
+        nis += nu[c] * (s_inv[0][c] * nu[0] + s_inv[1][c] * nu[1] + s_inv[2][c] * nu[2]);
+    }
+    // E = ½SKᵀ − HP (3×N), e[j][c]
+    let half = T::splat(0.5);
+    let mut e = [[zero; 3]; N];
+    for j in 0..N {
+        for c in 0..3 {
+            let ske = s[0][c] * k[0][j] + s[1][c] * k[1][j] + s[2][c] * k[2][j];
+            e[j][c] = ske * half - hp[j][c];
+        }
+    }
+    // P⁺ = P + KE + (KE)ᵀ, upper triangle then mirrored.
+    let next = next_p;
+    for j in 0..N {
+        for i in 0..=j {
+            let mut acc = zero;
+            for c in 0..3 {
+                acc += k[c][i] * e[j][c] + k[c][j] * e[i][c];
+            }
+            next[j][i] = p[j][i] + acc;
+        }
+    }
+    for j in 0..N {
+        for i in (j + 1)..N {
+            next[j][i] = next[i][j];
+        }
+    }
+    let state = ldl_factors(next, scratch);
+    let committed = T::and(
+        T::and(active, T::and(finite_z, T::and(finite_h, finite_r))),
+        T::and(innovation, state),
+    );
+    for i in 0..N {
+        let mut xi = x[i];
+        for c in 0..3 {
+            xi += k[c][i] * nu[c];
+        }
+        x[i] = T::select(committed, xi, x[i]);
+    }
+    if T::all(committed) {
+        // The common case: every lane takes the update.
+        *p = *next;
+        std::mem::swap(factors, scratch);
+    } else {
+        for i in 0..N {
+            factors.inv_d[i] = T::select(committed, scratch.inv_d[i], factors.inv_d[i]);
+            for j in 0..N {
+                p[j][i] = T::select(committed, next[j][i], p[j][i]);
+                factors.l[j][i] = T::select(committed, scratch.l[j][i], factors.l[j][i]);
+            }
+        }
+    }
+    UpdateMasks {
+        finite_z,
+        finite_h,
+        finite_r,
+        innovation,
+        state,
+        committed,
+        innovation_m: nu,
+        nis,
+    }
+}

@@ -1,0 +1,461 @@
+//! The simulation of runs: truth, plots, the estimators and the metrics of every scan.
+//!
+//! Runs are simulated [`LANES`] at a time in lockstep, scan by scan. Each run keeps its own
+//! random stream, truth and plots (the per-run work: ship and target motion, the ships' geodetic
+//! positions and ENU frames, the radars' measurements, the linearisation, the metrics), while the
+//! filters of the paper's models (8, 12 or 14 components, linearised at the measurements, two
+//! radars) are [`BiasFilterLanes`]: one Kalman update serves the runs of all lanes in SIMD
+//! registers, with lane for lane the numbers of the run's own [`BiasFilter`]. Any other
+//! estimator runs as a [`BiasFilter`] per run. A run's numbers do not depend on which runs share
+//! its lanes, nor on the thread count.
+
+use crate::{ScanRecord, SimError, Study};
+use nalgebra::{Matrix3, Vector3};
+use rand_distr::{Distribution, StandardNormal};
+use rand_pcg::Pcg64;
+use registration_estimators::lanes::LANES;
+use registration_estimators::{
+    BiasFilter, BiasFilterLanes, Epoch, Estimator, FilterError, Linearisation, Observation,
+    RecursiveEstimator, corrections_of,
+};
+use registration_frames::EnuFrame;
+use registration_sensor::{AttitudeBiases, SensorError, rectify_offsets};
+
+/// Constant-velocity state with piecewise-constant white acceleration noise.
+#[derive(Debug, Clone, Copy)]
+struct Mover {
+    p: Vector3<f64>,
+    v: Vector3<f64>,
+    sigma: Vector3<f64>,
+}
+
+impl Mover {
+    fn step<R: rand::Rng>(&mut self, t: f64, rng: &mut R) {
+        let a = Vector3::from_fn(|i, _| {
+            let n: f64 = StandardNormal.sample(rng);
+            n * self.sigma[i]
+        });
+        self.p += self.v * t + a * (0.5 * t * t);
+        self.v += a * t;
+    }
+}
+
+/// What a simulated run is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Mode {
+    /// Truth and plots only.
+    Recording,
+    /// Also the estimators, their estimates and the metrics, per scan.
+    Replay,
+    /// The estimators and the metrics only (the study).
+    Accumulate,
+}
+
+/// One run of a block of lanes.
+struct Lane {
+    run: usize,
+    rng: Pcg64,
+    ships: Vec<Mover>,
+    targets: Vec<Mover>,
+    /// This scan's truth, plots (and estimates, metrics); its buffers are reused scan to scan.
+    record: ScanRecord,
+    /// The radars' ENU frames at this scan.
+    sites: Vec<EnuFrame>,
+    /// Per estimator, its state after this scan.
+    states: Vec<Vec<f64>>,
+    /// Per estimator, its NEES after this scan.
+    nees: Vec<f64>,
+    /// The run's first error; the lane then stops.
+    error: Option<SimError>,
+}
+
+/// The filters of one estimator over the lanes.
+enum Filters {
+    /// In SIMD lanes.
+    Lanes(BiasFilterLanes),
+    /// One per lane.
+    Each(Vec<BiasFilter>),
+}
+
+impl Study {
+    /// Simulates `runs` (any number; [`LANES`] at a time), calling `sink` with the index into
+    /// `runs` and the record of every scan, scan by scan (the runs of a group of lanes
+    /// interleaved, in run order within a scan). Returns the error of the first run (in `runs`
+    /// order) that failed.
+    pub(crate) fn simulate(
+        &self,
+        runs: &[usize],
+        mode: Mode,
+        mut sink: impl FnMut(usize, &ScanRecord),
+    ) -> Result<(), SimError> {
+        for (g, group) in runs.chunks(LANES).enumerate() {
+            self.simulate_lanes(group, mode, |l, r| sink(g * LANES + l, r))?;
+        }
+        Ok(())
+    }
+
+    fn new_filters(&self, lanes: usize) -> Result<Vec<Filters>, FilterError> {
+        let prior = self.scenario.estimator.prior();
+        let n = self.radars.len();
+        let mut filters = Vec::new();
+        for e in &self.estimators {
+            let simd = if self.lanes && n == 2 && e.linearisation == Linearisation::Measured {
+                BiasFilterLanes::new(&e.model, &prior, n)?
+            } else {
+                None
+            };
+            filters.push(match simd {
+                Some(f) => Filters::Lanes(f),
+                None => Filters::Each(
+                    (0..lanes)
+                        .map(|_| BiasFilter::new(&e.model, &prior, e.linearisation.clone(), n))
+                        .collect::<Result<_, _>>()?,
+                ),
+            });
+        }
+        Ok(filters)
+    }
+
+    /// Up to [`LANES`] runs in lockstep.
+    fn simulate_lanes(
+        &self,
+        runs: &[usize],
+        mode: Mode,
+        mut sink: impl FnMut(usize, &ScanRecord),
+    ) -> Result<(), SimError> {
+        debug_assert!(runs.len() <= LANES);
+        let estimate = mode != Mode::Recording;
+        let sc = &self.scenario;
+        let n = self.radars.len();
+        let v3 = Vector3::from;
+        let mut lanes: Vec<Lane> = runs
+            .iter()
+            .map(|&run| Lane {
+                run,
+                rng: Pcg64::new(sc.seed as u128, run as u128),
+                ships: sc
+                    .ships
+                    .iter()
+                    .map(|s| Mover {
+                        p: v3(s.position_m),
+                        v: v3(s.velocity_mps),
+                        sigma: v3(s.process_noise_mps2),
+                    })
+                    .collect(),
+                targets: sc
+                    .all_targets()
+                    .iter()
+                    .map(|t| Mover {
+                        p: v3(t.position_m),
+                        v: v3(t.velocity_mps),
+                        sigma: v3(t.process_noise_mps2),
+                    })
+                    .collect(),
+                record: ScanRecord {
+                    scan: 0,
+                    metrics: Vec::new(),
+                    measurements: Vec::new(),
+                    ships: Vec::new(),
+                    target_enu_m: Vec::new(),
+                    estimates: Vec::new(),
+                },
+                sites: Vec::with_capacity(n),
+                states: vec![Vec::new(); self.estimators.len()],
+                nees: vec![0.0; self.estimators.len()],
+                error: None,
+            })
+            .collect();
+        let mut filters = if estimate {
+            self.new_filters(runs.len())
+                .map_err(|source| SimError::Filter {
+                    run: runs[0],
+                    scan: 0,
+                    source,
+                })?
+        } else {
+            Vec::new()
+        };
+        // The true platform rotations, once (every plot of a radar uses its own).
+        let rotations: Vec<Matrix3<f64>> = self
+            .radars
+            .iter()
+            .map(|r| r.attitude.platform_to_enu())
+            .collect();
+        for scan in 0..sc.scans {
+            for lane in lanes.iter_mut().filter(|l| l.error.is_none()) {
+                if let Err(e) = self.truth_and_plots(lane, scan, &rotations) {
+                    lane.error = Some(e);
+                }
+            }
+            if estimate {
+                self.update_filters(&mut lanes, &mut filters, scan);
+                for lane in lanes.iter_mut().filter(|l| l.error.is_none()) {
+                    if let Err(source) = self.lane_metrics(lane, mode) {
+                        lane.error = Some(SimError::Filter {
+                            run: lane.run,
+                            scan,
+                            source,
+                        });
+                    }
+                }
+            }
+            for (l, lane) in lanes.iter().enumerate() {
+                if lane.error.is_none() {
+                    sink(l, &lane.record);
+                }
+            }
+        }
+        match lanes.into_iter().find_map(|l| l.error) {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    /// One scan's motion, geodetic positions, frames and plots of one run, into its record.
+    fn truth_and_plots(
+        &self,
+        lane: &mut Lane,
+        scan: usize,
+        rotations: &[Matrix3<f64>],
+    ) -> Result<(), SimError> {
+        let sc = &self.scenario;
+        let run = lane.run;
+        if scan > 0 {
+            for s in lane.ships.iter_mut() {
+                s.step(sc.period_s, &mut lane.rng);
+            }
+            for t in lane.targets.iter_mut() {
+                t.step(sc.period_s, &mut lane.rng);
+            }
+        }
+        let rec = &mut lane.record;
+        rec.scan = scan;
+        rec.ships.clear();
+        lane.sites.clear();
+        for (frame, ship) in self.ship_frames.iter().zip(&lane.ships) {
+            let g = frame
+                .point(ship.p)
+                .to_geodetic()
+                .map_err(|source| SimError::Frame { run, scan, source })?;
+            rec.ships.push(g);
+            lane.sites.push(EnuFrame::at(g));
+        }
+        let targets = lane.targets.len();
+        rec.target_enu_m.resize_with(targets, Vec::new);
+        rec.measurements.resize_with(targets, Vec::new);
+        for (t, target) in lane.targets.iter().enumerate() {
+            let ecef = self.centre.point(target.p).to_ecef();
+            let enu = &mut rec.target_enu_m[t];
+            enu.clear();
+            enu.extend(lane.sites.iter().map(|s| s.point_from_ecef(&ecef).xyz()));
+            // Every radar always draws its noise, so that the random stream does not depend on
+            // whether a plot could be formed.
+            let row = &mut rec.measurements[t];
+            row.clear();
+            for ((radar, x), rot) in self.radars.iter().zip(enu.iter()).zip(rotations) {
+                match radar.measure_rotated(rot, x, &mut lane.rng) {
+                    Ok(m) => row.push(Some(m)),
+                    // Beyond the zenith (the biased elevation passes 90°) no radar reports the
+                    // plot.
+                    Err(SensorError::ElevationOutOfRange { .. }) => row.push(None),
+                    Err(source) => return Err(SimError::Sensor { run, scan, source }),
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Every target's epoch of every lane into every estimator.
+    fn update_filters(&self, lanes: &mut [Lane], filters: &mut [Filters], scan: usize) {
+        let sc = &self.scenario;
+        let targets = sc.all_targets().len();
+        for track in 0..targets {
+            // Linearised at the measurements, an epoch is the same for every model: once per lane.
+            let mut measured: [Option<Observation>; LANES] = std::array::from_fn(|_| None);
+            for (l, lane) in lanes.iter_mut().enumerate() {
+                if lane.error.is_some() {
+                    continue;
+                }
+                let sightings = lane.record.sightings(track, &lane.sites, &self.radars);
+                if sightings.len() < 2 {
+                    continue;
+                }
+                let epoch = Epoch {
+                    track: track as u32,
+                    time_s: scan as f64 * sc.period_s,
+                    sightings: &sightings,
+                };
+                let run = lane.run;
+                let ferr = |source| SimError::Filter { run, scan, source };
+                let mut failed = None;
+                for f in filters.iter_mut() {
+                    let Filters::Each(each) = f else { continue };
+                    let f = &mut each[l];
+                    let done = if *f.linearisation() == Linearisation::Measured {
+                        if measured[l].is_none() {
+                            match Observation::linearise(&epoch, &Linearisation::Measured, &[]) {
+                                Ok(o) => measured[l] = Some(o),
+                                Err(e) => {
+                                    failed = Some(ferr(e));
+                                    break;
+                                }
+                            }
+                        }
+                        f.update_observation(measured[l].as_ref().expect("just set"))
+                            .map(|_| ())
+                    } else {
+                        f.update(&epoch).map(|_| ())
+                    };
+                    if let Err(e) = done {
+                        failed = Some(ferr(e));
+                        break;
+                    }
+                }
+                if failed.is_none()
+                    && measured[l].is_none()
+                    && filters.iter().any(|f| matches!(f, Filters::Lanes(_)))
+                {
+                    match Observation::linearise(&epoch, &Linearisation::Measured, &[]) {
+                        Ok(o) => measured[l] = Some(o),
+                        Err(e) => failed = Some(ferr(e)),
+                    }
+                }
+                if let Some(e) = failed {
+                    lane.error = Some(e);
+                    measured[l] = None;
+                }
+            }
+            for f in filters.iter_mut() {
+                let Filters::Lanes(f) = f else { continue };
+                let obs: [Option<&Observation>; LANES] =
+                    std::array::from_fn(|l| match (lanes.get(l), &measured[l]) {
+                        (Some(lane), Some(o)) if lane.error.is_none() => Some(o),
+                        _ => None,
+                    });
+                for (l, done) in f.update_observations(obs).into_iter().enumerate() {
+                    if let Err(source) = done {
+                        let lane = &mut lanes[l];
+                        if lane.error.is_none() {
+                            lane.error = Some(SimError::Filter {
+                                run: lane.run,
+                                scan,
+                                source,
+                            });
+                        }
+                    }
+                }
+            }
+        }
+        // The estimates after this scan, and NEES, per lane.
+        for (i, (f, e)) in filters.iter().zip(&self.estimators).enumerate() {
+            match f {
+                Filters::Lanes(f) => {
+                    let nees = f.nees(&e.truth);
+                    for (l, lane) in lanes.iter_mut().enumerate() {
+                        f.state_into(l, &mut lane.states[i]);
+                        lane.nees[i] = nees[l];
+                    }
+                }
+                Filters::Each(each) => {
+                    for (lane, f) in lanes.iter_mut().zip(each) {
+                        lane.states[i].clear();
+                        lane.states[i].extend_from_slice(f.state());
+                        lane.nees[i] = f.filter().nees(&e.truth);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The estimates (replay) and metrics of one lane's scan, into its record.
+    fn lane_metrics(&self, lane: &mut Lane, mode: Mode) -> Result<(), FilterError> {
+        let rec = &mut lane.record;
+        if mode == Mode::Replay {
+            rec.estimates.clone_from(&lane.states);
+        }
+        if rec.complete() {
+            rec.metrics.resize(self.metrics.len(), 0.0);
+            let mut out = std::mem::take(&mut rec.metrics);
+            let done = self.scan_metrics(&lane.states, &lane.nees, rec, &mut out);
+            rec.metrics = out;
+            done
+        } else {
+            rec.metrics.clear();
+            Ok(())
+        }
+    }
+
+    /// The metrics of one complete scan, in [`crate::MetricSet`] order, from every estimator's
+    /// state and NEES.
+    fn scan_metrics(
+        &self,
+        states: &[Vec<f64>],
+        nees: &[f64],
+        record: &ScanRecord,
+        out: &mut [f64],
+    ) -> Result<(), FilterError> {
+        let n = self.radars.len();
+        let targets = record.measurements.len() as f64;
+        let sq = |x: f64| x * x;
+        let plot = |t: usize, r: usize| record.measurements[t][r].expect("complete scan");
+        let mut k = 0;
+        let put = |out: &mut [f64], k: &mut usize, v: f64| {
+            out[*k] = v;
+            *k += 1;
+        };
+        for ((e, x), nees) in self.estimators.iter().zip(states).zip(nees) {
+            for (_, read, truth) in &e.quantities {
+                put(out, &mut k, sq(read.value(x) - truth));
+            }
+            for (r, gross) in e.gross.iter().enumerate() {
+                if let Some((dr, kr)) = gross {
+                    let t = &self.truth[r];
+                    let mut s = 0.0;
+                    for (ti, enu) in record.target_enu_m.iter().enumerate() {
+                        let gross_true = t.offset.range_m() + t.offset.range_gain() * enu[r].norm();
+                        s += sq(x[*dr] + x[*kr] * plot(ti, r).range_m() - gross_true);
+                    }
+                    put(out, &mut k, s / targets);
+                }
+            }
+            let fixes = corrections_of(e.model.components(), x, n)?;
+            // Rectified with the estimate, and (where it has them) without its pitch and roll
+            // (metrics in that order: variant, radar, axis): the offsets are removed once for
+            // both, and a zero attitude is the identity (exactly: the rotation of zero angles has
+            // entries 1 and ±0), so it is not applied.
+            let variants = if e.pitch_roll { 2 } else { 1 };
+            for (r, fix) in fixes.iter().enumerate() {
+                let rotation = (fix.attitude != AttitudeBiases::default())
+                    .then(|| fix.attitude.platform_to_enu());
+                let mut s = [Vector3::zeros(); 2];
+                for (ti, enu) in record.target_enu_m.iter().enumerate() {
+                    let xp = rectify_offsets(&plot(ti, r), &fix.offset);
+                    let with = match &rotation {
+                        Some(t) => t * xp,
+                        None => xp,
+                    };
+                    s[0] += (with - enu[r]).map(sq);
+                    s[1] += (xp - enu[r]).map(sq);
+                }
+                for (v, sv) in s.iter().enumerate().take(variants) {
+                    for axis in 0..3 {
+                        out[k + (v * n + r) * 3 + axis] = sv[axis] / targets;
+                    }
+                }
+            }
+            k += variants * n * 3;
+            put(out, &mut k, *nees);
+        }
+        for r in 0..n {
+            let mut s = Vector3::zeros();
+            for (ti, enu) in record.target_enu_m.iter().enumerate() {
+                s += (plot(ti, r).cartesian() - enu[r]).map(sq);
+            }
+            for axis in 0..3 {
+                put(out, &mut k, s[axis] / targets);
+            }
+        }
+        debug_assert_eq!(k, self.metrics.len());
+        Ok(())
+    }
+}
