@@ -43,6 +43,7 @@ impl<const N: usize> KalmanLanes<N> {
     /// One update of the lanes of `active` with `z = Hx + v`, `v ~ N(0, R)` (column-major, one
     /// lane per filter); per lane, what [`crate::KalmanFilter::update`] would return (an
     /// inactive lane: `Ok`, unchanged). A refused lane is left unchanged.
+    #[inline(always)]
     pub fn update(
         &mut self,
         z: &[F64x4; 3],
@@ -109,8 +110,10 @@ pub struct BiasFilterLanes {
     radars: usize,
     filters: Sized,
     h: Vec<f64>,
+    arch: pulp::Arch,
 }
 
+#[inline(always)]
 fn gather<const N: usize>(
     obs: &[Option<&Observation>; LANES],
     model: &BiasModel,
@@ -146,6 +149,38 @@ fn gather<const N: usize>(
     (z, h, r)
 }
 
+/// One update of the lanes, as a [`pulp::WithSimd`] operation: its `with_simd` and everything
+/// it calls are inlined into the function that `pulp` compiles for each instruction set.
+struct UpdateOp<'a> {
+    filters: &'a mut Sized,
+    model: &'a BiasModel,
+    h_buf: &'a mut Vec<f64>,
+    obs: &'a [Option<&'a Observation>; LANES],
+    active: [bool; LANES],
+}
+
+impl pulp::WithSimd for UpdateOp<'_> {
+    type Output = [Result<(), FilterError>; LANES];
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+        let (obs, model, active) = (self.obs, self.model, self.active);
+        match self.filters {
+            Sized::S8(f) => {
+                let (z, h, r) = gather::<8>(obs, model, self.h_buf);
+                f.update(&z, &h, &r, active)
+            }
+            Sized::S12(f) => {
+                let (z, h, r) = gather::<12>(obs, model, self.h_buf);
+                f.update(&z, &h, &r, active)
+            }
+            Sized::S14(f) => {
+                let (z, h, r) = gather::<14>(obs, model, self.h_buf);
+                f.update(&z, &h, &r, active)
+            }
+        }
+    }
+}
+
 impl BiasFilterLanes {
     /// [`LANES`] filters on `model` with zero prior mean and the prior 1σ `prior`, for data of
     /// `radars` radars; `None` when the model's size has no lane filter (then use
@@ -175,6 +210,7 @@ impl BiasFilterLanes {
             radars,
             filters,
             h: Vec::new(),
+            arch: pulp::Arch::new(),
         }))
     }
 
@@ -210,20 +246,17 @@ impl BiasFilterLanes {
             }
         }
         let active = usable.map(|o| o.is_some());
-        let done = match &mut self.filters {
-            Sized::S8(f) => {
-                let (z, h, r) = gather::<8>(&usable, &self.model, &mut self.h);
-                f.update(&z, &h, &r, active)
-            }
-            Sized::S12(f) => {
-                let (z, h, r) = gather::<12>(&usable, &self.model, &mut self.h);
-                f.update(&z, &h, &r, active)
-            }
-            Sized::S14(f) => {
-                let (z, h, r) = gather::<14>(&usable, &self.model, &mut self.h);
-                f.update(&z, &h, &r, active)
-            }
-        };
+        let (filters, model, h_buf) = (&mut self.filters, &self.model, &mut self.h);
+        // Inside `dispatch` the (inlined) update is compiled for the best instruction set the
+        // CPU has (AVX2: one instruction per F64x4 operation), found at run time; the numbers
+        // are the same on every path (IEEE operations, none fused).
+        let done = self.arch.dispatch(UpdateOp {
+            filters,
+            model,
+            h_buf,
+            obs: &usable,
+            active,
+        });
         for (o, d) in out.iter_mut().zip(done) {
             if o.is_ok() {
                 *o = d;
