@@ -14,6 +14,9 @@
 //! Matrices are stored as nalgebra stores them, column-major: `p[j][i]` is `P(i, j)`, `h[k][c]`
 //! is `H(c, k)`, so that [`crate::KalmanFilter`] passes its own storage without copying.
 
+// Matrix code indexes by row and column, as the formulas do.
+#![allow(clippy::needless_range_loop)]
+
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 
 /// Number of lanes of [`F64x4`] (and of runs updated together by [`crate::KalmanLanes`]).
