@@ -34,7 +34,9 @@
 //!
 //! Runs are processed in fixed blocks of [`BLOCK_RUNS`] runs, blocks in parallel, and block sums
 //! added in block order: the floating-point sums do not depend on the thread count, and memory is
-//! bounded by a batch of blocks, not by the number of runs.
+//! bounded by a batch of blocks, not by the number of runs. Within a block the runs are simulated
+//! four at a time in lockstep, and the paper's Kalman filters update the four in SIMD lanes with
+//! each run's own numbers bit for bit (the `engine` module; [`Study::with_lanes`]).
 
 mod scenario;
 
