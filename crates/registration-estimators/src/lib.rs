@@ -145,6 +145,8 @@ mod estimator;
 mod exact;
 mod filter;
 mod gate;
+mod lane_filter;
+pub mod lanes;
 mod method;
 mod ml;
 mod model;
@@ -169,6 +171,7 @@ pub use gate::{
     DEFAULT_GATE_PROBABILITY, GateDecision, Gated, MAX_GATE_PROBABILITY, MAX_GATE_ROUNDS, Misfit,
     MisfitModel, OutlierGate, Rejection, WithoutEpochs, estimate_gated,
 };
+pub use lane_filter::{BiasFilterLanes, KalmanLanes};
 pub use method::{AnyBatch, Method};
 pub use ml::{GaussNewton, MaximumLikelihood, WarmStart};
 pub use model::{BiasModel, PriorSigmas};
