@@ -321,7 +321,15 @@ pub fn estimate(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Outcom
             cfg.method.name()
         ));
     }
-    if !gated.settled {
+    if let Some(why) = &gated.stopped {
+        ui.warn(&format!(
+            "the outlier gate stopped after {} estimates: the exact model cannot be evaluated at \
+             the last one ({why}); the estimate before it is reported, with {} pairs rejected — \
+             the data may not fit the model",
+            gated.rounds,
+            gated.rejected.len()
+        ));
+    } else if !gated.settled {
         ui.warn(&format!(
             "the outlier gate did not settle in {} estimates: the {} pairs rejected by the last \
              are left out (see rejected.csv); the data may not fit the model",

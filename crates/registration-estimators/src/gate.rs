@@ -245,6 +245,9 @@ pub struct Gated<T> {
     pub rounds: usize,
     /// Whether the rejected set settled within [`MAX_GATE_ROUNDS`] estimates.
     pub settled: bool,
+    /// Why the gate stopped before it settled, when an estimate could not be evaluated (the
+    /// previous round's estimate and rejections are then the result).
+    pub stopped: Option<String>,
 }
 
 /// Estimates with `estimate` (called with the source less the rejected epochs and their number;
@@ -259,6 +262,9 @@ pub fn estimate_gated<S: EpochSource, T>(
     mut estimate: impl FnMut(&mut WithoutEpochs<'_, S>, usize) -> Result<(T, Vec<f64>), S::Error>,
 ) -> Result<Gated<T>, S::Error> {
     let mut excluded: Vec<bool> = Vec::new();
+    // The misfits the current exclusions were decided on.
+    let mut deciding: Vec<Option<Misfit>> = Vec::new();
+    let mut previous: Option<(T, Vec<Rejection>, usize)> = None;
     let mut rounds = 0;
     loop {
         let rejected = excluded.iter().filter(|r| **r).count();
@@ -271,40 +277,75 @@ pub fn estimate_gated<S: EpochSource, T>(
                 epochs: 0,
                 rounds,
                 settled: true,
+                stopped: None,
             });
         }
-        let at = MisfitModel::new(model, &state, radars)?;
+        let at = match MisfitModel::new(model, &state, radars) {
+            Ok(at) => at,
+            // An estimate the exact model cannot be evaluated at (e.g. a range gain ≤ −1, on
+            // data that do not fit): the previous round's estimate stands, if there is one.
+            Err(e) => {
+                let stopped = Some(e.to_string());
+                return Ok(match previous {
+                    Some((result, rejected, epochs)) => Gated {
+                        result,
+                        rejected,
+                        epochs,
+                        rounds,
+                        settled: false,
+                        stopped,
+                    },
+                    None => Gated {
+                        result,
+                        rejected: Vec::new(),
+                        epochs: 0,
+                        rounds,
+                        settled: false,
+                        stopped,
+                    },
+                });
+            }
+        };
         let mut misfits = Vec::new();
         source.replay(&mut |e| {
             misfits.push(at.misfit(e)?);
             Ok(())
         })?;
         let decision = gate.decide(&misfits);
+        let rejections: Vec<Rejection> = excluded
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| **r)
+            .map(|(i, _)| {
+                let misfit = misfits[i]
+                    .or(deciding.get(i).copied().flatten())
+                    .unwrap_or(Misfit {
+                        chi2: f64::NAN,
+                        dof: 0,
+                    });
+                Rejection {
+                    epoch: i,
+                    misfit,
+                    threshold: gate.threshold(misfit.dof),
+                    scale: decision.scale,
+                }
+            })
+            .collect();
         let settled = decision.rejected == excluded
             || (excluded.is_empty() && !decision.rejected.contains(&true));
         if settled || rounds == MAX_GATE_ROUNDS {
-            let rejected = excluded
-                .iter()
-                .enumerate()
-                .filter(|(_, r)| **r)
-                .filter_map(|(i, _)| {
-                    misfits[i].map(|m| Rejection {
-                        epoch: i,
-                        misfit: m,
-                        threshold: gate.threshold(m.dof),
-                        scale: decision.scale,
-                    })
-                })
-                .collect();
             return Ok(Gated {
                 result,
-                rejected,
+                rejected: rejections,
                 epochs: misfits.len(),
                 rounds,
                 settled,
+                stopped: None,
             });
         }
+        previous = Some((result, rejections, misfits.len()));
         excluded = decision.rejected;
+        deciding = misfits;
     }
 }
 
