@@ -32,9 +32,10 @@
 //! plots' errors; and the average NEES. Quantities of several targets are averaged over targets
 //! within a run.
 //!
-//! Runs are processed in fixed blocks of [`BLOCK_RUNS`] runs, blocks in parallel, and block sums
-//! added in block order: the floating-point sums do not depend on the thread count, and memory is
-//! bounded by a batch of blocks, not by the number of runs.
+//! Runs are processed in fixed blocks of [`BLOCK_RUNS`] runs, blocks in parallel, each block
+//! summed in run order and the block sums added exactly ([`ExactSum`]) in block order: the sums
+//! do not depend on the thread count nor on how the runs are split into shards at block
+//! boundaries ([`shard`]), and memory is bounded by a batch of blocks, not by the number of runs.
 
 mod scenario;
 
@@ -45,6 +46,13 @@ pub use scenario::{
 mod metrics;
 
 pub mod compare;
+
+mod exact;
+pub mod shard;
+pub mod sweep;
+
+pub use exact::ExactSum;
+pub use shard::{Partial, ShardSpec};
 
 pub use metrics::{Accumulator, Metric, MetricSet, Quantity};
 pub use scenario::{EstimatorEntry, ModelName, toml_error_parts, toml_key_at};
@@ -348,14 +356,27 @@ impl Study {
         self.run_range(0..self.scenario.runs, progress)
     }
 
-    /// Runs `runs` (a range of run indices) and accumulates them.
+    /// Runs `runs` (a range of run indices) and accumulates them: [`Study::run_partial`]'s
+    /// exact sums rounded to `f64`.
     pub fn run_range(
         &self,
         runs: std::ops::Range<usize>,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Accumulator, SimError> {
+        Ok(self.run_partial(runs, progress)?.accumulator())
+    }
+
+    /// Runs `runs` and keeps their per-scan sums exactly: blocks of [`BLOCK_RUNS`] runs from
+    /// `runs.start`, each summed in `f64` in run order, the blocks' sums added exactly (in
+    /// block order), so that ranges cut at block boundaries merge into the same bits
+    /// ([`Partial::merge`], [`shard`]).
+    pub fn run_partial(
+        &self,
+        runs: std::ops::Range<usize>,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Partial, SimError> {
         let scans = self.scenario.scans;
-        let mut total = Accumulator::new(self.metrics.clone(), scans);
+        let mut total = Partial::new(self.metrics.clone(), scans);
         let blocks: Vec<std::ops::Range<usize>> = runs
             .clone()
             .step_by(BLOCK_RUNS)
@@ -380,7 +401,7 @@ impl Study {
                 })
                 .collect();
             for s in sums {
-                total.add(&s?);
+                total.add_block(&s?);
             }
         }
         Ok(total)

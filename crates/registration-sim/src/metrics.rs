@@ -207,15 +207,6 @@ impl Accumulator {
             set,
         }
     }
-    pub(crate) fn add(&mut self, other: &Accumulator) {
-        for (x, y) in self.sums.iter_mut().zip(&other.sums) {
-            *x += y;
-        }
-        for (a, b) in self.counts.iter_mut().zip(&other.counts) {
-            *a += b;
-        }
-        self.runs += other.runs;
-    }
     pub(crate) fn push(&mut self, scan: usize, metrics: &[f64]) {
         let m = self.set.len();
         for (x, y) in self.sums[scan * m..(scan + 1) * m].iter_mut().zip(metrics) {
@@ -225,6 +216,25 @@ impl Accumulator {
     }
     pub(crate) fn count_run(&mut self) {
         self.runs += 1;
+    }
+    /// An accumulator of these sums (scan-major, [`MetricSet`] order), counts and runs.
+    pub(crate) fn from_parts(
+        set: Arc<MetricSet>,
+        sums: Vec<f64>,
+        counts: Vec<usize>,
+        runs: usize,
+    ) -> Self {
+        debug_assert_eq!(sums.len(), counts.len() * set.len());
+        Self {
+            set,
+            sums,
+            counts,
+            runs,
+        }
+    }
+    /// Every sum (scan-major, [`MetricSet`] order) and the per-scan counts.
+    pub(crate) fn parts(&self) -> (&[f64], &[usize]) {
+        (&self.sums, &self.counts)
     }
     /// The metrics accumulated.
     pub fn metrics(&self) -> &MetricSet {

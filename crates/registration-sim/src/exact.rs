@@ -1,0 +1,250 @@
+//! Exact sums of `f64` values, whose rounded result does not depend on the order of the
+//! additions nor on how they are grouped (so a study split into shards sums to the same bits).
+
+/// The exact sum of any number of finite `f64` values, kept as a non-overlapping expansion
+/// (Shewchuk, "Adaptive precision floating-point arithmetic and fast robust geometric
+/// predicates", 1997): nonzero partials of strictly increasing magnitude whose exact
+/// (unrounded) sum is the exact sum of every value added. [`ExactSum::value`] rounds it to the
+/// nearest `f64` (ties to even), so it is the same whatever the order of the additions.
+///
+/// Non-finite values (and a sum beyond `f64`'s range) are summed apart in `f64`: then the
+/// value is `±∞` or NaN, as a plain sum would give.
+#[derive(Debug, Clone, Default)]
+pub struct ExactSum {
+    partials: Vec<f64>,
+    /// 0, or the `f64` sum of the non-finite values added (and of any overflow).
+    special: f64,
+}
+
+/// `a + b` as the rounded sum and its exact error, for `|a| ≥ |b|` (Dekker's fast two-sum).
+fn fast_two_sum(a: f64, b: f64) -> (f64, f64) {
+    let hi = a + b;
+    (hi, b - (hi - a))
+}
+
+impl ExactSum {
+    /// The empty sum (zero).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds `x` exactly.
+    pub fn add(&mut self, x: f64) {
+        if !x.is_finite() {
+            self.special += x;
+            return;
+        }
+        // Add x to every partial from the smallest up, keeping the nonzero rounding errors as
+        // the new partials; what is carried up is the new largest one.
+        let mut carry = x;
+        let mut kept = 0;
+        for j in 0..self.partials.len() {
+            let p = self.partials[j];
+            let (big, small) = if carry.abs() < p.abs() {
+                (p, carry)
+            } else {
+                (carry, p)
+            };
+            let (hi, lo) = fast_two_sum(big, small);
+            if !hi.is_finite() {
+                // Beyond f64's range: the sum is ±∞ whatever comes later.
+                self.special += hi;
+                return;
+            }
+            if lo != 0.0 {
+                self.partials[kept] = lo;
+                kept += 1;
+            }
+            carry = hi;
+        }
+        self.partials.truncate(kept);
+        if carry != 0.0 {
+            self.partials.push(carry);
+        }
+    }
+
+    /// Adds another exact sum exactly.
+    pub fn add_sum(&mut self, other: &ExactSum) {
+        for &p in &other.partials {
+            self.add(p);
+        }
+        if other.special != 0.0 || other.special.is_nan() {
+            self.special += other.special;
+        }
+    }
+
+    /// The exact sum rounded to the nearest `f64`, ties to even (`0.0` for the empty sum).
+    pub fn value(&self) -> f64 {
+        if self.special != 0.0 || self.special.is_nan() {
+            return self.special;
+        }
+        let p = &self.partials;
+        let Some(mut n) = p.len().checked_sub(1) else {
+            return 0.0;
+        };
+        // From the largest partial down, while the running sum stays exact.
+        let mut hi = p[n];
+        let mut lo = 0.0;
+        while n > 0 {
+            n -= 1;
+            let (h, l) = fast_two_sum(hi, p[n]);
+            hi = h;
+            lo = l;
+            if lo != 0.0 {
+                break;
+            }
+        }
+        // `hi + lo` was rounded to `hi` with `lo` exactly half an ulp away only if `lo`'s
+        // partial below pulls the exact sum past that halfway point: then round the other way.
+        if n > 0 && ((lo < 0.0 && p[n - 1] < 0.0) || (lo > 0.0 && p[n - 1] > 0.0)) {
+            let twice = lo * 2.0;
+            let up = hi + twice;
+            if up - hi == twice {
+                hi = up;
+            }
+        }
+        hi
+    }
+
+    /// The partials (finite, nonzero, strictly increasing in magnitude): with
+    /// [`ExactSum::special`], everything needed to rebuild the sum ([`ExactSum::from_parts`]).
+    pub fn partials(&self) -> &[f64] {
+        &self.partials
+    }
+
+    /// `0.0`, or the non-finite part (`±∞` or NaN) that decides [`ExactSum::value`].
+    pub fn special(&self) -> f64 {
+        self.special
+    }
+
+    /// The sum of `partials` (any finite values, in any order) and `special`, exactly.
+    pub fn from_parts(partials: &[f64], special: f64) -> Self {
+        let mut s = Self::new();
+        for &p in partials {
+            s.add(p);
+        }
+        if special != 0.0 || special.is_nan() {
+            s.special += special;
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::RngExt;
+    use rand_pcg::Pcg64;
+
+    /// The exact sum of values `m × 2^e` (|m| < 2^30, −30 ≤ e ≤ 30) in fixed point with 2^−60
+    /// as unit, correctly rounded: an independent reference.
+    fn reference(values: &[f64]) -> f64 {
+        let mut total: i128 = 0;
+        for &v in values {
+            let scaled = v * 2f64.powi(60);
+            assert_eq!(scaled.fract(), 0.0, "{v} is not a multiple of 2^-60");
+            total += scaled as i128;
+        }
+        // i128 → f64 rounds to nearest, ties to even; the scaling by a power of two is exact.
+        (total as f64) * 2f64.powi(-60)
+    }
+
+    fn sample(rng: &mut Pcg64) -> f64 {
+        let m: i64 = rng.random_range(-(1 << 30)..(1 << 30));
+        let e: i32 = rng.random_range(-30..=30);
+        m as f64 * 2f64.powi(e)
+    }
+
+    #[test]
+    fn sums_are_exact_and_correctly_rounded() {
+        let mut rng = Pcg64::new(7, 0);
+        for len in [0, 1, 2, 3, 10, 100, 1000] {
+            for _ in 0..50 {
+                let v: Vec<f64> = (0..len).map(|_| sample(&mut rng)).collect();
+                let mut s = ExactSum::new();
+                v.iter().for_each(|x| s.add(*x));
+                assert_eq!(s.value().to_bits(), reference(&v).to_bits(), "{v:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn order_and_grouping_do_not_change_the_bits() {
+        let mut rng = Pcg64::new(8, 0);
+        for _ in 0..200 {
+            // Squared errors of very different sizes, as the studies sum.
+            let v: Vec<f64> = (0..64)
+                .map(|_| {
+                    let x: f64 = rng.random::<f64>() * 10f64.powi(rng.random_range(-12..12));
+                    x * x
+                })
+                .collect();
+            let mut forward = ExactSum::new();
+            v.iter().for_each(|x| forward.add(*x));
+            let mut backward = ExactSum::new();
+            v.iter().rev().for_each(|x| backward.add(*x));
+            // Split at a random place, summed apart, then merged.
+            let cut = rng.random_range(0..=v.len());
+            let (mut a, mut b) = (ExactSum::new(), ExactSum::new());
+            v[..cut].iter().for_each(|x| a.add(*x));
+            v[cut..].iter().for_each(|x| b.add(*x));
+            b.add_sum(&a);
+            let bits = forward.value().to_bits();
+            assert_eq!(backward.value().to_bits(), bits);
+            assert_eq!(b.value().to_bits(), bits);
+            let rebuilt = ExactSum::from_parts(forward.partials(), forward.special());
+            assert_eq!(rebuilt.value().to_bits(), bits);
+        }
+    }
+
+    #[test]
+    fn a_plain_sum_loses_what_the_exact_one_keeps() {
+        let mut s = ExactSum::new();
+        for x in [1e16, 1.0, -1e16] {
+            s.add(x);
+        }
+        assert_eq!(s.value(), 1.0);
+        assert_eq!(1e16 + 1.0 - 1e16, 0.0);
+        // Ties to even across partials: 1e16 + 1 + 1e-16 is nearer 1e16 + 2 than 1e16.
+        let mut s = ExactSum::new();
+        for x in [1e-16, 1.0, 1e16] {
+            s.add(x);
+        }
+        assert_eq!(s.value(), 1e16 + 2.0);
+        let mut t = ExactSum::new();
+        for x in [1.0, 1e16] {
+            t.add(x);
+        }
+        assert_eq!(t.value(), 1e16);
+        // Partials are nonzero and strictly increasing in magnitude.
+        let p = s.partials();
+        assert!(p.iter().all(|x| *x != 0.0));
+        assert!(p.windows(2).all(|w| w[0].abs() < w[1].abs()), "{p:?}");
+    }
+
+    #[test]
+    fn empty_zero_and_non_finite_sums() {
+        assert_eq!(ExactSum::new().value().to_bits(), 0.0f64.to_bits());
+        let mut s = ExactSum::new();
+        s.add(0.0);
+        s.add(-0.0);
+        assert!(s.partials().is_empty());
+        assert_eq!(s.value(), 0.0);
+        s.add(f64::INFINITY);
+        s.add(1.0);
+        assert_eq!(s.value(), f64::INFINITY);
+        s.add(f64::NEG_INFINITY);
+        assert!(s.value().is_nan());
+        let mut big = ExactSum::new();
+        big.add(f64::MAX);
+        big.add(f64::MAX);
+        assert_eq!(big.value(), f64::INFINITY);
+        // Subnormals are exact too.
+        let tiny = f64::from_bits(1);
+        let mut t = ExactSum::new();
+        t.add(tiny);
+        t.add(1.0);
+        t.add(-1.0);
+        assert_eq!(t.value(), tiny);
+    }
+}
