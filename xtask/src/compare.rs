@@ -172,6 +172,7 @@ fn figures(c: &Comparison, dir: &Path) -> Res<Vec<(String, String)>> {
             &registration_plot::ComparisonStyle {
                 x_label: "time (s)".into(),
                 log_y: true,
+                log_x: false,
                 reference: Some((1.0, "bound".into())),
             },
             &panels,

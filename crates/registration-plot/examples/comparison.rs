@@ -74,6 +74,7 @@ fn main() {
     let style = ComparisonStyle {
         x_label: "epoch".into(),
         log_y: true,
+        log_x: false,
         reference: Some((1.0, "CRLB".into())),
     };
     write(
@@ -113,6 +114,7 @@ fn main() {
     let style = ComparisonStyle {
         x_label: "time (s)".into(),
         log_y: false,
+        log_x: false,
         reference: Some((0.5, "requirement".into())),
     };
     write(

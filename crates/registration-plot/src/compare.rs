@@ -48,6 +48,8 @@ pub struct ComparisonStyle {
     pub x_label: String,
     /// Whether the y axes are logarithmic.
     pub log_y: bool,
+    /// Whether the x axes are logarithmic (points at x ≤ 0 are then left out).
+    pub log_x: bool,
     /// A horizontal line at this y in every panel, drawn dashed black with this legend entry
     /// (`(1.0, "CRLB")`); left out when not finite, or not positive on a log axis.
     pub reference: Option<(f64, String)>,
@@ -65,9 +67,10 @@ pub struct ComparisonStyle {
 /// sixth on a dashed line with a marker (circle, triangle, square, diamond, cross), which keeps
 /// them apart in grey print. The legend lists each label once, then the reference line.
 ///
-/// A panel's x range is that of its finite x; its y range covers every value it shows and the
-/// reference, padded; on a log axis (`style.log_y`) only positive values are shown. Ticks are
-/// round numbers (`0.5, 1, 2, 5, 10`, or powers of ten, on a log axis). A panel with nothing
+/// A panel's x range is that of its finite x (on a log axis, `style.log_x`, of its positive x,
+/// padded); its y range covers every value it shows and the reference, padded; on a log axis
+/// (`style.log_y`) only positive values are shown. Ticks are round numbers (`0.5, 1, 2, 5, 10`,
+/// or powers of ten, on a log axis). A panel with nothing
 /// to show says `no values to show`; no panels make a valid figure of only the title, 560 ×
 /// 344 pixels, without a legend. Registers the bundled font first ([`register_font`]).
 ///
@@ -169,6 +172,20 @@ impl Figure<'_> {
         move |v: f64| v.is_finite() && (v > 0.0 || !log)
     }
 
+    /// The x values shown: finite, and positive on a log axis.
+    fn keep_x(&self) -> impl Fn(f64) -> bool + use<> {
+        let log = self.style.log_x;
+        move |x: f64| x.is_finite() && (x > 0.0 || !log)
+    }
+
+    /// `x` with what cannot be shown as NaN (so that the curves break there).
+    fn shown_x(&self, x: &[f64]) -> Vec<f64> {
+        let keep = self.keep_x();
+        x.iter()
+            .map(|v| if keep(*v) { *v } else { f64::NAN })
+            .collect()
+    }
+
     fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> DrawResult
     where
         DB::ErrorType: 'static,
@@ -200,11 +217,16 @@ impl Figure<'_> {
         DB::ErrorType: 'static,
     {
         let n = p.curves.iter().map(|c| c.values.len()).max().unwrap_or(0);
-        let x = &p.x[..p.x.len().min(n)];
-        let (x0, x1) = match extent(x.iter().copied(), f64::is_finite) {
-            Some((a, b)) if b > a => (a, b),
-            Some((a, _)) => (a - 1.0, a + 1.0),
-            None => (0.0, 1.0),
+        let all_x = self.shown_x(p.x);
+        let x = &all_x[..all_x.len().min(n)];
+        let (x0, x1) = if self.style.log_x {
+            log_range(extent(x.iter().copied(), f64::is_finite))
+        } else {
+            match extent(x.iter().copied(), f64::is_finite) {
+                Some((a, b)) if b > a => (a, b),
+                Some((a, _)) => (a - 1.0, a + 1.0),
+                None => (0.0, 1.0),
+            }
         };
         let keep = self.keep();
         let shown = p.curves.iter().flat_map(|c| {
@@ -220,20 +242,19 @@ impl Figure<'_> {
             let ys = (lo..hi)
                 .log_scale()
                 .with_key_points(log_ticks(lo, hi, MAX_TICKS));
-            self.chart(area, p, x0..x1, ys, lo * (hi / lo).powf(0.75))
+            self.with_x(area, p, (x0, x1), ys, lo * (hi / lo).powf(0.75))
         } else {
             let (lo, hi) = linear_range(data);
-            self.chart(area, p, x0..x1, lo..hi, lo + 0.75 * (hi - lo))
+            self.with_x(area, p, (x0, x1), lo..hi, lo + 0.75 * (hi - lo))
         }
     }
 
-    /// Draws a panel on the given y axis (plotters' round ticks on a linear one); a note at
-    /// `y_note` when there is nothing to show.
-    fn chart<DB: DrawingBackend, Y>(
+    /// Draws a panel on the given y axis and the x axis of the style.
+    fn with_x<DB: DrawingBackend, Y>(
         &self,
         area: &DrawingArea<DB, Shift>,
         p: &ComparisonPanel<'_>,
-        xs: std::ops::Range<f64>,
+        (x0, x1): (f64, f64),
         ys: Y,
         y_note: f64,
     ) -> DrawResult
@@ -242,6 +263,34 @@ impl Figure<'_> {
         Y: AsRangedCoord<Value = f64>,
         Y::CoordDescType: ValueFormatter<f64>,
     {
+        if self.style.log_x {
+            let xs = (x0..x1)
+                .log_scale()
+                .with_key_points(log_ticks(x0, x1, MAX_TICKS));
+            self.chart(area, p, xs, ys, y_note)
+        } else {
+            self.chart(area, p, x0..x1, ys, y_note)
+        }
+    }
+
+    /// Draws a panel on the given axes (plotters' round ticks on a linear one); a note at
+    /// `y_note` when there is nothing to show.
+    fn chart<DB: DrawingBackend, X, Y>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        p: &ComparisonPanel<'_>,
+        xs: X,
+        ys: Y,
+        y_note: f64,
+    ) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+        X: AsRangedCoord<Value = f64>,
+        X::CoordDescType: ValueFormatter<f64>,
+        Y: AsRangedCoord<Value = f64>,
+        Y::CoordDescType: ValueFormatter<f64>,
+    {
+        let px = self.shown_x(p.x);
         let mut chart = ChartBuilder::on(area)
             .caption(&p.title, ("sans-serif", 15))
             .margin(8)
@@ -269,7 +318,7 @@ impl Figure<'_> {
         for c in p.curves {
             let i = self.labels.iter().position(|l| *l == c.label).unwrap_or(0);
             let look = look(i);
-            let runs = runs(p.x, c.values, self.keep());
+            let runs = runs(&px, c.values, self.keep());
             drawn |= !runs.is_empty();
             for run in runs {
                 if let [single] = run[..] {
@@ -282,16 +331,16 @@ impl Figure<'_> {
             }
             if let Some(m) = look.marker {
                 // About eight markers a curve, staggered so that curves do not share them.
-                let n = p.x.len().min(c.values.len());
+                let n = px.len().min(c.values.len());
                 let step = (n / 8).max(1);
                 let offset = (i.saturating_sub(5) * step) / 5;
                 let keep = self.keep();
-                let at =
-                    p.x.iter()
-                        .zip(c.values)
-                        .enumerate()
-                        .filter(|(k, (x, v))| k % step == offset && x.is_finite() && keep(**v))
-                        .map(|(_, (x, v))| (*x, *v));
+                let at = px
+                    .iter()
+                    .zip(c.values)
+                    .enumerate()
+                    .filter(|(k, (x, v))| k % step == offset && x.is_finite() && keep(**v))
+                    .map(|(_, (x, v))| (*x, *v));
                 for c in at {
                     draw_marker(chart.plotting_area(), m, c, look.colour)?;
                 }

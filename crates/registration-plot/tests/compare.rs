@@ -95,6 +95,7 @@ fn twelve_panels_of_nine_curves_on_log_axes() {
     let style = ComparisonStyle {
         x_label: "epoch".into(),
         log_y: true,
+        log_x: false,
         reference: Some((1.0, "CRLB".into())),
     };
     let panels = panels(&x, &curves, 12);
@@ -135,6 +136,7 @@ fn linear_axes_with_five_panels_in_two_columns() {
     let style = ComparisonStyle {
         x_label: "time (s)".into(),
         log_y: false,
+        log_x: false,
         reference: Some((0.25, "goal".into())),
     };
     draw_comparison(&svg, &png, "Linear", &style, &panels(&x, &curves, 5)).unwrap();
@@ -185,6 +187,7 @@ fn all_nan_curves_leave_a_note_and_their_legend() {
         let style = ComparisonStyle {
             x_label: "epoch".into(),
             log_y,
+            log_x: false,
             // Not drawable on a log axis: left out there.
             reference: Some((-0.5, "floor".into())),
         };
@@ -244,4 +247,32 @@ fn unwritable_path_is_an_error_naming_it() {
     )
     .unwrap_err();
     assert!(e.to_string().contains("x.svg"), "{e}");
+}
+
+#[test]
+fn a_log_x_axis_has_decade_ticks_and_leaves_out_x_at_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    let (svg, png) = (dir.path().join("l.svg"), dir.path().join("l.png"));
+    let x = [0.0, 0.01, 0.1, 1.0];
+    let v = [5.0, 1.0, 2.0, 3.0];
+    let curves = [Curve {
+        label: "rmse",
+        values: &v,
+    }];
+    for log_x in [true, false] {
+        let style = ComparisonStyle {
+            x_label: "σ (deg)".into(),
+            log_x,
+            ..ComparisonStyle::default()
+        };
+        draw_comparison(&svg, &png, "Log x", &style, &panels(&x, &curves, 1)).unwrap();
+        let (_, texts) = svg_texts(&svg);
+        let has = |s: &str| texts.iter().any(|t| t == s);
+        // Decades on a log axis, steps of 0.2 on a linear one.
+        assert_eq!(has("0.01") && has("0.1"), log_x, "{texts:?}");
+        assert_eq!(has("0.4") && has("0.8"), !log_x, "{texts:?}");
+        // The point at x = 0 (y = 5) is left out of the log axis's range: y stops below 5.
+        assert_eq!(has("5"), !log_x, "{texts:?}");
+        assert_eq!(png_size(&png, 1_000).0, 560);
+    }
 }
