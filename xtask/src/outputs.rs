@@ -1,6 +1,7 @@
 //! Everything reproduce-paper writes: figures, CSVs, summary.json and report.md.
 
 use super::*;
+use registration_plot::{Series, Style};
 
 /// Writes every output into a fresh folder next to `out`, then moves it into place.
 pub(crate) fn write_all(sc: &Scenario, r: &Results, out: &Path) -> Res<()> {
@@ -40,7 +41,6 @@ pub(crate) fn write_folder(out: &Path, write: impl FnOnce(&Path) -> Res<()>) -> 
     Ok(())
 }
 
-/// The figures: file stem, title, y label, curves (metric, legend, series style).
 /// A figure: file stem, title, y label, curves (metric, legend, series style).
 type Figure = (
     &'static str,
@@ -188,7 +188,33 @@ fn write_into(sc: &Scenario, r: &Results, dir: &Path) -> Res<()> {
         .collect();
     std::fs::write(dir.join("nees.csv"), nees)?;
 
-    let claims = claims(sc, r);
+    let claims = claims(sc, acc, Some((r.aam_update_ns, r.obem_update_ns)));
+    let summary = json!({
+        "scenario": sc.name, "runs": acc.runs(), "scans": acc.scans(), "seed": sc.seed,
+        "final_rmse": final_rmse(acc),
+        "claims": claims_json(&claims),
+        "propositions": {"aam_gramian_null_directions": r.null_directions, "merged_gramian_condition": r.merged_condition,
+                         "merged_gramian_rank_exact_positions": r.exact_merged_rank, "merged_smallest_eigenvalues_exact_positions": r.exact_merged_eigen},
+        "timing": {"study_s": r.study_s, "aam_update_ns": r.aam_update_ns, "obem_update_ns": r.obem_update_ns}
+    });
+    std::fs::write(
+        dir.join("summary.json"),
+        serde_json::to_string_pretty(&summary)? + "\n",
+    )?;
+    std::fs::write(dir.join("report.md"), report(sc, r, &claims, &fig_list))?;
+    Ok(())
+}
+
+/// The claims as summary.json lists them.
+pub(crate) fn claims_json(claims: &[Claim]) -> serde_json::Value {
+    claims
+        .iter()
+        .map(|c| json!({"id": c.id, "statement": c.statement, "holds": c.holds, "evidence": c.evidence}))
+        .collect()
+}
+
+/// summary.json's `final_rmse`: the paper's quantities at the last scan.
+pub(crate) fn final_rmse(acc: &Accumulator) -> serde_json::Value {
     let last = acc.scans() - 1;
     let v = |m: &str| acc.value(m, last).expect("checked in reproduce");
     use pm::*;
@@ -201,26 +227,13 @@ fn write_into(sc: &Scenario, r: &Results, dir: &Path) -> Res<()> {
                      "azimuth_minus_yaw_deg": p(AzYawObem1, AzYawObem2)}
         })
     };
-    let summary = json!({
-        "scenario": sc.name, "runs": acc.runs(), "scans": acc.scans(), "seed": sc.seed,
-        "final_rmse": {
-            "radar1": radar(0), "radar2": radar(1),
-            "rectified_radar1_m": {
-                "raw": [v(RawX), v(RawY), v(RawZ)], "obem": [v(ObemX), v(ObemY), v(ObemZ)],
-                "aam": [v(AamX), v(AamY), v(AamZ)], "aam_without_pitch_roll": [v(AamNoPrX), v(AamNoPrY), v(AamNoPrZ)]
-            }
-        },
-        "claims": claims.iter().map(|c| json!({"id": c.id, "statement": c.statement, "holds": c.holds, "evidence": c.evidence})).collect::<Vec<_>>(),
-        "propositions": {"aam_gramian_null_directions": r.null_directions, "merged_gramian_condition": r.merged_condition,
-                         "merged_gramian_rank_exact_positions": r.exact_merged_rank, "merged_smallest_eigenvalues_exact_positions": r.exact_merged_eigen},
-        "timing": {"study_s": r.study_s, "aam_update_ns": r.aam_update_ns, "obem_update_ns": r.obem_update_ns}
-    });
-    std::fs::write(
-        dir.join("summary.json"),
-        serde_json::to_string_pretty(&summary)? + "\n",
-    )?;
-    std::fs::write(dir.join("report.md"), report(sc, r, &claims, &fig_list))?;
-    Ok(())
+    json!({
+        "radar1": radar(0), "radar2": radar(1),
+        "rectified_radar1_m": {
+            "raw": [v(RawX), v(RawY), v(RawZ)], "obem": [v(ObemX), v(ObemY), v(ObemZ)],
+            "aam": [v(AamX), v(AamY), v(AamZ)], "aam_without_pitch_roll": [v(AamNoPrX), v(AamNoPrY), v(AamNoPrZ)]
+        }
+    })
 }
 
 fn report(sc: &Scenario, r: &Results, claims: &[Claim], figs: &[(&str, &str)]) -> String {

@@ -342,7 +342,7 @@ impl SweepSpec {
     /// An axis label: what is swept, with its unit.
     pub fn axis_label(&self) -> String {
         if self.parameter == ANGLE_NOISE_DEG {
-            "angle noise σ, azimuth and elevation, every radar (deg)".into()
+            "angle noise σ of azimuth and elevation, every radar (deg)".into()
         } else if self.unit().is_empty() {
             self.parameter.clone()
         } else {
