@@ -35,9 +35,19 @@ work=$(mktemp -d /tmp/registration-slurm.XXXXXX)
 chmod 755 "$work" # munged wants its socket's folder reachable
 mkdir -p "$work/state" "$work/spool"
 stop() {
+  local pids=()
   for p in slurmd slurmctld munged; do
-    if [ -s "$work/$p.pid" ]; then kill "$(cat "$work/$p.pid")" 2>/dev/null || true; fi
+    if [ -s "$work/$p.pid" ]; then pids+=("$(cat "$work/$p.pid")"); fi
   done
+  for pid in "${pids[@]}"; do kill "$pid" 2>/dev/null || true; done
+  # slurmctld saves its state before it exits: wait for them (10 s at most).
+  for _ in $(seq 50); do
+    local alive=0
+    for pid in "${pids[@]}"; do if kill -0 "$pid" 2>/dev/null; then alive=1; fi; done
+    [ "$alive" = 0 ] && break
+    sleep 0.2
+  done
+  if [ "${keep_work:-1}" = 0 ]; then rm -rf "$work"; fi
 }
 logs() {
   for f in munged.log slurmctld.log slurmd.log slurmctld.out slurmd.out; do
@@ -109,4 +119,5 @@ echo "job array of $shards shards done in $((SECONDS - t1)) s"
 "$XTASK" reproduce-paper --merge "$out"/shards/shard-*-of-"$shards".json --out "$out/merged"
 "$XTASK" reproduce-paper --runs "$runs" --out "$out/unsharded"
 python3 scripts/same-outputs.py "$out/unsharded" "$out/merged"
+keep_work=0 # the logs are kept only when something failed
 echo "Slurm check passed in $((SECONDS - t0)) s"
