@@ -39,12 +39,17 @@ pub(crate) fn prepare(sc: Scenario, spec: SweepSpec, file: &str) -> Sweep {
     sweep
 }
 
-/// Runs `runs` of every value with one progress bar; the partials and the seconds it took.
-fn run_all(sw: &Sweep, runs: std::ops::Range<usize>) -> Res<(Vec<registration_sim::Partial>, f64)> {
+/// Runs `runs` of every value with one progress bar: the partials (or, for all the runs, the
+/// accumulators) and the seconds it took.
+fn run_all<T>(
+    sw: &Sweep,
+    runs: std::ops::Range<usize>,
+    run: impl FnOnce(&(dyn Fn(usize, usize) + Sync)) -> Result<Vec<T>, registration_sim::SimError>,
+) -> Res<(Vec<T>, f64)> {
     let per = runs.len();
     let bar = reproduce::bar(per * sw.studies().len(), &sw.base().name)?;
     let t = Instant::now();
-    let partials = sw.run_partial(runs, &|i, n| bar.set_position((i * per + n) as u64))?;
+    let partials = run(&|i, n| bar.set_position((i * per + n) as u64))?;
     let seconds = t.elapsed().as_secs_f64();
     bar.finish_and_clear();
     eprintln!(
@@ -58,14 +63,14 @@ fn run_all(sw: &Sweep, runs: std::ops::Range<usize>) -> Res<(Vec<registration_si
 
 /// The whole sweep, then its outputs into `out` (default `target/sweep/NAME-PARAMETER`).
 pub(crate) fn run(sw: &Sweep, out: Option<PathBuf>, root: &Path) -> Res<()> {
-    let (partials, seconds) = run_all(sw, 0..sw.base().runs)?;
-    let accs = partials.iter().map(|p| p.accumulator()).collect();
+    let (accs, seconds) = run_all(sw, 0..sw.base().runs, |p| sw.run(p))?;
     write(sw, accs, seconds, 1, &out_dir(sw, out, root))
 }
 
 /// Shard `shard` of every value, written to `dir/shard-K-of-N.json`.
 pub(crate) fn shard(sw: &Sweep, shard: ShardSpec, dir: &Path) -> Res<()> {
-    let (partials, seconds) = run_all(sw, shard.runs(sw.base().runs))?;
+    let runs = shard.runs(sw.base().runs);
+    let (partials, seconds) = run_all(sw, runs.clone(), |p| sw.run_partial(runs, p))?;
     let file = ShardFile::new(
         shards::SWEEP,
         sw.base(),

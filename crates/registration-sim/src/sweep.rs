@@ -420,6 +420,19 @@ impl Sweep {
         &self.studies
     }
 
+    /// Runs every value's study, one value after the other, each kept as its accumulator only
+    /// (memory: one accumulator per value); `progress(value index, runs done)`.
+    pub fn run(
+        &self,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<Vec<crate::Accumulator>, SimError> {
+        self.studies
+            .iter()
+            .enumerate()
+            .map(|(i, s)| s.run(&|n| progress(i, n)))
+            .collect()
+    }
+
     /// Runs `runs` of every value's study, one value after the other (memory: one partial per
     /// value); `progress(value index, runs done)`.
     pub fn run_partial(
