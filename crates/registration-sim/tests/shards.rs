@@ -96,6 +96,18 @@ fn shards_of_a_sweep_merge_into_the_unsharded_sweep() {
     }
     // The values differ: the sweep did set the noise.
     assert_ne!(whole[0].accumulator(), whole[1].accumulator());
+    // Run whole, each value kept as its accumulator: the same bits.
+    let accs = sweep.run(&|_, _| {}).unwrap();
+    assert_eq!(accs.len(), 2);
+    for (a, w) in accs.iter().zip(&whole) {
+        assert_eq!(bits(a), bits(&w.accumulator()));
+    }
+    // And each value's study is the study of its scenario alone.
+    let alone = Study::new(spec.scenario_at(sweep.base(), 0.5, "paper").unwrap())
+        .unwrap()
+        .run(&|_| {})
+        .unwrap();
+    assert_eq!(bits(&alone), bits(&accs[1]));
 }
 
 #[test]
