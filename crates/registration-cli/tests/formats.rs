@@ -6,34 +6,6 @@ mod common;
 use common::*;
 use std::path::{Path, PathBuf};
 
-fn estimate(config: &Path, out: &Path) -> (String, String) {
-    let o = run(&[
-        "estimate",
-        "--config",
-        config.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    (String::from_utf8_lossy(&o.stdout).into_owned(), stderr(&o))
-}
-
-fn estimates(result: &Path) -> Vec<(String, f64, f64)> {
-    let b = toml_file(&result.join("biases.toml"));
-    b["estimates"]
-        .as_table()
-        .unwrap()
-        .iter()
-        .map(|(k, v)| {
-            (
-                k.clone(),
-                v["value"].as_float().unwrap(),
-                v["sigma"].as_float().unwrap(),
-            )
-        })
-        .collect()
-}
-
 /// Rewrites a CSV file row by row.
 fn rewrite(path: &Path, f: impl Fn(usize, &[&str]) -> Option<String>) {
     let text = std::fs::read_to_string(path).unwrap();

@@ -6,35 +6,6 @@ mod common;
 use common::*;
 use std::path::Path;
 
-fn estimate(config: &Path, out: &Path) -> String {
-    let o = run(&[
-        "estimate",
-        "--config",
-        config.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    stderr(&o)
-}
-
-/// (value, σ) of every estimate in `biases.toml`.
-fn estimates(res: &Path) -> Vec<(String, f64, f64)> {
-    let b = toml_file(&res.join("biases.toml"));
-    b["estimates"]
-        .as_table()
-        .unwrap()
-        .iter()
-        .map(|(k, v)| {
-            (
-                k.clone(),
-                v["value"].as_float().unwrap(),
-                v["sigma"].as_float().unwrap(),
-            )
-        })
-        .collect()
-}
-
 /// Turns the azimuth of data line `line` (1-based file line) of a plot file by 180°.
 fn turn_azimuth(plots: &Path, line: usize) {
     let text = std::fs::read_to_string(plots).unwrap();
@@ -70,7 +41,7 @@ fn a_turned_plot_is_rejected_and_the_estimates_stay() {
         }
         turn_azimuth(&bad.join("radar1_plots.csv"), line);
         let res = dir.path().join(format!("res-{line}"));
-        let err = estimate(&bad.join("estimate.toml"), &res);
+        let (_, err) = estimate(&bad.join("estimate.toml"), &res);
         let b = toml_file(&res.join("biases.toml"));
         let rejected = b["rejected_pairs"].as_integer().unwrap();
         assert!(

@@ -50,32 +50,13 @@ fn logger_navigation(from: &Path, to: &Path) {
     std::fs::write(to, text).unwrap();
 }
 
-fn estimates(res: &Path) -> Vec<(String, f64, f64)> {
-    let b = toml_file(&res.join("biases.toml"));
-    b["estimates"]
-        .as_table()
-        .unwrap()
-        .iter()
-        .map(|(k, v)| {
-            let f = |n: &str| v[n].as_float().unwrap();
-            (k.clone(), f("value"), f("sigma"))
-        })
-        .collect()
-}
-
 #[test]
 fn a_logger_recording_needs_no_converter() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = write(dir.path(), "paper.toml", &paper_scenario());
     let rec = simulate(dir.path(), &scenario, 2, "obem");
     let clean = dir.path().join("clean");
-    ok(&[
-        "estimate",
-        "--config",
-        rec.join("estimate.toml").to_str().unwrap(),
-        "--out",
-        clean.to_str().unwrap(),
-    ]);
+    estimate(&rec.join("estimate.toml"), &clean);
 
     // Radar 1 with unit-suffixed headers, radar 2 with a column map and a late clock.
     logger_plots(
@@ -323,13 +304,7 @@ fn nmea_navigation_at_one_hertz() {
     // And the simulated recording itself (5 s fixes, seconds from 0): the same biases, to the
     // interpolation and the rounding of the NMEA text.
     let clean = dir.path().join("clean");
-    ok(&[
-        "estimate",
-        "--config",
-        rec.join("estimate.toml").to_str().unwrap(),
-        "--out",
-        clean.to_str().unwrap(),
-    ]);
+    estimate(&rec.join("estimate.toml"), &clean);
     for ((k, v, _), (_, v0, s0)) in results[0].iter().zip(&estimates(&clean)) {
         assert!(
             (v - v0).abs() < 0.01 * s0,

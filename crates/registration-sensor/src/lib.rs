@@ -467,19 +467,7 @@ impl Radar {
         target_enu_m: &Vector3<f64>,
         rng: &mut R,
     ) -> Result<Measurement, SensorError> {
-        let d: [f64; 3] = [
-            StandardNormal.sample(rng),
-            StandardNormal.sample(rng),
-            StandardNormal.sample(rng),
-        ];
-        self.measure_with_errors(
-            target_enu_m,
-            [
-                d[0] * self.noise.range_m,
-                d[1] * self.noise.azimuth_rad,
-                d[2] * self.noise.elevation_rad,
-            ],
-        )
+        self.measure_rotated(&self.attitude.platform_to_enu(), target_enu_m, rng)
     }
 
     /// [`Radar::measure`] with the platform rotation given: `platform_to_enu` must be

@@ -1,5 +1,8 @@
 //! Determinism, replay, truth geometry and zero-error checks of the Monte Carlo engine.
 
+mod common;
+use common::in_pool;
+
 use registration_frames::{EnuFrame, Geodetic};
 use registration_sim::*;
 
@@ -15,14 +18,6 @@ fn with_runs(mut s: Scenario, runs: usize, scans: usize) -> Scenario {
     s.runs = runs;
     s.scans = scans;
     s
-}
-
-fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
 }
 
 #[test]

@@ -1,6 +1,9 @@
 //! A study split into shards at block boundaries, written to shard files, read back and merged,
 //! gives the unsharded study's sums bit for bit; mismatched or missing shards are refused.
 
+mod common;
+use common::in_pool;
+
 use registration_sim::shard::{ShardFile, merge, scenario_fingerprint};
 use registration_sim::sweep::{ANGLE_NOISE_DEG, Sweep, SweepSpec};
 use registration_sim::*;
@@ -14,14 +17,6 @@ fn paper(runs: usize, scans: usize) -> Scenario {
     s.runs = runs;
     s.scans = scans;
     s
-}
-
-fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
 }
 
 /// Every sum, count and the runs, as bits.

@@ -167,3 +167,33 @@ pub fn listing(dir: &Path) -> Vec<String> {
     v.sort();
     v
 }
+
+/// `estimate --config CONFIG --out OUT`, which must succeed: its stdout and stderr.
+pub fn estimate(config: &Path, out: &Path) -> (String, String) {
+    let o = run(&[
+        "estimate",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    (String::from_utf8_lossy(&o.stdout).into_owned(), stderr(&o))
+}
+
+/// Key, value and σ of every estimate in `result/biases.toml`.
+pub fn estimates(result: &Path) -> Vec<(String, f64, f64)> {
+    let b = toml_file(&result.join("biases.toml"));
+    b["estimates"]
+        .as_table()
+        .unwrap()
+        .iter()
+        .map(|(k, v)| {
+            (
+                k.clone(),
+                v["value"].as_float().unwrap(),
+                v["sigma"].as_float().unwrap(),
+            )
+        })
+        .collect()
+}

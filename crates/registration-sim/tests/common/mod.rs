@@ -32,21 +32,9 @@ pub fn filter_on(
     let radars = study.radars();
     let sc = study.scenario();
     let mut f = BiasFilter::new(model, &sc.estimator.prior(), lin, radars.len()).unwrap();
-    for rec in records {
-        let sites = rec.sites();
-        for track in 0..rec.measurements.len() {
-            let sightings = rec.sightings(track, &sites, radars);
-            if sightings.len() < 2 {
-                continue;
-            }
-            let epoch = Epoch {
-                track: track as u32,
-                time_s: rec.scan as f64 * sc.period_s,
-                sightings: &sightings,
-            };
-            f.update(&epoch).unwrap();
-        }
-    }
+    epochs_of(study, records, |epoch, _| {
+        f.update(epoch).unwrap();
+    });
     f
 }
 
@@ -113,4 +101,13 @@ impl EpochSource for Source<'_> {
         });
         out
     }
+}
+
+/// Runs `f` on a rayon pool of `threads` threads.
+pub fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
 }
