@@ -108,10 +108,10 @@ fn parent_of(out: &Path) -> PathBuf {
 
 /// Removes what dead runs into `out` left in `parent`: temporary folders whose `.owner` is no
 /// longer locked, and a previous result renamed aside (`.NAME.old-PID`, put back when `out` is
-/// missing). Runs under the name lock, which every rename into `out` holds.
+/// missing). The caller holds the name lock, which every rename into `out` and every creation of
+/// a temporary folder holds.
 fn remove_leftovers(parent: &Path, out: &Path) -> std::io::Result<()> {
     let name = name_of(out);
-    let _lock = NameLock::acquire(parent, out)?;
     let (partial, old) = (format!(".{name}.partial-"), format!(".{name}.old-"));
     for entry in std::fs::read_dir(parent)?.flatten() {
         let file_name = entry.file_name().to_string_lossy().into_owned();
@@ -188,6 +188,9 @@ pub fn stage(out: &Path, ours: &[&str]) -> Result<Staged, Error> {
     std::fs::create_dir_all(&parent)
         .map_err(|e| refuse(&format!("create the folder {}", parent.display()), e))?;
     let write_here = format!("write into the folder {}", parent.display());
+    // Under the name lock: another run's clean-up must not find our folder before its `.owner`
+    // is locked.
+    let _lock = NameLock::acquire(&parent, out).map_err(|e| refuse(&write_here, e))?;
     remove_leftovers(&parent, out).map_err(|e| refuse(&write_here, e))?;
     let tmp = tempfile::Builder::new()
         .prefix(&format!(
