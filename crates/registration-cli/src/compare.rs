@@ -21,12 +21,22 @@ pub struct Comparison {
 }
 
 /// Estimates every candidate model and scores it (one more pass over the recording for the
-/// misfits and the Gramians of all of them at once).
-pub fn compare(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Comparison, Error> {
+/// misfits and the Gramians of all of them at once); `configured` is the estimate of the
+/// configured model, reused where that model is a candidate.
+pub fn compare(
+    cfg: &EstimateConfig,
+    survey: &Survey,
+    ui: &Ui,
+    configured: &Outcome,
+) -> Result<Comparison, Error> {
     let radars = cfg.radars.len();
     let models = candidate_models(radars);
     let mut outcomes: Vec<Result<Outcome, String>> = Vec::new();
     for m in &models {
+        if m.components() == cfg.model.components() {
+            outcomes.push(Ok(configured.clone()));
+            continue;
+        }
         let mut c = cfg.clone();
         c.model = m.clone();
         outcomes.push(estimate::estimate(&c, survey, &Ui::quiet()).map_err(|e| e.to_string()));

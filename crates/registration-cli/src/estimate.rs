@@ -121,7 +121,7 @@ pub fn run(
     let survey = recording::survey(&cfg, ui)?;
     let outcome = estimate(&cfg, &survey, ui)?;
     let comparison = if compare {
-        Some(crate::compare::compare(&cfg, &survey, ui)?)
+        Some(crate::compare::compare(&cfg, &survey, ui, &outcome)?)
     } else {
         None
     };

@@ -45,13 +45,7 @@ fn set_field(rec: &Path, name: &str, line: usize, col: usize, value: &str) {
 fn assert_refused(dir: &Path, rec: &Path, expect: &[&str]) {
     let out = dir.join("result");
     let config = rec.join("estimate.toml");
-    let o = run(&[
-        "estimate",
-        "--config",
-        config.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = run_estimate(&config, &out);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "stderr: {err}");
     for e in expect {

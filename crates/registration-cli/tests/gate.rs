@@ -96,20 +96,10 @@ fn a_bad_gate_is_refused_at_its_key() {
     for bad in ["0.5", "-1e-4", "nan"] {
         let cfg = rec.join("bad.toml");
         std::fs::write(&cfg, format!("gate = {bad}\n{text}")).unwrap();
-        let out = dir.path().join("out");
-        let o = run(&[
-            "estimate",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        assert_eq!(o.status.code(), Some(2));
-        let e = stderr(&o);
+        let e = refused(&cfg, &dir.path().join("out"));
         assert!(
             e.contains("bad.toml:1") && e.contains("gate") && e.contains("(0, 0.05]"),
             "{e}"
         );
-        assert!(!out.exists());
     }
 }

@@ -91,13 +91,7 @@ fn a_logger_recording_needs_no_converter() {
         .replace("ship2_nav.csv", "ship2.log.csv");
     let logger = write(&rec, "logger.toml", &cfg);
     let res = dir.path().join("logger");
-    let o = run(&[
-        "estimate",
-        "--config",
-        logger.to_str().unwrap(),
-        "--out",
-        res.to_str().unwrap(),
-    ]);
+    let o = run_estimate(&logger, &res);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
     let b = toml_file(&res.join("biases.toml"));
@@ -117,13 +111,7 @@ fn a_logger_recording_needs_no_converter() {
         "no-offset.toml",
         &cfg.replace("time_offset_s = 1.7", ""),
     );
-    let o = run(&[
-        "estimate",
-        "--config",
-        no_offset.to_str().unwrap(),
-        "--out",
-        dir.path().join("x").to_str().unwrap(),
-    ]);
+    let o = run_estimate(&no_offset, &dir.path().join("x"));
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(
         stderr(&o).contains(
@@ -145,13 +133,7 @@ fn kilometres_under_a_metre_header_are_named() {
         text += &format!("{},{},{},{}\n", r[0], r[1] / 1000.0, r[2], r[3]);
     }
     std::fs::write(&plots, text).unwrap();
-    let o = run(&[
-        "estimate",
-        "--config",
-        rec.join("estimate.toml").to_str().unwrap(),
-        "--out",
-        dir.path().join("res").to_str().unwrap(),
-    ]);
+    let o = run_estimate(&rec.join("estimate.toml"), &dir.path().join("res"));
     let err = stderr(&o);
     assert!(
         err.contains("warning: ")
@@ -199,17 +181,8 @@ fn bad_column_maps_are_refused_at_their_keys() {
                 1,
             ),
         );
-        let out = dir.path().join("out");
-        let o = run(&[
-            "estimate",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        assert_eq!(o.status.code(), Some(2), "{add}: {}", stderr(&o));
-        assert!(stderr(&o).contains(what), "{add}: {}", stderr(&o));
-        assert!(!out.exists());
+        let e = refused(&cfg, &dir.path().join("out"));
+        assert!(e.contains(what), "{add}: {e}");
     }
 }
 
@@ -288,13 +261,7 @@ fn nmea_navigation_at_one_hertz() {
             .replace("ship2_nav.csv", &format!("ship2{nav}"));
         let cfg = write(&rec, &format!("{name}.toml"), &cfg);
         let res = dir.path().join(name);
-        let o = run(&[
-            "estimate",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--out",
-            res.to_str().unwrap(),
-        ]);
+        let o = run_estimate(&cfg, &res);
         assert!(o.status.success(), "{name}: {}", stderr(&o));
         results.push(estimates(&res));
     }

@@ -168,15 +168,29 @@ pub fn listing(dir: &Path) -> Vec<String> {
     v
 }
 
-/// `estimate --config CONFIG --out OUT`, which must succeed: its stdout and stderr.
-pub fn estimate(config: &Path, out: &Path) -> (String, String) {
-    let o = run(&[
+/// `estimate --config CONFIG --out OUT`, whatever its outcome.
+pub fn run_estimate(config: &Path, out: &Path) -> Output {
+    run(&[
         "estimate",
         "--config",
         config.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
-    ]);
+    ])
+}
+
+/// `estimate --config CONFIG --out OUT`, which must be refused as bad input (exit 2, `out` not
+/// written): its stderr.
+pub fn refused(config: &Path, out: &Path) -> String {
+    let o = run_estimate(config, out);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(!out.exists(), "the output folder was created");
+    stderr(&o)
+}
+
+/// `estimate --config CONFIG --out OUT`, which must succeed: its stdout and stderr.
+pub fn estimate(config: &Path, out: &Path) -> (String, String) {
+    let o = run_estimate(config, out);
     assert!(o.status.success(), "{}", stderr(&o));
     (String::from_utf8_lossy(&o.stdout).into_owned(), stderr(&o))
 }
