@@ -46,10 +46,16 @@ pub struct Observability {
 pub fn run(config: &Path, ui: &Ui) -> Result<(EstimateConfig, Observability), Error> {
     let cfg = EstimateConfig::load(config)?;
     let survey = recording::survey(&cfg, ui)?;
+    let o = observe(&cfg, survey, ui)?;
+    Ok((cfg, o))
+}
+
+/// The observability of `cfg`'s model over a surveyed recording.
+pub fn observe(cfg: &EstimateConfig, survey: Survey, ui: &Ui) -> Result<Observability, Error> {
     let fail = |e: registration_estimators::FilterError| Error::Failure(format!("Gramian: {e}"));
     let mut all = Gramian::new(&cfg.model, true);
     let mut early = Gramian::new(&cfg.model, true).tracking_rank();
-    recording::for_each_epoch(&cfg, &survey, ui, "gramian", |k, event| {
+    recording::for_each_epoch(cfg, &survey, ui, "gramian", |k, event| {
         let Event::Epoch { epoch, .. } = event else {
             return Ok(());
         };
@@ -85,18 +91,15 @@ pub fn run(config: &Path, ui: &Ui) -> Result<(EstimateConfig, Observability), Er
         .map(|(c, p)| c.unit().display(*p))
         .collect();
     let weakest = weakest_directions(&m, &prior, &comps, report.rank, 3);
-    Ok((
-        cfg,
-        Observability {
-            survey,
-            report,
-            first_full_rank_at,
-            gramian: all.matrix().to_vec(),
-            expected_sigma,
-            prior_sigma,
-            weakest,
-        },
-    ))
+    Ok(Observability {
+        survey,
+        report,
+        first_full_rank_at,
+        gramian: all.matrix().to_vec(),
+        expected_sigma,
+        prior_sigma,
+        weakest,
+    })
 }
 
 /// The `count` least determined combinations among the observable ones. Each component is

@@ -16,10 +16,11 @@ use crate::error::{Error, InputError};
 use crate::ui::{PROGRESS_MIN_BYTES, Ui};
 use indicatif::ProgressBar;
 use registration_frames::{EnuFrame, Geodetic};
+use registration_recording::csvio::PLOT_COLUMNS;
 use registration_recording::csvio::{Input, NavReader, PlotReader, STDIN, TableFormat};
 use registration_recording::{
-    Event, Grouped, Grouper, Located, NavFix, NavStats, NavTrack, Plot, PlotStats, SiteTrack,
-    Timed, stream,
+    Event, FnSource, Grouped, Grouper, Located, NavFix, NavStats, NavTrack, Plot, PlotStats,
+    RadarRecording, Site, SiteTrack, Source, Timed, stream,
 };
 use registration_sensor::MeasurementNoise;
 use std::path::{Path, PathBuf};
@@ -157,11 +158,31 @@ impl Inputs {
     }
 }
 
+/// Where a recording's plots and navigation are.
+#[derive(Debug, Clone)]
+pub enum Origin {
+    /// The configuration's files.
+    Files(Arc<Inputs>),
+    /// Plots and sites in memory (e.g. arrays from Python), validated by [`survey_memory`].
+    Memory(Arc<[RadarRecording]>),
+}
+
+impl Survey {
+    /// The name of radar `radar`'s plots in messages (a file, or an array such as `plots[0]`).
+    pub fn plots_name(&self, radar: usize) -> &str {
+        match &self.origin {
+            Origin::Files(inputs) => inputs.plots(radar).name(),
+            Origin::Memory(radars) => &radars[radar].name,
+        }
+    }
+}
+
 /// What the validation pass found, and the inputs to read again.
 #[derive(Debug, Clone)]
 pub struct Survey {
-    /// The inputs, read once (later passes read them from their copies).
-    pub inputs: Arc<Inputs>,
+    /// Where the plots are: files (read once; later passes read them from their copies) or
+    /// arrays in memory.
+    pub origin: Origin,
     /// Plots per radar.
     pub plots: Vec<u64>,
     /// Epochs (plots of one track by two or more radars within the tolerance; pairs for two
@@ -261,25 +282,12 @@ impl CheckedPlots<'_> {
             return Ok(None);
         };
         if let Some(nav) = self.nav {
-            let outside = if p.time_s < nav.first.time_s {
-                Some(("before the first", &nav.first))
-            } else if p.time_s > nav.last.time_s {
-                Some(("after the last", &nav.last))
-            } else {
-                None
-            };
-            if let Some((where_, fix)) = outside {
-                return Err(InputError::at(
-                    self.reader.table().file(),
-                    p.line,
-                    format!(
-                        "time {} s is {where_} navigation fix ({}, line {}: {} s); navigation \
-                         must cover every plot time",
-                        p.time_s, nav.file, fix.line, fix.time_s
-                    ),
-                )
-                .column(self.reader.table().header(0)));
-            }
+            covered(
+                nav,
+                &p,
+                self.reader.table().file(),
+                self.reader.table().header(0),
+            )?;
         }
         if self.reader.table().rows().is_multiple_of(PROGRESS_EVERY) {
             let b = self.reader.table().bytes_read();
@@ -287,6 +295,97 @@ impl CheckedPlots<'_> {
             self.reported = b;
         }
         Ok(Some(p))
+    }
+}
+
+/// Groups the validated plots of every radar (`sources`, in radar order) by time and track and
+/// counts what the survey reports.
+fn count<S: Source<Item = Plot, Error = InputError>>(
+    cfg: &EstimateConfig,
+    sources: Vec<S>,
+    navigation: &[Option<NavExtent>],
+    extents: &[NavExtent],
+    origin: Origin,
+) -> Result<Survey, InputError> {
+    let n = cfg.radars.len();
+    let mut grouper = Grouper::new(sources, cfg.pairing_tolerance_s);
+    let mut plots = vec![0u64; n];
+    let mut unpaired = vec![0u64; n];
+    let mut pairs = 0u64;
+    let mut span = vec![(f64::NAN, f64::NAN); n];
+    let mut tracks = std::collections::BTreeSet::new();
+    let mut stats = vec![PlotStats::default(); n];
+    let mut seen = |i: usize, p: &Plot| {
+        let t = p.time_s;
+        stats[i].add(p);
+        plots[i] += 1;
+        if plots[i] == 1 {
+            span[i].0 = t;
+        }
+        span[i].1 = t;
+    };
+    while let Some(ev) = grouper.next_event()? {
+        match ev {
+            Grouped::Epoch(members) => {
+                pairs += 1;
+                tracks.insert(members[0].1.track());
+                for (r, p) in members {
+                    seen(r, &p);
+                }
+            }
+            Grouped::Unpaired(r, p) => {
+                unpaired[r] += 1;
+                seen(r, &p);
+            }
+        }
+    }
+    // Unit mistakes no single value shows: the radar's height from its site or navigation.
+    let mut findings = Vec::new();
+    for (i, r) in cfg.radars.iter().enumerate() {
+        let height_m = match (&r.site, &navigation[i]) {
+            (SiteInput::Fixed(g), _) => g.height_m(),
+            (_, Some(nav)) => nav.first.height_m,
+            (_, None) => 0.0,
+        };
+        findings.extend(stats[i].findings(&r.plots_file, height_m));
+    }
+    for nav in extents.iter() {
+        findings.extend(nav.findings.iter().cloned());
+    }
+    Ok(Survey {
+        origin,
+        findings,
+        plots,
+        pairs,
+        unpaired,
+        span_s: span,
+        navigation: navigation.to_vec(),
+        tracks: tracks.len(),
+    })
+}
+
+/// Refuses a plot whose time is outside its ship's navigation (`file` and `header` name the
+/// plot's time in errors).
+fn covered(nav: &NavExtent, p: &Plot, file: &str, header: &str) -> Result<(), InputError> {
+    let outside = if p.time_s < nav.first.time_s {
+        Some(("before the first", &nav.first))
+    } else if p.time_s > nav.last.time_s {
+        Some(("after the last", &nav.last))
+    } else {
+        None
+    };
+    match outside {
+        Some((where_, fix)) => Err(InputError::at(
+            file,
+            p.line,
+            format!(
+                "time {} s is {where_} navigation fix ({}, line {}: {} s); navigation must \
+                 cover every plot time",
+                p.time_s, nav.file, fix.line, fix.time_s
+            ),
+        )
+        .column(header)),
+        None => Ok(()),
     }
 }
 
@@ -335,7 +434,6 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
         note_extra(ui, &r.plots_file, reader.table().extra_columns());
         readers.push(reader);
     }
-    let n = cfg.radars.len();
     let result = std::thread::scope(|s| -> Result<Survey, InputError> {
         let sources = readers
             .into_iter()
@@ -350,63 +448,78 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
                 stream::spawn(s, move || c.next())
             })
             .collect();
-        let mut grouper = Grouper::new(sources, cfg.pairing_tolerance_s);
-        let mut plots = vec![0u64; n];
-        let mut unpaired = vec![0u64; n];
-        let mut pairs = 0u64;
-        let mut span = vec![(f64::NAN, f64::NAN); n];
-        let mut tracks = std::collections::BTreeSet::new();
-        let mut stats = vec![PlotStats::default(); n];
-        let mut seen = |i: usize, p: &Plot| {
-            let t = p.time_s;
-            stats[i].add(p);
-            plots[i] += 1;
-            if plots[i] == 1 {
-                span[i].0 = t;
-            }
-            span[i].1 = t;
-        };
-        while let Some(ev) = grouper.next_event()? {
-            match ev {
-                Grouped::Epoch(members) => {
-                    pairs += 1;
-                    tracks.insert(members[0].1.track());
-                    for (r, p) in members {
-                        seen(r, &p);
-                    }
-                }
-                Grouped::Unpaired(r, p) => {
-                    unpaired[r] += 1;
-                    seen(r, &p);
-                }
-            }
-        }
-        // Unit mistakes no single value shows: the radar's height from its site or navigation.
-        let mut findings = Vec::new();
-        for (i, r) in cfg.radars.iter().enumerate() {
-            let height_m = match (&r.site, &navigation[i]) {
-                (SiteInput::Fixed(g), _) => g.height_m(),
-                (_, Some(nav)) => nav.first.height_m,
-                (_, None) => 0.0,
-            };
-            findings.extend(stats[i].findings(&r.plots_file, height_m));
-        }
-        for nav in extents.iter() {
-            findings.extend(nav.findings.iter().cloned());
-        }
-        Ok(Survey {
-            inputs: inputs.clone(),
-            findings,
-            plots,
-            pairs,
-            unpaired,
-            span_s: span,
-            navigation: navigation.clone(),
-            tracks: tracks.len(),
-        })
+        count(
+            cfg,
+            sources,
+            &navigation,
+            &extents,
+            Origin::Files(inputs.clone()),
+        )
     });
     bar.finish_and_clear();
-    let survey = result?;
+    reported(cfg, result?, ui)
+}
+
+/// Pass 1 for a recording in memory (`radars` in the configuration's radar order, each named as
+/// its plots are in messages): the plots' rows were checked when they were made (see
+/// `registration_recording::rows`); here every plot time is checked against its navigation,
+/// and the plots are grouped and counted as [`survey`] does for files.
+pub fn survey_memory(
+    cfg: &EstimateConfig,
+    radars: Vec<RadarRecording>,
+    ui: &Ui,
+) -> Result<Survey, InputError> {
+    let mut extents = Vec::new();
+    let mut navigation = Vec::with_capacity(radars.len());
+    for (i, r) in radars.iter().enumerate() {
+        navigation.push(match (&r.site, &cfg.radars[i].site) {
+            (Site::Navigation(fixes), SiteInput::Navigation { file, .. }) => {
+                let (Some(first), Some(last)) = (fixes.first(), fixes.last()) else {
+                    return Err(InputError::file(file, "no navigation fixes"));
+                };
+                let mut stats = NavStats::default();
+                fixes.iter().for_each(|f| stats.add(f));
+                let e = NavExtent {
+                    file: file.clone(),
+                    first: *first,
+                    last: *last,
+                    fixes: fixes.len() as u64,
+                    findings: stats.findings(file),
+                };
+                extents.push(e.clone());
+                Some(e)
+            }
+            _ => None,
+        });
+    }
+    let sources: Vec<_> = radars
+        .iter()
+        .zip(&navigation)
+        .map(|(r, nav)| {
+            let mut plots = r.plots.iter();
+            FnSource(move || -> Result<Option<Plot>, InputError> {
+                let Some(p) = plots.next() else {
+                    return Ok(None);
+                };
+                if let Some(nav) = nav {
+                    covered(nav, p, &r.name, PLOT_COLUMNS[0])?;
+                }
+                Ok(Some(*p))
+            })
+        })
+        .collect();
+    let survey = count(
+        cfg,
+        sources,
+        &navigation,
+        &extents,
+        Origin::Memory(radars.clone().into()),
+    )?;
+    reported(cfg, survey, ui)
+}
+
+/// A counted survey, refused if it has no pairs; its findings and unpaired plots said.
+fn reported(cfg: &EstimateConfig, survey: Survey, ui: &Ui) -> Result<Survey, InputError> {
     if survey.pairs == 0 {
         let spans: Vec<String> = cfg
             .radars
@@ -456,19 +569,37 @@ pub fn open_site(inputs: &Inputs, radar: usize) -> Result<SiteTrack, InputError>
     })
 }
 
+/// A producer of located plots.
+pub type LocatedPlots = Box<dyn FnMut() -> Result<Option<Located>, InputError> + Send>;
+
 /// A producer of located plots for radar `radar` of a surveyed recording (plots and navigation
-/// read again as streams).
-pub fn located_plots(
-    survey: &Survey,
-    radar: usize,
-) -> Result<impl FnMut() -> Result<Option<Located>, InputError> + Send + use<>, InputError> {
-    let input = survey.inputs.plots(radar);
-    let mut reader = survey.inputs.plot_reader(radar)?;
-    Ok(registration_recording::locate(
-        input.name(),
-        move || reader.next_plot(),
-        open_site(&survey.inputs, radar)?,
-    ))
+/// read again as streams, or from memory).
+pub fn located_plots(survey: &Survey, radar: usize) -> Result<LocatedPlots, InputError> {
+    Ok(match &survey.origin {
+        Origin::Files(inputs) => {
+            let input = inputs.plots(radar);
+            let mut reader = inputs.plot_reader(radar)?;
+            Box::new(registration_recording::locate(
+                input.name(),
+                move || reader.next_plot(),
+                open_site(inputs, radar)?,
+            ))
+        }
+        Origin::Memory(radars) => {
+            let r = &radars[radar];
+            let site = r.site.track(&r.name)?;
+            let all = radars.clone();
+            let mut k = 0;
+            Box::new(registration_recording::locate(
+                &r.name,
+                move || {
+                    k += 1;
+                    Ok(all[radar].plots.get(k - 1).copied())
+                },
+                site,
+            ))
+        }
+    })
 }
 
 /// Pass 2: calls `f(epoch index, event)` for every epoch (and unpaired plot) in time order,

@@ -6,7 +6,6 @@ use crate::output;
 use crate::text::toml_float;
 use registration_sim::{RadarSpec, Scenario, ScenarioError, SimError, Study};
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::Path;
 
 /// The files `simulate` writes for `radars` radars: `radarN_plots.csv` and `shipN_nav.csv`
@@ -68,55 +67,25 @@ pub fn run(
     let files = output_files(n);
     let names: Vec<&str> = files.iter().map(String::as_str).collect();
     let staged = output::stage(out, &names)?;
-    let study = Study::new(sc.clone()).map_err(|e| sim_error(&file, e))?;
-    // Writing a recording needs no estimator: every scan, plots beyond the zenith left out.
-    let records = study.recording(0).map_err(|e| sim_error(&file, e))?;
-    let tracks = sc.all_targets().len();
-    let mut written = vec![0usize; n];
+    let rows = recording_rows(&sc, &file)?;
     staged.write(|dir| {
-        let open =
-            |name: &str| -> Result<(std::path::PathBuf, std::io::BufWriter<std::fs::File>), Error> {
-                let p = dir.join(name);
-                let f = std::fs::File::create(&p).map_err(|e| Error::write(&p, e))?;
-                Ok((p, std::io::BufWriter::new(f)))
-            };
         for i in 0..n {
-            let (pp, mut plots) = open(&files[i])?;
-            let (np, mut nav) = open(&files[n + i])?;
-            let perr = |e: std::io::Error| Error::write(&pp, e);
-            let nerr = |e: std::io::Error| Error::write(&np, e);
-            let track_header = if tracks > 1 { ",track" } else { "" };
-            writeln!(
-                plots,
-                "time_s,range_m,azimuth_deg,elevation_deg{track_header}"
-            )
-            .map_err(perr)?;
-            writeln!(nav, "time_s,lat_deg,lon_deg,height_m").map_err(nerr)?;
-            for r in &records {
-                // The scan's own index: a scan whose plots were dropped keeps later times right.
-                let t = r.scan as f64 * sc.period_s;
-                for (track, row) in r.measurements.iter().enumerate() {
-                    let Some(m) = &row[i] else { continue };
-                    write!(
-                        plots,
-                        "{t},{},{},{}",
-                        m.range_m(),
-                        m.azimuth_deg(),
-                        m.elevation_deg()
-                    )
-                    .map_err(perr)?;
-                    if tracks > 1 {
-                        write!(plots, ",{track}").map_err(perr)?;
-                    }
-                    writeln!(plots).map_err(perr)?;
-                    written[i] += 1;
+            let (pp, np) = (dir.join(&files[i]), dir.join(&files[n + i]));
+            let track_header = if rows.tracks > 1 { ",track" } else { "" };
+            let mut plots = format!("time_s,range_m,azimuth_deg,elevation_deg{track_header}\n");
+            for [t, r, az, el, track] in &rows.plots[i] {
+                let _ = write!(plots, "{t},{r},{az},{el}");
+                if rows.tracks > 1 {
+                    let _ = write!(plots, ",{}", *track as u32);
                 }
-                let g = &r.ships[i];
-                writeln!(nav, "{t},{},{},{}", g.lat_deg(), g.lon_deg(), g.height_m())
-                    .map_err(nerr)?;
+                plots.push('\n');
             }
-            plots.flush().map_err(perr)?;
-            nav.flush().map_err(nerr)?;
+            std::fs::write(&pp, plots).map_err(|e| Error::write(&pp, e))?;
+            let mut nav = String::from("time_s,lat_deg,lon_deg,height_m\n");
+            for [t, lat, lon, h] in &rows.navigation[i] {
+                let _ = writeln!(nav, "{t},{lat},{lon},{h}");
+            }
+            std::fs::write(&np, nav).map_err(|e| Error::write(&np, e))?;
         }
         let cfg = dir.join("estimate.toml");
         std::fs::write(&cfg, estimate_toml(&sc, model)).map_err(|e| Error::write(&cfg, e))?;
@@ -125,10 +94,51 @@ pub fn run(
         Ok(())
     })?;
     Ok(Simulated {
-        scans: records.len(),
-        plots: written,
+        scans: rows.navigation[0].len(),
+        plots: rows.plots.iter().map(Vec::len).collect(),
         scenario: sc,
     })
+}
+
+/// One simulated run (run 0) of a scenario as rows, what `simulate` writes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordingRows {
+    /// Per radar, its plots: `time_s, range_m, azimuth_deg, elevation_deg, track`; every scan,
+    /// plots beyond the zenith left out.
+    pub plots: Vec<Vec<[f64; 5]>>,
+    /// Per radar, its ship's navigation, one fix per scan: `time_s, lat_deg, lon_deg,
+    /// height_m` (ellipsoidal).
+    pub navigation: Vec<Vec<[f64; 4]>>,
+    /// Number of targets (tracks).
+    pub tracks: usize,
+}
+
+/// Simulates run 0 of `sc` (`file` names the scenario in errors) as rows.
+pub fn recording_rows(sc: &Scenario, file: &str) -> Result<RecordingRows, Error> {
+    let n = sc.ships.len();
+    let study = Study::new(sc.clone()).map_err(|e| sim_error(file, e))?;
+    // Writing a recording needs no estimator.
+    let records = study.recording(0).map_err(|e| sim_error(file, e))?;
+    let mut rows = RecordingRows {
+        plots: vec![Vec::new(); n],
+        navigation: vec![Vec::with_capacity(records.len()); n],
+        tracks: sc.all_targets().len(),
+    };
+    for r in &records {
+        // The scan's own index: a scan whose plots were dropped keeps later times right.
+        let t = r.scan as f64 * sc.period_s;
+        for i in 0..n {
+            for (track, row) in r.measurements.iter().enumerate() {
+                if let Some(m) = &row[i] {
+                    let v = [m.range_m(), m.azimuth_deg(), m.elevation_deg()];
+                    rows.plots[i].push([t, v[0], v[1], v[2], track as f64]);
+                }
+            }
+            let g = &r.ships[i];
+            rows.navigation[i].push([t, g.lat_deg(), g.lon_deg(), g.height_m()]);
+        }
+    }
+    Ok(rows)
 }
 
 fn one_line(s: &str) -> String {

@@ -9,7 +9,7 @@
 //! does not depend on the biases, which is what MAP and the filters should be compared with
 //! early in a recording.
 
-use crate::exact::{StateMap, check_epoch, linearise_exact};
+use crate::exact::{StateMap, check_epoch, initial_target, linearise_exact, profile_target};
 use crate::{BiasModel, Epoch, FilterError, PriorSigmas, biases_of};
 use nalgebra::DMatrix;
 use registration_frames::Ecef;
@@ -60,6 +60,25 @@ impl FisherInformation {
         Ok(())
     }
 
+    /// Adds the information of a recorded `epoch` at the biases `state` (the model's order, m, 1,
+    /// rad), its target where the epoch's plots put it at those biases (the profile
+    /// likelihood's best position): the bound a recording's geometry gives when the truth is
+    /// not known, e.g. at the estimate. An epoch whose target the plots do not determine is
+    /// skipped (`Ok(false)`).
+    pub fn add_fitted(&mut self, epoch: &Epoch<'_>, state: &[f64]) -> Result<bool, FilterError> {
+        check_epoch(epoch, Some(self.radars))?;
+        let biases = biases_of(self.model.components(), state, self.radars)?;
+        let mut u = initial_target(epoch, &biases);
+        let n = self.model.len();
+        let fitted = profile_target(epoch, &biases, &mut u, &self.map, n)?;
+        if fitted.target_information().is_none() {
+            return Ok(false);
+        }
+        fitted.reduce(&mut self.info, None)?;
+        self.epochs += 1;
+        Ok(true)
+    }
+
     /// The model.
     pub fn model(&self) -> &BiasModel {
         &self.model
@@ -89,5 +108,76 @@ impl FisherInformation {
                 which: "information",
                 update: self.epochs,
             })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{RadarObservation, Sighting};
+    use nalgebra::Vector3;
+    use registration_frames::{EnuFrame, Geodetic};
+    use registration_sensor::{AttitudeBiases, MeasurementNoise, OffsetBiases, Radar};
+
+    /// On noiseless plots the fitted target is the true one, so the information at the true
+    /// biases equals the information with the true target given.
+    #[test]
+    fn fitted_target_gives_the_true_information_on_exact_plots() {
+        let sites = [
+            EnuFrame::at(Geodetic::from_degrees(40.0, 116.0, 10.0).unwrap()),
+            EnuFrame::at(Geodetic::from_degrees(40.6, 115.4, 30.0).unwrap()),
+        ];
+        let noise = MeasurementNoise::from_degrees(50.0, 0.1, 0.2).unwrap();
+        let radars = [
+            Radar {
+                offset: OffsetBiases::from_degrees(300.0, 0.01, 2.0, 1.5).unwrap(),
+                attitude: AttitudeBiases::from_degrees(1.0, 0.8, -1.2).unwrap(),
+                noise,
+            },
+            Radar {
+                offset: OffsetBiases::from_degrees(-200.0, -0.005, -1.0, 0.5).unwrap(),
+                attitude: AttitudeBiases::from_degrees(-2.0, 0.3, 0.6).unwrap(),
+                noise,
+            },
+        ];
+        let model = BiasModel::aam();
+        let truth: Vec<crate::TrueBiases> = radars
+            .iter()
+            .map(|r| crate::TrueBiases {
+                offset: r.offset,
+                attitude: r.attitude,
+            })
+            .collect();
+        let state = model.true_state(&truth);
+        let mut given = FisherInformation::new(&model, 2).unwrap();
+        let mut fitted = FisherInformation::new(&model, 2).unwrap();
+        for k in 0..20 {
+            let target = sites[0]
+                .point(Vector3::new(60e3 - 3e3 * k as f64, 30e3 + 1e3 * k as f64, 5e3))
+                .to_ecef();
+            let sightings: Vec<Sighting<'_>> = (0..2)
+                .map(|i| Sighting {
+                    radar: i,
+                    observation: RadarObservation {
+                        measurement: radars[i]
+                            .measure_exact(&sites[i].point_from_ecef(&target).xyz())
+                            .unwrap(),
+                        site: &sites[i],
+                        noise,
+                    },
+                })
+                .collect();
+            let epoch = Epoch {
+                track: 0,
+                time_s: k as f64,
+                sightings: &sightings,
+            };
+            given.add(&epoch, &state, &target).unwrap();
+            assert!(fitted.add_fitted(&epoch, &state).unwrap());
+        }
+        assert_eq!(fitted.epochs(), 20);
+        let (a, b) = (given.information(), fitted.information());
+        let rel = (a - b).norm() / a.norm();
+        assert!(rel < 1e-6, "relative difference {rel}");
     }
 }

@@ -25,8 +25,7 @@ pub use table::{TableReader, parse_number};
 use crate::error::InputError;
 use crate::located::Plot;
 use crate::nav::NavFix;
-use registration_sensor::Measurement;
-use std::collections::HashMap;
+use crate::rows::{PlotRules, RowPlace};
 use std::io::Read;
 use std::path::Path;
 
@@ -35,14 +34,7 @@ pub const PLOT_COLUMNS: [&str; 4] = ["time_s", "range_m", "azimuth_deg", "elevat
 /// The columns of a navigation file.
 pub const NAV_COLUMNS: [&str; 4] = ["time_s", "lat_deg", "lon_deg", "height_m"];
 
-/// Largest plot range accepted, metres (40,000 km: the heights the frames are validated to).
-pub const MAX_RANGE_M: f64 = 40_000_000.0;
-/// Navigation heights accepted, metres: the interval the frames' conversions are validated on
-/// against PROJ (`registration-frames/tests/data`), −11 km to 40,000 km.
-pub const HEIGHT_LIMITS_M: (f64, f64) = (-11_000.0, 40_000_000.0);
-
-/// The optional track-id column of a plot file.
-pub const TRACK_COLUMN: &str = "track";
+pub use crate::rows::{HEIGHT_LIMITS_M, MAX_RANGE_M, TRACK_COLUMN};
 
 /// The quantities of a plot file, in [`PLOT_COLUMNS`] order.
 pub const PLOT_QUANTITIES: [Quantity; 4] = [
@@ -63,7 +55,7 @@ pub const NAV_QUANTITIES: [Quantity; 4] = [
 /// integer id of the target; rows then in non-decreasing time, strictly increasing per track),
 /// or the same quantities as a [`TableFormat`] says.
 #[derive(Debug)]
-pub struct PlotReader(TableReader<4>, HashMap<u32, (f64, u64)>);
+pub struct PlotReader(TableReader<4>, PlotRules);
 
 impl PlotReader {
     /// Opens a plot file.
@@ -75,7 +67,7 @@ impl PlotReader {
             Some(Quantity::Track),
             &TableFormat::default(),
         )
-        .map(|t| Self(t, HashMap::new()))
+        .map(|t| Self(t, PlotRules::default()))
     }
     /// A plot table read from `bytes` (named `file` in errors).
     pub fn from_reader(bytes: Bytes, file: &str) -> Result<Self, InputError> {
@@ -88,7 +80,7 @@ impl PlotReader {
         format: &TableFormat,
     ) -> Result<Self, InputError> {
         TableReader::from_reader(bytes, file, PLOT_QUANTITIES, Some(Quantity::Track), format)
-            .map(|t| Self(t, HashMap::new()))
+            .map(|t| Self(t, PlotRules::default()))
     }
     /// The underlying table.
     pub fn table(&self) -> &TableReader<4> {
@@ -100,60 +92,14 @@ impl PlotReader {
         let Some((line, [t, r, az, el])) = self.0.next_row()? else {
             return Ok(None);
         };
-        if !(r > 0.0 && r <= MAX_RANGE_M) {
-            return Err(InputError::at(
-                self.0.file(),
-                line,
-                format!("range must be > 0 m and <= {MAX_RANGE_M} m (40,000 km), got {r} m"),
-            )
-            .column(self.0.header(1)));
-        }
-        if el.abs() > 90.0 {
-            return Err(InputError::at(
-                self.0.file(),
-                line,
-                format!("elevation must be within [-90, 90] degrees, got {el}"),
-            )
-            .column(self.0.header(3)));
-        }
-        let measurement = Measurement::from_degrees(r, az, el).map_err(|e| {
-            InputError::at(self.0.file(), line, format!("invalid measurement: {e}"))
-        })?;
-        let track_header = self.0.optional_header().unwrap_or(TRACK_COLUMN).to_string();
-        let track = match self.0.optional_value() {
-            None => 0,
-            Some(v) => {
-                if !(v >= 0.0 && v <= u32::MAX as f64 && v.fract() == 0.0) {
-                    return Err(InputError::at(
-                        self.0.file(),
-                        line,
-                        format!("track must be an integer from 0 to {}, got {v}", u32::MAX),
-                    )
-                    .column(&track_header));
-                }
-                let track = v as u32;
-                if let Some((t0, l0)) = self.1.insert(track, (t, line))
-                    && t <= t0
-                {
-                    return Err(InputError::at(
-                        self.0.file(),
-                        line,
-                        format!(
-                            "time {t} s of track {track} is not after {t0} s of line {l0}; times \
-                             must increase strictly within a track"
-                        ),
-                    )
-                    .column(self.0.header(0)));
-                }
-                track
-            }
+        let place = RowPlace {
+            file: self.0.file(),
+            headers: [0, 1, 2, 3].map(|k| self.0.header(k)),
+            track: self.0.optional_header(),
         };
-        Ok(Some(Plot {
-            time_s: t,
-            measurement,
-            line,
-            track,
-        }))
+        self.1
+            .plot(&place, line, t, r, az, el, self.0.optional_value())
+            .map(Some)
     }
 }
 
@@ -232,47 +178,31 @@ impl NavReader {
     }
     /// The next fix. Refuses latitudes outside \[−90°, 90°\].
     pub fn next_fix(&mut self) -> Result<Option<NavFix>, InputError> {
-        let (low, high) = HEIGHT_LIMITS_M;
-        let height = |h: f64| {
-            format!("height must be within [{low}, {high}] m (−11 km to 40,000 km), got {h} m")
-        };
         let table = match &mut self.0 {
             NavInner::Table(t) => t,
             NavInner::Nmea(n) => {
                 return match n.next_fix()? {
-                    Some(f) if !(low..=high).contains(&f.height_m) => Err(InputError::at(
-                        n.file(),
-                        f.line,
-                        format!(
-                            "{} (GGA altitude plus geoid separation)",
-                            height(f.height_m)
-                        ),
-                    )),
-                    f => Ok(f),
+                    Some(f) => match crate::rows::check_height(f.height_m) {
+                        Ok(()) => Ok(Some(f)),
+                        Err(m) => Err(InputError::at(
+                            n.file(),
+                            f.line,
+                            format!("{m} (GGA altitude plus geoid separation)"),
+                        )),
+                    },
+                    None => Ok(None),
                 };
             }
         };
         let Some((line, [t, lat, lon, h])) = table.next_row()? else {
             return Ok(None);
         };
-        if lat.abs() > 90.0 {
-            return Err(InputError::at(
-                table.file(),
-                line,
-                format!("latitude must be within [-90, 90] degrees, got {lat}"),
-            )
-            .column(table.header(1)));
-        }
-        if !(low..=high).contains(&h) {
-            return Err(InputError::at(table.file(), line, height(h)).column(table.header(3)));
-        }
-        Ok(Some(NavFix {
-            time_s: t,
-            lat_deg: lat,
-            lon_deg: lon,
-            height_m: h,
-            line,
-        }))
+        let place = RowPlace {
+            file: table.file(),
+            headers: [0, 1, 2, 3].map(|k| table.header(k)),
+            track: None,
+        };
+        crate::rows::nav_fix(&place, line, t, lat, lon, h).map(Some)
     }
 }
 

@@ -15,6 +15,7 @@
 //! * [`csvio`] (cargo feature `csv`, default): streaming readers of plot and navigation files
 //!   whose errors name the file, line and column ([`InputError`]), from files, pipes, standard
 //!   input or gzip, each read once ([`csvio::Input`]); [`stream`] parses them on threads;
+//! * [`rows`]: the rules every plot and navigation row obeys, whatever it was read from;
 //! * [`text`]: input quoted safely in messages, text files read with encoding errors located.
 //!
 //! Conventions: azimuth from true North, clockwise, in \[0°, 360°); elevation above the
@@ -65,6 +66,7 @@ pub mod located;
 pub mod nav;
 pub mod pipeline;
 pub mod plausible;
+pub mod rows;
 pub mod stream;
 pub mod text;
 
@@ -76,4 +78,5 @@ pub use located::{Event, FnSource, Located, Plot, for_each_epoch, locate};
 pub use nav::{NavFix, NavTrack, SiteTrack, interpolate, longitude_step_deg};
 pub use pipeline::{History, RadarRecording, Recording, Site, estimate_with_history, rectified};
 pub use plausible::{NavStats, PlotStats};
+pub use rows::{PlotRules, RowPlace, TRACK_COLUMN, TimeOrder};
 pub use text::{TextError, printable, quoted_bytes, read_text_file, shortened};

@@ -81,13 +81,14 @@ where
 /// A producer function as a [`Source`].
 pub struct FnSource<F>(pub F);
 
-impl<F, E> Source for FnSource<F>
+impl<F, T, E> Source for FnSource<F>
 where
-    F: FnMut() -> Result<Option<Located>, E>,
+    F: FnMut() -> Result<Option<T>, E>,
+    T: Timed + Copy + std::fmt::Debug,
 {
-    type Item = Located;
+    type Item = T;
     type Error = E;
-    fn pull(&mut self) -> Result<Option<Located>, E> {
+    fn pull(&mut self) -> Result<Option<T>, E> {
         (self.0)()
     }
 }

@@ -4,6 +4,7 @@ use super::format::{ColumnChoice, Quantity, TableFormat, Unit, parse_iso8601};
 use super::guard::Guard;
 use super::input::{Bytes, open_source};
 use crate::error::{InputError, quoted};
+use crate::rows::TimeOrder;
 use crate::text::quoted_bytes;
 use std::path::Path;
 
@@ -28,7 +29,7 @@ pub struct TableReader<const N: usize> {
     filtered: u64,
     offset_s: f64,
     rows: u64,
-    last_time: Option<(f64, u64)>,
+    order: TimeOrder,
     header_line: u64,
 }
 
@@ -260,7 +261,7 @@ impl<const N: usize> TableReader<N> {
             filtered: 0,
             offset_s: format.time_offset_s,
             rows: 0,
-            last_time: None,
+            order: TimeOrder::default(),
             header_line,
         })
     }
@@ -384,31 +385,13 @@ impl<const N: usize> TableReader<N> {
                     .map_err(|m| InputError::at(&self.file, line, m).column(name))?,
             );
         }
-        if let Some((t, l)) = self.last_time {
-            if self.optional.is_none() && values[0] <= t {
-                return Err(InputError::at(
-                    &self.file,
-                    line,
-                    format!(
-                        "time {} s is not after {t} s of line {l}; times must increase strictly",
-                        values[0]
-                    ),
-                )
-                .column(&self.headers[0]));
-            }
-            if values[0] < t {
-                return Err(InputError::at(
-                    &self.file,
-                    line,
-                    format!(
-                        "time {} s is before {t} s of line {l}; rows must be in time order",
-                        values[0]
-                    ),
-                )
-                .column(&self.headers[0]));
-            }
-        }
-        self.last_time = Some((values[0], line));
+        self.order.check(
+            &self.file,
+            &self.headers[0],
+            line,
+            values[0],
+            self.optional.is_none(),
+        )?;
         self.rows += 1;
         Ok(Some((line, values)))
     }
