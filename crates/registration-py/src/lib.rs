@@ -1,0 +1,353 @@
+//! `radar_registration._core`: the native part of the Python package `radar_registration`.
+//!
+//! Thin bindings over `registration-cli`'s library: the same configuration, validation, survey,
+//! estimators, outlier gate, results and messages as `radar-registration estimate`; arrays are
+//! read in place (numpy views, no copy) and every row is checked with the rules the CSV readers
+//! use. The Python layer (`python/radar_registration/__init__.py`) turns the dictionaries
+//! returned here into result objects; see the package README for the API.
+//!
+//! Conventions are the project's: azimuth from true North, clockwise; elevation above the
+//! horizontal; measured = true + bias; heights ellipsoidal (WGS 84); degrees at the edges,
+//! metres and radians inside.
+
+mod inputs;
+mod outputs;
+
+use inputs::{BadArgument, RadarArrays};
+use numpy::PyReadonlyArray2;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyString, PyTuple};
+use registration_cli::config::EstimateConfig;
+use registration_cli::recording::{self, Survey};
+use registration_cli::ui::Ui;
+use registration_cli::{Error, InputError};
+use std::path::Path;
+
+pyo3::create_exception!(
+    _core,
+    RegistrationInputError,
+    PyValueError,
+    "Bad input: a file, line, column, key, array row or option, and what is allowed."
+);
+pyo3::create_exception!(
+    _core,
+    EstimationError,
+    PyRuntimeError,
+    "The estimator could not give an estimate for these data."
+);
+
+/// A CLI error as the Python exception of the same message.
+fn raise(e: Error) -> PyErr {
+    match e {
+        Error::Input(i) => RegistrationInputError::new_err(inputs::describe(&i)),
+        Error::Estimator(_) | Error::Failure(_) => {
+            EstimationError::new_err(inputs::rows_named(&e.to_string()))
+        }
+    }
+}
+
+/// Raises the warnings `ui` kept as Python `RuntimeWarning`s (whether or not `result` is an
+/// error: a warning such as a suspected unit mistake often explains the error), then returns
+/// `result`.
+fn warned<T>(py: Python<'_>, ui: &Ui, result: PyResult<T>) -> PyResult<T> {
+    let category = py.get_type::<pyo3::exceptions::PyRuntimeWarning>();
+    for m in ui.messages().into_iter().filter(|m| m.warning) {
+        let text = std::ffi::CString::new(inputs::rows_named(&m.text).replace('\0', " "))
+            .expect("no NUL left in the text");
+        PyErr::warn(py, &category, &text, 2)?;
+    }
+    result
+}
+
+fn bad(e: BadArgument) -> PyErr {
+    RegistrationInputError::new_err(e.0)
+}
+
+fn input_error(e: InputError) -> PyErr {
+    raise(Error::Input(e))
+}
+
+/// The options dictionary as configuration keys.
+fn options_table(options: &Bound<'_, PyDict>) -> PyResult<toml::Table> {
+    let mut t = toml::Table::new();
+    for (k, v) in options.iter() {
+        let key: String = k.extract()?;
+        if v.is_none() {
+            continue;
+        }
+        let value = if let Ok(s) = v.cast::<PyString>() {
+            toml::Value::String(s.extract::<String>()?)
+        } else if v.is_instance_of::<pyo3::types::PyBool>() {
+            return Err(RegistrationInputError::new_err(format!(
+                "option `{key}`: a number or text is expected, got a bool"
+            )));
+        } else if let Ok(x) = v.extract::<f64>() {
+            toml::Value::Float(x)
+        } else if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+            let mut items = Vec::new();
+            for item in v.try_iter()? {
+                let item = item?;
+                let s: String = item.extract().map_err(|_| {
+                    RegistrationInputError::new_err(format!(
+                        "option `{key}`: a list of component keys (text) is expected"
+                    ))
+                })?;
+                items.push(toml::Value::String(s));
+            }
+            toml::Value::Array(items)
+        } else {
+            return Err(RegistrationInputError::new_err(format!(
+                "option `{key}`: a number, text or list of text is expected, got {}",
+                v.get_type().name()?
+            )));
+        };
+        t.insert(key, value);
+    }
+    Ok(t)
+}
+
+/// The radars' arrays from the Python arguments (already float64 arrays or `None`).
+fn radar_arrays<'py>(
+    plots: Vec<PyReadonlyArray2<'py, f64>>,
+    navigation: Vec<Option<PyReadonlyArray2<'py, f64>>>,
+    sites: Vec<Option<[f64; 3]>>,
+    sigmas: Vec<[f64; 3]>,
+    names: Option<Vec<String>>,
+) -> PyResult<Vec<RadarArrays<'py>>> {
+    let n = plots.len();
+    for (what, len) in [
+        ("navigation", navigation.len()),
+        ("sites", sites.len()),
+        ("sigmas", sigmas.len()),
+    ] {
+        if len != n {
+            return Err(RegistrationInputError::new_err(format!(
+                "{what} has {len} entries but plots has {n}: give one per radar"
+            )));
+        }
+    }
+    if let Some(names) = &names
+        && names.len() != n
+    {
+        return Err(RegistrationInputError::new_err(format!(
+            "names has {} entries but plots has {n}",
+            names.len()
+        )));
+    }
+    Ok(plots
+        .into_iter()
+        .zip(navigation)
+        .zip(sites)
+        .zip(sigmas)
+        .enumerate()
+        .map(|(k, (((plots, navigation), site), sigmas))| RadarArrays {
+            plots,
+            navigation,
+            site,
+            sigmas,
+            name: names.as_ref().map(|v| v[k].clone()),
+        })
+        .collect())
+}
+
+/// A configuration and survey of arrays; the messages of the survey are kept in `ui`.
+fn surveyed(
+    radars: &[RadarArrays<'_>],
+    options: &Bound<'_, PyDict>,
+    ui: &Ui,
+) -> PyResult<(EstimateConfig, Survey)> {
+    let (cfg, recorded) = inputs::recording(radars, options_table(options)?).map_err(bad)?;
+    let survey = recording::survey_memory(&cfg, recorded, ui).map_err(input_error)?;
+    Ok((cfg, survey))
+}
+
+fn surveyed_file(config: &str, ui: &Ui) -> PyResult<(EstimateConfig, Survey)> {
+    let cfg = EstimateConfig::load(Path::new(config)).map_err(input_error)?;
+    let survey = recording::survey(&cfg, ui).map_err(input_error)?;
+    Ok((cfg, survey))
+}
+
+/// `estimate(config_path)`: what `radar-registration estimate --config CONFIG` does; with `out`,
+/// also writes its output folder (`biases.toml`, rectified plots, figures, ...).
+#[pyfunction]
+#[pyo3(signature = (config, out=None, compare=false))]
+fn estimate_config<'py>(
+    py: Python<'py>,
+    config: &str,
+    out: Option<&str>,
+    compare: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let ui = Ui::collecting();
+    let result = (|| -> PyResult<Bound<'py, PyDict>> {
+        let (cfg, outcome, comparison) = py
+            .detach(|| -> Result<_, Error> {
+                match out {
+                    Some(dir) => {
+                        let (o, c) =
+                            registration_cli::estimate::run(Path::new(config), Path::new(dir), &ui, compare)?;
+                        let cfg = EstimateConfig::load(Path::new(config))?;
+                        Ok((cfg, o, c))
+                    }
+                    None => {
+                        let cfg = EstimateConfig::load(Path::new(config))?;
+                        let survey = recording::survey(&cfg, &ui)?;
+                        let o = registration_cli::estimate::estimate(&cfg, &survey, &ui)?;
+                        let c = if compare {
+                            Some(registration_cli::compare::compare(&cfg, &survey, &ui, &o)?)
+                        } else {
+                            None
+                        };
+                        Ok((cfg, o, c))
+                    }
+                }
+            })
+            .map_err(raise)?;
+        outputs::estimate_result(py, &cfg, &outcome, comparison.as_ref(), &ui)
+    })();
+    warned(py, &ui, result)
+}
+
+/// `estimate_arrays(...)`: the estimate of plots and navigation given as arrays.
+#[pyfunction]
+#[pyo3(signature = (plots, navigation, sites, sigmas, options, names=None, compare=false))]
+#[allow(clippy::too_many_arguments)]
+fn estimate_arrays<'py>(
+    py: Python<'py>,
+    plots: Vec<PyReadonlyArray2<'py, f64>>,
+    navigation: Vec<Option<PyReadonlyArray2<'py, f64>>>,
+    sites: Vec<Option<[f64; 3]>>,
+    sigmas: Vec<[f64; 3]>,
+    options: &Bound<'py, PyDict>,
+    names: Option<Vec<String>>,
+    compare: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let radars = radar_arrays(plots, navigation, sites, sigmas, names)?;
+    let ui = Ui::collecting();
+    let result = (|| -> PyResult<Bound<'py, PyDict>> {
+        let (cfg, recorded) = inputs::recording(&radars, options_table(options)?).map_err(bad)?;
+        drop(radars);
+        let (outcome, comparison) = py
+            .detach(|| -> Result<_, Error> {
+                let survey = recording::survey_memory(&cfg, recorded, &ui)?;
+                let o = registration_cli::estimate::estimate(&cfg, &survey, &ui)?;
+                let c = if compare {
+                    Some(registration_cli::compare::compare(&cfg, &survey, &ui, &o)?)
+                } else {
+                    None
+                };
+                Ok((o, c))
+            })
+            .map_err(raise)?;
+        outputs::estimate_result(py, &cfg, &outcome, comparison.as_ref(), &ui)
+    })();
+    warned(py, &ui, result)
+}
+
+/// `observability(config=...)`: the observability report of a configuration's recording.
+#[pyfunction]
+fn observability_config<'py>(py: Python<'py>, config: &str) -> PyResult<Bound<'py, PyDict>> {
+    let ui = Ui::collecting();
+    let result = (|| -> PyResult<Bound<'py, PyDict>> {
+        let (cfg, survey) = surveyed_file(config, &ui)?;
+        let o = py
+            .detach(|| registration_cli::observe::observe(&cfg, survey, &ui))
+            .map_err(raise)?;
+        outputs::observability_result(py, &cfg, &o, &ui)
+    })();
+    warned(py, &ui, result)
+}
+
+/// `observability(...)` of arrays.
+#[pyfunction]
+#[pyo3(signature = (plots, navigation, sites, sigmas, options, names=None))]
+fn observability_arrays<'py>(
+    py: Python<'py>,
+    plots: Vec<PyReadonlyArray2<'py, f64>>,
+    navigation: Vec<Option<PyReadonlyArray2<'py, f64>>>,
+    sites: Vec<Option<[f64; 3]>>,
+    sigmas: Vec<[f64; 3]>,
+    options: &Bound<'py, PyDict>,
+    names: Option<Vec<String>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let radars = radar_arrays(plots, navigation, sites, sigmas, names)?;
+    let ui = Ui::collecting();
+    let result = (|| -> PyResult<Bound<'py, PyDict>> {
+        let (cfg, survey) = surveyed(&radars, options, &ui)?;
+        let o = py
+            .detach(|| registration_cli::observe::observe(&cfg, survey, &ui))
+            .map_err(raise)?;
+        outputs::observability_result(py, &cfg, &o, &ui)
+    })();
+    warned(py, &ui, result)
+}
+
+/// `crlb(config=...)`: the bound of a configuration's model over its recording.
+#[pyfunction]
+#[pyo3(signature = (config, at=None))]
+fn crlb_config<'py>(
+    py: Python<'py>,
+    config: &str,
+    at: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let ui = Ui::collecting();
+    let result = (|| -> PyResult<Bound<'py, PyDict>> {
+        let (cfg, survey) = surveyed_file(config, &ui)?;
+        outputs::crlb_result(py, &cfg, &survey, at, &ui)
+    })();
+    warned(py, &ui, result)
+}
+
+/// `crlb(...)` of arrays.
+#[pyfunction]
+#[pyo3(signature = (plots, navigation, sites, sigmas, options, names=None, at=None))]
+#[allow(clippy::too_many_arguments)]
+fn crlb_arrays<'py>(
+    py: Python<'py>,
+    plots: Vec<PyReadonlyArray2<'py, f64>>,
+    navigation: Vec<Option<PyReadonlyArray2<'py, f64>>>,
+    sites: Vec<Option<[f64; 3]>>,
+    sigmas: Vec<[f64; 3]>,
+    options: &Bound<'py, PyDict>,
+    names: Option<Vec<String>>,
+    at: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let radars = radar_arrays(plots, navigation, sites, sigmas, names)?;
+    let ui = Ui::collecting();
+    let result = (|| -> PyResult<Bound<'py, PyDict>> {
+        let (cfg, survey) = surveyed(&radars, options, &ui)?;
+        outputs::crlb_result(py, &cfg, &survey, at, &ui)
+    })();
+    warned(py, &ui, result)
+}
+
+/// `simulate(scenario_path, seed=None)`: run 0 of a scenario as arrays, with the true biases.
+#[pyfunction]
+#[pyo3(signature = (scenario, seed=None, out=None))]
+fn simulate<'py>(
+    py: Python<'py>,
+    scenario: &str,
+    seed: Option<u64>,
+    out: Option<&str>,
+) -> PyResult<Bound<'py, PyDict>> {
+    outputs::simulate_result(py, scenario, seed, out)
+}
+
+/// The native module.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add(
+        "RegistrationInputError",
+        m.py().get_type::<RegistrationInputError>(),
+    )?;
+    m.add("EstimationError", m.py().get_type::<EstimationError>())?;
+    m.add_function(wrap_pyfunction!(estimate_config, m)?)?;
+    m.add_function(wrap_pyfunction!(estimate_arrays, m)?)?;
+    m.add_function(wrap_pyfunction!(observability_config, m)?)?;
+    m.add_function(wrap_pyfunction!(observability_arrays, m)?)?;
+    m.add_function(wrap_pyfunction!(crlb_config, m)?)?;
+    m.add_function(wrap_pyfunction!(crlb_arrays, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    Ok(())
+}
