@@ -153,7 +153,11 @@ mod tests {
         let mut fitted = FisherInformation::new(&model, 2).unwrap();
         for k in 0..20 {
             let target = sites[0]
-                .point(Vector3::new(60e3 - 3e3 * k as f64, 30e3 + 1e3 * k as f64, 5e3))
+                .point(Vector3::new(
+                    60e3 - 3e3 * k as f64,
+                    30e3 + 1e3 * k as f64,
+                    5e3,
+                ))
                 .to_ecef();
             let sightings: Vec<Sighting<'_>> = (0..2)
                 .map(|i| Sighting {

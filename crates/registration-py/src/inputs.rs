@@ -257,11 +257,10 @@ pub fn recording(
     table.insert("radars".into(), toml::Value::Array(entries));
     let text = toml::to_string(&table)
         .map_err(|e| BadArgument(format!("the options cannot be written as TOML: {e}")))?;
-    let cfg = EstimateConfig::from_toml_str(&text, OPTIONS, Path::new(""))
-        .map_err(|mut e| {
-            // Lines of the generated text mean nothing to the caller.
-            (e.line, e.col) = (None, None);
-            BadArgument::from(e)
-        })?;
+    let cfg = EstimateConfig::from_toml_str(&text, OPTIONS, Path::new("")).map_err(|mut e| {
+        // Lines of the generated text mean nothing to the caller.
+        (e.line, e.col) = (None, None);
+        BadArgument::from(e)
+    })?;
     Ok((cfg, recorded))
 }

@@ -171,12 +171,13 @@ fn surveyed_file(config: &str, ui: &Ui) -> PyResult<(EstimateConfig, Survey)> {
 /// `estimate(config_path)`: what `radar-registration estimate --config CONFIG` does; with `out`,
 /// also writes its output folder (`biases.toml`, rectified plots, figures, ...).
 #[pyfunction]
-#[pyo3(signature = (config, out=None, compare=false))]
+#[pyo3(signature = (config, out=None, compare=false, rectify=true))]
 fn estimate_config<'py>(
     py: Python<'py>,
     config: &str,
     out: Option<&str>,
     compare: bool,
+    rectify: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let ui = Ui::collecting();
     let result = (|| -> PyResult<Bound<'py, PyDict>> {
@@ -184,8 +185,12 @@ fn estimate_config<'py>(
             .detach(|| -> Result<_, Error> {
                 match out {
                     Some(dir) => {
-                        let (o, c) =
-                            registration_cli::estimate::run(Path::new(config), Path::new(dir), &ui, compare)?;
+                        let (o, c) = registration_cli::estimate::run(
+                            Path::new(config),
+                            Path::new(dir),
+                            &ui,
+                            compare,
+                        )?;
                         let cfg = EstimateConfig::load(Path::new(config))?;
                         Ok((cfg, o, c))
                     }
@@ -203,14 +208,14 @@ fn estimate_config<'py>(
                 }
             })
             .map_err(raise)?;
-        outputs::estimate_result(py, &cfg, &outcome, comparison.as_ref(), &ui)
+        outputs::estimate_result(py, &cfg, &outcome, comparison.as_ref(), rectify, &ui)
     })();
     warned(py, &ui, result)
 }
 
 /// `estimate_arrays(...)`: the estimate of plots and navigation given as arrays.
 #[pyfunction]
-#[pyo3(signature = (plots, navigation, sites, sigmas, options, names=None, compare=false))]
+#[pyo3(signature = (plots, navigation, sites, sigmas, options, names=None, compare=false, rectify=true))]
 #[allow(clippy::too_many_arguments)]
 fn estimate_arrays<'py>(
     py: Python<'py>,
@@ -221,6 +226,7 @@ fn estimate_arrays<'py>(
     options: &Bound<'py, PyDict>,
     names: Option<Vec<String>>,
     compare: bool,
+    rectify: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let radars = radar_arrays(plots, navigation, sites, sigmas, names)?;
     let ui = Ui::collecting();
@@ -239,7 +245,7 @@ fn estimate_arrays<'py>(
                 Ok((o, c))
             })
             .map_err(raise)?;
-        outputs::estimate_result(py, &cfg, &outcome, comparison.as_ref(), &ui)
+        outputs::estimate_result(py, &cfg, &outcome, comparison.as_ref(), rectify, &ui)
     })();
     warned(py, &ui, result)
 }

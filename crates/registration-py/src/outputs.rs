@@ -35,12 +35,13 @@ fn messages<'py>(py: Python<'py>, ui: &Ui) -> PyResult<Bound<'py, PyAny>> {
     Ok(list.into_pyobject(py)?.into_any())
 }
 
-/// The dictionary of an estimate.
+/// The dictionary of an estimate (`rectify`: with every plot rectified).
 pub fn estimate_result<'py>(
     py: Python<'py>,
     cfg: &EstimateConfig,
     o: &Outcome,
     comparison: Option<&Comparison>,
+    rectify: bool,
     ui: &Ui,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
@@ -49,6 +50,9 @@ pub fn estimate_result<'py>(
     d.set_item("history_csv", results::history_csv(o))?;
     let rectified = py
         .detach(|| -> Result<Vec<Vec<f64>>, Error> {
+            if !rectify {
+                return Ok(Vec::new());
+            }
             let correction = o.correction()?;
             let centre = estimate::fusion_centre(cfg, &o.survey)?;
             (0..cfg.radars.len())
@@ -143,10 +147,7 @@ pub fn observability_result<'py>(
         .map(|n| {
             (
                 n.label.clone(),
-                n.coefficients
-                    .iter()
-                    .map(|(c, v)| (c.key(), *v))
-                    .collect(),
+                n.coefficients.iter().map(|(c, v)| (c.key(), *v)).collect(),
             )
         })
         .collect();
@@ -278,7 +279,13 @@ pub fn simulate_result<'py>(
     let plots = rows
         .plots
         .iter()
-        .map(|p| matrix(py, p.iter().flat_map(|r| r[..cols].to_vec()).collect(), cols))
+        .map(|p| {
+            matrix(
+                py,
+                p.iter().flat_map(|r| r[..cols].to_vec()).collect(),
+                cols,
+            )
+        })
         .collect::<PyResult<Vec<_>>>()?;
     d.set_item("plots", plots)?;
     let nav = rows
@@ -316,7 +323,9 @@ pub fn simulate_result<'py>(
     let n = sc.ships.len();
     for name in ["offsets", "obem", "merged", "aam"] {
         let model = if name == "offsets" {
-            registration_recording::candidate_models(n).into_iter().next()
+            registration_recording::candidate_models(n)
+                .into_iter()
+                .next()
         } else {
             BiasModel::by_name_for(name, n)
         };

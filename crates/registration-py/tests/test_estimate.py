@@ -194,6 +194,13 @@ def test_tracks_column(paper, tmp_path):
         rr.estimate_arrays(**kw)
 
 
+def test_without_rectification(recording):
+    _, sim = recording
+    r = rr.estimate_arrays(rectify=False, **sim.arrays())
+    assert r.rectified == []
+    assert r.estimates == rr.estimate_arrays(**sim.arrays()).estimates
+
+
 def test_arrays_are_not_changed(recording):
     _, sim = recording
     before = [p.copy() for p in sim.plots]

@@ -375,15 +375,18 @@ class Simulation:
         }
 
 
-def estimate(config_path: str, out: Optional[str] = None, compare: bool = False) -> Result:
+def estimate(config_path: str, out: Optional[str] = None, compare: bool = False,
+             rectify: bool = True) -> Result:
     """What ``radar-registration estimate --config CONFIG`` does, returning a :class:`Result`.
 
     ``out``: also write the command line's output folder there (``biases.toml``,
     ``rectified_radarN.csv``, figures, ...), atomically. ``compare``: also score every candidate
-    model (``estimate --compare``). Bad input raises :class:`RegistrationInputError` (a
+    model (``estimate --compare``). ``rectify=False`` leaves :attr:`Result.rectified` empty
+    (saves memory on long recordings). Bad input raises :class:`RegistrationInputError` (a
     ``ValueError``) with the command line's message: file, line, column or key.
     """
-    d = _core.estimate_config(str(config_path), None if out is None else str(out), compare)
+    d = _core.estimate_config(str(config_path), None if out is None else str(out), compare,
+                              rectify)
     return Result._of(d)
 
 
@@ -402,6 +405,7 @@ def estimate_arrays(
     gate: Optional[float] = None,
     names: Optional[Sequence[str]] = None,
     compare: bool = False,
+    rectify: bool = True,
 ) -> Result:
     """The biases of two or more radars from arrays.
 
@@ -421,6 +425,8 @@ def estimate_arrays(
         gate: the outlier gate's probability of rejecting a good pair (0: no gate).
         names: a name per radar, for messages.
         compare: also score every candidate model (see :attr:`Result.models`).
+        rectify: rectify every plot (:attr:`Result.rectified`); ``False`` saves the memory of
+            24 columns per plot on long recordings.
 
     The arrays are read in place when they are C- or F-ordered float64 (no copy). Errors name
     the array, row (0-based) and column, or the option, and say what is allowed.
@@ -429,7 +435,7 @@ def estimate_arrays(
     opts = _options(model, estimator, linearisation, pairing_tolerance_s, prior_range_m,
                     prior_range_gain, prior_angle_deg, gate)
     d = _core.estimate_arrays(p, nav, st, sg, opts, None if names is None else list(names),
-                              compare)
+                              compare, rectify)
     return Result._of(d)
 
 

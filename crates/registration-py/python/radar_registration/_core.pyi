@@ -16,7 +16,9 @@ class EstimationError(RuntimeError):
 
 Array2 = npt.NDArray[np.float64]
 
-def estimate_config(config: str, out: Optional[str] = None, compare: bool = False) -> Dict[str, Any]: ...
+def estimate_config(
+    config: str, out: Optional[str] = None, compare: bool = False, rectify: bool = True
+) -> Dict[str, Any]: ...
 def estimate_arrays(
     plots: Sequence[Array2],
     navigation: Sequence[Optional[Array2]],
@@ -25,6 +27,7 @@ def estimate_arrays(
     options: Dict[str, Any],
     names: Optional[List[str]] = None,
     compare: bool = False,
+    rectify: bool = True,
 ) -> Dict[str, Any]: ...
 def observability_config(config: str) -> Dict[str, Any]: ...
 def observability_arrays(
