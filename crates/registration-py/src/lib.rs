@@ -151,123 +151,39 @@ fn radar_arrays<'py>(
         .collect())
 }
 
-/// A configuration and survey of arrays; the messages of the survey are kept in `ui`.
-fn surveyed(
-    radars: &[RadarArrays<'_>],
-    options: &Bound<'_, PyDict>,
-    ui: &Ui,
-) -> PyResult<(EstimateConfig, Survey)> {
-    let (cfg, recorded) = inputs::recording(radars, options_table(options)?).map_err(bad)?;
-    let survey = recording::survey_memory(&cfg, recorded, ui).map_err(input_error)?;
-    Ok((cfg, survey))
+/// A validated configuration and its surveyed recording (files or arrays): what every
+/// operation below starts from.
+#[pyclass(frozen, module = "radar_registration._core")]
+struct Surveyed {
+    cfg: EstimateConfig,
+    survey: Survey,
 }
 
-fn surveyed_file(config: &str, ui: &Ui) -> PyResult<(EstimateConfig, Survey)> {
-    let cfg = EstimateConfig::load(Path::new(config)).map_err(input_error)?;
-    let survey = recording::survey(&cfg, ui).map_err(input_error)?;
-    Ok((cfg, survey))
-}
-
-/// `estimate(config_path)`: what `radar-registration estimate --config CONFIG` does; with `out`,
-/// also writes its output folder (`biases.toml`, rectified plots, figures, ...).
-#[pyfunction]
-#[pyo3(signature = (config, out=None, compare=false, rectify=true))]
-fn estimate_config<'py>(
+/// Runs `f` with a collecting [`Ui`] and the GIL released, then raises its warnings.
+fn with_ui<'py, T: Send>(
     py: Python<'py>,
-    config: &str,
-    out: Option<&str>,
-    compare: bool,
-    rectify: bool,
-) -> PyResult<Bound<'py, PyDict>> {
+    f: impl FnOnce(&Ui) -> Result<T, PyErr> + Send,
+) -> PyResult<T> {
     let ui = Ui::collecting();
-    let result = (|| -> PyResult<Bound<'py, PyDict>> {
-        let (cfg, outcome, comparison) = py
-            .detach(|| -> Result<_, Error> {
-                match out {
-                    Some(dir) => {
-                        let (o, c) = registration_cli::estimate::run(
-                            Path::new(config),
-                            Path::new(dir),
-                            &ui,
-                            compare,
-                        )?;
-                        let cfg = EstimateConfig::load(Path::new(config))?;
-                        Ok((cfg, o, c))
-                    }
-                    None => {
-                        let cfg = EstimateConfig::load(Path::new(config))?;
-                        let survey = recording::survey(&cfg, &ui)?;
-                        let o = registration_cli::estimate::estimate(&cfg, &survey, &ui)?;
-                        let c = if compare {
-                            Some(registration_cli::compare::compare(&cfg, &survey, &ui, &o)?)
-                        } else {
-                            None
-                        };
-                        Ok((cfg, o, c))
-                    }
-                }
-            })
-            .map_err(raise)?;
-        outputs::estimate_result(py, &cfg, &outcome, comparison.as_ref(), rectify, &ui)
-    })();
+    let result = py.detach(|| f(&ui));
     warned(py, &ui, result)
 }
 
-/// `estimate_arrays(...)`: the estimate of plots and navigation given as arrays.
+/// The survey of a configuration file (what `estimate` and `observability` read).
 #[pyfunction]
-#[pyo3(signature = (plots, navigation, sites, sigmas, options, names=None, compare=false, rectify=true))]
-#[allow(clippy::too_many_arguments)]
-fn estimate_arrays<'py>(
-    py: Python<'py>,
-    plots: Vec<PyReadonlyArray2<'py, f64>>,
-    navigation: Vec<Option<PyReadonlyArray2<'py, f64>>>,
-    sites: Vec<Option<[f64; 3]>>,
-    sigmas: Vec<[f64; 3]>,
-    options: &Bound<'py, PyDict>,
-    names: Option<Vec<String>>,
-    compare: bool,
-    rectify: bool,
-) -> PyResult<Bound<'py, PyDict>> {
-    let radars = radar_arrays(plots, navigation, sites, sigmas, names)?;
-    let ui = Ui::collecting();
-    let result = (|| -> PyResult<Bound<'py, PyDict>> {
-        let (cfg, recorded) = inputs::recording(&radars, options_table(options)?).map_err(bad)?;
-        drop(radars);
-        let (outcome, comparison) = py
-            .detach(|| -> Result<_, Error> {
-                let survey = recording::survey_memory(&cfg, recorded, &ui)?;
-                let o = registration_cli::estimate::estimate(&cfg, &survey, &ui)?;
-                let c = if compare {
-                    Some(registration_cli::compare::compare(&cfg, &survey, &ui, &o)?)
-                } else {
-                    None
-                };
-                Ok((o, c))
-            })
-            .map_err(raise)?;
-        outputs::estimate_result(py, &cfg, &outcome, comparison.as_ref(), rectify, &ui)
-    })();
-    warned(py, &ui, result)
+fn survey_config(py: Python<'_>, config: &str) -> PyResult<Surveyed> {
+    with_ui(py, |ui| {
+        let cfg = EstimateConfig::load(Path::new(config)).map_err(input_error)?;
+        let survey = recording::survey(&cfg, ui).map_err(input_error)?;
+        Ok(Surveyed { cfg, survey })
+    })
 }
 
-/// `observability(config=...)`: the observability report of a configuration's recording.
-#[pyfunction]
-fn observability_config<'py>(py: Python<'py>, config: &str) -> PyResult<Bound<'py, PyDict>> {
-    let ui = Ui::collecting();
-    let result = (|| -> PyResult<Bound<'py, PyDict>> {
-        let (cfg, survey) = surveyed_file(config, &ui)?;
-        let o = py
-            .detach(|| registration_cli::observe::observe(&cfg, survey, &ui))
-            .map_err(raise)?;
-        outputs::observability_result(py, &cfg, &o, &ui)
-    })();
-    warned(py, &ui, result)
-}
-
-/// `observability(...)` of arrays.
+/// The survey of arrays: plots, navigation or sites and sigmas per radar, and the options
+/// (configuration keys).
 #[pyfunction]
 #[pyo3(signature = (plots, navigation, sites, sigmas, options, names=None))]
-fn observability_arrays<'py>(
+fn survey_arrays<'py>(
     py: Python<'py>,
     plots: Vec<PyReadonlyArray2<'py, f64>>,
     navigation: Vec<Option<PyReadonlyArray2<'py, f64>>>,
@@ -275,55 +191,87 @@ fn observability_arrays<'py>(
     sigmas: Vec<[f64; 3]>,
     options: &Bound<'py, PyDict>,
     names: Option<Vec<String>>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Surveyed> {
     let radars = radar_arrays(plots, navigation, sites, sigmas, names)?;
+    let (cfg, recorded) = inputs::recording(&radars, options_table(options)?).map_err(bad)?;
+    drop(radars);
+    with_ui(py, |ui| {
+        let survey = recording::survey_memory(&cfg, recorded, ui).map_err(input_error)?;
+        Ok(Surveyed { cfg, survey })
+    })
+}
+
+/// The estimate of a surveyed recording (`estimate_arrays`, or `estimate` without `out`).
+#[pyfunction]
+#[pyo3(signature = (surveyed, compare=false, rectify=true))]
+fn estimate<'py>(
+    py: Python<'py>,
+    surveyed: &Surveyed,
+    compare: bool,
+    rectify: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let Surveyed { cfg, survey } = surveyed;
     let ui = Ui::collecting();
-    let result = (|| -> PyResult<Bound<'py, PyDict>> {
-        let (cfg, survey) = surveyed(&radars, options, &ui)?;
-        let o = py
-            .detach(|| registration_cli::observe::observe(&cfg, survey, &ui))
-            .map_err(raise)?;
-        outputs::observability_result(py, &cfg, &o, &ui)
-    })();
+    let result = py
+        .detach(|| -> Result<_, Error> {
+            let o = registration_cli::estimate::estimate(cfg, survey, &ui)?;
+            let c = if compare {
+                Some(registration_cli::compare::compare(cfg, survey, &ui, &o)?)
+            } else {
+                None
+            };
+            Ok((o, c))
+        })
+        .map_err(raise)
+        .and_then(|(o, c)| outputs::estimate_result(py, cfg, &o, c.as_ref(), rectify, &ui));
     warned(py, &ui, result)
 }
 
-/// `crlb(config=...)`: the bound of a configuration's model over its recording.
+/// `estimate(config_path, out=...)`: `radar-registration estimate --config CONFIG --out OUT`,
+/// its output folder written, and its result.
 #[pyfunction]
-#[pyo3(signature = (config, at=None))]
-fn crlb_config<'py>(
+#[pyo3(signature = (config, out, compare=false, rectify=true))]
+fn estimate_into<'py>(
     py: Python<'py>,
     config: &str,
-    at: Option<&Bound<'py, PyDict>>,
+    out: &str,
+    compare: bool,
+    rectify: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let ui = Ui::collecting();
-    let result = (|| -> PyResult<Bound<'py, PyDict>> {
-        let (cfg, survey) = surveyed_file(config, &ui)?;
-        outputs::crlb_result(py, &cfg, &survey, at, &ui)
-    })();
+    let result = py
+        .detach(|| -> Result<_, Error> {
+            let (o, c) =
+                registration_cli::estimate::run(Path::new(config), Path::new(out), &ui, compare)?;
+            Ok((EstimateConfig::load(Path::new(config))?, o, c))
+        })
+        .map_err(raise)
+        .and_then(|(cfg, o, c)| outputs::estimate_result(py, &cfg, &o, c.as_ref(), rectify, &ui));
     warned(py, &ui, result)
 }
 
-/// `crlb(...)` of arrays.
+/// The observability report of a surveyed recording.
 #[pyfunction]
-#[pyo3(signature = (plots, navigation, sites, sigmas, options, names=None, at=None))]
-#[allow(clippy::too_many_arguments)]
-fn crlb_arrays<'py>(
+fn observability<'py>(py: Python<'py>, surveyed: &Surveyed) -> PyResult<Bound<'py, PyDict>> {
+    let Surveyed { cfg, survey } = surveyed;
+    let ui = Ui::collecting();
+    let result = py
+        .detach(|| registration_cli::observe::observe(cfg, survey.clone(), &ui))
+        .map_err(raise)
+        .and_then(|o| outputs::observability_result(py, cfg, &o, &ui));
+    warned(py, &ui, result)
+}
+
+/// The Cramér–Rao bound of a surveyed recording's model at the biases `at`.
+#[pyfunction]
+#[pyo3(signature = (surveyed, at=None))]
+fn crlb<'py>(
     py: Python<'py>,
-    plots: Vec<PyReadonlyArray2<'py, f64>>,
-    navigation: Vec<Option<PyReadonlyArray2<'py, f64>>>,
-    sites: Vec<Option<[f64; 3]>>,
-    sigmas: Vec<[f64; 3]>,
-    options: &Bound<'py, PyDict>,
-    names: Option<Vec<String>>,
+    surveyed: &Surveyed,
     at: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let radars = radar_arrays(plots, navigation, sites, sigmas, names)?;
     let ui = Ui::collecting();
-    let result = (|| -> PyResult<Bound<'py, PyDict>> {
-        let (cfg, survey) = surveyed(&radars, options, &ui)?;
-        outputs::crlb_result(py, &cfg, &survey, at, &ui)
-    })();
+    let result = outputs::crlb_result(py, &surveyed.cfg, &surveyed.survey, at, &ui);
     warned(py, &ui, result)
 }
 
@@ -348,12 +296,13 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         m.py().get_type::<RegistrationInputError>(),
     )?;
     m.add("EstimationError", m.py().get_type::<EstimationError>())?;
-    m.add_function(wrap_pyfunction!(estimate_config, m)?)?;
-    m.add_function(wrap_pyfunction!(estimate_arrays, m)?)?;
-    m.add_function(wrap_pyfunction!(observability_config, m)?)?;
-    m.add_function(wrap_pyfunction!(observability_arrays, m)?)?;
-    m.add_function(wrap_pyfunction!(crlb_config, m)?)?;
-    m.add_function(wrap_pyfunction!(crlb_arrays, m)?)?;
+    m.add_class::<Surveyed>()?;
+    m.add_function(wrap_pyfunction!(survey_config, m)?)?;
+    m.add_function(wrap_pyfunction!(survey_arrays, m)?)?;
+    m.add_function(wrap_pyfunction!(estimate, m)?)?;
+    m.add_function(wrap_pyfunction!(estimate_into, m)?)?;
+    m.add_function(wrap_pyfunction!(observability, m)?)?;
+    m.add_function(wrap_pyfunction!(crlb, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     Ok(())
 }

@@ -121,22 +121,6 @@ def _radars(plots, navigation, sigmas, sites):
     return p, nav, st, sg
 
 
-def _options(model, estimator, linearisation, pairing_tolerance_s, prior_range_m,
-             prior_range_gain, prior_angle_deg, gate) -> Dict[str, Any]:
-    if estimator is not None and not isinstance(estimator, str):
-        raise RegistrationInputError(f"estimator must be one of {ESTIMATORS}, got {estimator!r}")
-    return {
-        "model": list(model) if isinstance(model, (list, tuple)) else model,
-        "estimator": estimator,
-        "linearisation": linearisation,
-        "pairing_tolerance_s": pairing_tolerance_s,
-        "prior_range_m": prior_range_m,
-        "prior_range_gain": prior_range_gain,
-        "prior_angle_deg": prior_angle_deg,
-        "gate": gate,
-    }
-
-
 @dataclass
 class Result:
     """An estimate: what ``radar-registration estimate`` writes, as Python values.
@@ -385,8 +369,10 @@ def estimate(config_path: str, out: Optional[str] = None, compare: bool = False,
     (saves memory on long recordings). Bad input raises :class:`RegistrationInputError` (a
     ``ValueError``) with the command line's message: file, line, column or key.
     """
-    d = _core.estimate_config(str(config_path), None if out is None else str(out), compare,
-                              rectify)
+    if out is None:
+        d = _core.estimate(_core.survey_config(str(config_path)), compare, rectify)
+    else:
+        d = _core.estimate_into(str(config_path), str(out), compare, rectify)
     return Result._of(d)
 
 
@@ -431,16 +417,32 @@ def estimate_arrays(
     The arrays are read in place when they are C- or F-ordered float64 (no copy). Errors name
     the array, row (0-based) and column, or the option, and say what is allowed.
     """
+    surveyed = _survey(plots, navigation, sigmas, sites, names, None, model=model,
+                       estimator=estimator, linearisation=linearisation,
+                       pairing_tolerance_s=pairing_tolerance_s, prior_range_m=prior_range_m,
+                       prior_range_gain=prior_range_gain, prior_angle_deg=prior_angle_deg,
+                       gate=gate)
+    return Result._of(_core.estimate(surveyed, compare, rectify))
+
+
+def _survey(plots, navigation, sigmas, sites, names, config, **options):
+    """The native survey of a configuration file or of arrays with options."""
+    if config is not None:
+        if plots is not None:
+            raise RegistrationInputError("give either config or plots, not both")
+        return _core.survey_config(str(config))
     p, nav, st, sg = _radars(plots, navigation, sigmas, sites)
-    opts = _options(model, estimator, linearisation, pairing_tolerance_s, prior_range_m,
-                    prior_range_gain, prior_angle_deg, gate)
-    d = _core.estimate_arrays(p, nav, st, sg, opts, None if names is None else list(names),
-                              compare, rectify)
-    return Result._of(d)
+    estimator = options.get("estimator")
+    if estimator is not None and not isinstance(estimator, str):
+        raise RegistrationInputError(f"estimator must be one of {ESTIMATORS}, got {estimator!r}")
+    model = options.get("model")
+    if isinstance(model, (list, tuple)):
+        options["model"] = list(model)
+    return _core.survey_arrays(p, nav, st, sg, options, None if names is None else list(names))
 
 
-def _obs(d: Dict[str, Any]) -> Observability:
-    return Observability(**{k: d[k] for k in Observability.__dataclass_fields__})
+def _of(cls, d: Dict[str, Any]):
+    return cls(**{k: d[k] for k in cls.__dataclass_fields__})
 
 
 def observability(
@@ -459,19 +461,10 @@ def observability(
     """The observability report (rank, eigenvalues, named null directions, expected 1-sigma)
     of a recording given as arrays (the inputs of :func:`estimate_arrays`) or as a
     configuration file (``config=``, what ``radar-registration observability`` reads)."""
-    if config is not None:
-        if plots is not None:
-            raise RegistrationInputError("give either config or plots, not both")
-        return _obs(_core.observability_config(str(config)))
-    p, nav, st, sg = _radars(plots, navigation, sigmas, sites)
-    opts = _options(model, None, None, pairing_tolerance_s, prior_range_m, prior_range_gain,
-                    prior_angle_deg, None)
-    return _obs(_core.observability_arrays(p, nav, st, sg, opts,
-                                           None if names is None else list(names)))
-
-
-def _bound(d: Dict[str, Any]) -> Bound:
-    return Bound(**{k: d[k] for k in Bound.__dataclass_fields__})
+    surveyed = _survey(plots, navigation, sigmas, sites, names, config, model=model,
+                       pairing_tolerance_s=pairing_tolerance_s, prior_range_m=prior_range_m,
+                       prior_range_gain=prior_range_gain, prior_angle_deg=prior_angle_deg)
+    return _of(Observability, _core.observability(surveyed))
 
 
 def crlb(
@@ -490,16 +483,11 @@ def crlb(
 ) -> Bound:
     """The Cramér-Rao bound of ``model`` for a recording (arrays, or ``config=``), at the
     biases ``at`` (component key -> value in the key's unit; missing keys are 0), e.g. an
-    estimate's values: ``crlb(..., at={k: v for k, (v, s) in result.estimates.items()})``."""
-    if config is not None:
-        if plots is not None:
-            raise RegistrationInputError("give either config or plots, not both")
-        return _bound(_core.crlb_config(str(config), at))
-    p, nav, st, sg = _radars(plots, navigation, sigmas, sites)
-    opts = _options(model, None, None, pairing_tolerance_s, prior_range_m, prior_range_gain,
-                    prior_angle_deg, None)
-    return _bound(_core.crlb_arrays(p, nav, st, sg, opts,
-                                    None if names is None else list(names), at))
+    estimate's values: ``crlb(..., at={k: result.value(k) for k in result.order})``."""
+    surveyed = _survey(plots, navigation, sigmas, sites, names, config, model=model,
+                       pairing_tolerance_s=pairing_tolerance_s, prior_range_m=prior_range_m,
+                       prior_range_gain=prior_range_gain, prior_angle_deg=prior_angle_deg)
+    return _of(Bound, _core.crlb(surveyed, at))
 
 
 def simulate(scenario_path: str, seed: Optional[int] = None,
@@ -507,5 +495,5 @@ def simulate(scenario_path: str, seed: Optional[int] = None,
     """Run 0 of a scenario file (the ``scenarios/*.toml`` format) as arrays with the true
     biases; ``seed`` replaces the scenario's. ``out``: also write the recording there as
     ``radar-registration simulate`` does (CSV files, ``estimate.toml``, ``truth.toml``)."""
-    d = _core.simulate(str(scenario_path), seed, None if out is None else str(out))
-    return Simulation(**{k: d[k] for k in Simulation.__dataclass_fields__})
+    return _of(Simulation, _core.simulate(str(scenario_path), seed,
+                                          None if out is None else str(out)))

@@ -14,38 +14,24 @@ class RegistrationInputError(ValueError):
 class EstimationError(RuntimeError):
     """The estimator could not give an estimate for these data."""
 
+class Surveyed:
+    """A validated configuration and its surveyed recording (files or arrays)."""
+
 Array2 = npt.NDArray[np.float64]
 
-def estimate_config(
-    config: str, out: Optional[str] = None, compare: bool = False, rectify: bool = True
-) -> Dict[str, Any]: ...
-def estimate_arrays(
+def survey_config(config: str) -> Surveyed: ...
+def survey_arrays(
     plots: Sequence[Array2],
     navigation: Sequence[Optional[Array2]],
     sites: Sequence[Optional[Tuple[float, float, float]]],
     sigmas: Sequence[Tuple[float, float, float]],
     options: Dict[str, Any],
     names: Optional[List[str]] = None,
-    compare: bool = False,
-    rectify: bool = True,
+) -> Surveyed: ...
+def estimate(surveyed: Surveyed, compare: bool = False, rectify: bool = True) -> Dict[str, Any]: ...
+def estimate_into(
+    config: str, out: str, compare: bool = False, rectify: bool = True
 ) -> Dict[str, Any]: ...
-def observability_config(config: str) -> Dict[str, Any]: ...
-def observability_arrays(
-    plots: Sequence[Array2],
-    navigation: Sequence[Optional[Array2]],
-    sites: Sequence[Optional[Tuple[float, float, float]]],
-    sigmas: Sequence[Tuple[float, float, float]],
-    options: Dict[str, Any],
-    names: Optional[List[str]] = None,
-) -> Dict[str, Any]: ...
-def crlb_config(config: str, at: Optional[Dict[str, float]] = None) -> Dict[str, Any]: ...
-def crlb_arrays(
-    plots: Sequence[Array2],
-    navigation: Sequence[Optional[Array2]],
-    sites: Sequence[Optional[Tuple[float, float, float]]],
-    sigmas: Sequence[Tuple[float, float, float]],
-    options: Dict[str, Any],
-    names: Optional[List[str]] = None,
-    at: Optional[Dict[str, float]] = None,
-) -> Dict[str, Any]: ...
+def observability(surveyed: Surveyed) -> Dict[str, Any]: ...
+def crlb(surveyed: Surveyed, at: Optional[Dict[str, float]] = None) -> Dict[str, Any]: ...
 def simulate(scenario: str, seed: Optional[int] = None, out: Optional[str] = None) -> Dict[str, Any]: ...
