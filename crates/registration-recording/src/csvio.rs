@@ -12,6 +12,7 @@
 
 mod format;
 mod guard;
+pub mod infer;
 mod input;
 mod nmea;
 mod table;

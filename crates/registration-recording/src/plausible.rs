@@ -35,6 +35,21 @@ pub fn radio_horizon_m(radar_height_m: f64, target_height_m: f64) -> f64 {
     (2.0 * k * radar_height_m.max(0.0)).sqrt() + (2.0 * k * target_height_m.max(0.0)).sqrt()
 }
 
+/// Whether `n` plots whose largest azimuth and largest absolute elevation, read as degrees,
+/// are `max_azimuth` and `max_abs_elevation` look like radians: every azimuth within 2π and
+/// every elevation within π/2, over at least 10 plots.
+pub fn angles_look_like_radians(max_azimuth: f64, max_abs_elevation: f64, n: usize) -> bool {
+    max_azimuth <= 2.0 * std::f64::consts::PI
+        && max_abs_elevation <= std::f64::consts::FRAC_PI_2
+        && n >= 10
+}
+
+/// Whether a median plot range of `median_m` metres looks like kilometres (or nautical miles)
+/// under a metre header: below [`MIN_PLAUSIBLE_MEDIAN_RANGE_M`].
+pub fn median_range_looks_small(median_m: f64) -> bool {
+    median_m < MIN_PLAUSIBLE_MEDIAN_RANGE_M
+}
+
 /// What one radar's plots looked like.
 #[derive(Debug, Clone, Default)]
 pub struct PlotStats {
@@ -86,7 +101,7 @@ impl PlotStats {
         let mid = r.len() / 2;
         let (_, median, _) = r.select_nth_unstable_by(mid, f32::total_cmp);
         let median = f64::from(*median);
-        if median < MIN_PLAUSIBLE_MEDIAN_RANGE_M {
+        if median_range_looks_small(median) {
             out.push(format!(
                 "{file}: the median range is {median} m: radar targets are rarely that close; are \
                  the ranges in kilometres or nautical miles (then name the column range_km or \
@@ -115,10 +130,11 @@ impl PlotStats {
                  (milliseconds), or two targets under one track id?"
             ));
         }
-        if self.max_azimuth_deg <= 2.0 * std::f64::consts::PI
-            && self.max_abs_elevation_deg <= 90f64.to_radians()
-            && self.ranges.len() >= 10
-        {
+        if angles_look_like_radians(
+            self.max_azimuth_deg,
+            self.max_abs_elevation_deg,
+            self.ranges.len(),
+        ) {
             out.push(format!(
                 "{file}: every azimuth is within {:.2}° and every elevation within {:.2}°: are \
                  the angles in radians (then name the columns azimuth_rad, elevation_rad, or set \

@@ -36,13 +36,89 @@ pub struct TableReader<const N: usize> {
 /// not count the comment and blank lines skipped before a record, so the line is derived from the
 /// reader's position after the record: the line after its terminator, minus one, minus the line
 /// breaks inside quoted fields (no terminator when the input's last line has none).
-fn line_of(reader: &csv::Reader<Guard>, record: &csv::ByteRecord) -> u64 {
+pub(super) fn line_of(reader: &csv::Reader<Guard>, record: &csv::ByteRecord) -> u64 {
     let end = reader.position();
     let inside = record.as_slice().iter().filter(|&&b| b == b'\n').count() as u64;
     let unterminated = reader.get_ref().ends_unterminated_at(end.byte());
     end.line()
         .saturating_sub(inside + u64::from(!unterminated))
         .max(1)
+}
+
+/// A CSV reader of `bytes` as every table is read. Records end at `\n` only (a `\r` before it is
+/// trimmed with the last field), so that line numbers can be derived from the reader's position
+/// after each record (see [`line_of`]).
+pub(super) fn csv_reader(bytes: Bytes) -> csv::Reader<Guard> {
+    csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .terminator(csv::Terminator::Any(b'\n'))
+        .comment(Some(b'#'))
+        .buffer_capacity(super::guard::READ_CHUNK)
+        .from_reader(Guard::new(bytes))
+}
+
+/// A table's header row.
+pub(super) struct Header {
+    /// The column names, spaces around them trimmed.
+    pub found: Vec<String>,
+    /// The row as written, quoted for messages.
+    pub shown: String,
+    /// Its line.
+    pub line: u64,
+}
+
+/// Opens a CSV reader of `bytes` and reads its header row, refusing an empty file (`expected`
+/// names the header it should have), NUL bytes and CR-only line ends.
+pub(super) fn read_header(
+    bytes: Bytes,
+    file: &str,
+    expected: &str,
+) -> Result<(csv::Reader<Guard>, Header), InputError> {
+    let mut reader = csv_reader(bytes);
+    let mut header = csv::ByteRecord::new();
+    let got = reader
+        .read_byte_record(&mut header)
+        .map_err(|e| csv_error(file, e))?;
+    if !got || header.iter().all(|f| f.trim_ascii().is_empty()) {
+        return Err(InputError::at(
+            file,
+            1,
+            format!("the file is empty; expected a header row `{expected}` and data rows"),
+        ));
+    }
+    let header_line = line_of(&reader, &header);
+    reader.get_ref().record_ends(reader.position());
+    let raw = header.as_slice();
+    if raw.contains(&0) {
+        return Err(InputError::at(
+            file,
+            header_line,
+            "the file holds NUL bytes: it is not CSV text (a binary file, or UTF-16 text: \
+             save it as UTF-8)",
+        ));
+    }
+    if raw.trim_ascii_end().contains(&b'\r') {
+        return Err(InputError::at(
+            file,
+            header_line,
+            "a carriage return (\\r) not followed by a line break: the lines of this file \
+             end with CR alone (classic Mac OS); convert them to LF or CRLF line ends",
+        ));
+    }
+    let shown = quoted_bytes(&header.iter().collect::<Vec<_>>().join(&b',')[..]);
+    let found = header
+        .iter()
+        .map(|f| String::from_utf8_lossy(f.trim_ascii()).into_owned())
+        .collect();
+    Ok((
+        reader,
+        Header {
+            found,
+            shown,
+            line: header_line,
+        },
+    ))
 }
 
 /// Where `q` is in the header `found`, and its unit, as `choice` says (see [`super::format`]).
@@ -132,52 +208,14 @@ impl<const N: usize> TableReader<N> {
         optional: Option<Quantity>,
         format: &TableFormat,
     ) -> Result<Self, InputError> {
-        // Records end at `\n` only (a `\r` before it is trimmed with the last field), so that line
-        // numbers can be derived from the reader's position after each record (see `line_of`).
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .flexible(true)
-            .terminator(csv::Terminator::Any(b'\n'))
-            .comment(Some(b'#'))
-            .buffer_capacity(super::guard::READ_CHUNK)
-            .from_reader(Guard::new(bytes));
-        let mut header = csv::ByteRecord::new();
         let canonical = quantities.map(|q| q.headers()[0].0);
         let expected = canonical.join(",");
-        let got = reader
-            .read_byte_record(&mut header)
-            .map_err(|e| csv_error(file, e))?;
-        if !got || header.iter().all(|f| f.trim_ascii().is_empty()) {
-            return Err(InputError::at(
-                file,
-                1,
-                format!("the file is empty; expected a header row `{expected}` and data rows"),
-            ));
-        }
-        let header_line = line_of(&reader, &header);
-        reader.get_ref().record_ends(reader.position());
-        let raw = header.as_slice();
-        if raw.contains(&0) {
-            return Err(InputError::at(
-                file,
-                header_line,
-                "the file holds NUL bytes: it is not CSV text (a binary file, or UTF-16 text: \
-                 save it as UTF-8)",
-            ));
-        }
-        if raw.trim_ascii_end().contains(&b'\r') {
-            return Err(InputError::at(
-                file,
-                header_line,
-                "a carriage return (\\r) not followed by a line break: the lines of this file \
-                 end with CR alone (classic Mac OS); convert them to LF or CRLF line ends",
-            ));
-        }
-        let shown = quoted_bytes(&header.iter().collect::<Vec<_>>().join(&b',')[..]);
-        let found: Vec<String> = header
-            .iter()
-            .map(|f| String::from_utf8_lossy(f.trim_ascii()).into_owned())
-            .collect();
+        let (reader, header) = read_header(bytes, file, &expected)?;
+        let Header {
+            found,
+            shown,
+            line: header_line,
+        } = header;
         let looks_like_data = found.iter().all(|f| f.parse::<f64>().is_ok());
         let at_header = |m: String| InputError::at(file, header_line, m);
         let mut index = [0usize; N];
@@ -488,7 +526,7 @@ pub fn parse_number(field: &[u8]) -> Result<f64, String> {
     }
 }
 
-fn csv_error(file: &str, e: csv::Error) -> InputError {
+pub(super) fn csv_error(file: &str, e: csv::Error) -> InputError {
     if let csv::ErrorKind::Io(io) = e.kind()
         && let Some(refused) = super::guard::Refused::of(io)
     {
