@@ -49,6 +49,8 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 
+/// The model `simulate` and `init` write when none is asked for.
+pub const DEFAULT_MODEL: &str = "obem";
 /// Default prior 1σ of range offsets, metres.
 pub const DEFAULT_PRIOR_RANGE_M: f64 = 500.0;
 /// Default prior 1σ of range gains.

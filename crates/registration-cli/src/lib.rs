@@ -4,10 +4,12 @@
 //! wants the radars' offset and attitude biases (Wang et al. 2013; see `registration-estimators`).
 //! The domain logic (readers, navigation, grouping, the estimate pipeline) is in
 //! `registration-recording`; this crate is the configuration, the errors and exit codes, progress,
-//! output folders and the commands. The binary has three commands:
+//! output folders and the commands. The binary has four commands:
 //!
 //! * `simulate --scenario FILE --out DIR [--seed S]`: one run of a scenario written as a recording
 //!   ([`simulate`]), with a ready `estimate.toml` and the true biases in `truth.toml`;
+//! * `init --plots FILE --navigation FILE ...`: a commented configuration for `estimate`
+//!   inferred from a look at the radars' files ([`init`]);
 //! * `estimate --config FILE --out DIR`: groups the radars' plots by time and track, interpolates the ships'
 //!   navigation, runs the Kalman filter of the configured bias model and writes `biases.toml`,
 //!   the rectified plots and the estimate history figure ([`estimate`], [`config`]);
@@ -46,6 +48,7 @@ pub mod config;
 pub mod error;
 pub mod estimate;
 pub mod figure;
+pub mod init;
 pub mod observe;
 pub mod output;
 pub mod recording;

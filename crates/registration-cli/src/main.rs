@@ -4,12 +4,13 @@
 use clap::{Parser, Subcommand};
 use registration_cli::error::Error;
 use registration_cli::ui::Ui;
-use registration_cli::{estimate, observe, simulate};
+use registration_cli::{estimate, init, observe, simulate};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 const MAIN_HELP: &str = "\
 Example session:
+  radar-registration init --plots r1.csv --plots r2.csv --navigation ship1.nmea --navigation site:40.0,116.0,10
   radar-registration simulate --scenario scenarios/paper-2013.toml --out rec
   radar-registration observability --config rec/estimate.toml
   radar-registration estimate --config rec/estimate.toml --out rec-result
@@ -99,6 +100,34 @@ richer one), and the table is written as models.csv.
 Example:
   radar-registration estimate --config rec/estimate.toml --out rec-result";
 
+const INIT_HELP: &str = "\
+Looks at the first 2000 rows of each file and writes a commented configuration that `estimate`
+reads as it is; prints what it inferred, with warnings on stderr.
+
+Inferred: which column is the time (headers time_s, time_unix_s, time_utc, time_iso, or time,
+timestamp, stamp, ... with an optional unit; else a column of ISO 8601 values) and its format
+(ISO 8601 with a zone, Unix seconds for numbers from 1e8 to 1e10, else seconds of the file's own
+epoch); range (unit from the header's suffix, range_km or `Range (km)`; without one, km when the
+median would be under 1 km in metres); azimuth and elevation (deg or rad from the suffix, else
+radians when every azimuth is within 2π and every elevation within π/2); a track id column (track,
+track_id, id, tid, target, ...; integers); columns that look like a quality flag (quality, flag,
+status, ... or a few distinct words), reported with the values seen and written as a commented-out
+filter, since which value marks the good rows is not guessed; a navigation file as an NMEA 0183
+log (lines starting with `$`, checksums checked; height = GGA altitude + geoid separation,
+ellipsoidal) or a table (lat, lon, height). Not inferred: the noise sigmas (placeholders 50 m,
+0.5 deg, 0.5 deg are written, with a warning: set them from the radars' specifications), clock
+offsets (give --time-offset-s), which flag value is good, km against nautical miles without a
+suffix. The recording is then checked as `estimate` checks it; its unit warnings are printed.
+
+Bad input (a file missing or unreadable, no header, a column that cannot be identified, counts of
+--plots and --navigation that differ, a bad site:) exits with 2 and writes nothing. The file is
+written through a temporary and renamed; an existing --out is replaced only with --force.
+
+Example:
+  radar-registration init --plots r1.csv --plots r2.csv --navigation ship1.nmea \\
+      --navigation ship2.nmea --time-offset-s 0 --time-offset-s 1.7 --out estimate.toml
+  radar-registration estimate --config estimate.toml --out result --compare";
+
 const OBSERVABILITY_HELP: &str = "\
 Prints the Fisher-information Gramian report of the configured model over the recording's pairs:
 rank, condition number, eigenvalues, the combinations of biases the data cannot separate (null
@@ -131,9 +160,37 @@ enum Command {
         #[arg(long, value_name = "S")]
         seed: Option<u64>,
         /// Model written into the generated estimate.toml.
-        #[arg(long, value_name = "NAME", default_value = "obem",
+        #[arg(long, value_name = "NAME", default_value = registration_cli::config::DEFAULT_MODEL,
               value_parser = ["obem", "aam", "merged"])]
         model: String,
+    },
+    /// Write a commented configuration for `estimate` inferred from the radars' files.
+    #[command(after_help = INIT_HELP)]
+    Init {
+        /// A radar's plot file (CSV); one per radar, radar 1 first.
+        #[arg(long = "plots", value_name = "FILE", required = true)]
+        plots: Vec<PathBuf>,
+        /// A radar's navigation (CSV or NMEA 0183 log), or `site:LAT,LON,H` for a fixed radar
+        /// (degrees, degrees, ellipsoidal metres); one per --plots, in the same order.
+        #[arg(
+            long = "navigation",
+            value_name = "FILE|site:LAT,LON,H",
+            required = true
+        )]
+        navigation: Vec<String>,
+        /// A known clock offset per radar, seconds, added to its plot times (one per --plots).
+        #[arg(
+            long = "time-offset-s",
+            value_name = "S",
+            allow_negative_numbers = true
+        )]
+        time_offset_s: Vec<f64>,
+        /// The configuration file to write.
+        #[arg(long, value_name = "FILE", default_value = "estimate.toml")]
+        out: PathBuf,
+        /// Replace --out if it exists.
+        #[arg(long)]
+        force: bool,
     },
     /// Estimate the biases from a recording: biases.toml, rectified plots, figure.
     #[command(after_help = ESTIMATE_HELP)]
@@ -184,6 +241,24 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
                 s.scans,
                 out.display()
             );
+        }
+        Command::Init {
+            plots,
+            navigation,
+            time_offset_s,
+            out,
+            force,
+        } => {
+            let args = init::InitArgs {
+                plots,
+                navigation,
+                time_offsets_s: time_offset_s,
+                out: out.clone(),
+                force,
+            };
+            let done = init::run(&args, &ui)?;
+            out_text(&done.summary);
+            eprintln!("wrote {}", out.display());
         }
         Command::Estimate {
             config,

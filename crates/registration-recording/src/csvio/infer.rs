@@ -18,15 +18,21 @@
 //!
 //! Every choice carries its reason, for the configuration's comments.
 
+mod names;
+mod values;
+
+pub use names::{FLAG_NAMES, aliases};
+
 use super::format::{Quantity, Unit, parse_iso8601};
 use super::input::Bytes;
 use super::nmea::{NmeaReader, looks_like_nmea};
-use super::table::{csv_error, line_of, parse_number, read_header};
+use super::table::parse_number;
 use super::{NAV_QUANTITIES, PLOT_QUANTITIES, SNIFF_BYTES, sniff};
 use crate::error::{InputError, quoted};
-use crate::plausible::{angles_look_like_radians, median_range_looks_small};
+use names::{HeaderMatch, header_match, normalise};
 use std::collections::HashMap;
 use std::io::{BufRead, Read};
+use values::{Values, accepted_names, median, read_sample, unit_from_values};
 
 /// Data rows (or NMEA lines) looked at per file.
 pub const SAMPLE_ROWS: usize = 2000;
@@ -34,11 +40,6 @@ pub const SAMPLE_ROWS: usize = 2000;
 pub const UNIX_SECONDS: (f64, f64) = (1e8, 1e10);
 /// Most distinct values of a column reported as a flag.
 pub const MAX_FLAG_VALUES: usize = 8;
-/// Header names of quality or flag columns.
-pub const FLAG_NAMES: [&str; 9] = [
-    "quality", "qual", "flag", "flags", "status", "valid", "validity", "state", "ok",
-];
-
 /// Which kind of table a file is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TableKind {
@@ -70,145 +71,6 @@ impl TableKind {
             TableKind::Navigation => "navigation file",
         }
     }
-}
-
-/// The names (lower case, without a unit) a logger may give quantity `q`, besides the
-/// quantity's own [`Quantity::headers`].
-pub fn aliases(q: Quantity) -> &'static [&'static str] {
-    match q {
-        Quantity::Time => &[
-            "time",
-            "timestamp",
-            "datetime",
-            "date_time",
-            "utc",
-            "stamp",
-            "epoch",
-            "t",
-        ],
-        Quantity::Range => &["range", "rng", "slant_range", "distance", "dist", "r"],
-        Quantity::Azimuth => &["azimuth", "az", "azi", "bearing", "brg"],
-        Quantity::Elevation => &["elevation", "el", "elev", "ele"],
-        Quantity::Latitude => &["lat", "latitude"],
-        Quantity::Longitude => &["lon", "long", "lng", "longitude"],
-        Quantity::Height => &[
-            "height",
-            "ellipsoidal_height",
-            "h",
-            "alt",
-            "altitude",
-            "elevation",
-        ],
-        Quantity::Track => &[
-            "track",
-            "track_id",
-            "trackid",
-            "track_no",
-            "track_number",
-            "tid",
-            "target",
-            "target_id",
-            "id",
-        ],
-    }
-}
-
-/// A unit as a header may spell it, as the name [`Quantity::units`] gives it.
-fn unit_synonym(text: &str) -> &str {
-    match text {
-        "degree" | "degrees" => "deg",
-        "radian" | "radians" => "rad",
-        "meter" | "meters" | "metre" | "metres" => "m",
-        "kilometer" | "kilometers" | "kilometre" | "kilometres" => "km",
-        "nm" | "nautical_miles" => "nmi",
-        "feet" | "foot" => "ft",
-        "sec" | "secs" | "second" | "seconds" => "s",
-        "iso" | "utc" | "iso_8601" => "iso8601",
-        "unix" | "posix" => "unix_s",
-        other => other,
-    }
-}
-
-/// The unit of `q` that `text` names.
-fn unit_from_text(q: Quantity, text: &str) -> Option<(&'static str, Unit)> {
-    let name = unit_synonym(text);
-    q.units().iter().find(|(n, _)| *n == name).copied()
-}
-
-/// How a header names a quantity.
-#[derive(Debug, Clone, Copy)]
-struct HeaderMatch {
-    /// One of [`Quantity::headers`], as written: the reader finds it without a map.
-    canonical: bool,
-    /// The unit the header states.
-    unit: Option<(&'static str, Unit)>,
-    /// Lower is a better match (canonical, then the alias's rank).
-    rank: usize,
-}
-
-/// Whether `header` names `q`, and with which unit.
-fn header_match(q: Quantity, header: &str) -> Option<HeaderMatch> {
-    let base_rank = |base: &str| aliases(q).iter().position(|a| *a == base);
-    if q.unit_of_header(header).is_some() {
-        // The suffix after the quantity's key names the unit (`time_unix_s`, `track_id`: none).
-        let suffix = header
-            .strip_prefix(q.key())
-            .and_then(|s| s.strip_prefix('_'));
-        let unit = suffix
-            .and_then(|s| unit_from_text(q, s))
-            .or_else(|| q.units().first().copied());
-        return Some(HeaderMatch {
-            canonical: true,
-            unit,
-            rank: 0,
-        });
-    }
-    let lower = header.trim().to_lowercase();
-    // `name (unit)` or `name [unit]`.
-    for (open, close) in [('(', ')'), ('[', ']')] {
-        if let Some(inner) = lower.strip_suffix(close)
-            && let Some((base, unit)) = inner.rsplit_once(open)
-        {
-            let base = normalise(base);
-            let unit = normalise(unit);
-            if let (Some(r), Some(u)) = (base_rank(&base), unit_from_text(q, &unit)) {
-                return Some(HeaderMatch {
-                    canonical: false,
-                    unit: Some(u),
-                    rank: 1 + r,
-                });
-            }
-        }
-    }
-    let name = normalise(&lower);
-    if let Some(r) = base_rank(&name) {
-        return Some(HeaderMatch {
-            canonical: false,
-            unit: None,
-            rank: 1 + r,
-        });
-    }
-    // `name_unit`, the unit possibly holding `_` itself (`unix_s`).
-    for (i, _) in name.match_indices('_') {
-        let (base, unit) = (&name[..i], &name[i + 1..]);
-        if let (Some(r), Some(u)) = (base_rank(base), unit_from_text(q, unit)) {
-            return Some(HeaderMatch {
-                canonical: false,
-                unit: Some(u),
-                rank: 1 + r,
-            });
-        }
-    }
-    None
-}
-
-/// Lower case, spaces and dashes as `_`, trimmed.
-fn normalise(s: &str) -> String {
-    s.trim()
-        .to_lowercase()
-        .chars()
-        .map(|c| if c == ' ' || c == '-' { '_' } else { c })
-        .collect()
 }
 
 /// One quantity's column as inferred.
@@ -350,138 +212,6 @@ impl InferredNavigation {
             InferredNavigation::Table(t) => t.unix_time(),
         }
     }
-}
-
-/// The median of `v` (`None` when empty).
-fn median(mut v: Vec<f64>) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    let mid = v.len() / 2;
-    let (_, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
-    Some(*m)
-}
-
-/// The sampled rows of a table: each row's line and trimmed fields.
-struct Sample {
-    found: Vec<String>,
-    shown: String,
-    header_line: u64,
-    rows: Vec<(u64, Vec<String>)>,
-    complete: bool,
-}
-
-fn read_sample(bytes: Bytes, file: &str, kind: TableKind) -> Result<Sample, InputError> {
-    let expected: Vec<&str> = kind.quantities()[..4]
-        .iter()
-        .map(|q| q.headers()[0].0)
-        .collect();
-    let (mut reader, header) = read_header(bytes, file, &expected.join(","))?;
-    let mut rows = Vec::new();
-    let mut record = csv::ByteRecord::new();
-    let mut complete = false;
-    while rows.len() < SAMPLE_ROWS {
-        if !reader
-            .read_byte_record(&mut record)
-            .map_err(|e| csv_error(file, e))?
-        {
-            complete = true;
-            break;
-        }
-        reader.get_ref().record_ends(reader.position());
-        if record.len() == 1 && record[0].trim_ascii().is_empty() {
-            continue;
-        }
-        let line = line_of(&reader, &record);
-        let fields = record
-            .iter()
-            .map(|f| String::from_utf8_lossy(f.trim_ascii()).into_owned())
-            .collect();
-        rows.push((line, fields));
-    }
-    Ok(Sample {
-        found: header.found,
-        shown: header.shown,
-        header_line: header.line,
-        rows,
-        complete,
-    })
-}
-
-/// How the values of one column read.
-struct Values<'a> {
-    /// Per row: its line and the field.
-    fields: Vec<(u64, &'a str)>,
-}
-
-impl<'a> Values<'a> {
-    fn of(sample: &'a Sample, col: usize) -> Self {
-        Self {
-            fields: sample
-                .rows
-                .iter()
-                .filter_map(|(l, r)| r.get(col).map(|f| (*l, f.as_str())))
-                .collect(),
-        }
-    }
-    fn numbers(&self) -> Vec<f64> {
-        self.fields
-            .iter()
-            .filter_map(|(_, f)| parse_number(f.as_bytes()).ok())
-            .collect()
-    }
-    fn all_numbers(&self) -> bool {
-        !self.fields.is_empty() && self.numbers().len() == self.fields.len()
-    }
-    fn isos(&self) -> Vec<f64> {
-        self.fields
-            .iter()
-            .filter_map(|(_, f)| parse_iso8601(f).ok())
-            .collect()
-    }
-    /// The first field that does not read as `unit`, with its line and the reason.
-    fn first_bad(&self, unit: Unit) -> Option<(u64, String)> {
-        self.fields.iter().find_map(|(l, f)| {
-            let r = match unit {
-                Unit::Scaled(_) => parse_number(f.as_bytes()).map(|_| ()),
-                Unit::Iso8601 => parse_iso8601(f).map(|_| ()),
-            };
-            r.err().map(|m| (*l, m))
-        })
-    }
-    fn bad_count(&self, unit: Unit) -> usize {
-        self.fields
-            .iter()
-            .filter(|(_, f)| match unit {
-                Unit::Scaled(_) => parse_number(f.as_bytes()).is_err(),
-                Unit::Iso8601 => parse_iso8601(f).is_err(),
-            })
-            .count()
-    }
-    fn max_abs(&self) -> f64 {
-        self.numbers().iter().fold(0.0, |m, v| m.max(v.abs()))
-    }
-}
-
-/// A unit of `q` by its name in [`Quantity::units`].
-fn named(q: Quantity, name: &str) -> (&'static str, Unit) {
-    *q.units()
-        .iter()
-        .find(|(n, _)| *n == name)
-        .expect("a unit of the table")
-}
-
-/// What `init` can say about a header that names no quantity.
-fn accepted_names(q: Quantity) -> String {
-    let canonical: Vec<String> = q.headers().iter().map(|(h, _)| format!("`{h}`")).collect();
-    let units: Vec<String> = q.units().iter().map(|(n, _)| format!("_{n}")).collect();
-    let aliases: Vec<String> = aliases(q).iter().map(|a| format!("`{a}`")).collect();
-    format!(
-        "{} (read as they are), or {} with an optional unit ({}; or in brackets)",
-        canonical.join(", "),
-        aliases.join(", "),
-        units.join(", ")
-    )
 }
 
 /// Infers the columns of a plot file (`file` names it in messages).
@@ -657,8 +387,8 @@ fn infer_table(bytes: Bytes, file: &str, kind: TableKind) -> Result<InferredTabl
             (0..found.len()).any(|k| k != i && q.unit_of_header(&found[k]).is_some());
         let values = Values::of(&sample, i);
         let (unit, reason) = match m.unit {
-            Some(u) if m.canonical => (u, format!("header `{header}`: its unit suffix")),
-            Some(u) => (u, format!("header `{header}`: the unit in its name")),
+            Some(u) if m.canonical => (u, "the header's unit suffix".to_string()),
+            Some(u) => (u, "the unit in the header's name".to_string()),
             None => unit_from_values(q, header, &values, &sample, found, file)?,
         };
         if q == Quantity::Track {
@@ -785,153 +515,6 @@ fn infer_table(bytes: Bytes, file: &str, kind: TableKind) -> Result<InferredTabl
         warnings,
         first_time_s,
         median_interval_s: median(intervals),
-    })
-}
-
-/// The unit of `q`'s column `header` (whose name gives none) from its values.
-fn unit_from_values(
-    q: Quantity,
-    header: &str,
-    values: &Values<'_>,
-    sample: &Sample,
-    found: &[String],
-    file: &str,
-) -> Result<((&'static str, Unit), String), InputError> {
-    let no_unit = format!("header `{header}` names no unit");
-    Ok(match q {
-        Quantity::Time => {
-            let isos = values.isos();
-            let numbers = values.numbers();
-            if !isos.is_empty() && 2 * isos.len() >= values.fields.len() {
-                let example = values.fields.first().map_or("", |f| f.1);
-                (
-                    named(q, "iso8601"),
-                    format!("{no_unit}; its values are ISO 8601 date-times (`{example}`)"),
-                )
-            } else if numbers.len() * 2 >= values.fields.len() && !numbers.is_empty() {
-                let (lo, hi) = numbers
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                        (a.min(*v), b.max(*v))
-                    });
-                if lo >= UNIX_SECONDS.0 && hi < UNIX_SECONDS.1 {
-                    (
-                        named(q, "unix_s"),
-                        format!(
-                            "{no_unit}; its values ({lo} to {hi}) are Unix seconds (1973 to 2286)"
-                        ),
-                    )
-                } else if lo >= UNIX_SECONDS.0 * 1e3 && hi < UNIX_SECONDS.1 * 1e3 {
-                    let line = values.fields.first().map_or(1, |f| f.0);
-                    return Err(InputError::at(
-                        file,
-                        line,
-                        format!(
-                            "column `{}` holds numbers from {lo} to {hi}: Unix milliseconds? The \
-                             tool reads seconds (s, unix_s) or ISO 8601; convert the times",
-                            quoted(header)
-                        ),
-                    )
-                    .column(header));
-                } else {
-                    (
-                        named(q, "s"),
-                        format!(
-                            "{no_unit}; its values ({lo} to {hi}) are seconds of the recording's \
-                             own epoch (not Unix seconds: the navigation must use the same epoch)"
-                        ),
-                    )
-                }
-            } else {
-                let (line, example) = values.fields.first().copied().unwrap_or((1, ""));
-                let civil = example.parse::<jiff::civil::DateTime>().is_ok();
-                let what = if civil {
-                    "a date-time without a zone: write it with one (`Z` for UTC, or `+01:00`)"
-                } else {
-                    "neither a number of seconds nor an ISO 8601 date-time with a zone (e.g. \
-                     2026-12-15T08:30:00.25Z)"
-                };
-                return Err(InputError::at(
-                    file,
-                    line,
-                    format!(
-                        "column `{}` looks like the time but `{}` is {what}",
-                        quoted(header),
-                        quoted(example)
-                    ),
-                )
-                .column(header));
-            }
-        }
-        Quantity::Range => {
-            let m = median(values.numbers()).unwrap_or(0.0);
-            if median_range_looks_small(m) {
-                (
-                    named(q, "km"),
-                    format!(
-                        "{no_unit}; its median {m} would be implausibly close in metres: km \
-                         (nautical miles look alike: then units.range = \"nmi\")"
-                    ),
-                )
-            } else {
-                (
-                    named(q, "m"),
-                    format!("{no_unit}; its median {m} is a plausible range in metres"),
-                )
-            }
-        }
-        Quantity::Azimuth | Quantity::Elevation => {
-            let other = if q == Quantity::Azimuth {
-                Quantity::Elevation
-            } else {
-                Quantity::Azimuth
-            };
-            // The other angle's column: its unit if its header says one, else both by value.
-            let other_col = found
-                .iter()
-                .enumerate()
-                .filter(|(_, h)| h.as_str() != header)
-                .filter_map(|(k, h)| header_match(other, h).map(|m| (k, m)))
-                .min_by_key(|(k, m)| (m.rank, *k));
-            if let Some((k, HeaderMatch { unit: Some(u), .. })) = other_col {
-                (
-                    named(q, u.0),
-                    format!(
-                        "{no_unit}; the other angle's header `{}` says {}",
-                        found[k], u.0
-                    ),
-                )
-            } else {
-                let other_max = other_col.map(|(k, _)| Values::of(sample, k).max_abs());
-                let (az, el) = match q {
-                    Quantity::Azimuth => (values.max_abs(), other_max.unwrap_or(0.0)),
-                    _ => (other_max.unwrap_or(0.0), values.max_abs()),
-                };
-                if angles_look_like_radians(az, el, values.fields.len()) {
-                    (
-                        named(q, "rad"),
-                        format!(
-                            "{no_unit}; every azimuth is within 2π ({az}) and every elevation \
-                             within π/2 ({el}): radians"
-                        ),
-                    )
-                } else {
-                    (
-                        named(q, "deg"),
-                        format!(
-                            "{no_unit}; the angles reach {az} (azimuth) and {el} (elevation): \
-                             degrees"
-                        ),
-                    )
-                }
-            }
-        }
-        Quantity::Latitude | Quantity::Longitude => (
-            named(q, "deg"),
-            format!("{no_unit}: degrees, as latitudes and longitudes usually are"),
-        ),
-        Quantity::Height => (named(q, "m"), format!("{no_unit}: metres")),
-        Quantity::Track => (named(q, "id"), format!("header `{header}`: a track id")),
     })
 }
 

@@ -1,3 +1,4 @@
+use super::names::header_match;
 use super::*;
 
 fn bytes(text: &str) -> Bytes {
@@ -41,7 +42,7 @@ fn a_logger_file_with_iso_times_km_track_and_quality() {
         (range.unit, range.needs_map, range.needs_unit),
         (Unit::Scaled(1000.0), false, false)
     );
-    assert_eq!(range.reason, "header `range_km`: its unit suffix");
+    assert_eq!(range.reason, "the header's unit suffix");
     let track = col(&t, Quantity::Track);
     assert_eq!(
         (track.header.as_str(), track.needs_map),
