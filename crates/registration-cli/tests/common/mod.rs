@@ -211,3 +211,41 @@ pub fn estimates(result: &Path) -> Vec<(String, f64, f64)> {
         })
         .collect()
 }
+
+// Logger formats: ISO times, NMEA sentences.
+
+/// `seconds` after 2026-12-15T08:00:00Z (within that day) as ISO 8601 UTC, to the millisecond.
+pub fn iso(seconds: f64) -> String {
+    let ms = ((8.0 * 3600.0 + seconds) * 1000.0).round() as i64;
+    let (h, rest) = (ms / 3_600_000, ms % 3_600_000);
+    let (m, rest) = (rest / 60_000, rest % 60_000);
+    format!(
+        "2026-12-15T{h:02}:{m:02}:{:02}.{:03}Z",
+        rest / 1000,
+        rest % 1000
+    )
+}
+
+pub fn rows(path: &Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect()
+}
+
+/// An NMEA sentence with its checksum.
+pub fn sentence(body: &str) -> String {
+    let sum = body.bytes().fold(0u8, |a, b| a ^ b);
+    format!("${body}*{sum:02X}")
+}
+
+/// Degrees as NMEA `ddmm.mmmmmmm` (or `dddmm...`) and the degrees that text stands for.
+pub fn nmea_angle(deg: f64, width: usize) -> (String, f64) {
+    let d = deg.abs().trunc();
+    let minutes = (deg.abs() - d) * 60.0;
+    let text = format!("{:0width$}{:010.7}", d as u32, minutes);
+    let back: f64 = d + text[width..].parse::<f64>().unwrap() / 60.0;
+    (text, back.copysign(deg))
+}
