@@ -11,13 +11,14 @@ use crate::error::{Error, InputError};
 use crate::text::toml_float;
 use crate::ui::Ui;
 use registration_frames::Geodetic;
-use registration_recording::csvio::infer::{
-    self, InferredNavigation, InferredTable, NmeaSummary, SAMPLE_ROWS,
-};
-use registration_recording::csvio::{Quantity, open_source};
+use registration_recording::csvio::infer::{self, InferredNavigation, SAMPLE_ROWS};
+use registration_recording::csvio::open_source;
 use registration_recording::quoted;
 use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
+use text::{nmea_line, one_line, summary_table, table_keys, toml_path, toml_string};
+
+mod text;
 
 /// The noise 1σ written until the user sets the radar's own: range (m), azimuth and elevation
 /// (degrees) — the values of the configuration's documentation and of the paper's radars.
@@ -113,152 +114,6 @@ fn relative_to(path: &Path, base: &Path) -> PathBuf {
         r.push(c);
     }
     r
-}
-
-fn toml_string(s: &str) -> String {
-    toml::Value::String(s.to_string()).to_string()
-}
-
-/// A TOML key: bare when it can be, else quoted.
-fn toml_key(k: &str) -> String {
-    if !k.is_empty()
-        && k.chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-    {
-        k.to_string()
-    } else {
-        toml_string(k)
-    }
-}
-
-/// A path as a TOML string, with `/` separators.
-fn toml_path(p: &Path) -> Result<String, InputError> {
-    let s = p.to_str().ok_or_else(|| {
-        InputError::file(
-            &p.display().to_string(),
-            "the path is not UTF-8: a configuration cannot name it",
-        )
-    })?;
-    Ok(toml_string(&s.replace('\\', "/")))
-}
-
-/// One line of a comment, no line breaks inside.
-fn one_line(s: &str) -> String {
-    s.replace(['\n', '\r'], " ")
-}
-
-/// The `columns`, `units` maps and comments of one table, keys prefixed `prefix`.
-fn table_keys(s: &mut String, t: &InferredTable, prefix: &str) {
-    for c in &t.columns {
-        let _ = writeln!(
-            s,
-            "# {}: `{}` in {}: {}",
-            c.quantity.key(),
-            one_line(&c.header),
-            c.unit_name,
-            one_line(&c.reason)
-        );
-    }
-    for h in &t.ignored {
-        let _ = writeln!(s, "# `{}`: not used", one_line(h));
-    }
-    let columns: Vec<String> = t
-        .columns
-        .iter()
-        .filter(|c| c.needs_map)
-        .map(|c| format!("{} = {}", c.quantity.key(), toml_string(&c.header)))
-        .collect();
-    if !columns.is_empty() {
-        let _ = writeln!(s, "{prefix}columns = {{ {} }}", columns.join(", "));
-    }
-    let units: Vec<String> = t
-        .columns
-        .iter()
-        .filter(|c| c.needs_unit && c.quantity != Quantity::Track)
-        .map(|c| format!("{} = \"{}\"", c.quantity.key(), c.unit_name))
-        .collect();
-    if !units.is_empty() {
-        let _ = writeln!(s, "{prefix}units = {{ {} }}", units.join(", "));
-    }
-    for f in &t.flags {
-        let seen: Vec<String> = f
-            .values
-            .iter()
-            .map(|(v, n)| format!("{} ({n} rows)", toml_string(v)))
-            .collect();
-        let _ = writeln!(
-            s,
-            "# `{}` looks like a quality flag ({}); values seen: {}.\n# To keep only the good \
-             rows, uncomment and set the value they hold:\n# {prefix}filter = {{ {} = \"...\" }}",
-            one_line(&f.header),
-            one_line(&f.reason),
-            one_line(&seen.join(", ")),
-            toml_key(&f.header)
-        );
-    }
-}
-
-fn sampled(rows: usize, complete: bool) -> String {
-    if complete {
-        format!("all {rows} rows looked at")
-    } else {
-        format!("the first {rows} rows looked at")
-    }
-}
-
-fn nmea_line(n: &NmeaSummary) -> String {
-    let kinds: Vec<String> = n
-        .sentences
-        .iter()
-        .map(|(k, c)| format!("{k} {c}"))
-        .collect();
-    let every = n
-        .median_interval_s
-        .map_or(String::new(), |i| format!(", one every {i} s"));
-    format!(
-        "NMEA 0183 log (sentences {}; {} fixes{every} in the {} lines looked at): GGA fixes dated \
-         by RMC/ZDA, height ellipsoidal = GGA altitude + geoid separation, times Unix seconds",
-        kinds.join(", "),
-        n.fixes,
-        n.lines
-    )
-}
-
-fn summary_table(s: &mut String, what: &str, t: &InferredTable) {
-    let _ = writeln!(
-        s,
-        "  {what} {} (comma-separated; {}):",
-        t.file,
-        sampled(t.rows, t.complete)
-    );
-    for c in &t.columns {
-        let _ = writeln!(
-            s,
-            "    {:<10} `{}` in {}: {}",
-            c.quantity.key(),
-            c.header,
-            c.unit_name,
-            c.reason
-        );
-    }
-    for f in &t.flags {
-        let seen: Vec<String> = f
-            .values
-            .iter()
-            .map(|(v, n)| format!("\"{v}\" ({n})"))
-            .collect();
-        let _ = writeln!(
-            s,
-            "    {:<10} `{}`: {}; values {}: set its filter in the configuration",
-            "flag?",
-            f.header,
-            f.reason,
-            seen.join(", ")
-        );
-    }
-    for h in &t.ignored {
-        let _ = writeln!(s, "    {:<10} `{h}`", "not used");
-    }
 }
 
 /// Runs `init`: looks at the files, writes the configuration (atomically; an existing one only
@@ -591,7 +446,7 @@ fn write_atomically(out: &Path, dir: &Path, text: &str, force: bool) -> Result<(
         tmp.persist_noclobber(out).map_err(|e| {
             if e.error.kind() == std::io::ErrorKind::AlreadyExists {
                 Error::Input(InputError::file(
-                    &out.display().to_string(),
+                    out.display().to_string(),
                     "the file exists: give --force to replace it, or another --out",
                 ))
             } else {
