@@ -116,30 +116,12 @@ mod tests {
     use super::*;
     use crate::{RadarObservation, Sighting};
     use nalgebra::Vector3;
-    use registration_frames::{EnuFrame, Geodetic};
-    use registration_sensor::{AttitudeBiases, MeasurementNoise, OffsetBiases, Radar};
 
     /// On noiseless plots the fitted target is the true one, so the information at the true
     /// biases equals the information with the true target given.
     #[test]
     fn fitted_target_gives_the_true_information_on_exact_plots() {
-        let sites = [
-            EnuFrame::at(Geodetic::from_degrees(40.0, 116.0, 10.0).unwrap()),
-            EnuFrame::at(Geodetic::from_degrees(40.6, 115.4, 30.0).unwrap()),
-        ];
-        let noise = MeasurementNoise::from_degrees(50.0, 0.1, 0.2).unwrap();
-        let radars = [
-            Radar {
-                offset: OffsetBiases::from_degrees(300.0, 0.01, 2.0, 1.5).unwrap(),
-                attitude: AttitudeBiases::from_degrees(1.0, 0.8, -1.2).unwrap(),
-                noise,
-            },
-            Radar {
-                offset: OffsetBiases::from_degrees(-200.0, -0.005, -1.0, 0.5).unwrap(),
-                attitude: AttitudeBiases::from_degrees(-2.0, 0.3, 0.6).unwrap(),
-                noise,
-            },
-        ];
+        let (sites, noise, radars) = crate::exact::tests::two_biased_radars();
         let model = BiasModel::aam();
         let truth: Vec<crate::TrueBiases> = radars
             .iter()

@@ -249,14 +249,15 @@ pub(crate) fn profile_target(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::{RadarObservation, Sighting, biases_of};
     use registration_frames::{EnuFrame, Geodetic};
     use registration_sensor::{AttitudeBiases, MeasurementNoise, OffsetBiases};
 
-    #[test]
-    fn jacobians_match_finite_differences() {
+    /// Two radars on fixed sites 80 km apart with every kind of bias (shared by the bound's
+    /// tests).
+    pub(crate) fn two_biased_radars() -> ([EnuFrame; 2], MeasurementNoise, [Radar; 2]) {
         let sites = [
             EnuFrame::at(Geodetic::from_degrees(40.0, 116.0, 10.0).unwrap()),
             EnuFrame::at(Geodetic::from_degrees(40.6, 115.4, 30.0).unwrap()),
@@ -274,6 +275,12 @@ mod tests {
                 noise,
             },
         ];
+        (sites, noise, radars)
+    }
+
+    #[test]
+    fn jacobians_match_finite_differences() {
+        let (sites, noise, radars) = two_biased_radars();
         let target = sites[0].point(Vector3::new(60e3, 30e3, 5e3)).to_ecef();
         let sightings: Vec<Sighting<'_>> = (0..2)
             .map(|i| Sighting {

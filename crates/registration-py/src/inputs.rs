@@ -106,6 +106,23 @@ fn columns(a: &ArrayView2<'_, f64>, name: &str, allowed: &[usize]) -> Result<(),
     Ok(())
 }
 
+/// The first four values of a row, each finite, and the row in time order (`strict`: times
+/// increase strictly).
+fn checked_row(
+    place: &RowPlace<'_>,
+    order: &mut TimeOrder,
+    line: u64,
+    row: numpy::ndarray::ArrayView1<'_, f64>,
+    strict: bool,
+) -> Result<[f64; 4], InputError> {
+    let mut v = [0.0; 4];
+    for (c, x) in v.iter_mut().enumerate() {
+        *x = rows::finite(place, line, c, row[c])?;
+    }
+    order.check(place.file, place.headers[0], line, v[0], strict)?;
+    Ok(v)
+}
+
 /// Radar `k`'s plots from an `(n, 4)` or `(n, 5)` array, every row checked.
 pub fn plots_of(a: &ArrayView2<'_, f64>, k: usize) -> Result<Vec<Plot>, BadArgument> {
     let name = format!("plots[{k}]");
@@ -121,10 +138,7 @@ pub fn plots_of(a: &ArrayView2<'_, f64>, k: usize) -> Result<Vec<Plot>, BadArgum
     let mut out = Vec::with_capacity(a.nrows());
     for (i, row) in a.rows().into_iter().enumerate() {
         let line = i as u64;
-        let mut v = [0.0; 4];
-        for (c, x) in v.iter_mut().enumerate() {
-            *x = rows::finite(&place, line, c, row[c])?;
-        }
+        let v = checked_row(&place, &mut order, line, row, !has_track)?;
         let track = has_track.then(|| row[4]);
         if let Some(t) = track
             && !t.is_finite()
@@ -133,7 +147,6 @@ pub fn plots_of(a: &ArrayView2<'_, f64>, k: usize) -> Result<Vec<Plot>, BadArgum
                 "{name}, row {i}, column `track`: `{t}` is not a finite number"
             )));
         }
-        order.check(&name, PLOT_COLUMNS[0], line, v[0], !has_track)?;
         out.push(rules.plot(&place, line, v[0], v[1], v[2], v[3], track)?);
     }
     Ok(out)
@@ -152,11 +165,7 @@ pub fn navigation_of(a: &ArrayView2<'_, f64>, k: usize) -> Result<Vec<NavFix>, B
     let mut out = Vec::with_capacity(a.nrows());
     for (i, row) in a.rows().into_iter().enumerate() {
         let line = i as u64;
-        let mut v = [0.0; 4];
-        for (c, x) in v.iter_mut().enumerate() {
-            *x = rows::finite(&place, line, c, row[c])?;
-        }
-        order.check(&name, NAV_COLUMNS[0], line, v[0], true)?;
+        let v = checked_row(&place, &mut order, line, row, true)?;
         out.push(rows::nav_fix(&place, line, v[0], v[1], v[2], v[3])?);
     }
     Ok(out)
