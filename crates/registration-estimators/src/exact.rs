@@ -29,6 +29,12 @@ pub(crate) struct StateMap {
 }
 
 impl StateMap {
+    /// Where radar `radar`'s physical biases sit in the state (`None` for a radar beyond the
+    /// data's).
+    pub(crate) fn slots(&self, radar: usize) -> Option<&[Option<usize>; PHYSICAL_PER_RADAR]> {
+        self.slots.get(radar)
+    }
+
     /// The map of `model` for data of `radars` radars.
     pub(crate) fn new(model: &BiasModel, radars: usize) -> Self {
         let mut slots = vec![[None; PHYSICAL_PER_RADAR]; radars];
@@ -115,12 +121,31 @@ pub(crate) fn linearise_exact(
     map: &StateMap,
     states: usize,
 ) -> Result<EpochTerms, FilterError> {
+    linearise_exact_in(
+        epoch.sightings[0].observation.site,
+        epoch,
+        biases,
+        u,
+        map,
+        states,
+    )
+}
+
+/// [`linearise_exact`] with the target `u` in the ENU frame `reference` (e.g. a fusion centre's)
+/// instead of the first radar's; `epoch` may then hold a single sighting.
+pub(crate) fn linearise_exact_in(
+    reference: &registration_frames::EnuFrame,
+    epoch: &Epoch<'_>,
+    biases: &[TrueBiases],
+    u: &Vector3<f64>,
+    map: &StateMap,
+    states: usize,
+) -> Result<EpochTerms, FilterError> {
     let s = epoch.sightings;
     let rows = 3 * s.len();
     let mut r = DVector::zeros(rows);
     let mut e = DMatrix::zeros(rows, states);
     let mut f = DMatrix::zeros(rows, 3);
-    let reference = s[0].observation.site;
     let t0 = reference.enu_to_ecef_rotation();
     let o0 = reference.origin_ecef().vector();
     for (k, sighting) in s.iter().enumerate() {

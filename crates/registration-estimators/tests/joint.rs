@@ -1,0 +1,207 @@
+//! The joint target-and-bias filter on asynchronous plots: the paper's two ships and target,
+//! radar 1 every 4 s from 0 s, radar 2 every 6 s from 1.7 s (the plots are never simultaneous).
+
+mod common;
+
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use registration_estimators::{
+    BiasModel, JointFilter, JointSettings, PriorSigmas, RadarObservation, TimedPlot, TrueBiases,
+};
+use registration_frames::{EnuFrame, Geodetic};
+use registration_sensor::{Measurement, MeasurementNoise, Radar};
+
+struct Plot {
+    radar: usize,
+    time_s: f64,
+    site: EnuFrame,
+    measurement: Measurement,
+}
+
+/// Both radars' plots over `span_s` in time order, each at its own time; ships at 10 m/s, the
+/// target from (60, 30, 5) km at (−170, 30, 1) m/s in ship 1's initial frame.
+fn asynchronous(radars: &[Radar; 2], span_s: f64, seed: u64) -> (EnuFrame, Vec<Plot>) {
+    let starts = [
+        EnuFrame::at(Geodetic::from_degrees(40.0, 116.0, 10.0).unwrap()),
+        EnuFrame::at(Geodetic::from_degrees(40.75, 115.34, 10.0).unwrap()),
+    ];
+    let timing = [(4.0, 0.0), (6.0, 1.7)];
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+    let mut plots = Vec::new();
+    for (i, (period, first)) in timing.iter().enumerate() {
+        let mut t = *first;
+        while t <= span_s {
+            let site = EnuFrame::at(
+                starts[i]
+                    .point(Vector3::new(10.0 * t, 10.0 * t, 0.0))
+                    .to_geodetic()
+                    .unwrap(),
+            );
+            let target = starts[0].point(Vector3::new(60e3 - 170.0 * t, 30e3 + 30.0 * t, 5e3 + t));
+            let x = target.in_frame(&site).xyz();
+            plots.push(Plot {
+                radar: i,
+                time_s: t,
+                site,
+                measurement: radars[i].measure(&x, &mut rng).unwrap(),
+            });
+            t += period;
+        }
+    }
+    plots.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+    (starts[0], plots)
+}
+
+/// The joint filter over every plot, twice: the second pass linearised in the biases at the
+/// first pass's estimate ([`JointFilter::linearised_at`]). Returns it and the true state.
+fn two_passes(model: &BiasModel, radars: &[Radar; 2], seed: u64) -> (JointFilter, Vec<f64>) {
+    let first = one_pass(model, radars, seed, None);
+    let at = first.0.bias_state().to_vec();
+    one_pass(model, radars, seed, Some(&at))
+}
+
+fn one_pass(
+    model: &BiasModel,
+    radars: &[Radar; 2],
+    seed: u64,
+    at: Option<&[f64]>,
+) -> (JointFilter, Vec<f64>) {
+    let (centre, plots) = asynchronous(radars, 1000.0, seed);
+    let settings = JointSettings {
+        process_noise: [0.01, 0.01, 0.001],
+        ..JointSettings::default()
+    };
+    let mut f = JointFilter::new(model, 2, &PriorSigmas::default(), centre, settings).unwrap();
+    if let Some(at) = at {
+        f = f.linearised_at(at).unwrap();
+    }
+    for p in &plots {
+        f.update(&TimedPlot {
+            radar: p.radar,
+            time_s: p.time_s,
+            track: 0,
+            observation: RadarObservation {
+                measurement: p.measurement,
+                site: &p.site,
+                noise: radars[p.radar].noise,
+            },
+        })
+        .unwrap();
+    }
+    let truth: Vec<TrueBiases> = radars
+        .iter()
+        .map(|r| TrueBiases {
+            offset: r.offset,
+            attitude: r.attitude,
+        })
+        .collect();
+    (f, model.true_state(&truth))
+}
+
+fn paper_radars(angle_noise_deg: f64) -> [Radar; 2] {
+    let (o, a) = common::paper_biases();
+    let noise = MeasurementNoise::from_degrees(50.0, angle_noise_deg, angle_noise_deg).unwrap();
+    [0, 1].map(|i| Radar {
+        offset: o[i],
+        attitude: a[i],
+        noise,
+    })
+}
+
+/// The paper's offsets (300 m, 0.01, 2°, 2°), level platforms.
+fn offset_radars(angle_noise_deg: f64) -> [Radar; 2] {
+    let mut radars = paper_radars(angle_noise_deg);
+    for r in radars.iter_mut() {
+        r.attitude = Default::default();
+    }
+    radars
+}
+
+/// OBEM on offset biases, 20 seeds at each angle noise: at least 95% of the estimates within
+/// 3σ, the mean z² within [0.5, 2] (issue 12's criteria), the mean NIS about 3.
+#[test]
+fn two_passes_are_consistent_on_asynchronous_plots() {
+    let model = BiasModel::obem();
+    for angle_noise_deg in [0.5, 0.05, 0.005] {
+        let radars = offset_radars(angle_noise_deg);
+        let mut z2 = Vec::new();
+        let mut nis = Vec::new();
+        for seed in 1..=20 {
+            let (f, truth) = two_passes(&model, &radars, seed);
+            let p = f.bias_covariance();
+            for (i, t) in truth.iter().enumerate() {
+                let z = (f.bias_state()[i] - t) / p[(i, i)].sqrt();
+                z2.push(z * z);
+            }
+            nis.push(f.mean_nis());
+            // 251 plots of radar 1, 167 of radar 2; the first starts the track.
+            assert_eq!(f.updates(), 251 + 167 - 1);
+        }
+        let within = z2.iter().filter(|z| **z <= 9.0).count() as f64 / z2.len() as f64;
+        let mean_z2 = z2.iter().sum::<f64>() / z2.len() as f64;
+        let mean_nis = nis.iter().sum::<f64>() / nis.len() as f64;
+        eprintln!(
+            "σ {angle_noise_deg}°: within 3σ {within:.3}, mean z² {mean_z2:.3}, NIS {mean_nis:.3}"
+        );
+        assert!(
+            within >= 0.95,
+            "{angle_noise_deg}°: only {within} within 3σ"
+        );
+        assert!(
+            (0.5..=2.0).contains(&mean_z2),
+            "{angle_noise_deg}°: mean z² {mean_z2}"
+        );
+        assert!(
+            (2.7..=3.3).contains(&mean_nis),
+            "{angle_noise_deg}°: mean NIS {mean_nis}"
+        );
+    }
+}
+
+/// The target's track: after the recording its position is within 3σ of the truth.
+#[test]
+fn the_track_follows_the_target() {
+    let radars = offset_radars(0.05);
+    let (f, _) = two_passes(&BiasModel::obem(), &radars, 3);
+    let (p, v, cov) = f.track(0).unwrap();
+    // The last plot is radar 1's at 1000 s.
+    let t = 1000.0;
+    let truth = Vector3::new(60e3 - 170.0 * t, 30e3 + 30.0 * t, 5e3 + t);
+    for a in 0..3 {
+        let z = (p[a] - truth[a]) / cov[(a, a)].sqrt();
+        assert!(z.abs() < 3.0, "axis {a}: z {z}");
+    }
+    assert!(
+        (v - Vector3::new(-170.0, 30.0, 1.0)).norm() < 5.0,
+        "velocity {v}"
+    );
+}
+
+#[test]
+fn plots_out_of_order_are_refused() {
+    let radars = paper_radars(0.5);
+    let (centre, plots) = asynchronous(&radars, 20.0, 1);
+    let mut f = JointFilter::new(
+        &BiasModel::obem(),
+        2,
+        &PriorSigmas::default(),
+        centre,
+        JointSettings::default(),
+    )
+    .unwrap();
+    fn plot<'a>(p: &'a Plot, radars: &[Radar; 2]) -> TimedPlot<'a> {
+        TimedPlot {
+            radar: p.radar,
+            time_s: p.time_s,
+            track: 0,
+            observation: RadarObservation {
+                measurement: p.measurement,
+                site: &p.site,
+                noise: radars[p.radar].noise,
+            },
+        }
+    }
+    f.update(&plot(&plots[1], &radars)).unwrap();
+    let e = f.update(&plot(&plots[0], &radars)).unwrap_err();
+    assert!(e.to_string().contains("time order"), "{e}");
+}
