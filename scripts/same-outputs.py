@@ -5,8 +5,8 @@ Usage: scripts/same-outputs.py DIR_A DIR_B
 
 Every CSV, SVG and PNG file of either folder must be in both, byte for byte; summary.json,
 sweep.json and comparison.json must be equal as JSON trees (numbers exactly) apart from what
-depends on the machine's speed: the top-level `timing` object, and `holds` and `evidence` of a
-claim about computation. report.md quotes the timings and is not compared. Exit code 0 when
+depends on the machine's speed: the top-level `timing` object, and `holds`, `verdict` and
+`evidence` of a claim about computation. report.md quotes the timings and is not compared. Exit code 0 when
 equal, 1 with each difference printed.
 """
 import json
@@ -20,6 +20,7 @@ def strip(tree):
     for claim in tree.get("claims", []):
         if "computation" in claim.get("statement", ""):
             claim.pop("holds", None)
+            claim.pop("verdict", None)
             claim.pop("evidence", None)
     return tree
 

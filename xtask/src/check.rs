@@ -39,7 +39,7 @@ pub fn compare_trees(committed: &Value, fresh: &Value, path: &str) -> Comparison
 }
 
 /// Compares two `summary.json` trees, leaving out the top-level `timing` object and the
-/// `holds` and `evidence` of every claim that is about timing (see [`is_timing_claim`]; a claim
+/// `holds`, `verdict` and `evidence` of every claim that is about timing (see [`is_timing_claim`]; a claim
 /// is left out when it is one on either side). Everything else, the rest of those claims
 /// included, is compared as by [`compare_trees`].
 pub fn compare_summaries(committed: &Value, fresh: &Value) -> Comparison {
@@ -59,11 +59,12 @@ pub fn compare_summaries(committed: &Value, fresh: &Value) -> Comparison {
                 for claim in [&mut *ca, &mut *cb] {
                     if let Some(o) = claim.as_object_mut() {
                         o.remove("holds");
+                        o.remove("verdict");
                         o.remove("evidence");
                     }
                 }
                 ignored.push(format!(
-                    "claims[{i}].holds, claims[{i}].evidence (the claim is about timing)"
+                    "claims[{i}].holds, claims[{i}].verdict, claims[{i}].evidence (the claim is about timing)"
                 ));
             }
         }

@@ -5,11 +5,77 @@ use super::*;
 pub(crate) struct Claim {
     pub(crate) id: u32,
     pub(crate) statement: &'static str,
+    /// On the point estimates (the final RMSEs themselves).
     pub(crate) holds: bool,
+    /// With the Monte Carlo 95% intervals of the compared RMSEs (claims 1–4; claim 5, about
+    /// timing, has none and repeats `holds`).
+    pub(crate) verdict: Verdict,
     pub(crate) evidence: String,
     /// How far from the threshold, positive where the claim holds: the logarithm of the ratio
     /// the claim compares (the smallest over what it compares), for locating a crossover.
     pub(crate) margin: f64,
+}
+
+/// A claim's verdict with the Monte Carlo intervals.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Verdict {
+    /// Every comparison holds with the intervals apart.
+    Holds,
+    /// Some comparison fails with the intervals apart.
+    DoesNotHold,
+    /// Neither: the runs cannot tell at 95%.
+    Undecided,
+}
+
+impl Verdict {
+    /// As the report and summary.json write it.
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            Verdict::Holds => "holds",
+            Verdict::DoesNotHold => "does not hold",
+            Verdict::Undecided => "undecided at 95%",
+        }
+    }
+}
+
+/// A final RMSE with its Monte Carlo 95% interval (`low..high`; a threshold has `low = high`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Est {
+    pub(crate) value: f64,
+    pub(crate) low: f64,
+    pub(crate) high: f64,
+}
+
+impl Est {
+    fn exact(value: f64) -> Self {
+        Est {
+            value,
+            low: value,
+            high: value,
+        }
+    }
+    /// `value [low, high]` with `d` decimals.
+    fn show(self, d: usize) -> String {
+        format!(
+            "{:.d$} [{:.d$}, {:.d$}]",
+            self.value,
+            self.low,
+            self.high,
+            d = d
+        )
+    }
+}
+
+/// The verdict of the comparisons `a < b` each claims: holds if every `a`'s interval is below
+/// its `b`'s, does not hold if some `a`'s is above its `b`'s, undecided otherwise.
+pub(crate) fn verdict(below: &[(Est, Est)]) -> Verdict {
+    if below.iter().all(|(a, b)| a.high < b.low) {
+        Verdict::Holds
+    } else if below.iter().any(|(a, b)| a.low > b.high) {
+        Verdict::DoesNotHold
+    } else {
+        Verdict::Undecided
+    }
 }
 
 /// The smallest of `ln(a / b)` over the pairs: positive when every `a` is above its `b`.
@@ -29,6 +95,22 @@ pub(crate) fn claims(
 ) -> Vec<Claim> {
     let last = acc.scans() - 1;
     let v = |m: &str| acc.value(m, last).expect("checked in reproduce");
+    // With fewer than two runs there is no interval: every comparison is undecided.
+    let e = |m: &str| {
+        let value = v(m);
+        acc.interval(m, last).map_or(
+            Est {
+                value,
+                low: 0.0,
+                high: f64::INFINITY,
+            },
+            |i| Est {
+                value,
+                low: i.low,
+                high: i.high,
+            },
+        )
+    };
     use pm::*;
     let (ea1, ea2, eo1, eo2) = (
         v(ElevationAam1),
@@ -36,6 +118,16 @@ pub(crate) fn claims(
         v(ElevationObem1),
         v(ElevationObem2),
     );
+    let (iea1, iea2, ieo1, ieo2) = (
+        e(ElevationAam1),
+        e(ElevationAam2),
+        e(ElevationObem1),
+        e(ElevationObem2),
+    );
+    let iaz = [e(AzYawAam1), e(AzYawAam2), e(AzYawObem1), e(AzYawObem2)];
+    let ipr = [e(PitchAam1), e(PitchAam2), e(RollAam1), e(RollAam2)];
+    let irect_o = [e(ObemX), e(ObemY), e(ObemZ)];
+    let irect_a = [e(AamX), e(AamY), e(AamZ)];
     let az = [v(AzYawAam1), v(AzYawAam2), v(AzYawObem1), v(AzYawObem2)];
     let az_max = az.iter().fold(0.0f64, |m, x| m.max(*x));
     let pr = [v(PitchAam1), v(PitchAam2), v(RollAam1), v(RollAam2)];
@@ -57,32 +149,47 @@ pub(crate) fn claims(
             id: 1,
             statement: "OBEM's elevation-bias RMSE is lower than AAM's (Fig 8b)",
             holds: eo1 < ea1 && eo2 < ea2,
+            verdict: verdict(&[(ieo1, iea1), (ieo2, iea2)]),
             margin: least_log_ratio(&[(ea1, eo1), (ea2, eo2)]),
             evidence: format!(
-                "final RMSE radar 1: OBEM {eo1:.3}° vs AAM {ea1:.3}°; radar 2: OBEM {eo2:.3}° vs AAM {ea2:.3}°"
+                "final RMSE [95% interval] radar 1: OBEM {}° vs AAM {}°; radar 2: OBEM {}° vs AAM {}°",
+                ieo1.show(3),
+                iea1.show(3),
+                ieo2.show(3),
+                iea2.show(3)
             ),
         },
         Claim {
             id: 2,
             statement: "The RMSE of Δθ − Δφ is below 0.5° (Fig 8c)",
             holds: az_max < 0.5,
+            verdict: verdict(&iaz.map(|a| (a, Est::exact(0.5)))),
             margin: least_log_ratio(&[(0.5, az_max)]),
             evidence: format!(
-                "final RMSE AAM {:.3}°, {:.3}°; OBEM {:.3}°, {:.3}° (radar 1, radar 2)",
-                az[0], az[1], az[2], az[3]
+                "final RMSE [95% interval] AAM {}°, {}°; OBEM {}°, {}° (radar 1, radar 2; threshold 0.5°)",
+                iaz[0].show(3),
+                iaz[1].show(3),
+                iaz[2].show(3),
+                iaz[3].show(3)
             ),
         },
         Claim {
             id: 3,
             statement: "AAM's pitch and roll estimates deviate from the truth significantly (Fig 9)",
             holds: pr_rel.iter().all(|x| *x >= 0.5),
+            verdict: verdict(
+                &ipr.iter()
+                    .zip(&truth_pr)
+                    .map(|(e, t)| (Est::exact(0.5 * t.abs()), *e))
+                    .collect::<Vec<_>>(),
+            ),
             margin: least_log_ratio(&pr_rel.iter().map(|x| (*x, 0.5)).collect::<Vec<_>>()),
             evidence: format!(
-                "final RMSE pitch {:.3}°, {:.3}°, roll {:.3}°, {:.3}° (platform 1, 2), i.e. {:.0}–{:.0}% of the true biases (threshold 50%)",
-                pr[0],
-                pr[1],
-                pr[2],
-                pr[3],
+                "final RMSE [95% interval] pitch {}°, {}°, roll {}°, {}° (platform 1, 2), i.e. {:.0}–{:.0}% of the true biases (threshold 50%)",
+                ipr[0].show(3),
+                ipr[1].show(3),
+                ipr[2].show(3),
+                ipr[3].show(3),
                 100.0 * pr_rel.iter().fold(f64::INFINITY, |m, x| m.min(*x)),
                 100.0 * pr_rel.iter().fold(0.0f64, |m, x| m.max(*x))
             ),
@@ -91,19 +198,24 @@ pub(crate) fn claims(
             id: 4,
             statement: "Radar 1's measurements rectified with OBEM are closer to the truth than with AAM (Fig 10)",
             holds: rect_o.iter().zip(&rect_a).all(|(o, a)| o < a),
+            verdict: verdict(&[
+                (irect_o[0], irect_a[0]),
+                (irect_o[1], irect_a[1]),
+                (irect_o[2], irect_a[2]),
+            ]),
             margin: least_log_ratio(&[
                 (rect_a[0], rect_o[0]),
                 (rect_a[1], rect_o[1]),
                 (rect_a[2], rect_o[2]),
             ]),
             evidence: format!(
-                "final RMSE x, y, z: OBEM {:.0}, {:.0}, {:.0} m vs AAM {:.0}, {:.0}, {:.0} m (raw {:.0}, {:.0}, {:.0} m)",
-                rect_o[0],
-                rect_o[1],
-                rect_o[2],
-                rect_a[0],
-                rect_a[1],
-                rect_a[2],
+                "final RMSE [95% interval] x, y, z: OBEM {}, {}, {} m vs AAM {}, {}, {} m (raw {:.0}, {:.0}, {:.0} m)",
+                irect_o[0].show(0),
+                irect_o[1].show(0),
+                irect_o[2].show(0),
+                irect_a[0].show(0),
+                irect_a[1].show(0),
+                irect_a[2].show(0),
                 v(RawX),
                 v(RawY),
                 v(RawZ)
@@ -116,6 +228,11 @@ pub(crate) fn claims(
             id: 5,
             statement: "OBEM's state is 8 instead of 14, with about 80% less computation",
             holds: ratio <= 0.3,
+            verdict: if ratio <= 0.3 {
+                Verdict::Holds
+            } else {
+                Verdict::DoesNotHold
+            },
             margin: least_log_ratio(&[(0.3, ratio)]),
             evidence: format!(
                 "8 vs 14 states; one update (build Z, H, R + filter) {:.0} ns vs {:.0} ns: {:.0}% less measured (threshold 70%); the N³ operation count gives (8/14)³ = 0.19, i.e. 81% less",
@@ -126,4 +243,30 @@ pub(crate) fn claims(
         });
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn est(value: f64, low: f64, high: f64) -> Est {
+        Est { value, low, high }
+    }
+
+    #[test]
+    fn verdicts_need_the_intervals_apart() {
+        let low = est(1.0, 0.9, 1.1);
+        let high = est(2.0, 1.8, 2.2);
+        let near = est(1.15, 1.05, 1.25);
+        assert_eq!(verdict(&[(low, high)]), Verdict::Holds);
+        assert_eq!(verdict(&[(high, low)]), Verdict::DoesNotHold);
+        assert_eq!(verdict(&[(low, near)]), Verdict::Undecided);
+        // One comparison failing decides; one undecided keeps the claim undecided.
+        assert_eq!(verdict(&[(low, high), (high, low)]), Verdict::DoesNotHold);
+        assert_eq!(verdict(&[(low, high), (low, near)]), Verdict::Undecided);
+        // A threshold is an interval of one point.
+        assert_eq!(verdict(&[(low, Est::exact(1.2))]), Verdict::Holds);
+        assert_eq!(verdict(&[(low, Est::exact(1.05))]), Verdict::Undecided);
+        assert_eq!(low.show(2), "1.00 [0.90, 1.10]");
+    }
 }

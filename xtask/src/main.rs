@@ -37,7 +37,7 @@ enum Command {
     /// With --check, the study is run as usual (into a temporary folder unless --out is given) and
     /// its summary.json is compared with the committed docs/figures/NAME/summary.json: every number
     /// within 1e-9 relative (1e-12 absolute near zero), strings and booleans exactly, except what
-    /// depends on the machine's speed (the `timing` object, and `holds` and `evidence` of the claim
+    /// depends on the machine's speed (the `timing` object, and `holds`, `verdict` and `evidence` of the claim
     /// about computation). Each difference is printed; the exit code is 1 if there is any.
     ///
     /// Example: cargo xtask reproduce-paper --check

@@ -9,6 +9,7 @@ use registration_frames::EnuFrame;
 use registration_sensor::{
     AttitudeBiases, Radar, attitude_induced_errors_exact, proposition2_first_order,
 };
+use registration_sim::bounds::ScanBounds;
 use registration_sim::shard::{Merged, ShardFile};
 
 /// `--check`: runs the study into `out` (a temporary folder if `None`, removed on return) and
@@ -75,6 +76,8 @@ pub(crate) struct Results {
     pub(crate) exact_merged_eigen: [f64; 2],
     pub(crate) merged_eigen: [f64; 2],
     pub(crate) prop2: Vec<(String, f64, f64, f64)>,
+    /// The merged model's CRLB and Bayesian bound after every scan of run 0's trajectory.
+    pub(crate) bounds: ScanBounds,
 }
 
 /// The study of `sc`, refused unless it has the paper's shape (two ships, one target, the
@@ -208,6 +211,10 @@ fn finish(study: &Study, acc: Accumulator, study_s: f64, out: &Path) -> Res<()> 
     let a = radars[0].attitude;
     let prop2 = prop2_rows(&x, &a);
 
+    // The bound the figures draw: the merged model (the truth's observable parametrisation)
+    // over run 0's true trajectory, scan by scan.
+    let bounds = study.bounds_per_scan(0, &BiasModel::merged())?;
+
     let results = Results {
         acc,
         study_s,
@@ -220,6 +227,7 @@ fn finish(study: &Study, acc: Accumulator, study_s: f64, out: &Path) -> Res<()> 
         exact_merged_eigen: [exact_rep.eigenvalues[0], exact_rep.eigenvalues[1]],
         merged_eigen: [merged_rep.eigenvalues[0], merged_rep.eigenvalues[1]],
         prop2,
+        bounds,
     };
     write_all(&sc, &results, out)
 }

@@ -43,7 +43,7 @@ fn offsets(r: usize, azimuth: ComponentKind) -> [Component; 4] {
 }
 
 impl BiasModel {
-    /// The All Augmented Model of two radars, 14 states, in the order of MODEL.md.
+    /// The All Augmented Model of two radars, 14 states, in the order of docs/model.md.
     pub fn aam() -> Self {
         Self::aam_for(2)
     }

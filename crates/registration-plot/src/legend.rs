@@ -42,6 +42,10 @@ pub(crate) struct Look {
     /// Dash and gap lengths, pixels; solid when `None`.
     pub(crate) dash: Option<(u32, u32)>,
     pub(crate) marker: Option<Marker>,
+    /// Line width, pixels.
+    pub(crate) width: u32,
+    /// A shaded band: its legend sample is a filled box, not a line.
+    pub(crate) band: bool,
 }
 
 /// The look of the `i`-th label: solid for the first five, dashed with a marker after.
@@ -58,6 +62,8 @@ pub(crate) fn look(i: usize) -> Look {
         colour: PALETTE[i % PALETTE.len()],
         dash: second.map(|_| (10, 5)),
         marker: second.map(|j| MARKERS[j % MARKERS.len()]),
+        width: 2,
+        band: false,
     }
 }
 
@@ -66,6 +72,8 @@ pub(crate) const REFERENCE: Look = Look {
     colour: BLACK,
     dash: Some((7, 5)),
     marker: None,
+    width: 2,
+    band: false,
 };
 
 /// The shared legend: entries in lines of equal columns, centred.
@@ -136,7 +144,14 @@ impl<'a> Legend<'a> {
         for (k, (label, look)) in self.entries.iter().enumerate() {
             let x = x0 + (k % self.columns) as i32 * self.column as i32 + 4;
             let y = y0 + (k / self.columns) as i32 * LEGEND_ROW as i32 + LEGEND_ROW as i32 / 2;
-            draw_line(area, vec![(x, y), (x + SAMPLE, y)], *look)?;
+            if look.band {
+                area.draw(&Rectangle::new(
+                    [(x, y - 6), (x + SAMPLE, y + 6)],
+                    look.colour.mix(0.3).filled(),
+                ))?;
+            } else {
+                draw_line(area, vec![(x, y), (x + SAMPLE, y)], *look)?;
+            }
             if let Some(m) = look.marker {
                 draw_marker(area, m, (x + SAMPLE / 2, y), look.colour)?;
             }
@@ -146,7 +161,7 @@ impl<'a> Legend<'a> {
     }
 }
 
-/// Draws a line through `points` in the colour and dash of `look`, 2 pixels wide.
+/// Draws a line through `points` in the colour, dash and width of `look`.
 pub(crate) fn draw_line<DB: DrawingBackend, CT: CoordTranslate>(
     area: &DrawingArea<DB, CT>,
     points: Vec<CT::From>,
@@ -155,7 +170,7 @@ pub(crate) fn draw_line<DB: DrawingBackend, CT: CoordTranslate>(
 where
     CT::From: Clone,
 {
-    let stroke = look.colour.stroke_width(2);
+    let stroke = look.colour.stroke_width(look.width);
     match look.dash {
         Some((d, g)) => area.draw(&DashedPathElement::new(points, d, g, stroke)),
         None => area.draw(&PathElement::new(points, stroke)),

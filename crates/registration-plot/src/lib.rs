@@ -3,7 +3,8 @@
 //! Shared by `xtask` (the paper's figures) and `radar-registration` (the estimate history):
 //!
 //! * [`draw`]: one line chart of several [`Series`] over a common time axis (the RMSE curves of
-//!   the paper reproduction), each in a [`Style`];
+//!   the paper reproduction), each in a [`Style`], with optional shaded bands, curves that do not
+//!   set the y range (bounds, reference values) and one legend below the plot;
 //! * [`draw_panels`]: a grid of [`Panel`]s, one per series, each the value with its ±1σ band over
 //!   time (the estimate history of `radar-registration estimate`);
 //! * [`draw_comparison`]: a grid of [`ComparisonPanel`]s of several [`Curve`]s each, with one
@@ -30,7 +31,7 @@ mod line;
 mod panels;
 
 pub use compare::{ComparisonPanel, ComparisonStyle, Curve, MAX_CURVES, draw_comparison};
-pub use line::{Series, Style, draw};
+pub use line::{Series, Style, draw, draw_with_band_label};
 pub use panels::{Panel, draw_panels};
 
 use plotters::style::FontStyle;

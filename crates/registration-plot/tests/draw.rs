@@ -16,23 +16,19 @@ fn line_chart_svg_and_png() {
     let (svg, png) = (dir.path().join("line.svg"), dir.path().join("line.png"));
     let x = [0.0, 1.0, 2.0, 3.0];
     let series = [
-        Series {
-            label: "solid",
-            values: vec![3.0, 2.0, 1.5, 1.0],
-            style: Style::Red,
-        },
-        Series {
-            label: "dashed",
-            values: vec![2.0, f64::NAN, 1.0, 0.5],
-            style: Style::BlueDashed,
-        },
+        Series::new("solid", vec![3.0, 2.0, 1.5, 1.0], Style::Red)
+            .with_band(vec![2.5, 1.8, 1.2, 0.9], vec![3.5, 2.2, 1.8, 1.1]),
+        Series::new("dashed", vec![2.0, f64::NAN, 1.0, 0.5], Style::BlueDashed),
+        Series::new("a bound", vec![50.0, 2.0, 0.8, 0.4], Style::BlueDotted).reference(),
     ];
     draw(&svg, &png, "Tiny line chart", "RMSE (m)", &x, &series).unwrap();
     non_empty(&svg);
     non_empty(&png);
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.contains("Tiny line chart"), "SVG lacks the title");
-    assert!(text.contains("dashed"), "SVG lacks a legend entry");
+    for s in ["dashed", "a bound", "shaded: Monte Carlo 95% band"] {
+        assert!(text.contains(s), "SVG lacks the legend entry `{s}`");
+    }
 }
 
 #[test]
@@ -71,11 +67,7 @@ fn unwritable_path_is_an_error_naming_it() {
     let missing = dir.path().join("no-such-folder");
     let (svg, png) = (missing.join("x.svg"), missing.join("x.png"));
     let x = [0.0, 1.0];
-    let series = [Series {
-        label: "s",
-        values: vec![1.0, 2.0],
-        style: Style::Black,
-    }];
+    let series = [Series::new("s", vec![1.0, 2.0], Style::Black)];
     let e = draw(&svg, &png, "t", "y", &x, &series).unwrap_err();
     assert!(e.to_string().contains("x.svg"), "{e}");
 }

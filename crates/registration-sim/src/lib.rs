@@ -22,7 +22,7 @@
 //!   (none if fewer than two remain) and the scan is not counted for that run
 //!   ([`Accumulator::count`]).
 //!
-//! # Metrics (MODEL.md, "What the figures show")
+//! # Metrics (docs/model.md, "What each curve of the figures is")
 //!
 //! Per scan, RMSE over runs of each estimator's estimate after that scan, keyed by (estimator,
 //! quantity) ([`Metric`], [`MetricSet`]): every component, `Δθ−Δφ` where azimuth and yaw are
@@ -49,6 +49,7 @@ pub use scenario::{
 mod engine;
 mod metrics;
 
+pub mod bounds;
 pub mod compare;
 
 mod exact;
@@ -58,7 +59,7 @@ pub mod sweep;
 pub use exact::ExactSum;
 pub use shard::{Partial, ShardSpec};
 
-pub use metrics::{Accumulator, Metric, MetricSet, Quantity};
+pub use metrics::{Accumulator, Interval, Metric, MetricSet, Quantity, Z_95};
 pub use scenario::{EstimatorEntry, ModelName, toml_error_parts, toml_key_at};
 
 use engine::Mode;

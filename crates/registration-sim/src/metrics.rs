@@ -188,20 +188,36 @@ impl MetricSet {
     }
 }
 
-/// Per-scan sums over runs: squared errors (mean for NEES), with the number of runs that had
-/// every plot at each scan.
+/// Per-scan sums over runs: squared errors (NEES for the mean NEES) and the squares of those
+/// per-run values, with the number of runs that had every plot at each scan.
+///
+/// The second sums give each RMSE its Monte Carlo interval ([`Accumulator::interval_at`]):
+/// like the first, they are plain sums over runs, so shards merge them exactly.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Accumulator {
     set: Arc<MetricSet>,
+    /// Per scan, `2 m` sums (`m` metrics): the values, then their squares.
     sums: Vec<f64>,
     counts: Vec<usize>,
     runs: usize,
 }
 
+/// A Monte Carlo interval of an RMSE (or of a mean, for NEES), display units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Interval {
+    /// Lower end.
+    pub low: f64,
+    /// Upper end.
+    pub high: f64,
+}
+
+/// The 0.975 quantile of the standard normal: two-sided 95% intervals.
+pub const Z_95: f64 = 1.959_963_984_540_054;
+
 impl Accumulator {
     pub(crate) fn new(set: Arc<MetricSet>, scans: usize) -> Self {
         Self {
-            sums: vec![0.0; scans * set.len()],
+            sums: vec![0.0; 2 * scans * set.len()],
             counts: vec![0; scans],
             runs: 0,
             set,
@@ -209,22 +225,25 @@ impl Accumulator {
     }
     pub(crate) fn push(&mut self, scan: usize, metrics: &[f64]) {
         let m = self.set.len();
-        for (x, y) in self.sums[scan * m..(scan + 1) * m].iter_mut().zip(metrics) {
+        let (sums, squares) = self.sums[2 * scan * m..2 * (scan + 1) * m].split_at_mut(m);
+        for ((x, q), y) in sums.iter_mut().zip(squares.iter_mut()).zip(metrics) {
             *x += y;
+            *q += y * y;
         }
         self.counts[scan] += 1;
     }
     pub(crate) fn count_run(&mut self) {
         self.runs += 1;
     }
-    /// An accumulator of these sums (scan-major, [`MetricSet`] order), counts and runs.
+    /// An accumulator of these sums (scan-major, per scan the [`MetricSet`]'s sums then their
+    /// squares'), counts and runs.
     pub(crate) fn from_parts(
         set: Arc<MetricSet>,
         sums: Vec<f64>,
         counts: Vec<usize>,
         runs: usize,
     ) -> Self {
-        debug_assert_eq!(sums.len(), counts.len() * set.len());
+        debug_assert_eq!(sums.len(), 2 * counts.len() * set.len());
         Self {
             set,
             sums,
@@ -232,7 +251,8 @@ impl Accumulator {
             runs,
         }
     }
-    /// Every sum (scan-major, [`MetricSet`] order) and the per-scan counts.
+    /// Every sum (scan-major, per scan the sums then the sums of squares, [`MetricSet`] order)
+    /// and the per-scan counts.
     pub(crate) fn parts(&self) -> (&[f64], &[usize]) {
         (&self.sums, &self.counts)
     }
@@ -257,18 +277,58 @@ impl Accumulator {
     pub fn scans(&self) -> usize {
         self.counts.len()
     }
-    /// The raw sums at a scan, in storage order.
+    /// The raw sums at a scan (squared errors, NEES), in storage order.
     pub fn sums(&self, scan: usize) -> &[f64] {
         let m = self.set.len();
-        &self.sums[scan * m..(scan + 1) * m]
+        &self.sums[2 * scan * m..(2 * scan + 1) * m]
+    }
+    /// The sums of the squares of the per-run values at a scan (fourth powers of the errors,
+    /// squared NEES), in storage order.
+    pub fn squares(&self, scan: usize) -> &[f64] {
+        let m = self.set.len();
+        &self.sums[(2 * scan + 1) * m..2 * (scan + 1) * m]
     }
     /// The RMSE (or mean, for NEES) of metric number `index` at `scan`, in display units
     /// (m, degrees).
     pub fn value_at(&self, index: usize, scan: usize) -> f64 {
-        let metric = &self.set.metrics()[index];
         let mean = self.sums(scan)[index] / self.counts[scan] as f64;
-        let v = if metric.is_mean() { mean } else { mean.sqrt() };
+        self.display(index, mean)
+    }
+    /// A mean over runs of metric `index` (a mean square error, or the mean NEES) in display
+    /// units: the root for an RMSE, degrees for an angle.
+    fn display(&self, index: usize, mean: f64) -> f64 {
+        let metric = &self.set.metrics()[index];
+        let v = if metric.is_mean() {
+            mean
+        } else {
+            mean.max(0.0).sqrt()
+        };
         if metric.is_angle() { v.to_degrees() } else { v }
+    }
+    /// The Monte Carlo 95% interval of metric `index` at `scan`, display units.
+    ///
+    /// The per-run values `v` (squared errors, or NEES) have the mean `m = Σv / n` and the
+    /// sample variance `s² = (Σv² − n m²) / (n − 1)`; by the central limit theorem `m` lies in
+    /// `m ± 1.96 s / √n` (clipped at 0) with 95% probability, and the RMSE in the roots of
+    /// those ends. Asymptotic: with few runs, or errors with heavy tails, it is wider in truth.
+    /// From the two sums alone, which shards merge exactly; `None` with fewer than two runs.
+    pub fn interval_at(&self, index: usize, scan: usize) -> Option<Interval> {
+        let n = self.counts[scan];
+        if n < 2 {
+            return None;
+        }
+        let nf = n as f64;
+        let mean = self.sums(scan)[index] / nf;
+        let var = ((self.squares(scan)[index] - nf * mean * mean) / (nf - 1.0)).max(0.0);
+        let half = Z_95 * (var / nf).sqrt();
+        Some(Interval {
+            low: self.display(index, (mean - half).max(0.0)),
+            high: self.display(index, mean + half),
+        })
+    }
+    /// [`Accumulator::interval_at`] of the metric called `name`.
+    pub fn interval(&self, name: &str, scan: usize) -> Option<Interval> {
+        self.set.index(name).and_then(|i| self.interval_at(i, scan))
     }
     /// The RMSE (or mean) of the metric called `name` at `scan`, display units.
     pub fn value(&self, name: &str, scan: usize) -> Option<f64> {

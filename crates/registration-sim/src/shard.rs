@@ -15,7 +15,8 @@
 //! sweep, if any), then the shard (`shard: [K, N]`, `run_range`), its time, the scenario itself
 //! (`scenario_toml`: the parsed scenario serialised again as TOML, so that comments and layout
 //! do not matter; `scenario_sha256` is the SHA-256 of that text) and per study (one, or one per
-//! sweep value) the metric names, the per-scan counts and every sum's partials as JSON numbers
+//! sweep value) the metric names, the per-scan counts and every sum's partials (per scan, the
+//! metrics' sums of their per-run values, then of the squares of those) as JSON numbers
 //! (Rust's shortest round-trip form, read back exactly).
 
 use crate::exact::ExactSum;
@@ -39,7 +40,7 @@ impl Partial {
     /// No runs yet.
     pub(crate) fn new(set: Arc<MetricSet>, scans: usize) -> Self {
         Self {
-            sums: vec![ExactSum::new(); scans * set.len()],
+            sums: vec![ExactSum::new(); 2 * scans * set.len()],
             counts: vec![0; scans],
             runs: 0,
             set,
@@ -191,7 +192,7 @@ pub struct ShardHeader {
 }
 
 /// The `format` of shard files.
-pub const FORMAT: &str = "registration-sim shard 1";
+pub const FORMAT: &str = "registration-sim shard 2";
 
 /// One study's sums in a shard file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -199,7 +200,8 @@ struct StudyRecord {
     metrics: Vec<String>,
     runs: usize,
     counts: Vec<usize>,
-    /// Per scan, per metric: the partials of the exact sum.
+    /// Per scan, per metric the partials of the exact sum of its values, then per metric those
+    /// of the sum of their squares.
     sums: Vec<Vec<f64>>,
     /// The sums that are not finite: index into `sums`, and `inf`, `-inf` or `nan`.
     non_finite: Vec<(usize, String)>,
@@ -393,13 +395,13 @@ impl ShardFile {
                 )));
             }
             let scans = scenario.scans;
-            if s.counts.len() != scans || s.sums.len() != scans * names.len() {
+            if s.counts.len() != scans || s.sums.len() != 2 * scans * names.len() {
                 return Err(err(format!(
                     "study {}: {} counts and {} sums, expected {scans} and {}",
                     i + 1,
                     s.counts.len(),
                     s.sums.len(),
-                    scans * names.len()
+                    2 * scans * names.len()
                 )));
             }
             if s.runs != run_range.len() || s.counts.iter().any(|c| *c > s.runs) {

@@ -1,4 +1,4 @@
-//! The paper's claims 1–4 (MODEL.md) on its own scenario, with a reduced number of runs.
+//! The paper's claims 1–4 (docs/model.md) on its own scenario, with a reduced number of runs.
 
 use registration_sim::{Scenario, Study};
 

@@ -301,7 +301,7 @@ pub fn paper_biases_level() -> ([OffsetBiases; 2], [AttitudeBiases; 2]) {
     ([o, o], [a, a])
 }
 
-/// The paper's study without process noise (MODEL.md, section 3): two ships from
+/// The paper's study without process noise (docs/model.md, "The paper's study"): two ships from
 /// [40°, 116°, 10 m] and [40.75°, 115.34°, 10 m] sailing at (10, 10) m/s in their initial ENU
 /// frames, a target from (60, 30, 5) km at (−170, 30, 1) m/s in ship 1's initial frame, one
 /// scan every 5 s.
