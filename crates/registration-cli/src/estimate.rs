@@ -23,7 +23,7 @@ use registration_estimators::{
 };
 use registration_frames::Polar;
 use registration_frames::{EnuFrame, Geodetic};
-use registration_recording::{Event, History, NisFit};
+use registration_recording::{Event, History, NisBlocks, NisFit};
 use registration_sensor::MeasurementNoise;
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -142,7 +142,7 @@ pub fn run(
             let path = dir.join(name);
             std::fs::write(&path, text).map_err(|e| Error::write(&path, e))?;
         }
-        write_residuals(&cfg, &outcome, ui, &dir.join("residuals.csv"))?;
+        let nis_blocks = write_residuals(&cfg, &outcome, ui, &dir.join("residuals.csv"))?;
         if let Some(c) = &comparison {
             let path = dir.join("models.csv");
             std::fs::write(&path, crate::compare::csv(c)).map_err(|e| Error::write(&path, e))?;
@@ -166,14 +166,28 @@ pub fn run(
                 outcome.survey.pairs
             );
             let h = &outcome.history;
+            let per_block = nis_blocks.per_block();
+            let blocks = nis_blocks.finish();
+            let first_time_s = outcome
+                .survey
+                .span_s
+                .iter()
+                .map(|s| s.0)
+                .fold(f64::INFINITY, f64::min);
             let fig = figure::draw_estimates(
                 &dir.join("estimates.svg"),
                 &dir.join("estimates.png"),
-                &title,
-                cfg.model.components(),
-                &h.time_s,
-                &h.values,
-                &h.sigmas,
+                &figure::FigureInput {
+                    title: &title,
+                    components: cfg.model.components(),
+                    time_s: &h.time_s,
+                    values: &h.values,
+                    sigmas: &h.sigmas,
+                    nis: (&blocks, per_block),
+                    utc: outcome.survey.utc_times,
+                    first_time_s,
+                    batch: matches!(outcome.method, Method::Map | Method::Ml),
+                },
             );
             for j in jobs {
                 j.join().expect("rectification thread panicked")?;
@@ -372,7 +386,15 @@ pub const RESIDUALS_HEADER: &str = "pair,time_s,track,nis,misfit,dof,rejected\n"
 /// Writes `residuals.csv`: per pair of the recording, its NIS in the last pass (empty for a
 /// rejected pair), its misfit at the final estimate (the gate's statistic; empty where the exact
 /// model cannot predict it) with its degrees of freedom, and whether the gate rejected it.
-fn write_residuals(cfg: &EstimateConfig, o: &Outcome, ui: &Ui, path: &Path) -> Result<(), Error> {
+/// Writes `residuals.csv`, and returns the last pass's NIS in blocks for the figure (at most
+/// [`NIS_FIGURE_POINTS`] blocks, rejected pairs left out).
+fn write_residuals(
+    cfg: &EstimateConfig,
+    o: &Outcome,
+    ui: &Ui,
+    path: &Path,
+) -> Result<NisBlocks, Error> {
+    let mut blocks = NisBlocks::new(o.history.nis.len() as u64, NIS_FIGURE_POINTS);
     let file = std::fs::File::create(path).map_err(|e| Error::write(path, e))?;
     let mut w = std::io::BufWriter::with_capacity(1 << 17, file);
     let io = |e: std::io::Error| Error::write(path, e);
@@ -397,6 +419,9 @@ fn write_residuals(cfg: &EstimateConfig, o: &Outcome, ui: &Ui, path: &Path) -> R
                 .filter(|v| v.is_finite())
                 .map_or(String::new(), |v| toml_float(*v))
         };
+        if !is_rejected && let Some(v) = o.history.nis.get(used - 1) {
+            blocks.add(epoch.time_s, *v, 3 * (epoch.sightings.len() - 1));
+        }
         let m = at.misfit(epoch)?;
         line.clear();
         let _ = writeln!(
@@ -411,8 +436,12 @@ fn write_residuals(cfg: &EstimateConfig, o: &Outcome, ui: &Ui, path: &Path) -> R
         );
         w.write_all(line.as_bytes()).map_err(io)
     })?;
-    w.flush().map_err(io)
+    w.flush().map_err(io)?;
+    Ok(blocks)
 }
+
+/// At most this many NIS points in the figure (blocks of consecutive pairs).
+const NIS_FIGURE_POINTS: u64 = 400;
 
 /// A pair the outlier gate left out.
 #[derive(Debug, Clone, PartialEq)]

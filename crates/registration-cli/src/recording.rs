@@ -175,6 +175,9 @@ pub struct Survey {
     pub navigation: Vec<Option<NavExtent>>,
     /// Number of distinct tracks seen in epochs.
     pub tracks: usize,
+    /// Whether every radar's plot times are in UTC (Unix seconds or ISO 8601), so that a figure
+    /// can show them as UTC; otherwise they are seconds of an epoch the files do not state.
+    pub utc_times: bool,
     /// What looks like a unit mistake (printed as warnings).
     pub findings: Vec<String>,
 }
@@ -330,9 +333,12 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
         .collect();
 
     let mut readers = Vec::with_capacity(cfg.radars.len());
+    let mut utc_times = true;
     for (i, r) in cfg.radars.iter().enumerate() {
         let reader = inputs.plot_reader(i)?;
         note_extra(ui, &r.plots_file, reader.table().extra_columns());
+        // Quantity 0 of a plot table is its time.
+        utc_times &= reader.table().unit(0).is_utc_time();
         readers.push(reader);
     }
     let n = cfg.radars.len();
@@ -403,6 +409,7 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
             span_s: span,
             navigation: navigation.clone(),
             tracks: tracks.len(),
+            utc_times,
         })
     });
     bar.finish_and_clear();

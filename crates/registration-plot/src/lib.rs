@@ -5,8 +5,9 @@
 //! * [`draw`]: one line chart of several [`Series`] over a common time axis (the RMSE curves of
 //!   the paper reproduction), each in a [`Style`], with optional shaded bands, curves that do not
 //!   set the y range (bounds, reference values) and one legend below the plot;
-//! * [`draw_panels`]: a grid of [`Panel`]s, one per series, each the value with its ±1σ band over
-//!   time (the estimate history of `radar-registration estimate`);
+//! * [`draw_panels`]: a grid of [`Panel`]s, one per series, each the value with its band (±1σ, or
+//!   any two ends: [`Band`]) over time in seconds or UTC ([`TimeAxis`]), one legend for the grid
+//!   (the estimate history of `radar-registration estimate`, with its NIS);
 //! * [`draw_comparison`]: a grid of [`ComparisonPanel`]s of several [`Curve`]s each, with one
 //!   shared legend and an optional reference line, on linear or log y axes
 //!   ([`ComparisonStyle`]): estimators compared against a bound.
@@ -32,7 +33,7 @@ mod panels;
 
 pub use compare::{ComparisonPanel, ComparisonStyle, Curve, MAX_CURVES, draw_comparison};
 pub use line::{Series, Style, draw, draw_with_band_label};
-pub use panels::{Panel, draw_panels};
+pub use panels::{Band, Panel, TimeAxis, draw_panels};
 
 use plotters::style::FontStyle;
 use std::path::PathBuf;

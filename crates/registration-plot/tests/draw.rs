@@ -1,6 +1,6 @@
 //! Both figure kinds written as SVG and PNG to a temporary folder.
 
-use registration_plot::{Panel, Series, Style, draw, draw_panels};
+use registration_plot::{Band, Panel, Series, Style, TimeAxis, draw, draw_panels};
 use std::path::Path;
 
 fn non_empty(path: &Path) {
@@ -42,21 +42,55 @@ fn panel_grid_svg_and_png() {
             y_label: "a (m)".into(),
             time_s: &t,
             values: &[1.0, 1.2, 1.1],
-            sigmas: &[0.5, 0.2, 0.1],
+            band: Band::Sigma(&[0.5, 0.2, 0.1]),
         },
         Panel {
             title: "second panel".into(),
             y_label: "b (deg)".into(),
             time_s: &t,
             values: &[-0.1, 0.0, 0.05],
-            sigmas: &[0.3, 0.2, 0.1],
+            band: Band::Sigma(&[0.3, 0.2, 0.1]),
+        },
+        Panel {
+            title: "NIS".into(),
+            y_label: "NIS per measurement".into(),
+            time_s: &t,
+            values: &[0.9, 1.1, 1.0],
+            band: Band::Between {
+                low: &[0.5, 0.5, 0.5],
+                high: &[1.5, 1.5, 1.5],
+                line: "mean NIS",
+                band: "95% chi-square band",
+            },
         },
     ];
-    draw_panels(&svg, &png, "Tiny panel grid", &panels).unwrap();
+    let axis = TimeAxis::Utc {
+        midnight_s: -30_600.0,
+        date: "2026-12-15".into(),
+    };
+    draw_panels(
+        &svg,
+        &png,
+        "Tiny panel grid",
+        Some("a subtitle"),
+        &panels,
+        &axis,
+    )
+    .unwrap();
     non_empty(&svg);
     non_empty(&png);
     let text = std::fs::read_to_string(&svg).unwrap();
-    for s in ["Tiny panel grid", "first panel", "second panel", "b (deg)"] {
+    for s in [
+        "Tiny panel grid",
+        "a subtitle",
+        "first panel",
+        "second panel",
+        "b (deg)",
+        "time (UTC), 2026-12-15",
+        "08:30:00",
+        "estimate",
+        "95% chi-square band",
+    ] {
         assert!(text.contains(s), "SVG lacks `{s}`");
     }
 }

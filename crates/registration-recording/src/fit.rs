@@ -27,21 +27,97 @@ pub struct NisTest {
     pub band: (f64, f64),
 }
 
+/// The two-sided band of probability `probability` of the mean `χ²(rows) / rows` (the mean NIS
+/// per scalar measurement of consistent data); `(0, ∞)` for no rows.
+pub fn chi_square_mean_band(rows: u64, probability: f64) -> (f64, f64) {
+    if rows == 0 {
+        return (0.0, f64::INFINITY);
+    }
+    let tail = 0.5 * (1.0 - probability);
+    match ChiSquared::new(rows as f64) {
+        Ok(c) => (
+            c.inverse_cdf(tail) / rows as f64,
+            c.inverse_cdf(1.0 - tail) / rows as f64,
+        ),
+        Err(_) => (0.0, f64::INFINITY),
+    }
+}
+
+/// One block of consecutive epochs of a [`NisBlocks`] series.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NisBlock {
+    /// The mean time of its epochs, seconds.
+    pub time_s: f64,
+    /// Its mean NIS per scalar measurement (`Σ NIS / Σ rows`).
+    pub mean_per_row: f64,
+    /// The 95% band of that mean for consistent data ([`chi_square_mean_band`]).
+    pub band: (f64, f64),
+}
+
+/// The NIS of a pass in blocks of consecutive epochs, for a figure: a long recording's NIS
+/// decimated without losing what it says, each block's mean per measurement with the band a
+/// consistent estimate keeps it in 95% of the time. Epochs whose NIS is not finite are skipped.
+#[derive(Debug, Clone)]
+pub struct NisBlocks {
+    per_block: u64,
+    blocks: Vec<NisBlock>,
+    epochs: u64,
+    time_sum: f64,
+    nis_sum: f64,
+    rows: u64,
+}
+
+impl NisBlocks {
+    /// Blocks of `ceil(epochs / max_blocks)` epochs (at least one), for a pass of `epochs`.
+    pub fn new(epochs: u64, max_blocks: u64) -> Self {
+        Self {
+            per_block: epochs.div_ceil(max_blocks.max(1)).max(1),
+            blocks: Vec::new(),
+            epochs: 0,
+            time_sum: 0.0,
+            nis_sum: 0.0,
+            rows: 0,
+        }
+    }
+    /// Epochs per block.
+    pub fn per_block(&self) -> u64 {
+        self.per_block
+    }
+    /// Adds the next epoch: its time, NIS and scalar measurements.
+    pub fn add(&mut self, time_s: f64, nis: f64, rows: usize) {
+        if !nis.is_finite() {
+            return;
+        }
+        self.epochs += 1;
+        self.time_sum += time_s;
+        self.nis_sum += nis;
+        self.rows += rows as u64;
+        if self.epochs == self.per_block {
+            self.close();
+        }
+    }
+    fn close(&mut self) {
+        if self.epochs == 0 || self.rows == 0 {
+            return;
+        }
+        self.blocks.push(NisBlock {
+            time_s: self.time_sum / self.epochs as f64,
+            mean_per_row: self.nis_sum / self.rows as f64,
+            band: chi_square_mean_band(self.rows, 0.95),
+        });
+        (self.epochs, self.time_sum, self.nis_sum, self.rows) = (0, 0.0, 0.0, 0);
+    }
+    /// Every block, the last (possibly shorter) one included.
+    pub fn finish(mut self) -> Vec<NisBlock> {
+        self.close();
+        self.blocks
+    }
+}
+
 impl NisTest {
     /// The test of `sum` over `rows` scalar measurements of `epochs` epochs.
     pub fn new(epochs: u64, rows: u64, sum: f64) -> Self {
-        let band = if rows == 0 {
-            (0.0, f64::INFINITY)
-        } else {
-            let tail = 0.5 * (1.0 - FIT_BAND_PROBABILITY);
-            match ChiSquared::new(rows as f64) {
-                Ok(c) => (
-                    c.inverse_cdf(tail) / rows as f64,
-                    c.inverse_cdf(1.0 - tail) / rows as f64,
-                ),
-                Err(_) => (0.0, f64::INFINITY),
-            }
-        };
+        let band = chi_square_mean_band(rows, FIT_BAND_PROBABILITY);
         Self {
             epochs,
             rows,
@@ -150,6 +226,30 @@ impl FitCounter {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn nis_blocks_average_and_band() {
+        let mut b = NisBlocks::new(10, 4);
+        assert_eq!(b.per_block(), 3);
+        for k in 0..10 {
+            b.add(k as f64, 3.0 * (k + 1) as f64, 3);
+        }
+        b.add(99.0, f64::NAN, 3);
+        let blocks = b.finish();
+        assert_eq!(blocks.len(), 4);
+        // Epochs 0, 1, 2: NIS 3, 6, 9 over 9 rows.
+        assert_eq!(blocks[0].time_s, 1.0);
+        assert_eq!(blocks[0].mean_per_row, 2.0);
+        // The last block holds epoch 9 alone.
+        assert_eq!((blocks[3].time_s, blocks[3].mean_per_row), (9.0, 10.0));
+        // χ²(9)/9 95%: 2.700/9 and 19.023/9 (tables).
+        let (lo, hi) = blocks[0].band;
+        assert!((lo - 2.700 / 9.0).abs() < 1e-3 && (hi - 19.023 / 9.0).abs() < 1e-3);
+        assert!(
+            blocks[3].band.1 > blocks[0].band.1,
+            "fewer rows, wider band"
+        );
+    }
 
     #[test]
     fn band_of_a_chi_square_mean() {

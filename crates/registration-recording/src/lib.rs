@@ -70,7 +70,9 @@ pub mod text;
 
 pub use advice::{ModelScore, candidate_models, recommend};
 pub use error::{InputError, MAX_QUOTED_CHARS, RecordingError, Subject, line_col, quoted};
-pub use fit::{FIT_BAND_PROBABILITY, FitCounter, NisFit, NisTest};
+pub use fit::{
+    FIT_BAND_PROBABILITY, FitCounter, NisBlock, NisBlocks, NisFit, NisTest, chi_square_mean_band,
+};
 pub use group::{Grouped, Grouper, Source, Timed};
 pub use located::{Event, FnSource, Located, Plot, for_each_epoch, locate};
 pub use nav::{NavFix, NavTrack, SiteTrack, interpolate, longitude_step_deg};

@@ -17,6 +17,16 @@ pub enum Unit {
     Scaled(f64),
     /// ISO 8601 date-time with a zone (`Z` or `±hh:mm`), to seconds since the Unix epoch.
     Iso8601,
+    /// Seconds since the Unix epoch (1970-01-01T00:00:00Z), read as they are: unlike
+    /// `Scaled(1.0)` (seconds of an epoch nobody stated), these times say when in UTC.
+    UnixSeconds,
+}
+
+impl Unit {
+    /// Whether times in this unit are absolute, in UTC: Unix seconds or ISO 8601.
+    pub fn is_utc_time(self) -> bool {
+        matches!(self, Unit::UnixSeconds | Unit::Iso8601)
+    }
 }
 
 /// A quantity of a plot or navigation table.
@@ -64,7 +74,7 @@ impl Quantity {
         match self {
             Quantity::Time => &[
                 ("time_s", Scaled(1.0)),
-                ("time_unix_s", Scaled(1.0)),
+                ("time_unix_s", UnixSeconds),
                 ("time_utc", Iso8601),
                 ("time_iso", Iso8601),
             ],
@@ -94,7 +104,7 @@ impl Quantity {
         match self {
             Quantity::Time => &[
                 ("s", Scaled(1.0)),
-                ("unix_s", Scaled(1.0)),
+                ("unix_s", UnixSeconds),
                 ("iso8601", Iso8601),
             ],
             Quantity::Range => &[
@@ -183,9 +193,29 @@ pub fn parse_iso8601(text: &str) -> Result<f64, String> {
     Ok(ts.as_second() as f64 + f64::from(ts.subsec_nanosecond()) * 1e-9)
 }
 
+/// The UTC day of `unix_s` (seconds since the Unix epoch): the Unix seconds of its midnight and
+/// its date as `YYYY-MM-DD`; `None` outside the years jiff can represent.
+pub fn utc_day(unix_s: f64) -> Option<(f64, String)> {
+    let day = (unix_s / 86_400.0).floor();
+    let midnight = day * 86_400.0;
+    let ts = jiff::Timestamp::from_second(midnight as i64).ok()?;
+    Some((midnight, ts.strftime("%Y-%m-%d").to_string()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn utc_days() {
+        assert_eq!(
+            utc_day(1_797_323_400.25),
+            Some((1_797_292_800.0, "2026-12-15".to_string()))
+        );
+        assert_eq!(utc_day(0.0), Some((0.0, "1970-01-01".to_string())));
+        assert_eq!(utc_day(-1.0), Some((-86_400.0, "1969-12-31".to_string())));
+        assert_eq!(utc_day(1e300), None);
+    }
 
     #[test]
     fn iso_times_are_unix_seconds() {
@@ -219,5 +249,17 @@ mod tests {
             Some(Unit::Iso8601)
         );
         assert_eq!(Quantity::Range.unit_of_header("rng"), None);
+        assert_eq!(
+            Quantity::Time.unit_of_header("time_unix_s"),
+            Some(Unit::UnixSeconds)
+        );
+        assert_eq!(Quantity::Time.unit_named("unix_s"), Ok(Unit::UnixSeconds));
+        assert!(Unit::UnixSeconds.is_utc_time() && Unit::Iso8601.is_utc_time());
+        assert!(
+            !Quantity::Time
+                .unit_of_header("time_s")
+                .unwrap()
+                .is_utc_time()
+        );
     }
 }

@@ -275,6 +275,11 @@ impl<const N: usize> TableReader<N> {
         &self.headers[k]
     }
 
+    /// The unit the `k`-th quantity is read in.
+    pub fn unit(&self, k: usize) -> Unit {
+        self.units[k]
+    }
+
     /// Header columns that are not used.
     pub fn extra_columns(&self) -> &[String] {
         &self.extra
@@ -373,6 +378,7 @@ impl<const N: usize> TableReader<N> {
             let field = &self.record[self.index[k]];
             *v = match self.units[k] {
                 Unit::Scaled(f) => parse_number(field).map(|x| x * f),
+                Unit::UnixSeconds => parse_number(field),
                 Unit::Iso8601 => parse_time_text(field),
             }
             .map_err(|m| InputError::at(&self.file, line, m).column(&self.headers[k]))?;
