@@ -485,15 +485,19 @@ fn outputs_are_complete_and_rectification_uses_the_estimates() {
     let svg = std::fs::read_to_string(res.join("estimates.svg")).unwrap();
     for s in [
         "merged estimates",
-        "time (s)",
+        "time since the first plot (s)",
         "±1σ",
         "estimate",
         "pitch_1_deg",
         "(deg)",
         "(m)",
+        "(ppm)",
+        "NIS / measurement",
+        "95% chi-square band",
     ] {
         assert!(svg.contains(s), "figure lacks `{s}`");
     }
+    assert!(!svg.contains("(1)"), "a unit written as 1");
     // A second run into the same folder replaces the previous result.
     estimate(&rec.join("estimate.toml"), &res);
     assert_eq!(listing(&res).len(), 9);
