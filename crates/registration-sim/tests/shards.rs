@@ -196,13 +196,18 @@ fn bad_shard_files_are_refused_with_the_reason() {
     let text = ShardFile::new("t", study.scenario(), None, spec, vec![p], 0.0).to_json();
     let read = |t: &str| ShardFile::from_json(t, "s.json").unwrap_err().to_string();
     assert!(read("{").starts_with("s.json: not a shard file (not JSON"));
+    // A file of the format before the sums of squares is refused by name.
+    assert!(
+        read(&text.replace("registration-sim shard 2", "registration-sim shard 1"))
+            .contains("format `registration-sim shard 1` is not `registration-sim shard 2`")
+    );
     assert_eq!(
         read("{}"),
-        "s.json: not a shard file (no `format`; shard files say `registration-sim shard 1`)"
+        "s.json: not a shard file (no `format`; shard files say `registration-sim shard 2`)"
     );
     assert!(
-        read(&text.replace("registration-sim shard 1", "other 2"))
-            .contains("format `other 2` is not `registration-sim shard 1`")
+        read(&text.replace("registration-sim shard 2", "other 2"))
+            .contains("format `other 2` is not `registration-sim shard 2`")
     );
     let v = env!("CARGO_PKG_VERSION");
     assert!(
