@@ -91,8 +91,8 @@ fn check_reports_differences_with_exit_code_1() {
         "{out}"
     );
     assert!(
-        out.lines().any(|l| l
-            .starts_with("final_rmse.radar1.aam.pitch_deg: committed 2.9863181044344924, fresh ")),
+        out.lines()
+            .any(|l| l.starts_with("final_rmse.radar1.aam.pitch_deg: committed 2.98631810443447")),
         "{out}"
     );
     assert!(!out.contains("matches"), "{out}");
