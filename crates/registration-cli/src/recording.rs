@@ -196,6 +196,9 @@ pub struct Survey {
     pub navigation: Vec<Option<NavExtent>>,
     /// Number of distinct tracks seen in epochs.
     pub tracks: usize,
+    /// Whether every radar's plot times are in UTC (Unix seconds or ISO 8601), so that a figure
+    /// can show them as UTC; otherwise they are seconds of an epoch the files do not state.
+    pub utc_times: bool,
     /// What looks like a unit mistake (printed as warnings).
     pub findings: Vec<String>,
 }
@@ -306,6 +309,7 @@ fn count<S: Source<Item = Plot, Error = InputError>>(
     navigation: &[Option<NavExtent>],
     extents: &[NavExtent],
     origin: Origin,
+    utc_times: bool,
 ) -> Result<Survey, InputError> {
     let n = cfg.radars.len();
     let mut grouper = Grouper::new(sources, cfg.pairing_tolerance_s);
@@ -361,6 +365,7 @@ fn count<S: Source<Item = Plot, Error = InputError>>(
         span_s: span,
         navigation: navigation.to_vec(),
         tracks: tracks.len(),
+        utc_times,
     })
 }
 
@@ -429,9 +434,12 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
         .collect();
 
     let mut readers = Vec::with_capacity(cfg.radars.len());
+    let mut utc_times = true;
     for (i, r) in cfg.radars.iter().enumerate() {
         let reader = inputs.plot_reader(i)?;
         note_extra(ui, &r.plots_file, reader.table().extra_columns());
+        // Quantity 0 of a plot table is its time.
+        utc_times &= reader.table().unit(0).is_utc_time();
         readers.push(reader);
     }
     let result = std::thread::scope(|s| -> Result<Survey, InputError> {
@@ -454,6 +462,7 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
             &navigation,
             &extents,
             Origin::Files(inputs.clone()),
+            utc_times,
         )
     });
     bar.finish_and_clear();
@@ -514,6 +523,8 @@ pub fn survey_memory(
         &navigation,
         &extents,
         Origin::Memory(radars.clone().into()),
+        // Arrays carry seconds of an epoch they do not state.
+        false,
     )?;
     reported(cfg, survey, ui)
 }

@@ -492,6 +492,7 @@ fn infer_table(bytes: Bytes, file: &str, kind: TableKind) -> Result<InferredTabl
     for (_, row) in &sample.rows {
         let Some(t) = row.get(ti).and_then(|f| match time.unit {
             Unit::Scaled(k) => parse_number(f.as_bytes()).ok().map(|x| x * k),
+            Unit::UnixSeconds => parse_number(f.as_bytes()).ok(),
             Unit::Iso8601 => parse_iso8601(f).ok(),
         }) else {
             continue;

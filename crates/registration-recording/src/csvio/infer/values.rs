@@ -99,7 +99,7 @@ impl<'a> Values<'a> {
     pub(super) fn first_bad(&self, unit: Unit) -> Option<(u64, String)> {
         self.fields.iter().find_map(|(l, f)| {
             let r = match unit {
-                Unit::Scaled(_) => parse_number(f.as_bytes()).map(|_| ()),
+                Unit::Scaled(_) | Unit::UnixSeconds => parse_number(f.as_bytes()).map(|_| ()),
                 Unit::Iso8601 => parse_iso8601(f).map(|_| ()),
             };
             r.err().map(|m| (*l, m))
@@ -109,7 +109,7 @@ impl<'a> Values<'a> {
         self.fields
             .iter()
             .filter(|(_, f)| match unit {
-                Unit::Scaled(_) => parse_number(f.as_bytes()).is_err(),
+                Unit::Scaled(_) | Unit::UnixSeconds => parse_number(f.as_bytes()).is_err(),
                 Unit::Iso8601 => parse_iso8601(f).is_err(),
             })
             .count()
