@@ -114,7 +114,6 @@ impl FisherInformation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{RadarObservation, Sighting};
     use nalgebra::Vector3;
 
     /// On noiseless plots the fitted target is the true one, so the information at the true
@@ -141,18 +140,7 @@ mod tests {
                     5e3,
                 ))
                 .to_ecef();
-            let sightings: Vec<Sighting<'_>> = (0..2)
-                .map(|i| Sighting {
-                    radar: i,
-                    observation: RadarObservation {
-                        measurement: radars[i]
-                            .measure_exact(&sites[i].point_from_ecef(&target).xyz())
-                            .unwrap(),
-                        site: &sites[i],
-                        noise,
-                    },
-                })
-                .collect();
+            let sightings = crate::exact::tests::exact_sightings(&sites, &radars, noise, &target);
             let epoch = Epoch {
                 track: 0,
                 time_s: k as f64,

@@ -303,22 +303,32 @@ pub(crate) mod tests {
         (sites, noise, radars)
     }
 
-    #[test]
-    fn jacobians_match_finite_differences() {
-        let (sites, noise, radars) = two_biased_radars();
-        let target = sites[0].point(Vector3::new(60e3, 30e3, 5e3)).to_ecef();
-        let sightings: Vec<Sighting<'_>> = (0..2)
+    /// Both radars' noise-free plots of a target at ECEF `target`.
+    pub(crate) fn exact_sightings<'a>(
+        sites: &'a [EnuFrame; 2],
+        radars: &[Radar; 2],
+        noise: MeasurementNoise,
+        target: &registration_frames::Ecef,
+    ) -> Vec<Sighting<'a>> {
+        (0..2)
             .map(|i| Sighting {
                 radar: i,
                 observation: RadarObservation {
                     measurement: radars[i]
-                        .measure_exact(&sites[i].point_from_ecef(&target).xyz())
+                        .measure_exact(&sites[i].point_from_ecef(target).xyz())
                         .unwrap(),
                     site: &sites[i],
                     noise,
                 },
             })
-            .collect();
+            .collect()
+    }
+
+    #[test]
+    fn jacobians_match_finite_differences() {
+        let (sites, noise, radars) = two_biased_radars();
+        let target = sites[0].point(Vector3::new(60e3, 30e3, 5e3)).to_ecef();
+        let sightings = exact_sightings(&sites, &radars, noise, &target);
         let epoch = Epoch {
             track: 0,
             time_s: 0.0,

@@ -52,6 +52,20 @@ fn asynchronous(radars: &[Radar; 2], span_s: f64, seed: u64) -> (EnuFrame, Vec<P
     (starts[0], plots)
 }
 
+/// A plot as the joint filter takes it (one track).
+fn timed<'a>(p: &'a Plot, radars: &[Radar; 2]) -> TimedPlot<'a> {
+    TimedPlot {
+        radar: p.radar,
+        time_s: p.time_s,
+        track: 0,
+        observation: RadarObservation {
+            measurement: p.measurement,
+            site: &p.site,
+            noise: radars[p.radar].noise,
+        },
+    }
+}
+
 /// The joint filter over every plot, twice: the second pass linearised in the biases at the
 /// first pass's estimate ([`JointFilter::linearised_at`]). Returns it and the true state.
 fn two_passes(model: &BiasModel, radars: &[Radar; 2], seed: u64) -> (JointFilter, Vec<f64>) {
@@ -76,17 +90,7 @@ fn one_pass(
         f = f.linearised_at(at).unwrap();
     }
     for p in &plots {
-        f.update(&TimedPlot {
-            radar: p.radar,
-            time_s: p.time_s,
-            track: 0,
-            observation: RadarObservation {
-                measurement: p.measurement,
-                site: &p.site,
-                noise: radars[p.radar].noise,
-            },
-        })
-        .unwrap();
+        f.update(&timed(p, radars)).unwrap();
     }
     let truth: Vec<TrueBiases> = radars
         .iter()
@@ -189,19 +193,7 @@ fn plots_out_of_order_are_refused() {
         JointSettings::default(),
     )
     .unwrap();
-    fn plot<'a>(p: &'a Plot, radars: &[Radar; 2]) -> TimedPlot<'a> {
-        TimedPlot {
-            radar: p.radar,
-            time_s: p.time_s,
-            track: 0,
-            observation: RadarObservation {
-                measurement: p.measurement,
-                site: &p.site,
-                noise: radars[p.radar].noise,
-            },
-        }
-    }
-    f.update(&plot(&plots[1], &radars)).unwrap();
-    let e = f.update(&plot(&plots[0], &radars)).unwrap_err();
+    f.update(&timed(&plots[1], &radars)).unwrap();
+    let e = f.update(&timed(&plots[0], &radars)).unwrap_err();
     assert!(e.to_string().contains("time order"), "{e}");
 }
