@@ -19,6 +19,19 @@ fn p(path: &Path) -> &str {
     path.to_str().unwrap()
 }
 
+/// `init` with `--plots` and `--navigation` for each radar (in order), then `rest`.
+fn init_radars(plots: &[&Path], navigation: &[&Path], rest: &[&str]) -> Output {
+    let mut args: Vec<&str> = Vec::new();
+    for f in plots {
+        args.extend(["--plots", p(f)]);
+    }
+    for f in navigation {
+        args.extend(["--navigation", p(f)]);
+    }
+    args.extend_from_slice(rest);
+    init(&args)
+}
+
 /// Asserts that the estimates of two results agree within `rel` relative, and returns the
 /// largest relative difference of values and of σ.
 fn same_estimates(a: &Path, b: &Path, rel: f64) -> f64 {
@@ -125,22 +138,18 @@ fn a_logger_recording_through_init_gives_the_estimates_of_plain_csv() {
         plain_navigation(&nmea, &rec.join(format!("n{k}.csv")));
     }
     let cfg = dir.path().join("logger.toml");
-    let o = init(&[
-        "--plots",
-        p(&logs.join("r1.log.csv")),
-        "--plots",
-        p(&logs.join("r2.log.csv")),
-        "--navigation",
-        p(&logs.join("ship1.nmea")),
-        "--navigation",
-        p(&logs.join("ship2.nmea")),
-        "--time-offset-s",
-        "0",
-        "--time-offset-s",
-        "1.7",
-        "--out",
-        p(&cfg),
-    ]);
+    let o = init_radars(
+        &[&logs.join("r1.log.csv"), &logs.join("r2.log.csv")],
+        &[&logs.join("ship1.nmea"), &logs.join("ship2.nmea")],
+        &[
+            "--time-offset-s",
+            "0",
+            "--time-offset-s",
+            "1.7",
+            "--out",
+            p(&cfg),
+        ],
+    );
     let (out, err) = (String::from_utf8_lossy(&o.stdout), stderr(&o));
     assert!(o.status.success(), "{err}");
     for what in [
@@ -212,18 +221,11 @@ fn init_on_a_simulated_recording_gives_the_simulators_estimates() {
     let scenario = write(dir.path(), "paper.toml", &paper_scenario());
     let rec = simulate(dir.path(), &scenario, 3, "obem");
     let cfg = rec.join("init.toml");
-    let o = init(&[
-        "--plots",
-        p(&rec.join("radar1_plots.csv")),
-        "--plots",
-        p(&rec.join("radar2_plots.csv")),
-        "--navigation",
-        p(&rec.join("ship1_nav.csv")),
-        "--navigation",
-        p(&rec.join("ship2_nav.csv")),
-        "--out",
-        p(&cfg),
-    ]);
+    let o = init_radars(
+        &[&rec.join("radar1_plots.csv"), &rec.join("radar2_plots.csv")],
+        &[&rec.join("ship1_nav.csv"), &rec.join("ship2_nav.csv")],
+        &["--out", p(&cfg)],
+    );
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
