@@ -4,7 +4,7 @@
 use crate::error::{Error, InputError};
 use crate::output;
 use crate::text::toml_float;
-use registration_sim::{RadarSpec, Scenario, ScenarioError, SimError, Study};
+use registration_sim::{RadarSpec, RadarTiming, Scenario, ScenarioError, SimError};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -26,7 +26,7 @@ pub struct Simulated {
     pub scenario: Scenario,
     /// Number of scans written (navigation rows per ship).
     pub scans: usize,
-    /// Plots written per radar (fewer than scans × targets where a plot passed the zenith).
+    /// Plots written per radar (missed detections and plots beyond the zenith left out).
     pub plots: Vec<usize>,
 }
 
@@ -103,42 +103,65 @@ pub fn run(
 /// One simulated run (run 0) of a scenario as rows, what `simulate` writes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecordingRows {
-    /// Per radar, its plots: `time_s, range_m, azimuth_deg, elevation_deg, track`; every scan,
-    /// plots beyond the zenith left out.
+    /// Per radar, its plots: `time_s` (the radar's clock), `range_m, azimuth_deg,
+    /// elevation_deg, track`, in time order; plots missed or beyond the zenith left out.
     pub plots: Vec<Vec<[f64; 5]>>,
-    /// Per radar, its ship's navigation, one fix per scan: `time_s, lat_deg, lon_deg,
-    /// height_m` (ellipsoidal).
+    /// Per radar, its ship's navigation, one fix per scan of the scenario's grid in true time
+    /// (as far as the plot times need): `time_s, lat_deg, lon_deg, height_m` (ellipsoidal).
     pub navigation: Vec<Vec<[f64; 4]>>,
     /// Number of targets (tracks).
     pub tracks: usize,
 }
 
-/// Simulates run 0 of `sc` (`file` names the scenario in errors) as rows.
+/// Simulates run 0 of `sc` (`file` names the scenario in errors) as rows, with every radar's
+/// timing ([`registration_sim::record`]): plots at the radar's own times in its own clock,
+/// missed detections left out, navigation in true time covering every plot time.
 pub fn recording_rows(sc: &Scenario, file: &str) -> Result<RecordingRows, Error> {
-    let n = sc.ships.len();
-    let study = Study::new(sc.clone()).map_err(|e| sim_error(file, e))?;
-    // Writing a recording needs no estimator.
-    let records = study.recording(0).map_err(|e| sim_error(file, e))?;
-    let mut rows = RecordingRows {
-        plots: vec![Vec::new(); n],
-        navigation: vec![Vec::with_capacity(records.len()); n],
+    let rec = registration_sim::record(sc, 0).map_err(|e| sim_error(file, e))?;
+    Ok(RecordingRows {
+        plots: rec
+            .plots
+            .iter()
+            .map(|plots| {
+                plots
+                    .iter()
+                    .map(|p| {
+                        let m = &p.measurement;
+                        [
+                            p.time_s,
+                            m.range_m(),
+                            m.azimuth_deg(),
+                            m.elevation_deg(),
+                            p.track as f64,
+                        ]
+                    })
+                    .collect()
+            })
+            .collect(),
+        navigation: rec
+            .navigation
+            .iter()
+            .map(|fixes| {
+                fixes
+                    .iter()
+                    .map(|f| {
+                        let g = &f.position;
+                        [f.time_s, g.lat_deg(), g.lon_deg(), g.height_m()]
+                    })
+                    .collect()
+            })
+            .collect(),
         tracks: sc.all_targets().len(),
-    };
-    for r in &records {
-        // The scan's own index: a scan whose plots were dropped keeps later times right.
-        let t = r.scan as f64 * sc.period_s;
-        for i in 0..n {
-            for (track, row) in r.measurements.iter().enumerate() {
-                if let Some(m) = &row[i] {
-                    let v = [m.range_m(), m.azimuth_deg(), m.elevation_deg()];
-                    rows.plots[i].push([t, v[0], v[1], v[2], track as f64]);
-                }
-            }
-            let g = &r.ships[i];
-            rows.navigation[i].push([t, g.lat_deg(), g.lon_deg(), g.height_m()]);
-        }
-    }
-    Ok(rows)
+    })
+}
+
+/// Whether every radar's plots carry the same times (same period, and the same first scan in
+/// its own clock): then pairing by nearest time pairs simultaneous plots.
+fn synchronous_clocks(sc: &Scenario) -> bool {
+    let t = sc.timings();
+    let first = |r: &registration_sim::RadarTiming| r.first_scan_s + r.clock_offset_s;
+    t.iter()
+        .all(|r| r.period_s == t[0].period_s && first(r) == first(&t[0]))
 }
 
 fn one_line(s: &str) -> String {
@@ -172,11 +195,26 @@ pub fn estimate_toml(sc: &Scenario, model: &str) -> String {
         "estimator = \"{}\"  # \"map\", \"ml\", \"ukf\", \"srukf\" or \"kalman\" (with linearisation)",
         registration_estimators::Method::default().name()
     );
-    let _ = writeln!(
-        s,
-        "pairing_tolerance_s = {}  # the radars are synchronous: a quarter of the period",
-        toml_float(sc.period_s / 4.0)
-    );
+    let timings = sc.timings();
+    if synchronous_clocks(sc) {
+        let _ = writeln!(
+            s,
+            "pairing_tolerance_s = {}  # the radars are synchronous: a quarter of the period",
+            toml_float(timings[0].period_s / 4.0)
+        );
+    } else {
+        // Every plot of the slowest radar has a plot of the fastest within half its period.
+        let shortest = timings.iter().map(|t| t.period_s).fold(f64::INFINITY, f64::min);
+        let _ = writeln!(
+            s,
+            "# The radars scan at their own times: nearest-time pairing (within half the shortest\n\
+             # radar period) is an approximation, the target moves between the two plots of a pair\n\
+             # and that error is in no covariance. An estimator using each plot at its own time\n\
+             # (a joint target-and-bias filter) is planned.\n\
+             pairing_tolerance_s = {}",
+            toml_float(shortest / 2.0)
+        );
+    }
     let e = &sc.estimator;
     let _ = writeln!(s, "prior_range_m = {}", toml_float(e.prior_range_m));
     let _ = writeln!(s, "prior_range_gain = {}", toml_float(e.prior_range_gain));
@@ -200,14 +238,43 @@ pub fn estimate_toml(sc: &Scenario, model: &str) -> String {
             "sigma_elevation_deg = {}",
             toml_float(r.sigma_elevation * u)
         );
+        let offset = timings[i].clock_offset_s;
+        if offset != 0.0 {
+            let _ = writeln!(
+                s,
+                "# This radar's clock is {} s off true time (truth.toml); to correct it:\n\
+                 # time_offset_s = {}",
+                toml_float(offset),
+                toml_float(-offset)
+            );
+        }
     }
     s
 }
 
-fn truth_section(s: &mut String, name: &str, r: &RadarSpec) {
+fn truth_section(s: &mut String, name: &str, r: &RadarSpec, timing: &RadarTiming) {
     let _ = writeln!(s, "\n[{name}]");
     let merged = ("azimuth_minus_yaw_deg", r.azimuth_offset_deg - r.yaw_deg);
     for (k, v) in r.bias_fields().into_iter().chain([merged]) {
+        let _ = writeln!(s, "{k} = {}", toml_float(v));
+    }
+    let _ = writeln!(
+        s,
+        "time_offset_s = {}  # the clock's bias: plot time = true time + time_offset_s \
+         (estimate's key of that name is the correction, its negative)",
+        toml_float(timing.clock_offset_s)
+    );
+    let _ = writeln!(
+        s,
+        "# Timing: scans at true times first_scan_s + k period_s, each plot reported with \
+         detection_probability, in the radar's clock (true time + clock_offset_s)."
+    );
+    for (k, v) in [
+        ("period_s", timing.period_s),
+        ("first_scan_s", timing.first_scan_s),
+        ("detection_probability", timing.detection_probability),
+        ("clock_offset_s", timing.clock_offset_s),
+    ] {
         let _ = writeln!(s, "{k} = {}", toml_float(v));
     }
     // Validated scenarios always give a sensor model; an invalid one has no exact equivalent.
@@ -245,8 +312,8 @@ pub fn truth_toml(sc: &Scenario) -> String {
     let _ = writeln!(s, "run = 0");
     let _ = writeln!(s, "scans = {}", sc.scans);
     let _ = writeln!(s, "period_s = {}", toml_float(sc.period_s));
-    for (i, ship) in sc.ships.iter().enumerate() {
-        truth_section(&mut s, &format!("radar{}", i + 1), &ship.radar);
+    for ((i, ship), timing) in sc.ships.iter().enumerate().zip(sc.timings()) {
+        truth_section(&mut s, &format!("radar{}", i + 1), &ship.radar, &timing);
     }
     s
 }

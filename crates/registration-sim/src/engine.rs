@@ -23,20 +23,45 @@ use registration_sensor::{AttitudeBiases, SensorError, rectify_offsets};
 
 /// Constant-velocity state with piecewise-constant white acceleration noise.
 #[derive(Debug, Clone, Copy)]
-struct Mover {
-    p: Vector3<f64>,
-    v: Vector3<f64>,
+pub(crate) struct Mover {
+    pub(crate) p: Vector3<f64>,
+    pub(crate) v: Vector3<f64>,
     sigma: Vector3<f64>,
 }
 
 impl Mover {
-    fn step<R: rand::Rng>(&mut self, t: f64, rng: &mut R) {
-        let a = Vector3::from_fn(|i, _| {
+    /// At a position and velocity with acceleration noise σ per axis.
+    pub(crate) fn new(p: [f64; 3], v: [f64; 3], sigma: [f64; 3]) -> Self {
+        Self {
+            p: Vector3::from(p),
+            v: Vector3::from(v),
+            sigma: Vector3::from(sigma),
+        }
+    }
+
+    /// Moves by `t` seconds with an acceleration drawn from `rng` (three normals).
+    pub(crate) fn step<R: rand::Rng>(&mut self, t: f64, rng: &mut R) {
+        let a = self.acceleration(rng);
+        self.advance(t, a);
+    }
+
+    /// The acceleration of the next step: three normals times σ.
+    pub(crate) fn acceleration<R: rand::Rng>(&self, rng: &mut R) -> Vector3<f64> {
+        Vector3::from_fn(|i, _| {
             let n: f64 = StandardNormal.sample(rng);
             n * self.sigma[i]
-        });
-        self.p += self.v * t + a * (0.5 * t * t);
+        })
+    }
+
+    /// Moves by `t` seconds with acceleration `a`.
+    pub(crate) fn advance(&mut self, t: f64, a: Vector3<f64>) {
+        self.p = self.position_after(t, a);
         self.v += a * t;
+    }
+
+    /// The position `t` seconds on with acceleration `a` (the state is not changed).
+    pub(crate) fn position_after(&self, t: f64, a: Vector3<f64>) -> Vector3<f64> {
+        self.p + (self.v * t + a * (0.5 * t * t))
     }
 }
 
@@ -127,7 +152,6 @@ impl Study {
         let estimate = mode != Mode::Recording;
         let sc = &self.scenario;
         let n = self.radars.len();
-        let v3 = Vector3::from;
         let mut lanes: Vec<Lane> = runs
             .iter()
             .map(|&run| Lane {
@@ -136,20 +160,12 @@ impl Study {
                 ships: sc
                     .ships
                     .iter()
-                    .map(|s| Mover {
-                        p: v3(s.position_m),
-                        v: v3(s.velocity_mps),
-                        sigma: v3(s.process_noise_mps2),
-                    })
+                    .map(|s| Mover::new(s.position_m, s.velocity_mps, s.process_noise_mps2))
                     .collect(),
                 targets: sc
                     .all_targets()
                     .iter()
-                    .map(|t| Mover {
-                        p: v3(t.position_m),
-                        v: v3(t.velocity_mps),
-                        sigma: v3(t.process_noise_mps2),
-                    })
+                    .map(|t| Mover::new(t.position_m, t.velocity_mps, t.process_noise_mps2))
                     .collect(),
                 record: ScanRecord {
                     scan: 0,

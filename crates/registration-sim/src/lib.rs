@@ -43,11 +43,15 @@
 mod scenario;
 
 pub use scenario::{
-    AngleUnit, EstimatorSpec, GeodeticDeg, RadarSpec, Scenario, ScenarioError, ShipSpec, TargetSpec,
+    AngleUnit, EstimatorSpec, GeodeticDeg, RadarSpec, RadarTiming, Scenario, ScenarioError,
+    ShipSpec, TargetSpec,
 };
 
 mod engine;
 mod metrics;
+mod timing;
+
+pub use timing::{Fix, Plot, Recording, record};
 
 pub mod compare;
 
@@ -115,6 +119,48 @@ pub enum SimError {
         /// The cause.
         source: FilterError,
     },
+}
+
+/// An error the validation should have prevented, reported rather than a panic.
+fn unexpected(message: String) -> SimError {
+    SimError::Scenario(ScenarioError {
+        file: "<memory>".into(),
+        key: String::new(),
+        line_col: None,
+        message,
+    })
+}
+
+/// The sensor models and frames of a validated scenario.
+struct Sensors {
+    /// Every radar's model, in ship order.
+    radars: Vec<Radar>,
+    /// Every ship's motion frame (the ENU frame of its start).
+    ship_frames: Vec<EnuFrame>,
+    /// The targets' frame (the fusion centre's ENU frame).
+    centre: EnuFrame,
+}
+
+impl Sensors {
+    /// Of a scenario that [`Scenario::validate`] accepted (these conversions then cannot fail).
+    fn of(scenario: &Scenario) -> Result<Self, SimError> {
+        let bad = |e: &dyn std::fmt::Display| unexpected(e.to_string());
+        let mut radars = Vec::new();
+        let mut ship_frames = Vec::new();
+        for ship in &scenario.ships {
+            radars.push(ship.radar.radar().map_err(|e| bad(&e))?);
+            let s = ship.start;
+            ship_frames.push(EnuFrame::at(
+                Geodetic::from_degrees(s.lat_deg, s.lon_deg, s.height_m).map_err(|e| bad(&e))?,
+            ));
+        }
+        let centre = EnuFrame::at(scenario.fusion_centre().map_err(|e| bad(&e))?);
+        Ok(Self {
+            radars,
+            ship_frames,
+            centre,
+        })
+    }
 }
 
 /// One estimator of a prepared study.
@@ -225,28 +271,19 @@ impl ScanRecord {
 }
 
 impl Study {
-    /// Validates the scenario and prepares the study.
+    /// Validates the scenario and prepares the study; a scenario whose radars do not scan
+    /// together, miss plots or keep their own clocks is refused naming the key
+    /// ([`Scenario::check_synchronous`]; [`record`] simulates those).
     pub fn new(scenario: Scenario) -> Result<Self, SimError> {
         scenario.validate()?;
-        // Validated above: these conversions cannot fail, but report rather than panic.
-        let bad = |message: String| {
-            SimError::Scenario(ScenarioError {
-                file: "<memory>".into(),
-                key: String::new(),
-                line_col: None,
-                message,
-            })
-        };
-        let mut radars = Vec::new();
-        let mut ship_frames = Vec::new();
-        for ship in &scenario.ships {
-            radars.push(ship.radar.radar().map_err(|e| bad(e.to_string()))?);
-            let s = ship.start;
-            ship_frames.push(EnuFrame::at(
-                Geodetic::from_degrees(s.lat_deg, s.lon_deg, s.height_m)
-                    .map_err(|e| bad(e.to_string()))?,
-            ));
-        }
+        // The engine pairs the radars' plots scan by scan: asynchronous radars are `record`'s.
+        scenario.check_synchronous()?;
+        let Sensors {
+            radars,
+            ship_frames,
+            centre,
+        } = Sensors::of(&scenario)?;
+        let bad = unexpected;
         let truth: Vec<TrueBiases> = radars
             .iter()
             .map(|r| TrueBiases {
@@ -254,7 +291,6 @@ impl Study {
                 attitude: r.attitude,
             })
             .collect();
-        let centre = EnuFrame::at(scenario.fusion_centre().map_err(|e| bad(e.to_string()))?);
         let n = radars.len();
         let mut estimators = Vec::new();
         for e in scenario.all_estimators() {

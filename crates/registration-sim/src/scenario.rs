@@ -71,6 +71,45 @@ pub struct RadarSpec {
     pub sigma_elevation: f64,
     /// Unit of `sigma_azimuth` and `sigma_elevation`.
     pub angle_noise_unit: AngleUnit,
+    /// This radar's scan period, seconds (default: the scenario's `period_s`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub period_s: Option<f64>,
+    /// True time of this radar's first scan, seconds, in `[0, scans × period_s)` (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_scan_s: Option<f64>,
+    /// Probability that a plot of a target is reported, in (0, 1] (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detection_probability: Option<f64>,
+    /// This radar's clock minus true time, seconds (default 0): its plots carry true time plus
+    /// this offset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clock_offset_s: Option<f64>,
+}
+
+/// A radar's timing with the defaults applied ([`RadarSpec::timing`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RadarTiming {
+    /// Scan period, seconds.
+    pub period_s: f64,
+    /// True time of the first scan, seconds.
+    pub first_scan_s: f64,
+    /// Probability that a plot is reported.
+    pub detection_probability: f64,
+    /// The radar's clock minus true time, seconds.
+    pub clock_offset_s: f64,
+}
+
+impl RadarTiming {
+    /// The timing of a radar that scans with the scenario (period `period_s` from 0 s), reports
+    /// every plot and keeps true time.
+    pub fn synchronous(period_s: f64) -> Self {
+        Self {
+            period_s,
+            first_scan_s: 0.0,
+            detection_probability: 1.0,
+            clock_offset_s: 0.0,
+        }
+    }
 }
 
 impl RadarSpec {
@@ -85,6 +124,20 @@ impl RadarSpec {
             ("pitch_deg", self.pitch_deg),
             ("roll_deg", self.roll_deg),
         ]
+    }
+
+    /// The radar's timing, with the defaults for keys not given (`scenario_period_s` for
+    /// `period_s`, 0 s, 1, 0 s).
+    pub fn timing(&self, scenario_period_s: f64) -> RadarTiming {
+        let d = RadarTiming::synchronous(scenario_period_s);
+        RadarTiming {
+            period_s: self.period_s.unwrap_or(d.period_s),
+            first_scan_s: self.first_scan_s.unwrap_or(d.first_scan_s),
+            detection_probability: self
+                .detection_probability
+                .unwrap_or(d.detection_probability),
+            clock_offset_s: self.clock_offset_s.unwrap_or(d.clock_offset_s),
+        }
     }
 
     /// The sensor model; fails on values that [`Scenario::validate`] refuses.
@@ -328,6 +381,29 @@ impl std::error::Error for ScenarioError {}
 mod locate;
 mod validate;
 
+/// A problem located in the scenario's text.
+fn located(text: &str, file: &str, p: locate::Problem) -> ScenarioError {
+    ScenarioError {
+        file: file.into(),
+        key: path_string(&p.path),
+        line_col: span_of(text, &p.path).map(|o| line_col(text, o)),
+        // Problems quote names from the file (models, methods): cut them.
+        message: registration_recording::shortened(&p.message),
+    }
+}
+
+/// A scenario file's text and its name in errors.
+fn read(path: &std::path::Path) -> Result<(String, String), ScenarioError> {
+    let file = path.display().to_string();
+    let text = registration_recording::read_text_file(path).map_err(|e| ScenarioError {
+        file: file.clone(),
+        key: String::new(),
+        line_col: e.line_col.map(|(l, c)| (l as usize, c as usize)),
+        message: e.message,
+    })?;
+    Ok((text, file))
+}
+
 use locate::{line_col, path_string, span_of};
 pub use locate::{toml_error_parts, toml_key_at};
 
@@ -352,27 +428,61 @@ impl Scenario {
             }
         })?;
         if let Some(p) = scenario.problems().into_iter().next() {
-            return Err(ScenarioError {
-                file: file.into(),
-                key: path_string(&p.path),
-                line_col: span_of(text, &p.path).map(|o| line_col(text, o)),
-                // Problems quote names from the file (models, methods): cut them.
-                message: registration_recording::shortened(&p.message),
-            });
+            return Err(located(text, file, p));
         }
         Ok(scenario)
     }
 
+    /// Parses and validates a scenario for the Monte Carlo study, which also needs synchronous
+    /// radars ([`Scenario::check_synchronous`]); the error names file, line and key.
+    pub fn from_toml_str_for_study(text: &str, file: &str) -> Result<Self, ScenarioError> {
+        let scenario = Self::from_toml_str(text, file)?;
+        match scenario.study_problems().into_iter().next() {
+            Some(p) => Err(located(text, file, p)),
+            None => Ok(scenario),
+        }
+    }
+
     /// Reads, parses and validates a scenario file.
     pub fn load(path: &std::path::Path) -> Result<Self, ScenarioError> {
-        let file = path.display().to_string();
-        let text = registration_recording::read_text_file(path).map_err(|e| ScenarioError {
-            file: file.clone(),
-            key: String::new(),
-            line_col: e.line_col.map(|(l, c)| (l as usize, c as usize)),
-            message: e.message,
-        })?;
+        let (text, file) = read(path)?;
         Self::from_toml_str(&text, &file)
+    }
+
+    /// Reads a scenario file for the Monte Carlo study ([`Scenario::from_toml_str_for_study`]).
+    pub fn load_for_study(path: &std::path::Path) -> Result<Self, ScenarioError> {
+        let (text, file) = read(path)?;
+        Self::from_toml_str_for_study(&text, &file)
+    }
+
+    /// Whether the Monte Carlo study can run this scenario: every radar scans with the scenario
+    /// (its `period_s`, from 0 s), reports every plot and keeps true time. The error names the
+    /// first radar key that differs (file `<memory>`); [`Study::new`](crate::Study::new) calls
+    /// it. `radar-registration simulate` writes recordings of any timing ([`crate::record`]).
+    pub fn check_synchronous(&self) -> Result<(), ScenarioError> {
+        match self.study_problems().into_iter().next() {
+            None => Ok(()),
+            Some(p) => Err(ScenarioError {
+                file: "<memory>".into(),
+                key: path_string(&p.path),
+                line_col: None,
+                message: p.message,
+            }),
+        }
+    }
+
+    /// The recording's span, seconds: `scans × period_s` (every plot's true time is in
+    /// `[0, span)`).
+    pub fn span_s(&self) -> f64 {
+        self.scans as f64 * self.period_s
+    }
+
+    /// Every radar's timing with the defaults applied, in ship order.
+    pub fn timings(&self) -> Vec<RadarTiming> {
+        self.ships
+            .iter()
+            .map(|s| s.radar.timing(self.period_s))
+            .collect()
     }
 
     /// Validates a scenario built in code; the error names the key (file `<memory>`).

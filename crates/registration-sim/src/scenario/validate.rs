@@ -188,6 +188,94 @@ impl Scenario {
                     bad(rp(k), format!("standard deviations must be >= 0, got {v}"));
                 }
             }
+            // Timing: the span is only known when `scans` and `period_s` are valid.
+            let span = self.span_s();
+            let span_known = self.scans > 0 && span.is_finite() && span > 0.0;
+            if let Some(v) = r.period_s
+                && finite_or(&mut bad, rp("period_s"), v)
+                && v <= 0.0
+            {
+                bad(rp("period_s"), format!("must be > 0 s, got {v}"));
+            }
+            if let Some(v) = r.first_scan_s
+                && finite_or(&mut bad, rp("first_scan_s"), v)
+            {
+                if v < 0.0 {
+                    bad(rp("first_scan_s"), format!("must be >= 0 s, got {v}"));
+                } else if span_known && v >= span {
+                    bad(
+                        rp("first_scan_s"),
+                        format!(
+                            "must be before the end of the recording (scans x period_s = {span} s), got {v}"
+                        ),
+                    );
+                }
+            }
+            if let Some(v) = r.detection_probability
+                && !(v > 0.0 && v <= 1.0)
+            {
+                bad(
+                    rp("detection_probability"),
+                    format!("must be in (0, 1], got {v}"),
+                );
+            }
+            if let Some(v) = r.clock_offset_s
+                && finite_or(&mut bad, rp("clock_offset_s"), v)
+                && span_known
+                && v.abs() >= span
+            {
+                bad(
+                    rp("clock_offset_s"),
+                    format!(
+                        "its size must be less than the recording's span (scans x period_s = {span} s), got {v}"
+                    ),
+                );
+            }
+        }
+        out
+    }
+
+    /// Why the Monte Carlo study cannot run this (valid) scenario: a radar whose timing is not
+    /// the scenario's (the study pairs the radars' plots scan by scan, every plot reported, at
+    /// true time). Empty when every radar scans with the scenario.
+    pub(super) fn study_problems(&self) -> Vec<Problem> {
+        use Step::{Index, Key};
+        let mut out = Vec::new();
+        let hint = "the Monte Carlo study needs synchronous radars that report every plot at true \
+                    time; use `radar-registration simulate` for a recording of this scenario";
+        for (i, s) in self.ships.iter().enumerate() {
+            let t = s.radar.timing(self.period_s);
+            let radar = i + 1;
+            let mut bad = |key: &'static str, what: String| {
+                out.push(Problem {
+                    path: vec![Key("ships"), Index(i), Key("radar"), Key(key)],
+                    message: format!("radar {radar} has {what}: {hint}"),
+                })
+            };
+            if t.period_s != self.period_s {
+                bad(
+                    "period_s",
+                    format!(
+                        "period_s = {} s (the scenario's is {} s)",
+                        t.period_s, self.period_s
+                    ),
+                );
+            }
+            if t.first_scan_s != 0.0 {
+                bad("first_scan_s", format!("first_scan_s = {} s", t.first_scan_s));
+            }
+            if t.detection_probability != 1.0 {
+                bad(
+                    "detection_probability",
+                    format!("detection_probability = {}", t.detection_probability),
+                );
+            }
+            if t.clock_offset_s != 0.0 {
+                bad(
+                    "clock_offset_s",
+                    format!("clock_offset_s = {} s", t.clock_offset_s),
+                );
+            }
         }
         out
     }
