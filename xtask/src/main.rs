@@ -247,10 +247,12 @@ fn resolve(root: &Path, path: &Path) -> PathBuf {
     }
 }
 
-/// The scenario at `path` with `runs` and `seed` applied; exits with code 2 on a bad scenario
-/// or `--runs 0`.
+/// The scenario at `path` with `runs` and `seed` applied; exits with code 2 on a bad scenario,
+/// one the Monte Carlo study cannot run (asynchronous radars: file, line and key named) or
+/// `--runs 0`.
 fn load_scenario(root: &Path, path: PathBuf, runs: Option<usize>, seed: Option<u64>) -> Scenario {
-    let mut sc = Scenario::load(&resolve(root, &path)).unwrap_or_else(|e| fail(2, e.to_string()));
+    let mut sc =
+        Scenario::load_for_study(&resolve(root, &path)).unwrap_or_else(|e| fail(2, e.to_string()));
     if let Some(r) = runs {
         if r == 0 {
             fail(2, "--runs must be at least 1".into());

@@ -203,8 +203,12 @@ pub fn estimate_toml(sc: &Scenario, model: &str) -> String {
             toml_float(timings[0].period_s / 4.0)
         );
     } else {
-        // Every plot of the slowest radar has a plot of the fastest within half its period.
-        let shortest = timings.iter().map(|t| t.period_s).fold(f64::INFINITY, f64::min);
+        // Every plot of a slower radar has a plot of the fastest within half its period (but
+        // near the ends of the recording).
+        let shortest = timings
+            .iter()
+            .map(|t| t.period_s)
+            .fold(f64::INFINITY, f64::min);
         let _ = writeln!(
             s,
             "# The radars scan at their own times: nearest-time pairing (within half the shortest\n\

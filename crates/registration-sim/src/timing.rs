@@ -217,7 +217,11 @@ pub fn record(scenario: &Scenario, run: usize) -> Result<Recording, SimError> {
                 let i = d.radar;
                 let site = geodetic(
                     i,
-                    position(&ships[i], &ships_before[i], ship_acc.get(i).unwrap_or(&Vector3::zeros())),
+                    position(
+                        &ships[i],
+                        &ships_before[i],
+                        ship_acc.get(i).unwrap_or(&Vector3::zeros()),
+                    ),
                     d.scan,
                 )?;
                 sites.push((site, EnuFrame::at(site)));

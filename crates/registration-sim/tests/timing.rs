@@ -38,7 +38,12 @@ fn assert_same_as_study(sc: &Scenario, run: usize) {
         for s in &scans {
             for (track, row) in s.measurements.iter().enumerate() {
                 if let Some(m) = row[i] {
-                    expected.push((s.scan as f64 * sc.period_s, track, m, s.target_enu_m[track][i]));
+                    expected.push((
+                        s.scan as f64 * sc.period_s,
+                        track,
+                        m,
+                        s.target_enu_m[track][i],
+                    ));
                 }
             }
         }
@@ -148,9 +153,8 @@ fn positions_between_the_grid_times_are_the_trajectorys() {
         let frame =
             EnuFrame::at(Geodetic::from_degrees(st.lat_deg, st.lon_deg, st.height_m).unwrap());
         for p in plots {
-            let at = |p0: [f64; 3], v: [f64; 3]| {
-                Vector3::from(p0) + Vector3::from(v) * p.true_time_s
-            };
+            let at =
+                |p0: [f64; 3], v: [f64; 3]| Vector3::from(p0) + Vector3::from(v) * p.true_time_s;
             let site = EnuFrame::at(
                 frame
                     .point(at(s.position_m, s.velocity_mps))
@@ -177,7 +181,11 @@ fn missed_detections_are_about_the_probability_and_change_nothing_else() {
     }
     let full = record(&every, 0).unwrap();
     let kept = record(&all, 0).unwrap();
-    assert_eq!(kept, record(&all, 0).unwrap(), "the same seed, the same plots");
+    assert_eq!(
+        kept,
+        record(&all, 0).unwrap(),
+        "the same seed, the same plots"
+    );
     let mut lower = all.clone();
     for s in &mut lower.ships {
         s.radar.detection_probability = Some(0.4);
@@ -254,7 +262,11 @@ fn a_clock_offset_shifts_the_times_only() {
         for (nav, plots) in rec.navigation.iter().zip(&rec.plots) {
             let (first, last) = (nav[0].time_s, nav[nav.len() - 1].time_s);
             for p in plots {
-                assert!(first <= p.time_s.min(p.true_time_s), "{first} > {}", p.time_s);
+                assert!(
+                    first <= p.time_s.min(p.true_time_s),
+                    "{first} > {}",
+                    p.time_s
+                );
                 assert!(last >= p.time_s.max(p.true_time_s), "{last} < {}", p.time_s);
             }
             // On the grid, with the fixes of the recording without the offset where both have one.
@@ -387,5 +399,10 @@ fn the_study_refuses_asynchronous_radars_naming_the_key() {
         .next();
     assert_eq!(e.line_col.map(|(l, _)| l), line);
     assert!(e.file.ends_with("async-two-ships.toml"));
-    assert!(Scenario::load_for_study(std::path::Path::new(&path.replace("async-two-ships", "paper-2013"))).is_ok());
+    assert!(
+        Scenario::load_for_study(std::path::Path::new(
+            &path.replace("async-two-ships", "paper-2013")
+        ))
+        .is_ok()
+    );
 }

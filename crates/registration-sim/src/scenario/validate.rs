@@ -262,7 +262,10 @@ impl Scenario {
                 );
             }
             if t.first_scan_s != 0.0 {
-                bad("first_scan_s", format!("first_scan_s = {} s", t.first_scan_s));
+                bad(
+                    "first_scan_s",
+                    format!("first_scan_s = {} s", t.first_scan_s),
+                );
             }
             if t.detection_probability != 1.0 {
                 bad(
