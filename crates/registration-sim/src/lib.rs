@@ -16,6 +16,11 @@
 //!   whether it is run alone or in a batch, on any number of threads. Draw order per scan: every
 //!   ship's noise, every target's noise (3 normals each), then per target every radar's
 //!   measurement noise (for the paper: ship 1, ship 2, target, radar 1, radar 2).
+//! * The study's radars are synchronous: a scenario whose radars have their own scan times,
+//!   miss detections or keep their own clocks (the `[ships.radar]` timing keys) is refused by
+//!   [`Study::new`] and simulated by [`record`] (module `timing`: each radar's own times, the
+//!   trajectories between the scans, missed detections from a second random stream), which
+//!   with the defaults gives [`Study::recording`]'s plots bit for bit.
 //! * Every estimator of the scenario (`[[estimators]]`; AAM and OBEM linearised at the
 //!   measurements when none are listed) is updated with every target's epoch. A plot whose
 //!   biased elevation would pass the zenith cannot be reported: the epoch uses the other radars

@@ -1,4 +1,20 @@
 //! Scenario files (TOML): types, loading and validation with file, key, line and column.
+//!
+//! A scenario (`scenarios/paper-2013.toml` is the paper's, with a comment on every key) gives
+//! `name`, `seed`, `runs`, `scans`, `period_s` (the scan period and the grid of the motion and
+//! the navigation), an optional `[fusion_centre]`, `[target]` and/or `[[targets]]`,
+//! `[estimator]` (the prior), `[[estimators]]` and two or more `[[ships]]`, each with its
+//! `[ships.radar]`: biases, noise and, optionally, its timing ([`RadarSpec::timing`]):
+//!
+//! * `period_s`: its scan period, s (default: the scenario's `period_s`), finite and > 0;
+//! * `first_scan_s`: true time of its first scan, s (default 0), in `[0, scans × period_s)`;
+//! * `detection_probability`: each plot reported with this probability (default 1), in (0, 1];
+//! * `clock_offset_s`: its clock minus true time, s (default 0; its plots carry its clock),
+//!   finite and `|clock_offset_s| < scans × period_s`.
+//!
+//! Radars with other timing than the defaults are simulated by [`crate::record`]; the Monte Carlo
+//! study ([`crate::Study`]) needs them synchronous and refuses them naming the key
+//! ([`Scenario::check_synchronous`], [`Scenario::load_for_study`]).
 
 use registration_estimators::{BiasModel, Component, Linearisation, PriorSigmas};
 use registration_frames::{FrameError, Geodetic};
