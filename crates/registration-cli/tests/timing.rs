@@ -4,7 +4,7 @@
 mod common;
 
 use common::{estimate, ok, paper_scenario, rows, simulate, toml_file, write};
-use registration_cli::simulate::recording_rows;
+use registration_cli::simulate::{RecordingRows, recording_rows};
 use registration_sim::{Scenario, Study};
 use std::path::{Path, PathBuf};
 
@@ -17,7 +17,7 @@ fn scenario_file(name: &str) -> PathBuf {
 /// The rows the study's engine gives (`Study::recording`, which knows nothing of the timing
 /// keys), converted as `simulate` converted them before the timing keys: every scan at
 /// `scan × period_s`, every plot the radar could report, one fix per scan.
-fn rows_of_the_study(sc: &Scenario) -> (Vec<Vec<[f64; 5]>>, Vec<Vec<[f64; 4]>>) {
+fn rows_of_the_study(sc: &Scenario) -> RecordingRows {
     let n = sc.ships.len();
     let records = Study::new(sc.clone()).unwrap().recording(0).unwrap();
     let (mut plots, mut nav) = (vec![Vec::new(); n], vec![Vec::new(); n]);
@@ -39,7 +39,11 @@ fn rows_of_the_study(sc: &Scenario) -> (Vec<Vec<[f64; 5]>>, Vec<Vec<[f64; 4]>>) 
             nav[i].push([t, g.lat_deg(), g.lon_deg(), g.height_m()]);
         }
     }
-    (plots, nav)
+    RecordingRows {
+        plots,
+        navigation: nav,
+        tracks: sc.all_targets().len(),
+    }
 }
 
 #[test]
@@ -47,9 +51,7 @@ fn with_the_defaults_simulate_writes_what_the_study_simulates() {
     for name in ["paper-2013.toml", "three-ships.toml"] {
         let sc = Scenario::load(&scenario_file(name)).unwrap();
         let rows = recording_rows(&sc, name).unwrap();
-        let (plots, nav) = rows_of_the_study(&sc);
-        assert_eq!(rows.plots, plots, "{name}");
-        assert_eq!(rows.navigation, nav, "{name}");
+        assert_eq!(rows, rows_of_the_study(&sc), "{name}");
     }
 }
 

@@ -6,7 +6,8 @@
 //! `[estimator]` (the prior), `[[estimators]]` and two or more `[[ships]]`, each with its
 //! `[ships.radar]`: biases, noise and, optionally, its timing ([`RadarSpec::timing`]):
 //!
-//! * `period_s`: its scan period, s (default: the scenario's `period_s`), finite and > 0;
+//! * `period_s`: its scan period, s (default: the scenario's `period_s`), finite, > 0 and
+//!   giving at most 10⁷ scans over the span;
 //! * `first_scan_s`: true time of its first scan, s (default 0), in `[0, scans × period_s)`;
 //! * `detection_probability`: each plot reported with this probability (default 1), in (0, 1];
 //! * `clock_offset_s`: its clock minus true time, s (default 0; its plots carry its clock),

@@ -324,6 +324,7 @@ fn bad_timing_is_refused_naming_the_key() {
         ("period_s", "-6.0", "must be > 0 s"),
         ("period_s", "nan", "finite"),
         ("period_s", "inf", "finite"),
+        ("period_s", "1e-6", "more than 1e7 scans"),
         ("first_scan_s", "-0.5", "must be >= 0 s"),
         ("first_scan_s", "800.0", "before the end of the recording"),
         ("first_scan_s", "nan", "finite"),

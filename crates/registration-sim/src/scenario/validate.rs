@@ -3,6 +3,9 @@
 use super::locate::{Problem, Step};
 use super::{GeodeticDeg, Scenario};
 
+/// The most scans a radar may make over a recording (its plots are held in memory).
+const MAX_RADAR_SCANS: f64 = 1e7;
+
 impl Scenario {
     /// Every problem of the scenario, in file order of the checks.
     pub(super) fn problems(&self) -> Vec<Problem> {
@@ -193,9 +196,18 @@ impl Scenario {
             let span_known = self.scans > 0 && span.is_finite() && span > 0.0;
             if let Some(v) = r.period_s
                 && finite_or(&mut bad, rp("period_s"), v)
-                && v <= 0.0
             {
-                bad(rp("period_s"), format!("must be > 0 s, got {v}"));
+                if v <= 0.0 {
+                    bad(rp("period_s"), format!("must be > 0 s, got {v}"));
+                } else if span_known && span / v > MAX_RADAR_SCANS {
+                    bad(
+                        rp("period_s"),
+                        format!(
+                            "{v} s gives more than {MAX_RADAR_SCANS:e} scans over the recording's \
+                             span (scans x period_s = {span} s): use a longer period"
+                        ),
+                    );
+                }
             }
             if let Some(v) = r.first_scan_s
                 && finite_or(&mut bad, rp("first_scan_s"), v)
