@@ -33,11 +33,50 @@
 
 use crate::exact::{StateMap, linearise_exact_in};
 use crate::{
-    BiasModel, Epoch, Estimate, FilterError, PriorSigmas, RadarObservation, Sighting, biases_of,
+    BiasModel, Epoch, Estimate, FilterError, PriorSigmas, RadarObservation, Sighting, TrueBiases,
+    biases_of,
 };
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use registration_frames::EnuFrame;
-use registration_sensor::rectify_with_jacobian;
+use registration_sensor::{RectifyJacobian, rectify_with_jacobian};
+
+mod batch;
+mod smooth;
+
+pub use batch::{JointSmoother, JointSolution};
+
+/// `plot` rectified with its radar's biases `b`: the target in the centre's ENU frame, the
+/// rotation from the radar's ENU frame at the plot's time to the centre's, and the
+/// rectification's Jacobians (in the radar's frame).
+fn rectified_in_centre(
+    centre: &EnuFrame,
+    plot: &TimedPlot<'_>,
+    b: &TrueBiases,
+) -> (Vector3<f64>, Matrix3<f64>, RectifyJacobian) {
+    let o = &plot.observation;
+    let jac = rectify_with_jacobian(&o.measurement, &b.offset, &b.attitude);
+    let rot = centre
+        .enu_to_ecef_rotation()
+        .tr_mul(&o.site.enu_to_ecef_rotation());
+    let position = centre.point_from_ecef(&o.site.point(jac.x).to_ecef()).xyz();
+    (position, rot, jac)
+}
+
+/// The covariance `G_m Σ G_mᵀ` of a rectified plot from its noise, `gm` its Jacobian in the
+/// measurement (centre's frame).
+fn plot_covariance(gm: &Matrix3<f64>, o: &RadarObservation<'_>) -> Matrix3<f64> {
+    let sigma = [
+        o.noise.range_m(),
+        o.noise.azimuth_rad(),
+        o.noise.elevation_rad(),
+    ];
+    let mut pp = Matrix3::zeros();
+    for (c, s) in sigma.iter().enumerate() {
+        let g = gm.column(c);
+        pp += g * g.transpose() * (s * s);
+    }
+    pp
+}
 
 /// The settings of the joint filter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -107,6 +146,11 @@ pub struct JointFilter {
     nis_sum: f64,
     /// Where the biases are linearised, if fixed (a previous pass's estimate).
     at_biases: Option<Vec<f64>>,
+    /// Where each plot's target is linearised, if fixed (centre ENU, m; by plot, in the order
+    /// of [`JointFilter::update`]'s calls).
+    at_targets: Option<Vec<Vector3<f64>>>,
+    /// Plots given so far (track starts included).
+    plots: usize,
 }
 
 impl JointFilter {
@@ -147,6 +191,8 @@ impl JointFilter {
             updates: 0,
             nis_sum: 0.0,
             at_biases: None,
+            at_targets: None,
+            plots: 0,
         })
     }
 
@@ -166,6 +212,13 @@ impl JointFilter {
         biases_of(self.model.components(), state, self.radars)?;
         self.at_biases = Some(state.to_vec());
         Ok(self)
+    }
+
+    /// Linearises every plot's target at `targets` (centre ENU, m; one per plot in the order
+    /// the plots will be given, e.g. a smoother's estimates), each update then linear.
+    pub fn linearised_along(mut self, targets: Vec<Vector3<f64>>) -> Self {
+        self.at_targets = Some(targets);
+        self
     }
 
     /// The model.
@@ -239,6 +292,8 @@ impl JointFilter {
                 plot.time_s
             )));
         }
+        let index = self.plots;
+        self.plots += 1;
         let Some(k) = self.tracks.iter().position(|t| t.id == plot.track) else {
             self.start_track(plot)?;
             return Ok(JointUpdate { nis: 0.0, rows: 0 });
@@ -253,7 +308,7 @@ impl JointFilter {
         let at = self.tracks[k].at;
         self.predict(at, dt);
         self.tracks[k].time_s = plot.time_s;
-        let nis = self.correct(plot, at)?;
+        let nis = self.correct(plot, at, index)?;
         self.updates += 1;
         self.nis_sum += nis;
         Ok(JointUpdate { nis, rows: 3 })
@@ -317,7 +372,12 @@ impl JointFilter {
     }
 
     /// The iterated update with `plot` of the track at `at`; returns the NIS.
-    fn correct(&mut self, plot: &TimedPlot<'_>, at: usize) -> Result<f64, FilterError> {
+    fn correct(
+        &mut self,
+        plot: &TimedPlot<'_>,
+        at: usize,
+        index: usize,
+    ) -> Result<f64, FilterError> {
         let prior = self.x.clone();
         let sd: DVector<f64> = self.p.diagonal().map(|v| v.max(0.0).sqrt());
         let n = self.model.len();
@@ -331,6 +391,9 @@ impl JointFilter {
             let mut point = x.clone();
             if let Some(b) = &self.at_biases {
                 point.rows_mut(0, n).copy_from_slice(b);
+            }
+            if let Some(u) = self.at_targets.as_ref().and_then(|t| t.get(index)) {
+                point.fixed_rows_mut::<3>(at).copy_from(u);
             }
             let (r, h) = self.linearise(plot, at, &point)?;
             let ph = &self.p * h.transpose();
@@ -376,22 +439,7 @@ impl JointFilter {
         let biases = biases_of(self.model.components(), &point, self.radars)?;
         let b = biases[plot.radar];
         let o = &plot.observation;
-        let jac = rectify_with_jacobian(&o.measurement, &b.offset, &b.attitude);
-        // From the radar's ENU frame at the plot's time to the centre's.
-        let rot = self
-            .centre
-            .enu_to_ecef_rotation()
-            .tr_mul(&o.site.enu_to_ecef_rotation());
-        let position = self
-            .centre
-            .point_from_ecef(&o.site.point(jac.x).to_ecef())
-            .xyz();
-        let gm = rot * jac.measurement;
-        let sigma = [
-            o.noise.range_m(),
-            o.noise.azimuth_rad(),
-            o.noise.elevation_rad(),
-        ];
+        let (position, rot, jac) = rectified_in_centre(&self.centre, plot, &b);
         let mut gb = DMatrix::zeros(3, n);
         if let Some(slots) = self.map.slots(plot.radar) {
             for (s, slot) in slots.iter().enumerate() {
@@ -420,11 +468,8 @@ impl JointFilter {
         let cross = &gb * pb; // 3 × old
         p.view_mut((at, 0), (3, old)).copy_from(&cross);
         p.view_mut((0, at), (old, 3)).copy_from(&cross.transpose());
-        let mut pp = &gb * self.p.view((0, 0), (n, n)) * gb.transpose();
-        for (c, s) in sigma.iter().enumerate() {
-            let g = gm.column(c);
-            pp += g * g.transpose() * (s * s);
-        }
+        let pp = &gb * self.p.view((0, 0), (n, n)) * gb.transpose()
+            + plot_covariance(&(rot * jac.measurement), o);
         p.view_mut((at, at), (3, 3)).copy_from(&pp);
         let v = self.settings.velocity_sigma_mps.powi(2);
         for a in 0..3 {

@@ -1,0 +1,145 @@
+//! Batch MAP on asynchronous plots: Gauss–Newton over the biases and every track's trajectory.
+//!
+//! The joint filter ([`JointFilter`]) linearises each plot at the target's *filtered* estimate,
+//! which early in a track is far from the truth; with attitude biases (the merged model) the
+//! Jacobians' errors then bias the estimate and make it overconfident (measured: mean z² 4–5
+//! over 10 seeds with 0.5° and 0.05° plots, while the same filter linearised at the true targets
+//! gives 0.4–0.5). The batch estimator linearises every plot at a fixed point instead, the
+//! biases `b_i` and each track's *smoothed* trajectory `u_i(t)`, and iterates:
+//!
+//! 1. `u_i`: per track, a constant-velocity Kalman filter at the biases `b_i` (exact model,
+//!    [`JointSettings`]'s process noise and new-track velocity σ) and its Rauch–Tung–Striebel
+//!    smoother, linearised along `u_{i−1}` (iterated at the running estimate on the first
+//!    iteration);
+//! 2. `b_{i+1}`: the joint filter over every plot, linearised at `b_i` and `u_i`. Its updates
+//!    are then linear, so its final bias estimate and covariance are the exact MAP solution of
+//!    the problem linearised there (the tracks' trajectories eliminated with their dynamics):
+//!    one Gauss–Newton step.
+//!
+//! It stops when every component's step is below [`GaussNewton::step_tolerance`] of its σ. The
+//! start `b_0` is the joint filter's two passes (the second linearised in the biases at the
+//! first's estimate). The covariance is the last filter's, the inverse of the information of
+//! the linearised problem at the solution, prior included (MAP, zero-mean prior).
+
+use super::smooth::smoothed_targets;
+use super::{JointFilter, JointSettings, TimedPlot};
+use crate::exact::StateMap;
+use crate::{BiasModel, FilterError, GaussNewton, PriorSigmas, biases_of};
+use nalgebra::{DMatrix, Vector3};
+use registration_frames::EnuFrame;
+
+/// Batch MAP of the biases from asynchronous plots (see the module docs).
+#[derive(Debug, Clone)]
+pub struct JointSmoother {
+    /// The model.
+    pub model: BiasModel,
+    /// The prior 1σ (zero mean).
+    pub prior: PriorSigmas,
+    /// Number of radars of the data.
+    pub radars: usize,
+    /// The fusion centre's ENU frame, in which the tracks are carried.
+    pub centre: EnuFrame,
+    /// The tracks' dynamics and start.
+    pub settings: JointSettings,
+    /// When to stop.
+    pub options: GaussNewton,
+}
+
+/// The batch estimate.
+#[derive(Debug, Clone)]
+pub struct JointSolution {
+    /// The bias state (m, 1, rad), in the model's order.
+    pub state: Vec<f64>,
+    /// Its covariance.
+    pub covariance: DMatrix<f64>,
+    /// Mean NIS per update of the last iteration (about 3 when the data fit).
+    pub mean_nis: f64,
+    /// Plots used as updates (every plot but each track's first).
+    pub updates: usize,
+    /// Gauss–Newton iterations made.
+    pub iterations: usize,
+    /// Every plot's smoothed target position (centre ENU, m), at the solution's start point.
+    pub targets: Vec<Vector3<f64>>,
+}
+
+impl JointSmoother {
+    /// The estimator with default settings and stopping rule.
+    pub fn new(model: &BiasModel, prior: &PriorSigmas, radars: usize, centre: EnuFrame) -> Self {
+        Self {
+            model: model.clone(),
+            prior: *prior,
+            radars,
+            centre,
+            settings: JointSettings::default(),
+            options: GaussNewton::default(),
+        }
+    }
+
+    fn filter(&self) -> Result<JointFilter, FilterError> {
+        JointFilter::new(
+            &self.model,
+            self.radars,
+            &self.prior,
+            self.centre,
+            self.settings,
+        )
+    }
+
+    fn run(&self, mut f: JointFilter, plots: &[TimedPlot<'_>]) -> Result<JointFilter, FilterError> {
+        for p in plots {
+            f.update(p)?;
+        }
+        Ok(f)
+    }
+
+    /// The MAP estimate from `plots` (in time order per track).
+    pub fn estimate(&self, plots: &[TimedPlot<'_>]) -> Result<JointSolution, FilterError> {
+        let n = self.model.len();
+        let map = StateMap::new(&self.model, self.radars);
+        let first = self.run(self.filter()?, plots)?;
+        let start = first.bias_state().to_vec();
+        let second = self.run(self.filter()?.linearised_at(&start)?, plots)?;
+        let mut state = second.bias_state().to_vec();
+        let mut targets: Option<Vec<Vector3<f64>>> = None;
+        let mut iterations = 0;
+        loop {
+            let biases = biases_of(self.model.components(), &state, self.radars)?;
+            let smooth = |along: Option<&[Vector3<f64>]>| {
+                smoothed_targets(plots, &biases, &self.centre, &self.settings, along, &map, n)
+            };
+            let mut u = smooth(targets.as_deref())?;
+            if targets.is_none() {
+                u = smooth(Some(&u))?;
+            }
+            let f = self.run(
+                self.filter()?
+                    .linearised_at(&state)?
+                    .linearised_along(u.clone()),
+                plots,
+            )?;
+            iterations += 1;
+            let p = f.bias_covariance();
+            let largest = (0..n)
+                .map(|k| (f.bias_state()[k] - state[k]).abs() / p[(k, k)].sqrt())
+                .fold(0.0, f64::max);
+            state = f.bias_state().to_vec();
+            if largest < self.options.step_tolerance {
+                return Ok(JointSolution {
+                    state,
+                    covariance: p,
+                    mean_nis: f.mean_nis(),
+                    updates: f.updates(),
+                    iterations,
+                    targets: u,
+                });
+            }
+            if iterations >= self.options.max_iterations {
+                return Err(FilterError::NotConverged {
+                    iterations,
+                    step_sigmas: largest,
+                });
+            }
+            targets = Some(u);
+        }
+    }
+}
