@@ -12,8 +12,10 @@ use registration_frames::EnuFrame;
 use registration_sensor::Radar;
 use registration_sim::{Scenario, record};
 
-/// Per run: each component's z = (estimate − truth)/σ, the mean NIS and the number of plots.
-fn z_scores(sc: &Scenario, model: &BiasModel, runs: usize) -> (Vec<Vec<f64>>, Vec<f64>) {
+/// Per run: each component's error (display units) and z = (estimate − truth)/σ; the mean NIS.
+type Runs = (Vec<Vec<(f64, f64)>>, Vec<f64>);
+
+fn z_scores(sc: &Scenario, model: &BiasModel, runs: usize) -> Runs {
     let radars: Vec<Radar> = sc.ships.iter().map(|s| s.radar.radar().unwrap()).collect();
     let truth: Vec<TrueBiases> = radars
         .iter()
@@ -58,7 +60,11 @@ fn z_scores(sc: &Scenario, model: &BiasModel, runs: usize) -> (Vec<Vec<f64>>, Ve
             true_state
                 .iter()
                 .enumerate()
-                .map(|(k, t)| (sol.state[k] - t) / sol.covariance[(k, k)].sqrt())
+                .map(|(k, t)| {
+                    let e = sol.state[k] - t;
+                    let unit = model.components()[k].unit();
+                    (unit.display(e), e / sol.covariance[(k, k)].sqrt())
+                })
                 .collect(),
         );
         nis.push(sol.mean_nis);
@@ -72,15 +78,18 @@ fn assert_consistent(name: &str) {
     let sc = scenario(name);
     let model = BiasModel::merged_for(sc.ships.len());
     let (z, nis) = z_scores(&sc, &model, 20);
-    let all: Vec<f64> = z.iter().flatten().map(|v| v * v).collect();
+    let all: Vec<f64> = z.iter().flatten().map(|v| v.1 * v.1).collect();
     let within = all.iter().filter(|v| **v <= 9.0).count() as f64 / all.len() as f64;
     let mean_z2 = all.iter().sum::<f64>() / all.len() as f64;
     let mean_nis = nis.iter().sum::<f64>() / nis.len() as f64;
     let per: Vec<f64> = (0..model.len())
-        .map(|k| z.iter().map(|r| r[k] * r[k]).sum::<f64>() / z.len() as f64)
+        .map(|k| z.iter().map(|r| r[k].1 * r[k].1).sum::<f64>() / z.len() as f64)
+        .collect();
+    let rmse: Vec<f64> = (0..model.len())
+        .map(|k| (z.iter().map(|r| r[k].0 * r[k].0).sum::<f64>() / z.len() as f64).sqrt())
         .collect();
     eprintln!(
-        "{name}: within 3σ {within:.3}, mean z² {mean_z2:.3}, NIS {mean_nis:.3}, per component {per:.2?}"
+        "{name}: within 3σ {within:.3}, mean z² {mean_z2:.3}, NIS {mean_nis:.3}, per component {per:.2?}, RMSE {rmse:.3?}"
     );
     assert!(within >= 0.97, "{name}: only {within} within 3σ");
     assert!((0.5..=2.0).contains(&mean_z2), "{name}: mean z² {mean_z2}");
