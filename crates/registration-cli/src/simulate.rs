@@ -213,8 +213,8 @@ pub fn estimate_toml(sc: &Scenario, model: &str) -> String {
             s,
             "# The radars scan at their own times: nearest-time pairing (within half the shortest\n\
              # radar period) is an approximation, the target moves between the two plots of a pair\n\
-             # and that error is in no covariance. An estimator using each plot at its own time\n\
-             # (a joint target-and-bias filter) is planned.\n\
+             # and that error is in no covariance. The library's joint smoother uses each plot at\n\
+             # its own time (docs/README.md, \"Asynchronous plots\"); `estimate` does not yet.\n\
              pairing_tolerance_s = {}",
             toml_float(shortest / 2.0)
         );
