@@ -381,6 +381,14 @@ pub struct TrueBiases {
 }
 
 impl TrueBiases {
+    /// The biases of a simulated radar and its platform.
+    pub fn of(radar: &registration_sensor::Radar) -> Self {
+        Self {
+            offset: radar.offset,
+            attitude: radar.attitude,
+        }
+    }
+
     /// `[Δr, k_r, Δθ, Δε, Δφ, Δη, Δψ]` (m, 1, rad), in [`Physical`] order.
     pub fn to_array(&self) -> [f64; PHYSICAL_PER_RADAR] {
         let o = self.offset.to_array();

@@ -31,7 +31,7 @@
 //!
 //! A track that is never seen again costs only its six states.
 
-use crate::exact::{StateMap, linearise_exact_in};
+use crate::exact::{EpochTerms, StateMap, linearise_exact_in};
 use crate::{
     BiasModel, Epoch, Estimate, FilterError, PriorSigmas, RadarObservation, Sighting, TrueBiases,
     biases_of,
@@ -60,6 +60,28 @@ fn rectified_in_centre(
         .tr_mul(&o.site.enu_to_ecef_rotation());
     let position = centre.point_from_ecef(&o.site.point(jac.x).to_ecef()).xyz();
     (position, rot, jac)
+}
+
+/// `plot` linearised on the exact model at `biases` and the target `u` (centre ENU, m): an
+/// epoch of its one sighting ([`linearise_exact_in`]).
+fn linearise_plot(
+    centre: &EnuFrame,
+    plot: &TimedPlot<'_>,
+    biases: &[TrueBiases],
+    u: &Vector3<f64>,
+    map: &StateMap,
+    states: usize,
+) -> Result<EpochTerms, FilterError> {
+    let sighting = [Sighting {
+        radar: plot.radar,
+        observation: plot.observation,
+    }];
+    let epoch = Epoch {
+        track: plot.track,
+        time_s: plot.time_s,
+        sightings: &sighting,
+    };
+    linearise_exact_in(centre, &epoch, biases, u, map, states)
 }
 
 /// The covariance `G_m Σ G_mᵀ` of a rectified plot from its noise, `gm` its Jacobian in the
@@ -354,17 +376,8 @@ impl JointFilter {
     ) -> Result<(DVector<f64>, DMatrix<f64>), FilterError> {
         let n = self.model.len();
         let biases = biases_of(self.model.components(), &x.as_slice()[..n], self.radars)?;
-        let sighting = [Sighting {
-            radar: plot.radar,
-            observation: plot.observation,
-        }];
-        let epoch = Epoch {
-            track: plot.track,
-            time_s: plot.time_s,
-            sightings: &sighting,
-        };
         let u = Vector3::new(x[at], x[at + 1], x[at + 2]);
-        let t = linearise_exact_in(&self.centre, &epoch, &biases, &u, &self.map, n)?;
+        let t = linearise_plot(&self.centre, plot, &biases, &u, &self.map, n)?;
         let mut h = DMatrix::zeros(3, x.len());
         h.view_mut((0, 0), (3, n)).copy_from(&t.e);
         h.view_mut((0, at), (3, 3)).copy_from(&t.f);

@@ -92,13 +92,7 @@ fn one_pass(
     for p in &plots {
         f.update(&timed(p, radars)).unwrap();
     }
-    let truth: Vec<TrueBiases> = radars
-        .iter()
-        .map(|r| TrueBiases {
-            offset: r.offset,
-            attitude: r.attitude,
-        })
-        .collect();
+    let truth: Vec<TrueBiases> = radars.iter().map(TrueBiases::of).collect();
     (f, model.true_state(&truth))
 }
 

@@ -290,13 +290,7 @@ impl Study {
             centre,
         } = Sensors::of(&scenario)?;
         let bad = unexpected;
-        let truth: Vec<TrueBiases> = radars
-            .iter()
-            .map(|r| TrueBiases {
-                offset: r.offset,
-                attitude: r.attitude,
-            })
-            .collect();
+        let truth: Vec<TrueBiases> = radars.iter().map(TrueBiases::of).collect();
         let n = radars.len();
         let mut estimators = Vec::new();
         for e in scenario.all_estimators() {

@@ -477,15 +477,7 @@ impl Scenario {
     /// first radar key that differs (file `<memory>`); [`Study::new`](crate::Study::new) calls
     /// it. `radar-registration simulate` writes recordings of any timing ([`crate::record`]).
     pub fn check_synchronous(&self) -> Result<(), ScenarioError> {
-        match self.study_problems().into_iter().next() {
-            None => Ok(()),
-            Some(p) => Err(ScenarioError {
-                file: "<memory>".into(),
-                key: path_string(&p.path),
-                line_col: None,
-                message: p.message,
-            }),
-        }
+        first_problem(self.study_problems())
     }
 
     /// The recording's span, seconds: `scans × period_s` (every plot's true time is in
@@ -504,15 +496,7 @@ impl Scenario {
 
     /// Validates a scenario built in code; the error names the key (file `<memory>`).
     pub fn validate(&self) -> Result<(), ScenarioError> {
-        match self.problems().into_iter().next() {
-            None => Ok(()),
-            Some(p) => Err(ScenarioError {
-                file: "<memory>".into(),
-                key: path_string(&p.path),
-                line_col: None,
-                message: p.message,
-            }),
-        }
+        first_problem(self.problems())
     }
 
     /// Every target: `target`, then `targets`.
@@ -542,5 +526,18 @@ impl Scenario {
             },
         };
         Geodetic::from_degrees(g.lat_deg, g.lon_deg, g.height_m)
+    }
+}
+
+/// The first of `problems` as the error of a scenario built in code (file `<memory>`).
+fn first_problem(problems: Vec<locate::Problem>) -> Result<(), ScenarioError> {
+    match problems.into_iter().next() {
+        None => Ok(()),
+        Some(p) => Err(ScenarioError {
+            file: "<memory>".into(),
+            key: path_string(&p.path),
+            line_col: None,
+            message: p.message,
+        }),
     }
 }

@@ -17,13 +17,7 @@ type Runs = (Vec<Vec<(f64, f64)>>, Vec<f64>);
 
 fn z_scores(sc: &Scenario, model: &BiasModel, runs: usize) -> Runs {
     let radars: Vec<Radar> = sc.ships.iter().map(|s| s.radar.radar().unwrap()).collect();
-    let truth: Vec<TrueBiases> = radars
-        .iter()
-        .map(|r| TrueBiases {
-            offset: r.offset,
-            attitude: r.attitude,
-        })
-        .collect();
+    let truth: Vec<TrueBiases> = radars.iter().map(TrueBiases::of).collect();
     let true_state = model.true_state(&truth);
     let centre = EnuFrame::at(sc.fusion_centre().unwrap());
     // White-noise acceleration equivalent to σ_a drawn per step T: q = σ_a² T per axis.

@@ -1,9 +1,9 @@
 //! The targets' trajectories at fixed biases: a constant-velocity Kalman filter per track and
 //! its Rauch–Tung–Striebel smoother, on the exact measurement model.
 
-use super::{JointSettings, TimedPlot, plot_covariance, rectified_in_centre};
-use crate::exact::{StateMap, linearise_exact_in};
-use crate::{Epoch, FilterError, Sighting, TrueBiases};
+use super::{JointSettings, TimedPlot, linearise_plot, plot_covariance, rectified_in_centre};
+use crate::exact::StateMap;
+use crate::{FilterError, TrueBiases};
 use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3, Vector6};
 use registration_frames::EnuFrame;
 
@@ -93,15 +93,6 @@ pub(crate) fn smoothed_targets(
             p: pp,
             f,
         });
-        let sighting = [Sighting {
-            radar: plot.radar,
-            observation: plot.observation,
-        }];
-        let epoch = Epoch {
-            track: plot.track,
-            time_s: plot.time_s,
-            sightings: &sighting,
-        };
         let fixed = along.and_then(|a| a.get(i));
         let iterations = if fixed.is_some() {
             1
@@ -113,7 +104,7 @@ pub(crate) fn smoothed_targets(
         let mut h = SMatrix::<f64, 3, 6>::zeros();
         for _ in 0..iterations {
             let point = fixed.copied().unwrap_or(x.fixed_rows::<3>(0).into_owned());
-            let t = linearise_exact_in(centre, &epoch, biases, &point, map, states)?;
+            let t = linearise_plot(centre, plot, biases, &point, map, states)?;
             h.fixed_view_mut::<3, 3>(0, 0).copy_from(&t.f);
             let r = Vector3::new(t.r[0], t.r[1], t.r[2]);
             let y = r - h * (prior - pad(&point));
