@@ -74,7 +74,7 @@ impl MisfitModel {
     /// gated). An epoch no estimator accepts (one sighting, a radar twice) is an error.
     ///
     /// The target is fitted from the plots' weighted mean first; when that fails or leaves a
-    /// residual beyond [`SUSPECT_PER_DOF`] per degree of freedom (a gross outlier drags the mean
+    /// residual beyond `SUSPECT_PER_DOF` per degree of freedom (a gross outlier drags the mean
     /// far from every plot, even to a radar's own site), from each plot alone as well, and the
     /// smallest residual is the misfit.
     pub fn misfit(&self, epoch: &Epoch<'_>) -> Result<Option<Misfit>, FilterError> {

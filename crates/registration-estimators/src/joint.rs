@@ -6,9 +6,11 @@
 //! centre's), next to the biases of the model,
 //!
 //! ```text
-//! x = [b (n biases) | p₁ v₁ | p₂ v₂ | …]   (m, 1, rad; m, m/s)
+//! x = [b (n biases) | δ₂ … δ_R | p₁ v₁ | p₂ v₂ | …]   (m, 1, rad; s; m, m/s)
 //! ```
 //!
+//! (the clock offsets `δ_k` of radars 2 to R only with [`JointSettings::clock_offsets`]; radar
+//! 1's clock is the reference, the navigation's time),
 //! with the cross-covariance between targets and biases kept. Every plot, in time order, is one
 //! update with the exact measurement model of its radar at its own time (the sensor's forward
 //! model `h`, eqs 1–8, at the radar's frame at that time; [`crate::exact`]):
@@ -30,13 +32,24 @@
 //!    else: its information is in the track's start.
 //!
 //! A track that is never seen again costs only its six states.
+//!
+//! **Clock offsets.** Radar `k`'s clock runs `δ_k` ahead of true time (measured = true + bias:
+//! its plot stamped `t` was made at `τ = t − δ_k`), and its site is looked up at `t`. The track
+//! is carried at the stamped time `t`; the target and the site at `τ` are `p − vδ_k` and
+//! `s(t) − v_s δ_k` to first order in `δ_k` (constant velocity over the offset; `v_s` the
+//! site's velocity, [`TimedPlot::site_velocity_mps`]), so the plot is predicted at the target
+//! `u = p − (v − v_s) δ_k` relative to the site at `t`, with Jacobians `F` in `p`, `−F δ_k` in
+//! `v` and `−F (v − v_s)` in `δ_k`. A new track starts at `p = g(m; b) − v_s δ_k + δ_k v` (its
+//! velocity `v` the new zero-mean state), which adds `δ_k² σ_v²` to `P_pp` and `δ_k σ_v²` to
+//! `P_pv`. What separates `δ_k` from the other biases is the target's motion: a target flying
+//! radially from radar `k` makes `δ_k` a range offset.
 
 use crate::exact::{EpochTerms, StateMap, linearise_exact_in};
 use crate::{
     BiasModel, Epoch, Estimate, FilterError, PriorSigmas, RadarObservation, Sighting, TrueBiases,
     biases_of,
 };
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
 use registration_frames::EnuFrame;
 use registration_sensor::{RectifyJacobian, rectify_with_jacobian};
 
@@ -44,6 +57,13 @@ mod batch;
 mod smooth;
 
 pub use batch::{JointSmoother, JointSolution};
+
+/// The rotation from the ENU frame `site` to the centre's.
+fn to_centre(centre: &EnuFrame, site: &EnuFrame) -> Matrix3<f64> {
+    centre
+        .enu_to_ecef_rotation()
+        .tr_mul(&site.enu_to_ecef_rotation())
+}
 
 /// `plot` rectified with its radar's biases `b`: the target in the centre's ENU frame, the
 /// rotation from the radar's ENU frame at the plot's time to the centre's, and the
@@ -55,9 +75,7 @@ fn rectified_in_centre(
 ) -> (Vector3<f64>, Matrix3<f64>, RectifyJacobian) {
     let o = &plot.observation;
     let jac = rectify_with_jacobian(&o.measurement, &b.offset, &b.attitude);
-    let rot = centre
-        .enu_to_ecef_rotation()
-        .tr_mul(&o.site.enu_to_ecef_rotation());
+    let rot = to_centre(centre, o.site);
     let position = centre.point_from_ecef(&o.site.point(jac.x).to_ecef()).xyz();
     (position, rot, jac)
 }
@@ -110,6 +128,9 @@ pub struct JointSettings {
     pub process_noise: [f64; 3],
     /// Most Gauss–Newton iterations of one update (1: the extended Kalman filter).
     pub iterations: usize,
+    /// `Some(σ)`: estimate the clock offsets of radars 2 to R (s, radar 1 the reference) with
+    /// this zero-mean prior 1σ (s); `None`: every clock keeps the navigation's time.
+    pub clock_offsets: Option<f64>,
 }
 
 impl Default for JointSettings {
@@ -118,6 +139,7 @@ impl Default for JointSettings {
             velocity_sigma_mps: 300.0,
             process_noise: [1.0, 1.0, 0.1],
             iterations: 5,
+            clock_offsets: None,
         }
     }
 }
@@ -133,6 +155,9 @@ pub struct TimedPlot<'a> {
     pub track: u32,
     /// The plot, its radar's frame at the plot's time and its noise.
     pub observation: RadarObservation<'a>,
+    /// The radar's velocity in its ENU frame at the plot's time, m/s (used with clock offsets;
+    /// zero if unknown).
+    pub site_velocity_mps: Vector3<f64>,
 }
 
 /// What one plot did.
@@ -158,6 +183,8 @@ struct TrackSlot {
 pub struct JointFilter {
     model: BiasModel,
     radars: usize,
+    /// Clock offsets in the state (radars − 1, or 0).
+    offsets: usize,
     map: StateMap,
     centre: EnuFrame,
     settings: JointSettings,
@@ -168,9 +195,9 @@ pub struct JointFilter {
     nis_sum: f64,
     /// Where the biases are linearised, if fixed (a previous pass's estimate).
     at_biases: Option<Vec<f64>>,
-    /// Where each plot's target is linearised, if fixed (centre ENU, m; by plot, in the order
-    /// of [`JointFilter::update`]'s calls).
-    at_targets: Option<Vec<Vector3<f64>>>,
+    /// Where each plot's target is linearised, if fixed (position and velocity, centre ENU, m
+    /// and m/s; by plot, in the order of [`JointFilter::update`]'s calls).
+    at_targets: Option<Vec<Vector6<f64>>>,
     /// Plots given so far (track starts included).
     plots: usize,
 }
@@ -186,8 +213,16 @@ impl JointFilter {
         settings: JointSettings,
     ) -> Result<Self, FilterError> {
         model.check_radars(radars)?;
-        let v = model.prior_variances(prior)?;
+        let mut v = model.prior_variances(prior)?;
         let bad = |what: &str| FilterError::InvalidObservation(format!("joint filter: {what}"));
+        let mut offsets = 0;
+        if let Some(sd) = settings.clock_offsets {
+            if !(sd.is_finite() && sd > 0.0) {
+                return Err(bad("the clock offsets' prior σ must be finite and > 0 s"));
+            }
+            offsets = radars - 1;
+            v.extend(std::iter::repeat_n(sd * sd, offsets));
+        }
         if !(settings.velocity_sigma_mps.is_finite() && settings.velocity_sigma_mps > 0.0) {
             return Err(bad("the velocity σ of a new track must be finite and > 0"));
         }
@@ -204,6 +239,7 @@ impl JointFilter {
         Ok(Self {
             model: model.clone(),
             radars,
+            offsets,
             map: StateMap::new(model, radars),
             centre,
             settings,
@@ -225,20 +261,25 @@ impl JointFilter {
     /// weakly observable directions (the running estimate's early errors otherwise enter every
     /// Jacobian): the second pass of [`JointFilter`]'s two-pass use.
     pub fn linearised_at(mut self, state: &[f64]) -> Result<Self, FilterError> {
-        if state.len() != self.model.len() || state.iter().any(|v| !v.is_finite()) {
+        if state.len() != self.constants() || state.iter().any(|v| !v.is_finite()) {
             return Err(FilterError::InvalidObservation(format!(
                 "joint filter: a linearisation point of {} finite values is needed",
-                self.model.len()
+                self.constants()
             )));
         }
-        biases_of(self.model.components(), state, self.radars)?;
+        biases_of(
+            self.model.components(),
+            &state[..self.model.len()],
+            self.radars,
+        )?;
         self.at_biases = Some(state.to_vec());
         Ok(self)
     }
 
-    /// Linearises every plot's target at `targets` (centre ENU, m; one per plot in the order
-    /// the plots will be given, e.g. a smoother's estimates), each update then linear.
-    pub fn linearised_along(mut self, targets: Vec<Vector3<f64>>) -> Self {
+    /// Linearises every plot's target at `targets` (position and velocity, centre ENU, m and
+    /// m/s; one per plot in the order the plots will be given, e.g. a smoother's estimates),
+    /// each update then linear.
+    pub fn linearised_along(mut self, targets: Vec<Vector6<f64>>) -> Self {
         self.at_targets = Some(targets);
         self
     }
@@ -248,14 +289,20 @@ impl JointFilter {
         &self.model
     }
 
-    /// The bias estimate (m, 1, rad), in the model's order.
-    pub fn bias_state(&self) -> &[f64] {
-        &self.x.as_slice()[..self.model.len()]
+    /// The constants of the state: the model's biases, then the clock offsets if estimated.
+    pub fn constants(&self) -> usize {
+        self.model.len() + self.offsets
     }
 
-    /// The biases' covariance (m, 1, rad).
+    /// The estimate of the constants (m, 1, rad; s): the model's components in its order, then
+    /// the clock offsets of radars 2 to R if estimated.
+    pub fn bias_state(&self) -> &[f64] {
+        &self.x.as_slice()[..self.constants()]
+    }
+
+    /// The constants' covariance (m, 1, rad; s).
     pub fn bias_covariance(&self) -> DMatrix<f64> {
-        let n = self.model.len();
+        let n = self.constants();
         self.p.view((0, 0), (n, n)).into_owned()
     }
 
@@ -336,6 +383,11 @@ impl JointFilter {
         Ok(JointUpdate { nis, rows: 3 })
     }
 
+    /// Where radar `radar`'s clock offset sits in the state, if it is estimated.
+    fn clock_slot(&self, radar: usize) -> Option<usize> {
+        (self.offsets > 0 && radar > 0).then(|| self.model.len() + radar - 1)
+    }
+
     /// The constant-velocity prediction of the track at `at` by `dt` seconds.
     fn predict(&mut self, at: usize, dt: f64) {
         if dt == 0.0 {
@@ -376,11 +428,20 @@ impl JointFilter {
     ) -> Result<(DVector<f64>, DMatrix<f64>), FilterError> {
         let n = self.model.len();
         let biases = biases_of(self.model.components(), &x.as_slice()[..n], self.radars)?;
-        let u = Vector3::new(x[at], x[at + 1], x[at + 2]);
+        let p = Vector3::new(x[at], x[at + 1], x[at + 2]);
+        let v = Vector3::new(x[at + 3], x[at + 4], x[at + 5]);
+        let clock = self.clock_slot(plot.radar);
+        let delta = clock.map_or(0.0, |c| x[c]);
+        let relative = v - to_centre(&self.centre, plot.observation.site) * plot.site_velocity_mps;
+        let u = p - relative * delta;
         let t = linearise_plot(&self.centre, plot, &biases, &u, &self.map, n)?;
         let mut h = DMatrix::zeros(3, x.len());
         h.view_mut((0, 0), (3, n)).copy_from(&t.e);
         h.view_mut((0, at), (3, 3)).copy_from(&t.f);
+        if let Some(c) = clock {
+            h.view_mut((0, at + 3), (3, 3)).copy_from(&(&t.f * -delta));
+            h.column_mut(c).copy_from(&(&t.f * -relative));
+        }
         Ok((t.r, h))
     }
 
@@ -393,7 +454,6 @@ impl JointFilter {
     ) -> Result<f64, FilterError> {
         let prior = self.x.clone();
         let sd: DVector<f64> = self.p.diagonal().map(|v| v.max(0.0).sqrt());
-        let n = self.model.len();
         let mut x = prior.clone();
         let mut nis = f64::NAN;
         let mut gain = DMatrix::zeros(0, 0);
@@ -403,10 +463,10 @@ impl JointFilter {
             // linearisation point if there is one.
             let mut point = x.clone();
             if let Some(b) = &self.at_biases {
-                point.rows_mut(0, n).copy_from_slice(b);
+                point.rows_mut(0, b.len()).copy_from_slice(b);
             }
             if let Some(u) = self.at_targets.as_ref().and_then(|t| t.get(index)) {
-                point.fixed_rows_mut::<3>(at).copy_from(u);
+                point.fixed_rows_mut::<6>(at).copy_from(u);
             }
             let (r, h) = self.linearise(plot, at, &point)?;
             let ph = &self.p * h.transpose();
@@ -445,15 +505,17 @@ impl JointFilter {
     /// Starts a track at `plot` (see the module docs, 3).
     fn start_track(&mut self, plot: &TimedPlot<'_>) -> Result<(), FilterError> {
         let n = self.model.len();
+        let nc = self.constants();
         let point = self
             .at_biases
             .clone()
             .unwrap_or_else(|| self.bias_state().to_vec());
-        let biases = biases_of(self.model.components(), &point, self.radars)?;
+        let biases = biases_of(self.model.components(), &point[..n], self.radars)?;
         let b = biases[plot.radar];
         let o = &plot.observation;
         let (position, rot, jac) = rectified_in_centre(&self.centre, plot, &b);
-        let mut gb = DMatrix::zeros(3, n);
+        // G: the start's Jacobian in the constants (biases, then the plot's clock offset).
+        let mut g = DMatrix::zeros(3, nc);
         if let Some(slots) = self.map.slots(plot.radar) {
             for (s, slot) in slots.iter().enumerate() {
                 if let Some(col) = slot {
@@ -462,13 +524,20 @@ impl JointFilter {
                     } else {
                         jac.attitude.column(s - 4).into_owned()
                     };
-                    gb.column_mut(*col).copy_from(&(rot * d));
+                    g.column_mut(*col).copy_from(&(rot * d));
                 }
             }
         }
+        let site_velocity = rot * plot.site_velocity_mps;
+        let clock = self.clock_slot(plot.radar);
+        let delta = clock.map_or(0.0, |c| point[c]);
+        if let Some(c) = clock {
+            g.column_mut(c).copy_from(&-site_velocity);
+        }
         // Rectified at the linearisation point, moved to first order to the running estimate.
-        let shift = &gb * (self.x.rows(0, n) - DVector::from_column_slice(&point));
-        let position = position + Vector3::new(shift[0], shift[1], shift[2]);
+        let shift = &g * (self.x.rows(0, nc) - DVector::from_column_slice(&point));
+        let position =
+            position - site_velocity * delta + Vector3::new(shift[0], shift[1], shift[2]);
         let old = self.x.len();
         let at = old;
         let mut x = DVector::zeros(old + 6);
@@ -476,17 +545,20 @@ impl JointFilter {
         x.fixed_rows_mut::<3>(at).copy_from(&position);
         let mut p = DMatrix::zeros(old + 6, old + 6);
         p.view_mut((0, 0), (old, old)).copy_from(&self.p);
-        // Cross-covariances: the position is g(m; b), so P_p· = G_b P_b· over every old state.
-        let pb = self.p.rows(0, n);
-        let cross = &gb * pb; // 3 × old
+        // Cross-covariances: the position is g(m; b) − v_s δ, so P_p· = G P_c· over every old
+        // state (c: the constants).
+        let cross = &g * self.p.rows(0, nc); // 3 × old
         p.view_mut((at, 0), (3, old)).copy_from(&cross);
         p.view_mut((0, at), (old, 3)).copy_from(&cross.transpose());
-        let pp = &gb * self.p.view((0, 0), (n, n)) * gb.transpose()
-            + plot_covariance(&(rot * jac.measurement), o);
-        p.view_mut((at, at), (3, 3)).copy_from(&pp);
         let v = self.settings.velocity_sigma_mps.powi(2);
+        let pp = &g * self.p.view((0, 0), (nc, nc)) * g.transpose()
+            + plot_covariance(&(rot * jac.measurement), o)
+            + Matrix3::identity() * (delta * delta * v);
+        p.view_mut((at, at), (3, 3)).copy_from(&pp);
         for a in 0..3 {
             p[(at + 3 + a, at + 3 + a)] = v;
+            p[(at + a, at + 3 + a)] = delta * v;
+            p[(at + 3 + a, at + a)] = delta * v;
         }
         self.x = x;
         self.p = p;

@@ -63,6 +63,8 @@ fn timed<'a>(p: &'a Plot, radars: &[Radar; 2]) -> TimedPlot<'a> {
             site: &p.site,
             noise: radars[p.radar].noise,
         },
+        // Both ships at (10, 10, 0) m/s in their initial frames (about their frames at t).
+        site_velocity_mps: Vector3::new(10.0, 10.0, 0.0),
     }
 }
 
@@ -190,4 +192,114 @@ fn plots_out_of_order_are_refused() {
     f.update(&timed(&plots[1], &radars)).unwrap();
     let e = f.update(&timed(&plots[0], &radars)).unwrap_err();
     assert!(e.to_string().contains("time order"), "{e}");
+}
+
+/// The true target (position and velocity, centre ENU) at each plot.
+fn true_targets(plots: &[Plot]) -> Vec<nalgebra::Vector6<f64>> {
+    plots
+        .iter()
+        .map(|p| {
+            let t = p.time_s;
+            nalgebra::Vector6::new(
+                60e3 - 170.0 * t,
+                30e3 + 30.0 * t,
+                5e3 + t,
+                -170.0,
+                30.0,
+                1.0,
+            )
+        })
+        .collect()
+}
+
+/// Radar 2's clock offset's σ from the filter linearised at the truth (biases, targets,
+/// offset 0): with the biases known (a tight prior) against estimated with them.
+fn clock_sigma(radars: &[Radar; 2], prior: &PriorSigmas) -> f64 {
+    let model = BiasModel::obem();
+    let (centre, plots) = asynchronous(radars, 1000.0, 1);
+    let settings = JointSettings {
+        process_noise: [0.01, 0.01, 0.001],
+        clock_offsets: Some(5.0),
+        ..JointSettings::default()
+    };
+    let truth: Vec<TrueBiases> = radars.iter().map(TrueBiases::of).collect();
+    let mut at = model.true_state(&truth);
+    at.push(0.0);
+    let mut f = JointFilter::new(&model, 2, prior, centre, settings)
+        .unwrap()
+        .linearised_at(&at)
+        .unwrap()
+        .linearised_along(true_targets(&plots));
+    for p in &plots {
+        f.update(&timed(p, radars)).unwrap();
+    }
+    let n = model.len();
+    f.bias_covariance()[(n, n)].sqrt()
+}
+
+/// On one straight track at constant velocity, a clock offset of radar 2 moves its view of the
+/// target by the constant `−vδ`, which radar 2's offsets nearly absorb: the offset's σ with the
+/// biases estimated is many times its σ with them known (issue 12: the report must say when a
+/// time offset cannot be told apart from other biases). Several targets on other courses
+/// separate it (`registration-sim`'s `tests/asynchronous.rs`).
+#[test]
+fn one_straight_track_barely_separates_a_clock_offset_from_the_offsets() {
+    let mut radars = offset_radars(0.05);
+    for r in radars.iter_mut() {
+        r.offset = Default::default();
+    }
+    let known = PriorSigmas {
+        range_m: 1e-3,
+        range_gain: 1e-9,
+        angle_rad: 1e-9,
+    };
+    let with_known = clock_sigma(&radars, &known);
+    let with_free = clock_sigma(&radars, &PriorSigmas::default());
+    eprintln!(
+        "clock offset σ: {with_known:.4} s with the biases known, {with_free:.4} s estimated with them"
+    );
+    // One radar-2 plot alone gives about 0.4 s (60 m over 170 m/s); 167 of them about 0.03 s.
+    assert!(with_known < 0.05, "{with_known}");
+    assert!(
+        with_free > 20.0 * with_known,
+        "{with_free} against {with_known}"
+    );
+}
+
+#[test]
+fn bad_settings_are_refused() {
+    let centre = EnuFrame::at(Geodetic::from_degrees(40.0, 116.0, 10.0).unwrap());
+    for (settings, expected) in [
+        (
+            JointSettings {
+                clock_offsets: Some(0.0),
+                ..JointSettings::default()
+            },
+            "clock offsets' prior σ",
+        ),
+        (
+            JointSettings {
+                velocity_sigma_mps: f64::NAN,
+                ..JointSettings::default()
+            },
+            "velocity σ",
+        ),
+        (
+            JointSettings {
+                iterations: 0,
+                ..JointSettings::default()
+            },
+            "iteration",
+        ),
+    ] {
+        let e = JointFilter::new(
+            &BiasModel::obem(),
+            2,
+            &PriorSigmas::default(),
+            centre,
+            settings,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains(expected), "{e}");
+    }
 }

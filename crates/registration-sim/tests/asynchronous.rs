@@ -7,18 +7,41 @@
 mod common;
 
 use common::scenario;
+use nalgebra::Vector3;
 use registration_estimators::{BiasModel, JointSmoother, RadarObservation, TimedPlot, TrueBiases};
-use registration_frames::EnuFrame;
+use registration_frames::{Ecef, EnuFrame};
 use registration_sensor::Radar;
-use registration_sim::{Scenario, record};
+use registration_sim::{Fix, Scenario, record};
 
-/// Per run: each component's error (display units) and z = (estimate − truth)/σ; the mean NIS.
+/// The ship's site and velocity (its ENU frame, m/s) at `t` from its navigation, as a user has
+/// them: linear between the fixes (true time) at the plot's stamped time.
+fn site_at(nav: &[Fix], t: f64) -> (EnuFrame, Vector3<f64>) {
+    let k = nav
+        .partition_point(|f| f.time_s <= t)
+        .clamp(1, nav.len() - 1);
+    let (a, b) = (&nav[k - 1], &nav[k]);
+    let (pa, pb) = (a.position.to_ecef().vector(), b.position.to_ecef().vector());
+    let rate = (pb - pa) / (b.time_s - a.time_s);
+    let at = Ecef::from_vector(pa + rate * (t - a.time_s));
+    let frame = EnuFrame::at(at.to_geodetic().unwrap());
+    let velocity = frame.enu_to_ecef_rotation().transpose() * rate;
+    (frame, velocity)
+}
+
+/// Per run: each component's error (display units; s for the clock offsets) and
+/// z = (estimate − truth)/σ; the mean NIS.
 type Runs = (Vec<Vec<(f64, f64)>>, Vec<f64>);
 
-fn z_scores(sc: &Scenario, model: &BiasModel, runs: usize) -> Runs {
+/// [`Runs`] of the smoother on `model`, with the clock offsets of radars 2.. estimated (prior
+/// 1σ `clock_sigma_s`) if given.
+fn z_scores(sc: &Scenario, model: &BiasModel, runs: usize, clock_sigma_s: Option<f64>) -> Runs {
     let radars: Vec<Radar> = sc.ships.iter().map(|s| s.radar.radar().unwrap()).collect();
     let truth: Vec<TrueBiases> = radars.iter().map(TrueBiases::of).collect();
-    let true_state = model.true_state(&truth);
+    let mut true_state = model.true_state(&truth);
+    let clocks: Vec<f64> = sc.timings().iter().map(|t| t.clock_offset_s).collect();
+    if clock_sigma_s.is_some() {
+        true_state.extend(clocks[1..].iter().map(|c| c - clocks[0]));
+    }
     let centre = EnuFrame::at(sc.fusion_centre().unwrap());
     // White-noise acceleration equivalent to σ_a drawn per step T: q = σ_a² T per axis.
     let step = sc.period_s;
@@ -31,12 +54,15 @@ fn z_scores(sc: &Scenario, model: &BiasModel, runs: usize) -> Runs {
             .plots
             .iter()
             .enumerate()
-            .flat_map(|(i, p)| p.iter().map(move |p| (i, p, EnuFrame::at(p.site))))
+            .flat_map(|(i, p)| {
+                let nav = &rec.navigation[i];
+                p.iter().map(move |p| (i, p, site_at(nav, p.time_s)))
+            })
             .collect();
         plots.sort_by(|a, b| a.1.time_s.total_cmp(&b.1.time_s));
         let timed: Vec<TimedPlot<'_>> = plots
             .iter()
-            .map(|(i, p, site)| TimedPlot {
+            .map(|(i, p, (site, velocity))| TimedPlot {
                 radar: *i,
                 time_s: p.time_s,
                 track: p.track as u32,
@@ -45,10 +71,12 @@ fn z_scores(sc: &Scenario, model: &BiasModel, runs: usize) -> Runs {
                     site,
                     noise: radars[*i].noise,
                 },
+                site_velocity_mps: *velocity,
             })
             .collect();
         let mut est = JointSmoother::new(model, &sc.estimator.prior(), radars.len(), centre);
         est.settings.process_noise = q;
+        est.settings.clock_offsets = clock_sigma_s;
         let sol = est.estimate(&timed).unwrap();
         z.push(
             true_state
@@ -56,8 +84,11 @@ fn z_scores(sc: &Scenario, model: &BiasModel, runs: usize) -> Runs {
                 .enumerate()
                 .map(|(k, t)| {
                     let e = sol.state[k] - t;
-                    let unit = model.components()[k].unit();
-                    (unit.display(e), e / sol.covariance[(k, k)].sqrt())
+                    let shown = match model.components().get(k) {
+                        Some(c) => c.unit().display(e),
+                        None => e,
+                    };
+                    (shown, e / sol.covariance[(k, k)].sqrt())
                 })
                 .collect(),
         );
@@ -66,20 +97,23 @@ fn z_scores(sc: &Scenario, model: &BiasModel, runs: usize) -> Runs {
     (z, nis)
 }
 
-/// Issue 12's criteria: at least 97% of the estimates within 3σ, the mean z² in [0.5, 2]; the
-/// mean NIS about 3.
-fn assert_consistent(name: &str) {
-    let sc = scenario(name);
+/// Issue 12's criteria on the model's components: at least 97% of the estimates within 3σ, the
+/// mean z² in [0.5, 2]; the mean NIS about 3. Returns the runs.
+fn assert_consistent(name: &str, sc: &Scenario, clock_sigma_s: Option<f64>) -> Runs {
     let model = BiasModel::merged_for(sc.ships.len());
-    let (z, nis) = z_scores(&sc, &model, 20);
-    let all: Vec<f64> = z.iter().flatten().map(|v| v.1 * v.1).collect();
+    let (z, nis) = z_scores(sc, &model, 20, clock_sigma_s);
+    let all: Vec<f64> = z
+        .iter()
+        .flat_map(|r| &r[..model.len()])
+        .map(|v| v.1 * v.1)
+        .collect();
     let within = all.iter().filter(|v| **v <= 9.0).count() as f64 / all.len() as f64;
     let mean_z2 = all.iter().sum::<f64>() / all.len() as f64;
     let mean_nis = nis.iter().sum::<f64>() / nis.len() as f64;
-    let per: Vec<f64> = (0..model.len())
+    let per: Vec<f64> = (0..z[0].len())
         .map(|k| z.iter().map(|r| r[k].1 * r[k].1).sum::<f64>() / z.len() as f64)
         .collect();
-    let rmse: Vec<f64> = (0..model.len())
+    let rmse: Vec<f64> = (0..z[0].len())
         .map(|k| (z.iter().map(|r| r[k].0 * r[k].0).sum::<f64>() / z.len() as f64).sqrt())
         .collect();
     eprintln!(
@@ -91,14 +125,40 @@ fn assert_consistent(name: &str) {
         (2.7..=3.3).contains(&mean_nis),
         "{name}: mean NIS {mean_nis}"
     );
+    (z, nis)
 }
 
 #[test]
 fn the_smoother_is_consistent_on_two_asynchronous_radars() {
-    assert_consistent("async-two-ships.toml");
+    let name = "async-two-ships.toml";
+    assert_consistent(name, &scenario(name), None);
 }
 
 #[test]
 fn the_smoother_is_consistent_with_missed_plots_and_three_targets() {
-    assert_consistent("async-three-targets.toml");
+    let name = "async-three-targets.toml";
+    assert_consistent(name, &scenario(name), None);
+}
+
+/// Radar 2's clock 0.8 s ahead on async-three-targets (issue 12): its offset estimated within
+/// 3σ in at least 19 of 20 runs, the other biases as consistent as without an offset. (With the
+/// one straight track of async-two-ships the offset is not separable from radar 2's offsets:
+/// `registration-estimators`' `tests/joint.rs`.)
+#[test]
+fn a_clock_offset_is_estimated_with_the_biases() {
+    let mut sc = scenario("async-three-targets.toml");
+    sc.ships[1].radar.clock_offset_s = Some(0.8);
+    let (z, _) = assert_consistent(
+        "async-three-targets.toml, radar 2 at +0.8 s",
+        &sc,
+        Some(5.0),
+    );
+    let clock: Vec<(f64, f64)> = z.iter().map(|r| *r.last().unwrap()).collect();
+    let within = clock.iter().filter(|(_, z)| z.abs() <= 3.0).count();
+    let rmse = (clock.iter().map(|(e, _)| e * e).sum::<f64>() / 20.0).sqrt();
+    eprintln!("time_offset_2_s: {within} of 20 within 3σ, RMSE {rmse:.4} s");
+    assert!(
+        within >= 19,
+        "time_offset_2_s within 3σ in only {within} of 20 runs"
+    );
 }

@@ -25,7 +25,7 @@ use super::smooth::smoothed_targets;
 use super::{JointFilter, JointSettings, TimedPlot};
 use crate::exact::StateMap;
 use crate::{BiasModel, FilterError, GaussNewton, PriorSigmas, biases_of};
-use nalgebra::{DMatrix, Vector3};
+use nalgebra::{DMatrix, Vector6};
 use registration_frames::EnuFrame;
 
 /// Batch MAP of the biases from asynchronous plots (see the module docs).
@@ -48,7 +48,8 @@ pub struct JointSmoother {
 /// The batch estimate.
 #[derive(Debug, Clone)]
 pub struct JointSolution {
-    /// The bias state (m, 1, rad), in the model's order.
+    /// The estimate (m, 1, rad; s): the model's components in its order, then the clock
+    /// offsets of radars 2 to R if estimated ([`JointSettings::clock_offsets`]).
     pub state: Vec<f64>,
     /// Its covariance.
     pub covariance: DMatrix<f64>,
@@ -58,8 +59,9 @@ pub struct JointSolution {
     pub updates: usize,
     /// Gauss–Newton iterations made.
     pub iterations: usize,
-    /// Every plot's smoothed target position (centre ENU, m), at the solution's start point.
-    pub targets: Vec<Vector3<f64>>,
+    /// Every plot's smoothed target position and velocity (centre ENU, m and m/s), at the
+    /// solution's start point.
+    pub targets: Vec<Vector6<f64>>,
 }
 
 impl JointSmoother {
@@ -100,12 +102,17 @@ impl JointSmoother {
         let start = first.bias_state().to_vec();
         let second = self.run(self.filter()?.linearised_at(&start)?, plots)?;
         let mut state = second.bias_state().to_vec();
-        let mut targets: Option<Vec<Vector3<f64>>> = None;
+        let mut targets: Option<Vec<Vector6<f64>>> = None;
         let mut iterations = 0;
+        let nc = state.len();
         loop {
-            let biases = biases_of(self.model.components(), &state, self.radars)?;
-            let smooth = |along: Option<&[Vector3<f64>]>| {
-                smoothed_targets(plots, &biases, &self.centre, &self.settings, along, &map, n)
+            let biases = biases_of(self.model.components(), &state[..n], self.radars)?;
+            // Radar 1's clock is the reference; the others' offsets follow the biases.
+            let clock: Vec<f64> = std::iter::once(0.0)
+                .chain(state[n..].iter().copied())
+                .collect();
+            let smooth = |along: Option<&[Vector6<f64>]>| {
+                smoothed_targets(self, plots, &biases, &clock, along, &map)
             };
             let mut u = smooth(targets.as_deref())?;
             if targets.is_none() {
@@ -119,7 +126,7 @@ impl JointSmoother {
             )?;
             iterations += 1;
             let p = f.bias_covariance();
-            let largest = (0..n)
+            let largest = (0..nc)
                 .map(|k| (f.bias_state()[k] - state[k]).abs() / p[(k, k)].sqrt())
                 .fold(0.0, f64::max);
             state = f.bias_state().to_vec();

@@ -1,11 +1,12 @@
 //! The targets' trajectories at fixed biases: a constant-velocity Kalman filter per track and
 //! its Rauch–Tung–Striebel smoother, on the exact measurement model.
 
-use super::{JointSettings, TimedPlot, linearise_plot, plot_covariance, rectified_in_centre};
+use super::{
+    JointSmoother, TimedPlot, linearise_plot, plot_covariance, rectified_in_centre, to_centre,
+};
 use crate::exact::StateMap;
 use crate::{FilterError, TrueBiases};
 use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3, Vector6};
-use registration_frames::EnuFrame;
 
 /// What the filter kept of one plot for the smoother.
 #[derive(Debug, Clone, Copy)]
@@ -43,35 +44,44 @@ fn transition(dt: f64, q: &[f64; 3]) -> (Matrix6<f64>, Matrix6<f64>) {
     (f, qm)
 }
 
-/// Every plot's target position (centre ENU, m), smoothed over its track at the biases
-/// `biases`: each update linearised at `along[i]` if given (e.g. the previous smoothing), else
-/// iterated at the running estimate ([`JointSettings::iterations`]). Plots must be in time
+/// Every plot's target position and velocity (centre ENU, m and m/s, at the plot's stamped
+/// time), smoothed over its
+/// track at the biases `biases` (the estimator `est`'s centre, settings and model) and the clocks' offsets `clock` (s, per radar; the joint
+/// filter's model of a clock offset, see [`super`]): each update linearised at `along[i]` if given (e.g. the previous smoothing), else
+/// iterated at the running estimate ([`super::JointSettings::iterations`]). Plots must be in time
 /// order per track.
-pub(crate) fn smoothed_targets(
+pub(super) fn smoothed_targets(
+    est: &JointSmoother,
     plots: &[TimedPlot<'_>],
     biases: &[TrueBiases],
-    centre: &EnuFrame,
-    settings: &JointSettings,
-    along: Option<&[Vector3<f64>]>,
+    clock: &[f64],
+    along: Option<&[Vector6<f64>]>,
     map: &StateMap,
-    states: usize,
-) -> Result<Vec<Vector3<f64>>, FilterError> {
+) -> Result<Vec<Vector6<f64>>, FilterError> {
+    let (centre, settings, states) = (&est.centre, &est.settings, est.model.len());
     let mut kept: Vec<Kept> = Vec::with_capacity(plots.len());
     // Per track: its id, its last plot's index and time.
     let mut last: Vec<(u32, usize, f64)> = Vec::new();
     for (i, plot) in plots.iter().enumerate() {
         let b = biases.get(plot.radar).copied().unwrap_or_default();
+        let delta = clock.get(plot.radar).copied().unwrap_or(0.0);
+        let site_velocity = to_centre(centre, plot.observation.site) * plot.site_velocity_mps;
         let Some(slot) = last.iter().position(|t| t.0 == plot.track) else {
             let (position, rot, jac) = rectified_in_centre(centre, plot, &b);
             let pp = plot_covariance(&(rot * jac.measurement), &plot.observation);
+            // p = g(m; b) − v_s δ + δ v, the velocity v zero-mean.
             let mut p = Matrix6::zeros();
-            p.fixed_view_mut::<3, 3>(0, 0).copy_from(&pp);
             let v = settings.velocity_sigma_mps.powi(2);
-            for a in 3..6 {
-                p[(a, a)] = v;
+            p.fixed_view_mut::<3, 3>(0, 0)
+                .copy_from(&(pp + Matrix3::identity() * (delta * delta * v)));
+            for a in 0..3 {
+                p[(a + 3, a + 3)] = v;
+                p[(a, a + 3)] = delta * v;
+                p[(a + 3, a)] = delta * v;
             }
             let mut x = Vector6::zeros();
-            x.fixed_rows_mut::<3>(0).copy_from(&position);
+            x.fixed_rows_mut::<3>(0)
+                .copy_from(&(position - site_velocity * delta));
             kept.push(Kept { x, p, next: None });
             last.push((plot.track, i, plot.time_s));
             continue;
@@ -103,11 +113,16 @@ pub(crate) fn smoothed_targets(
         let mut gain = SMatrix::<f64, 6, 3>::zeros();
         let mut h = SMatrix::<f64, 3, 6>::zeros();
         for _ in 0..iterations {
-            let point = fixed.copied().unwrap_or(x.fixed_rows::<3>(0).into_owned());
-            let t = linearise_plot(centre, plot, biases, &point, map, states)?;
+            // The point: the fixed one, or the iterate.
+            let point = fixed.copied().unwrap_or(x);
+            let relative = point.fixed_rows::<3>(3) - site_velocity;
+            let u = point.fixed_rows::<3>(0) - relative * delta;
+            let t = linearise_plot(centre, plot, biases, &u, map, states)?;
             h.fixed_view_mut::<3, 3>(0, 0).copy_from(&t.f);
+            h.fixed_view_mut::<3, 3>(0, 3)
+                .copy_from(&(t.f.fixed_view::<3, 3>(0, 0) * -delta));
             let r = Vector3::new(t.r[0], t.r[1], t.r[2]);
-            let y = r - h * (prior - pad(&point));
+            let y = r - h * (prior - point);
             let s = h * pp * h.transpose() + Matrix3::identity();
             let chol = s.cholesky().ok_or(FilterError::NotPositiveDefinite {
                 which: "a track's innovation covariance",
@@ -146,13 +161,5 @@ pub(crate) fn smoothed_targets(
             smoothed[i] = kept[i].x + c * (smoothed[next.index] - next.x);
         }
     }
-    Ok(smoothed
-        .iter()
-        .map(|s| s.fixed_rows::<3>(0).into_owned())
-        .collect())
-}
-
-/// A position as a (position, zero velocity) state.
-fn pad(u: &Vector3<f64>) -> Vector6<f64> {
-    Vector6::new(u[0], u[1], u[2], 0.0, 0.0, 0.0)
+    Ok(smoothed)
 }
