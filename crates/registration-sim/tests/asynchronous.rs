@@ -28,9 +28,10 @@ fn site_at(nav: &[Fix], t: f64) -> (EnuFrame, Vector3<f64>) {
     (frame, velocity)
 }
 
-/// Per run: each component's error (display units; s for the clock offsets) and
-/// z = (estimate − truth)/σ; the mean NIS.
-type Runs = (Vec<Vec<(f64, f64)>>, Vec<f64>);
+/// Per run: each component's error (display units; s for the clock offsets),
+/// z = (estimate − truth)/σ and bound (variance, display units²; [`JointSmoother::bound`]);
+/// the mean NIS.
+type Runs = (Vec<Vec<(f64, f64, f64)>>, Vec<f64>);
 
 /// [`Runs`] of the smoother on `model`, with the clock offsets of radars 2.. estimated (prior
 /// 1σ `clock_sigma_s`) if given.
@@ -78,6 +79,39 @@ fn z_scores(sc: &Scenario, model: &BiasModel, runs: usize, clock_sigma_s: Option
         est.settings.process_noise = q;
         est.settings.clock_offsets = clock_sigma_s;
         let sol = est.estimate(&timed).unwrap();
+        // The true targets at the stamped times (at the true times, moved by the clock offset
+        // at the target's velocity, from the plots of the track on either side).
+        let truth_at: Vec<Vector3<f64>> = plots
+            .iter()
+            .map(|(_, p, _)| {
+                let site = EnuFrame::at(p.site);
+                centre
+                    .point_from_ecef(&site.point(p.target_enu_m).to_ecef())
+                    .xyz()
+            })
+            .collect();
+        let targets: Vec<nalgebra::Vector6<f64>> = (0..plots.len())
+            .map(|k| {
+                let track = plots[k].1.track;
+                let same = |j: &usize| plots[*j].1.track == track;
+                let before = (0..k).rev().find(same).unwrap_or(k);
+                let after = (k + 1..plots.len()).find(same).unwrap_or(k);
+                let (a, b) = if before == after {
+                    (k, k)
+                } else {
+                    (before, after)
+                };
+                let dt = plots[b].1.true_time_s - plots[a].1.true_time_s;
+                let v = if dt > 0.0 {
+                    (truth_at[b] - truth_at[a]) / dt
+                } else {
+                    Vector3::zeros()
+                };
+                let p = truth_at[k] + v * (plots[k].1.time_s - plots[k].1.true_time_s);
+                nalgebra::Vector6::new(p[0], p[1], p[2], v[0], v[1], v[2])
+            })
+            .collect();
+        let bound = est.bound(&timed, &true_state, targets).unwrap();
         z.push(
             true_state
                 .iter()
@@ -88,7 +122,11 @@ fn z_scores(sc: &Scenario, model: &BiasModel, runs: usize, clock_sigma_s: Option
                         Some(c) => c.unit().display(e),
                         None => e,
                     };
-                    (shown, e / sol.covariance[(k, k)].sqrt())
+                    let b = match model.components().get(k) {
+                        Some(c) => c.unit().display(bound[(k, k)].sqrt()).powi(2),
+                        None => bound[(k, k)],
+                    };
+                    (shown, e / sol.covariance[(k, k)].sqrt(), b)
                 })
                 .collect(),
         );
@@ -116,8 +154,20 @@ fn assert_consistent(name: &str, sc: &Scenario, clock_sigma_s: Option<f64>) -> R
     let rmse: Vec<f64> = (0..z[0].len())
         .map(|k| (z.iter().map(|r| r[k].0 * r[k].0).sum::<f64>() / z.len() as f64).sqrt())
         .collect();
+    // RMSE against the root mean bound, per component.
+    let efficiency: Vec<f64> = (0..z[0].len())
+        .map(|k| rmse[k] / (z.iter().map(|r| r[k].2).sum::<f64>() / z.len() as f64).sqrt())
+        .collect();
+    let mean_ratio2 =
+        efficiency[..model.len()].iter().map(|e| e * e).sum::<f64>() / model.len() as f64;
     eprintln!(
-        "{name}: within 3σ {within:.3}, mean z² {mean_z2:.3}, NIS {mean_nis:.3}, per component {per:.2?}, RMSE {rmse:.3?}"
+        "{name}: within 3σ {within:.3}, mean z² {mean_z2:.3}, NIS {mean_nis:.3}, per component {per:.2?}, RMSE {rmse:.3?}, RMSE/√bound {efficiency:.2?}"
+    );
+    // The MAP estimate at its bound: the mean of RMSE²/bound over the components in the same
+    // band as the mean z².
+    assert!(
+        (0.5..=2.0).contains(&mean_ratio2),
+        "{name}: mean RMSE²/bound {mean_ratio2}"
     );
     assert!(within >= 0.97, "{name}: only {within} within 3σ");
     assert!((0.5..=2.0).contains(&mean_z2), "{name}: mean z² {mean_z2}");
@@ -153,10 +203,11 @@ fn a_clock_offset_is_estimated_with_the_biases() {
         &sc,
         Some(5.0),
     );
-    let clock: Vec<(f64, f64)> = z.iter().map(|r| *r.last().unwrap()).collect();
-    let within = clock.iter().filter(|(_, z)| z.abs() <= 3.0).count();
-    let rmse = (clock.iter().map(|(e, _)| e * e).sum::<f64>() / 20.0).sqrt();
-    eprintln!("time_offset_2_s: {within} of 20 within 3σ, RMSE {rmse:.4} s");
+    let clock: Vec<(f64, f64, f64)> = z.iter().map(|r| *r.last().unwrap()).collect();
+    let within = clock.iter().filter(|(_, z, _)| z.abs() <= 3.0).count();
+    let rmse = (clock.iter().map(|(e, _, _)| e * e).sum::<f64>() / 20.0).sqrt();
+    let bound = (clock.iter().map(|(_, _, b)| b).sum::<f64>() / 20.0).sqrt();
+    eprintln!("time_offset_2_s: {within} of 20 within 3σ, RMSE {rmse:.4} s, √bound {bound:.4} s");
     assert!(
         within >= 19,
         "time_offset_2_s within 3σ in only {within} of 20 runs"

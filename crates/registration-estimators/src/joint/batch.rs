@@ -94,6 +94,36 @@ impl JointSmoother {
         Ok(f)
     }
 
+    /// The bound of the estimate from `plots`: the covariance of the constants (biases, then
+    /// clock offsets) of the problem linearised at the truth, `truth` (the constants, as in
+    /// [`JointSolution::state`]) and `targets` (every plot's true target position and velocity,
+    /// centre ENU, m and m/s, at its stamped time), the tracks eliminated with their dynamics
+    /// and the prior included: `(P₀⁻¹ + J)⁻¹`, `J` the Fisher information of the data at the
+    /// truth. For MAP with a Gaussian prior it is the Bayesian bound's counterpart; the tracks'
+    /// process noise is part of the model (the bound for asynchronous data with manoeuvring
+    /// targets).
+    pub fn bound(
+        &self,
+        plots: &[TimedPlot<'_>],
+        truth: &[f64],
+        targets: Vec<Vector6<f64>>,
+    ) -> Result<DMatrix<f64>, FilterError> {
+        if targets.len() != plots.len() {
+            return Err(FilterError::InvalidObservation(format!(
+                "the bound needs one true target per plot: {} targets for {} plots",
+                targets.len(),
+                plots.len()
+            )));
+        }
+        let f = self.run(
+            self.filter()?
+                .linearised_at(truth)?
+                .linearised_along(targets),
+            plots,
+        )?;
+        Ok(f.bias_covariance())
+    }
+
     /// The MAP estimate from `plots` (in time order per track).
     pub fn estimate(&self, plots: &[TimedPlot<'_>]) -> Result<JointSolution, FilterError> {
         let n = self.model.len();
