@@ -39,7 +39,8 @@
 
 use crate::error::{InputError, line_col};
 use registration_estimators::{
-    BiasModel, Component, Linearisation, MAX_GATE_PROBABILITY, Method, OutlierGate, PriorSigmas,
+    BiasModel, Component, JointSettings, Linearisation, MAX_GATE_PROBABILITY, Method, OutlierGate,
+    PriorSigmas,
 };
 use registration_frames::Geodetic;
 use registration_recording::csvio::{Quantity, TableFormat};
@@ -128,7 +129,11 @@ type TextMap = std::collections::BTreeMap<String, Spanned<String>>;
 #[serde(deny_unknown_fields)]
 struct RawConfig {
     model: Spanned<ModelSpec>,
-    pairing_tolerance_s: Spanned<f64>,
+    pairing_tolerance_s: Option<Spanned<f64>>,
+    timing: Option<Spanned<String>>,
+    target_process_noise: Option<Spanned<Vec<f64>>>,
+    clock_offsets: Option<Spanned<bool>>,
+    prior_clock_offset_s: Option<Spanned<f64>>,
     prior_range_m: Option<Spanned<f64>>,
     prior_range_gain: Option<Spanned<f64>>,
     prior_angle_deg: Option<Spanned<f64>>,
@@ -174,6 +179,31 @@ pub struct RadarInput {
     pub nav_format: TableFormat,
 }
 
+/// How plots of different radars are brought together.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Timing {
+    /// Plots of one track closer in time than `pairing_tolerance_s` form an epoch, taken as
+    /// simultaneous (for radars that scan together).
+    Paired,
+    /// Every plot at its own time: the joint smoother (batch MAP with every track's trajectory,
+    /// [`registration_estimators::JointSmoother`]), for radars that do not scan together.
+    Own(OwnTiming),
+}
+
+/// The settings of [`Timing::Own`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OwnTiming {
+    /// The targets' white-noise acceleration, spectral density per axis (east, north, up),
+    /// m²/s³.
+    pub process_noise: [f64; 3],
+    /// `Some(σ)`: the clock offsets of radars 2.. (s, radar 1 the reference) are estimated with
+    /// this zero-mean prior 1σ.
+    pub clock_offset_sigma_s: Option<f64>,
+}
+
+/// The default prior 1σ of a clock offset, seconds.
+pub const DEFAULT_PRIOR_CLOCK_OFFSET_S: f64 = 5.0;
+
 /// A validated configuration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EstimateConfig {
@@ -181,8 +211,11 @@ pub struct EstimateConfig {
     pub file: String,
     /// The bias model to estimate.
     pub model: BiasModel,
-    /// Pairing tolerance, seconds.
+    /// Pairing tolerance, seconds (with [`Timing::Own`], 0 unless given: the survey's pair
+    /// count only).
     pub pairing_tolerance_s: f64,
+    /// Paired plots or every plot at its own time.
+    pub timing: Timing,
     /// Prior 1σ (zero mean).
     pub prior: PriorSigmas,
     /// The radars, radar 1 first (two or more).
@@ -193,7 +226,7 @@ pub struct EstimateConfig {
     pub method: Method,
     /// The outlier gate (see [`registration_estimators::estimate_gated`]).
     pub gate: OutlierGate,
-    tolerance_at: (u64, u64),
+    tolerance_at: Option<(u64, u64)>,
 }
 
 fn at(
@@ -327,14 +360,68 @@ impl EstimateConfig {
             ));
         }
 
-        let tol = &raw.pairing_tolerance_s;
-        if !(tol.get_ref().is_finite() && *tol.get_ref() >= 0.0) {
+        let timing = match &raw.timing {
+            None => "paired",
+            Some(t) => match t.get_ref().as_str() {
+                "paired" => "paired",
+                "own" => "own",
+                other => {
+                    return Err(bad(
+                        t.span(),
+                        "timing",
+                        format!(
+                            "unknown timing `{}`: use \"paired\" (plots of the radars closer in \
+                             time than pairing_tolerance_s taken together) or \"own\" (every plot \
+                             at its own time)",
+                            quoted(other)
+                        ),
+                    ));
+                }
+            },
+        };
+        let own_only = [
+            (
+                "target_process_noise",
+                raw.target_process_noise.as_ref().map(|s| s.span()),
+            ),
+            (
+                "clock_offsets",
+                raw.clock_offsets.as_ref().map(|s| s.span()),
+            ),
+            (
+                "prior_clock_offset_s",
+                raw.prior_clock_offset_s.as_ref().map(|s| s.span()),
+            ),
+        ];
+        if timing == "paired"
+            && let Some((key, Some(span))) = own_only.iter().find(|(_, s)| s.is_some())
+        {
             return Err(bad(
-                tol.span(),
-                "pairing_tolerance_s",
-                format!("must be a finite number >= 0 s, got {}", tol.get_ref()),
+                span.clone(),
+                key,
+                format!("{key} applies to timing = \"own\" only (every plot at its own time)"),
             ));
         }
+        let tol = match &raw.pairing_tolerance_s {
+            Some(tol) if !(tol.get_ref().is_finite() && *tol.get_ref() >= 0.0) => {
+                return Err(bad(
+                    tol.span(),
+                    "pairing_tolerance_s",
+                    format!("must be a finite number >= 0 s, got {}", tol.get_ref()),
+                ));
+            }
+            Some(tol) => Some(tol),
+            None if timing == "paired" => {
+                return Err(InputError::file(
+                    file,
+                    "pairing_tolerance_s is missing: plots of the radars closer in time than \
+                     this (seconds) are taken together; or timing = \"own\" uses every plot at \
+                     its own time",
+                )
+                .key("pairing_tolerance_s"));
+            }
+            None => None,
+        };
         let prior_value = |v: &Option<Spanned<f64>>, key: &str, default: f64| match v {
             None => Ok(default),
             Some(s) if s.get_ref().is_finite() && *s.get_ref() > 0.0 => Ok(*s.get_ref()),
@@ -519,6 +606,59 @@ impl EstimateConfig {
             Some(e) => Method::parse(e.get_ref(), linearisation)
                 .map_err(|m| bad(e.span(), "estimator", m))?,
         };
+        let timing = if timing == "paired" {
+            Timing::Paired
+        } else {
+            if let Some(e) = &raw.estimator
+                && e.get_ref() != "map"
+            {
+                return Err(bad(
+                    e.span(),
+                    "estimator",
+                    format!(
+                        "timing = \"own\" uses the joint smoother (MAP with every track's \
+                         trajectory); estimator must be \"map\" or left out, got `{}`",
+                        quoted(e.get_ref())
+                    ),
+                ));
+            }
+            if let Some(l) = &raw.linearisation {
+                return Err(bad(
+                    l.span(),
+                    "linearisation",
+                    "linearisation applies to estimator = \"kalman\" only, not to timing = \"own\""
+                        .into(),
+                ));
+            }
+            let process_noise = match &raw.target_process_noise {
+                None => JointSettings::default().process_noise,
+                Some(q) => match q.get_ref().as_slice() {
+                    [e, n, u] if [e, n, u].iter().all(|v| v.is_finite() && **v >= 0.0) => {
+                        [*e, *n, *u]
+                    }
+                    other => {
+                        return Err(bad(
+                            q.span(),
+                            "target_process_noise",
+                            format!(
+                                "three finite numbers >= 0 (east, north, up; m²/s³, the \
+                                 targets' white-noise acceleration), got {other:?}"
+                            ),
+                        ));
+                    }
+                },
+            };
+            let sigma = prior_value(
+                &raw.prior_clock_offset_s,
+                "prior_clock_offset_s",
+                DEFAULT_PRIOR_CLOCK_OFFSET_S,
+            )?;
+            let clock = raw.clock_offsets.as_ref().is_some_and(|c| *c.get_ref());
+            Timing::Own(OwnTiming {
+                process_noise,
+                clock_offset_sigma_s: clock.then_some(sigma),
+            })
+        };
         let gate = match &raw.gate {
             None => OutlierGate::default(),
             Some(g) => OutlierGate::new(*g.get_ref()).ok_or_else(|| {
@@ -536,21 +676,26 @@ impl EstimateConfig {
         Ok(Self {
             file: file.to_string(),
             model,
-            pairing_tolerance_s: *tol.get_ref(),
+            pairing_tolerance_s: tol.map_or(0.0, |t| *t.get_ref()),
+            timing,
             prior,
             radars,
             method,
             gate,
-            tolerance_at: line_col(text, tol.span().start),
+            tolerance_at: tol.map(|t| line_col(text, t.span().start)),
         })
     }
 
     /// An error about the pairing tolerance (e.g. no pairs within it), at its line.
     pub fn tolerance_error(&self, message: String) -> InputError {
-        let mut e =
-            InputError::at(&self.file, self.tolerance_at.0, message).key("pairing_tolerance_s");
-        e.col = Some(self.tolerance_at.1);
-        e
+        match self.tolerance_at {
+            Some((line, col)) => {
+                let mut e = InputError::at(&self.file, line, message).key("pairing_tolerance_s");
+                e.col = Some(col);
+                e
+            }
+            None => InputError::file(&self.file, message).key("pairing_tolerance_s"),
+        }
     }
 }
 

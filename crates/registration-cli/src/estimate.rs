@@ -81,6 +81,8 @@ pub struct Outcome {
     pub gate: OutlierGate,
     /// The pairs it left out.
     pub rejected: Vec<RejectedPair>,
+    /// With `timing = "own"`: the clock offsets and every plot's NIS.
+    pub own_time: Option<crate::own_time::OwnTimeResult>,
 }
 
 impl Outcome {
@@ -118,6 +120,14 @@ pub fn run(
         names.push("models.csv");
     }
     let staged = output::stage(out, &names)?;
+    if compare && cfg.timing != crate::config::Timing::Paired {
+        return Err(crate::error::InputError::file(
+            &cfg.file,
+            "--compare pairs the plots; it does not apply to timing = \"own\" yet",
+        )
+        .key("timing")
+        .into());
+    }
     let survey = recording::survey(&cfg, ui)?;
     let outcome = estimate(&cfg, &survey, ui)?;
     let comparison = if compare {
@@ -264,6 +274,9 @@ struct Round {
 /// (`registration_estimators::estimate_gated`): rounds without the pairs that do not fit the
 /// estimate until the rejected set settles.
 pub fn estimate(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Outcome, Error> {
+    if let crate::config::Timing::Own(own) = &cfg.timing {
+        return crate::own_time::estimate(cfg, survey, ui, own);
+    }
     let radars = cfg.radars.len();
     let batch = cfg.method.batch(&cfg.model, &cfg.prior, radars);
     let mut files = Files {
@@ -377,6 +390,7 @@ pub fn estimate(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Outcom
         fit: round.fit,
         gate: cfg.gate,
         rejected,
+        own_time: None,
     })
 }
 
@@ -395,6 +409,11 @@ fn write_residuals(
     path: &Path,
 ) -> Result<NisBlocks, Error> {
     let mut blocks = NisBlocks::new(o.history.nis.len() as u64, NIS_FIGURE_POINTS);
+    if let Some(own) = &o.own_time {
+        let text = crate::own_time::residuals_csv(own, &mut blocks);
+        std::fs::write(path, text).map_err(|e| Error::write(path, e))?;
+        return Ok(blocks);
+    }
     let file = std::fs::File::create(path).map_err(|e| Error::write(path, e))?;
     let mut w = std::io::BufWriter::with_capacity(1 << 17, file);
     let io = |e: std::io::Error| Error::write(path, e);

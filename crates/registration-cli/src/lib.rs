@@ -51,6 +51,7 @@ pub mod figure;
 pub mod init;
 pub mod observe;
 pub mod output;
+pub mod own_time;
 pub mod recording;
 pub mod results;
 pub mod simulate;

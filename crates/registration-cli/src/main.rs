@@ -35,6 +35,15 @@ The configuration (TOML; unknown keys are refused; paths relative to it):
   model = \"obem\"              # \"obem\", \"aam\", \"merged\", or a list of component keys, e.g.
                               # [\"range_offset_1_m\", \"azimuth_minus_yaw_1_deg\", \"elevation_2_deg\"]
   pairing_tolerance_s = 0.5   # plots of one track this close in time form a pair (an epoch)
+  timing = \"paired\"          # optional: \"paired\" (default; the pairs above, for radars that scan
+                              # together) or \"own\" (every plot at its own time: the joint smoother,
+                              # MAP over the biases and every track's trajectory; no pairing_tolerance_s,
+                              # no gate, estimator \"map\"), with, for \"own\" only:
+  target_process_noise = [1.0, 1.0, 0.1]  # the targets' white-noise acceleration, m²/s³ per
+                              # axis east, north, up (default shown)
+  clock_offsets = false       # true: estimate radars 2..'s clock offsets time_offset_N_s (their
+                              # clock minus radar 1's; needs targets on different courses)
+  prior_clock_offset_s = 5.0  # their prior 1σ (default shown)
   prior_range_m = 500.0       # prior 1σ, zero mean (optional; defaults shown)
   prior_range_gain = 0.02
   prior_angle_deg = 3.0

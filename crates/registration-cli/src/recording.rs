@@ -531,6 +531,12 @@ pub fn survey_memory(
 
 /// A counted survey, refused if it has no pairs; its findings and unpaired plots said.
 fn reported(cfg: &EstimateConfig, survey: Survey, ui: &Ui) -> Result<Survey, InputError> {
+    if cfg.timing != crate::config::Timing::Paired {
+        for f in &survey.findings {
+            ui.warn(f);
+        }
+        return Ok(survey);
+    }
     if survey.pairs == 0 {
         let spans: Vec<String> = cfg
             .radars

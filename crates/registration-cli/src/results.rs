@@ -7,6 +7,14 @@ use registration_estimators::{GaussNewton, Method};
 use registration_recording::{FIT_BAND_PROBABILITY, NisTest};
 use std::fmt::Write as _;
 
+/// The clock offsets an estimate with every plot at its own time found (none otherwise).
+fn clock_offsets(o: &Outcome) -> &[crate::own_time::ClockOffset] {
+    o.own_time
+        .as_ref()
+        .and_then(|t| t.clock_offsets.as_ref())
+        .map_or(&[], |c| &c.estimates)
+}
+
 /// The text of `biases.toml`.
 pub fn biases_toml(cfg: &EstimateConfig, o: &Outcome) -> String {
     let mut s = String::new();
@@ -34,24 +42,40 @@ pub fn biases_toml(cfg: &EstimateConfig, o: &Outcome) -> String {
         };
         let _ = writeln!(s, "linearisation = \"{name}\"");
     }
+    let per = if let Some(own) = &o.own_time {
+        let used = own.plots.iter().filter(|p| p.nis.is_some()).count();
+        let _ = writeln!(
+            s,
+            "timing = \"own\"  # every plot at its own time (the joint smoother), no pairs"
+        );
+        let _ = writeln!(
+            s,
+            "plots_used = {used}  # plots that updated the estimate: every plot but each track's first"
+        );
+        "plot: about 3"
+    } else {
+        let _ = writeln!(
+            s,
+            "pairs_used = {}  # pairs of the recording less those the outlier gate rejected",
+            o.survey.pairs as usize - o.rejected.len()
+        );
+        "pair: about 3 (two radars)"
+    };
+    if o.own_time.is_none() {
+        let _ = writeln!(
+            s,
+            "gate = {}  # outlier gate: the probability that a good pair is rejected (0: no gate)",
+            toml_float(o.gate.probability())
+        );
+        let _ = writeln!(
+            s,
+            "rejected_pairs = {}  # pairs whose plots do not fit the estimate (listed in rejected.csv)",
+            o.rejected.len()
+        );
+    }
     let _ = writeln!(
         s,
-        "pairs_used = {}  # pairs of the recording less those the outlier gate rejected",
-        o.survey.pairs as usize - o.rejected.len()
-    );
-    let _ = writeln!(
-        s,
-        "gate = {}  # outlier gate: the probability that a good pair is rejected (0: no gate)",
-        toml_float(o.gate.probability())
-    );
-    let _ = writeln!(
-        s,
-        "rejected_pairs = {}  # pairs whose plots do not fit the estimate (listed in rejected.csv)",
-        o.rejected.len()
-    );
-    let _ = writeln!(
-        s,
-        "mean_nis = {}  # mean normalised innovation squared per pair: about 3 (two radars) when the noise σ and the model fit the data",
+        "mean_nis = {}  # mean normalised innovation squared per {per} when the noise σ and the model fit the data",
         toml_float(o.mean_nis)
     );
     let _ = writeln!(
@@ -86,13 +110,15 @@ pub fn biases_toml(cfg: &EstimateConfig, o: &Outcome) -> String {
     for (i, p) in o.survey.plots.iter().enumerate() {
         let _ = writeln!(s, "radar{} = {p}", i + 1);
     }
-    let _ = writeln!(
-        s,
-        "\n[unpaired]  # plots without a partner within pairing_tolerance_s = {}",
-        toml_float(cfg.pairing_tolerance_s)
-    );
-    for (i, u) in o.survey.unpaired.iter().enumerate() {
-        let _ = writeln!(s, "radar{} = {u}", i + 1);
+    if o.own_time.is_none() {
+        let _ = writeln!(
+            s,
+            "\n[unpaired]  # plots without a partner within pairing_tolerance_s = {}",
+            toml_float(cfg.pairing_tolerance_s)
+        );
+        for (i, u) in o.survey.unpaired.iter().enumerate() {
+            let _ = writeln!(s, "radar{} = {u}", i + 1);
+        }
     }
     settings(&mut s, cfg, o);
     let _ = writeln!(
@@ -113,6 +139,16 @@ pub fn biases_toml(cfg: &EstimateConfig, o: &Outcome) -> String {
             toml_float(e.value),
             toml_float(e.sigma),
             e.component.symbol()
+        );
+    }
+    for c in clock_offsets(o) {
+        let _ = writeln!(
+            s,
+            "{:<width$} = {{ value = {}, sigma = {} }}  # radar {}'s clock minus radar 1's (not in [covariance])",
+            c.key(),
+            toml_float(c.value_s),
+            toml_float(c.sigma_s),
+            c.radar + 1
         );
     }
     let absent = o.model.not_estimated(o.survey.plots.len());
@@ -168,12 +204,34 @@ fn settings(s: &mut String, cfg: &EstimateConfig, o: &Outcome) {
         toml_float(cfg.prior.range_gain),
         toml_float(degrees(cfg.prior.angle_rad))
     );
-    let _ = writeln!(
-        s,
-        "pairing_tolerance_s = {}\ngate = {}",
-        toml_float(cfg.pairing_tolerance_s),
-        toml_float(o.gate.probability())
-    );
+    if let Some(own) = &o.own_time {
+        let q: Vec<String> = own.process_noise.iter().map(|v| toml_float(*v)).collect();
+        let _ = writeln!(
+            s,
+            "timing = \"own\"\ntarget_process_noise = [{}]  # m²/s³ per axis (east, north, up)\nsmoother_iterations = {}",
+            q.join(", "),
+            own.iterations
+        );
+        match &own.clock_offsets {
+            Some(c) => {
+                let _ = writeln!(
+                    s,
+                    "clock_offsets = {{ estimated = true, prior_s = {} }}",
+                    toml_float(c.prior_s)
+                );
+            }
+            None => {
+                let _ = writeln!(s, "clock_offsets = {{ estimated = false }}");
+            }
+        }
+    } else {
+        let _ = writeln!(
+            s,
+            "pairing_tolerance_s = {}\ngate = {}",
+            toml_float(cfg.pairing_tolerance_s),
+            toml_float(o.gate.probability())
+        );
+    }
     if let Ok(c) = crate::estimate::fusion_centre(cfg, &o.survey) {
         let g = c.origin();
         let _ = writeln!(
@@ -275,7 +333,15 @@ pub fn biases_json(cfg: &EstimateConfig, o: &Outcome) -> String {
         })
         .collect();
     let order: Vec<String> = comps.iter().map(|c| c.key()).collect();
+    let mut estimates = estimates;
+    for c in clock_offsets(o) {
+        estimates.insert(
+            c.key(),
+            serde_json::json!({"value": c.value_s, "sigma": c.sigma_s, "unit": "s", "symbol": format!("δt{}", c.radar + 1)}),
+        );
+    }
     let v = serde_json::json!({
+        "timing": if o.own_time.is_some() { "own" } else { "paired" },
         "version": format!("radar-registration {}", env!("CARGO_PKG_VERSION")),
         "configuration": cfg.file,
         "model": o.model.name(),
@@ -341,15 +407,34 @@ pub fn summary(o: &Outcome) -> String {
         .enumerate()
         .map(|(i, u)| format!("radar {} {u}", i + 1))
         .collect();
-    let _ = writeln!(
-        s,
-        "model {}: {} pairs (unpaired plots: {}; rejected by the outlier gate: {}), mean NIS {:.2}",
-        o.model.name(),
-        o.survey.pairs,
-        unpaired.join(", "),
-        o.rejected.len(),
-        o.mean_nis
-    );
+    if let Some(own) = &o.own_time {
+        let plots: Vec<String> = o
+            .survey
+            .plots
+            .iter()
+            .enumerate()
+            .map(|(i, p)| format!("radar {} {p}", i + 1))
+            .collect();
+        let _ = writeln!(
+            s,
+            "model {}: every plot at its own time ({}; {} tracks), joint smoother in {} iterations, mean NIS {:.2} per plot",
+            o.model.name(),
+            plots.join(", "),
+            o.survey.tracks,
+            own.iterations,
+            o.mean_nis
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "model {}: {} pairs (unpaired plots: {}; rejected by the outlier gate: {}), mean NIS {:.2}",
+            o.model.name(),
+            o.survey.pairs,
+            unpaired.join(", "),
+            o.rejected.len(),
+            o.mean_nis
+        );
+    }
     for e in &o.estimates {
         let _ = writeln!(
             s,
@@ -358,6 +443,15 @@ pub fn summary(o: &Outcome) -> String {
             e.component.key(),
             crate::text::plus_minus(e.value, e.sigma),
             e.component.unit().name()
+        );
+    }
+    for c in clock_offsets(o) {
+        let _ = writeln!(
+            s,
+            "  {:<10} {:<26} {:>24} s",
+            format!("δt{}", c.radar + 1),
+            c.key(),
+            crate::text::plus_minus(c.value_s, c.sigma_s),
         );
     }
     s

@@ -209,15 +209,34 @@ pub fn estimate_toml(sc: &Scenario, model: &str) -> String {
             .iter()
             .map(|t| t.period_s)
             .fold(f64::INFINITY, f64::min);
+        // The targets' acceleration, drawn per step of the motion grid: white noise of
+        // spectral density σ_a² T per axis.
+        let mut q = [0.0f64; 3];
+        for t in sc.all_targets() {
+            for (a, s) in t.process_noise_mps2.iter().enumerate() {
+                q[a] = q[a].max(s * s * sc.period_s);
+            }
+        }
+        let qs: Vec<String> = q.iter().map(|v| toml_float(*v)).collect();
         let _ = writeln!(
             s,
-            "# The radars scan at their own times: nearest-time pairing (within half the shortest\n\
-             # radar period) is an approximation, the target moves between the two plots of a pair\n\
-             # and that error is in no covariance. The library's joint smoother uses each plot at\n\
-             # its own time (docs/README.md, \"Asynchronous plots\"); `estimate` does not yet.\n\
-             pairing_tolerance_s = {}",
-            toml_float(shortest / 2.0)
+            "# The radars scan at their own times: every plot is used at its own time (the joint\n\
+             # smoother, MAP over the biases and every track's trajectory). Nearest-time pairing\n\
+             # (timing = \"paired\", pairing_tolerance_s = {}: half the shortest radar period) is an\n\
+             # approximation whose error is in no covariance.\n\
+             timing = \"own\"\n\
+             target_process_noise = [{}]  # m²/s³ per axis: the scenario's target acceleration σ² × {} s",
+            toml_float(shortest / 2.0),
+            qs.join(", "),
+            toml_float(sc.period_s)
         );
+        let c0 = timings[0].clock_offset_s;
+        if timings.iter().skip(1).any(|t| t.clock_offset_s != c0) {
+            let _ = writeln!(
+                s,
+                "clock_offsets = true  # estimate radars 2..'s clock offsets (radar 1's clock the reference)"
+            );
+        }
     }
     let e = &sc.estimator;
     let _ = writeln!(s, "prior_range_m = {}", toml_float(e.prior_range_m));

@@ -81,10 +81,22 @@ fn simulate_writes_asynchronous_radars_and_estimate_reads_them() {
         assert_eq!(nav, (0..=200).map(|j| j as f64 * 4.0).collect::<Vec<_>>());
     }
     let text = std::fs::read_to_string(rec.join("estimate.toml")).unwrap();
-    assert!(text.contains("nearest-time pairing"), "{text}");
-    assert!(text.contains("is an approximation"), "{text}");
+    assert!(text.contains("Nearest-time pairing"), "{text}");
+    assert!(text.contains("is an\n# approximation"), "{text}");
     let config = toml_file(&rec.join("estimate.toml"));
-    assert_eq!(config["pairing_tolerance_s"].as_float(), Some(2.0));
+    assert_eq!(config["timing"].as_str(), Some("own"));
+    assert!(config.get("pairing_tolerance_s").is_none());
+    // The target's 1 m/s², 0.1 m/s² per 4 s step as white noise: σ² × 4 s.
+    let q: Vec<f64> = config["target_process_noise"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_float().unwrap())
+        .collect();
+    assert_eq!(q.len(), 3);
+    for (q, expected) in q.iter().zip([4.0, 4.0, 0.04]) {
+        assert!((q - expected).abs() < 1e-12, "{q} against {expected}");
+    }
     let truth = toml_file(&rec.join("truth.toml"));
     for (r, period, first) in [("radar1", 4.0, 0.0), ("radar2", 6.0, 1.7)] {
         let t = &truth[r];
@@ -94,11 +106,23 @@ fn simulate_writes_asynchronous_radars_and_estimate_reads_them() {
         assert_eq!(t["clock_offset_s"].as_float(), Some(0.0));
         assert_eq!(t["time_offset_s"].as_float(), Some(0.0));
     }
-    // `estimate` reads the recording with that configuration (pairing by nearest time): every
-    // plot of radar 2 finds one of radar 1 within 2 s but the last (799.7 s; radar 1's last is
-    // at 796 s).
+    // Paired by nearest time instead (the comment's alternative): every plot of radar 2 finds
+    // one of radar 1 within 2 s but the last (799.7 s; radar 1's last is at 796 s).
+    let paired = text
+        .lines()
+        .filter(|l| !l.starts_with("target_process_noise"))
+        .map(|l| {
+            if l == "timing = \"own\"" {
+                "timing = \"paired\"\npairing_tolerance_s = 2.0"
+            } else {
+                l
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let paired = write(&rec, "paired.toml", &paired);
     let out = dir.path().join("est");
-    estimate(&rec.join("estimate.toml"), &out);
+    estimate(&paired, &out);
     let biases = toml_file(&out.join("biases.toml"));
     let count = |table: &str, r: &str| biases[table][r].as_integer();
     assert_eq!(

@@ -25,18 +25,7 @@ pub trait Estimator {
 
     /// Every component's estimate and 1σ in display units.
     fn estimates(&self) -> Vec<Estimate> {
-        let p = self.covariance();
-        self.model()
-            .components()
-            .iter()
-            .zip(self.state())
-            .enumerate()
-            .map(|(i, (c, x))| Estimate {
-                component: *c,
-                value: c.unit().display(*x),
-                sigma: c.unit().display(p[(i, i)].sqrt()),
-            })
-            .collect()
+        Estimate::all_of(self.model().components(), self.state(), self.covariance())
     }
     /// The estimate of component `c` (m, 1, rad), if the model has it.
     fn value_of(&self, c: crate::Component) -> Option<f64> {

@@ -206,6 +206,28 @@ pub struct Estimate {
     pub sigma: f64,
 }
 
+impl Estimate {
+    /// Each of `components`' estimate from a state (m, 1, rad) and its covariance, whose first
+    /// rows and columns are the components' in order (a negative variance from round-off reads
+    /// as zero).
+    pub fn all_of(
+        components: &[Component],
+        state: &[f64],
+        covariance: &nalgebra::DMatrix<f64>,
+    ) -> Vec<Estimate> {
+        components
+            .iter()
+            .zip(state)
+            .enumerate()
+            .map(|(i, (c, x))| Estimate {
+                component: *c,
+                value: c.unit().display(*x),
+                sigma: c.unit().display(covariance[(i, i)].max(0.0).sqrt()),
+            })
+            .collect()
+    }
+}
+
 /// A Kalman filter on a two-radar bias model of `N` components, updated with the paper's pair
 /// blocks ([`PairBlocks`]); sizes fixed at compile time (the benches' and the propositions'
 /// filter). Models of any size and any number of radars: [`crate::BiasFilter`].

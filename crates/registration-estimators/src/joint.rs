@@ -308,16 +308,7 @@ impl JointFilter {
 
     /// Each component's estimate and 1σ (display units).
     pub fn estimates(&self) -> Vec<Estimate> {
-        self.model
-            .components()
-            .iter()
-            .enumerate()
-            .map(|(i, c)| Estimate {
-                component: *c,
-                value: c.unit().display(self.x[i]),
-                sigma: c.unit().display(self.p[(i, i)].max(0.0).sqrt()),
-            })
-            .collect()
+        Estimate::all_of(self.model.components(), self.x.as_slice(), &self.p)
     }
 
     /// Track `id`'s position (m) and velocity (m/s) in the centre's ENU frame at its last plot,

@@ -114,17 +114,36 @@ fn truth_key(c: &Component) -> &'static str {
     }
 }
 
-/// Compares `biases.toml` in `result` with `truth.toml` in `rec`.
+/// Compares `biases.toml` in `result` with `truth.toml` in `rec` (a clock offset
+/// `time_offset_N_s` with radar N's `clock_offset_s` less radar 1's).
 pub fn checks(rec: &Path, result: &Path) -> Vec<Check> {
     let truth = toml_file(&rec.join("truth.toml"));
     let biases = toml_file(&result.join("biases.toml"));
     let est = biases["estimates"].as_table().expect("[estimates]");
+    let clock = |k: &str| -> Option<String> {
+        let n = k.strip_prefix("time_offset_")?.strip_suffix("_s")?;
+        n.parse::<usize>().ok().map(|n| format!("radar{n}"))
+    };
     let comps: Vec<Component> = est
         .keys()
+        .filter(|k| clock(k).is_none())
         .map(|k| Component::from_key(k).unwrap_or_else(|| panic!("component {k}")))
         .collect();
     est.iter()
         .map(|(key, v)| {
+            if let Some(radar) = clock(key) {
+                let offset = |r: &str| {
+                    truth[r]["clock_offset_s"]
+                        .as_float()
+                        .expect("clock_offset_s")
+                };
+                return Check {
+                    key: key.clone(),
+                    value: v["value"].as_float().unwrap(),
+                    sigma: v["sigma"].as_float().unwrap(),
+                    truth: offset(&radar) - offset("radar1"),
+                };
+            }
             let c = Component::from_key(key).unwrap_or_else(|| panic!("component {key}"));
             let radar = format!("radar{}", c.radar + 1);
             // A radar with merged azimuth, pitch and roll is stated in the exact merged form.

@@ -22,7 +22,7 @@
 //! the linearised problem at the solution, prior included (MAP, zero-mean prior).
 
 use super::smooth::smoothed_targets;
-use super::{JointFilter, JointSettings, TimedPlot};
+use super::{JointFilter, JointSettings, JointUpdate, TimedPlot};
 use crate::exact::StateMap;
 use crate::{BiasModel, FilterError, GaussNewton, PriorSigmas, biases_of};
 use nalgebra::{DMatrix, Vector6};
@@ -59,6 +59,8 @@ pub struct JointSolution {
     pub updates: usize,
     /// Gauss–Newton iterations made.
     pub iterations: usize,
+    /// What each plot did in the last iteration (its NIS; rows 0 for a track's first plot).
+    pub plots: Vec<JointUpdate>,
     /// Every plot's smoothed target position and velocity (centre ENU, m and m/s), at the
     /// solution's start point.
     pub targets: Vec<Vector6<f64>>,
@@ -87,11 +89,21 @@ impl JointSmoother {
         )
     }
 
-    fn run(&self, mut f: JointFilter, plots: &[TimedPlot<'_>]) -> Result<JointFilter, FilterError> {
+    fn run(&self, f: JointFilter, plots: &[TimedPlot<'_>]) -> Result<JointFilter, FilterError> {
+        Ok(self.run_with_nis(f, plots)?.0)
+    }
+
+    /// The filter after every plot, and what each plot did.
+    fn run_with_nis(
+        &self,
+        mut f: JointFilter,
+        plots: &[TimedPlot<'_>],
+    ) -> Result<(JointFilter, Vec<JointUpdate>), FilterError> {
+        let mut updates = Vec::with_capacity(plots.len());
         for p in plots {
-            f.update(p)?;
+            updates.push(f.update(p)?);
         }
-        Ok(f)
+        Ok((f, updates))
     }
 
     /// The bound of the estimate from `plots`: the covariance of the constants (biases, then
@@ -148,7 +160,7 @@ impl JointSmoother {
             if targets.is_none() {
                 u = smooth(Some(&u))?;
             }
-            let f = self.run(
+            let (f, updates) = self.run_with_nis(
                 self.filter()?
                     .linearised_at(&state)?
                     .linearised_along(u.clone()),
@@ -168,6 +180,7 @@ impl JointSmoother {
                     updates: f.updates(),
                     iterations,
                     targets: u,
+                    plots: updates,
                 });
             }
             if iterations >= self.options.max_iterations {

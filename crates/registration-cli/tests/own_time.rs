@@ -1,0 +1,160 @@
+//! `estimate` with `timing = "own"` (every plot at its own time, the joint smoother) on
+//! recordings `simulate` writes of radars that do not scan together, end to end through the
+//! command line (issue 12's criteria).
+
+mod common;
+
+use common::{checks, estimate, run, stderr, write};
+use std::path::{Path, PathBuf};
+
+fn scenario_file(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/{name}"))
+}
+
+/// `simulate --model merged` then `estimate` of `seed`; the checks against the truth.
+fn simulated_and_estimated(dir: &Path, scenario: &Path, seed: u64) -> Vec<common::Check> {
+    let rec = common::simulate(dir, scenario, seed, "merged");
+    let out = dir.join(format!("out-{seed}"));
+    estimate(&rec.join("estimate.toml"), &out);
+    checks(&rec, &out)
+}
+
+/// Over `seeds`: the share of estimates within 3σ and the mean z² of the keys `pick` keeps.
+fn consistency(all: &[Vec<common::Check>], pick: impl Fn(&str) -> bool) -> (f64, f64, usize) {
+    let z2: Vec<f64> = all
+        .iter()
+        .flatten()
+        .filter(|c| pick(&c.key))
+        .map(|c| c.z() * c.z())
+        .collect();
+    let within = z2.iter().filter(|v| **v <= 9.0).count() as f64 / z2.len() as f64;
+    (within, z2.iter().sum::<f64>() / z2.len() as f64, z2.len())
+}
+
+#[test]
+fn asynchronous_radars_are_estimated_consistently_through_the_cli() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = scenario_file("async-two-ships.toml");
+    let all: Vec<_> = (1..=20)
+        .map(|seed| simulated_and_estimated(dir.path(), &scenario, seed))
+        .collect();
+    let text = std::fs::read_to_string(dir.path().join("rec-1/estimate.toml")).unwrap();
+    assert!(text.contains("timing = \"own\""), "{text}");
+    let (within, mean_z2, n) = consistency(&all, |_| true);
+    eprintln!(
+        "async-two-ships, 20 seeds: {n} estimates, within 3σ {within:.3}, mean z² {mean_z2:.3}"
+    );
+    assert_eq!(n, 20 * 12);
+    assert!(within >= 0.97, "within 3σ {within}");
+    assert!((0.5..=2.0).contains(&mean_z2), "mean z² {mean_z2}");
+    let b = common::toml_file(&dir.path().join("out-1/biases.toml"));
+    assert_eq!(b["timing"].as_str(), Some("own"));
+    assert_eq!(b["tracks"].as_integer(), Some(1));
+    let residuals = std::fs::read_to_string(dir.path().join("out-1/residuals.csv")).unwrap();
+    assert!(residuals.starts_with("plot,radar,line,time_s,track,nis,dof\n"));
+    // 200 plots of radar 1 and 134 of radar 2, one row each.
+    assert_eq!(residuals.lines().count(), 1 + 200 + 134);
+}
+
+/// Radar 2's clock 0.8 s ahead on three targets: `simulate` asks for the clock offsets, and
+/// `time_offset_2_s` comes out within 3σ of 0.8 s.
+#[test]
+fn a_clock_offset_is_estimated_through_the_cli() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(scenario_file("async-three-targets.toml")).unwrap();
+    // Radar 2's section is the file's last: its clock 0.8 s ahead.
+    let scenario = write(
+        dir.path(),
+        "clock.toml",
+        &format!("{text}\nclock_offset_s = 0.8\n"),
+    );
+    let all: Vec<_> = (1..=5)
+        .map(|seed| simulated_and_estimated(dir.path(), &scenario, seed))
+        .collect();
+    let text = std::fs::read_to_string(dir.path().join("rec-1/estimate.toml")).unwrap();
+    assert!(text.contains("clock_offsets = true"), "{text}");
+    let clock: Vec<&common::Check> = all
+        .iter()
+        .flatten()
+        .filter(|c| c.key == "time_offset_2_s")
+        .collect();
+    assert_eq!(clock.len(), 5);
+    for c in &clock {
+        eprintln!(
+            "time_offset_2_s {:.3} ± {:.3} s (truth {})",
+            c.value, c.sigma, c.truth
+        );
+        assert_eq!(c.truth, 0.8);
+    }
+    let within = clock.iter().filter(|c| c.z().abs() <= 3.0).count();
+    assert!(
+        within >= 4,
+        "time_offset_2_s within 3σ in {within} of 5 seeds"
+    );
+    let (within, mean_z2, _) = consistency(&all, |k| !k.starts_with("time_offset"));
+    eprintln!("the biases: within 3σ {within:.3}, mean z² {mean_z2:.3}");
+    assert!(within >= 0.95, "within 3σ {within}");
+}
+
+#[test]
+fn own_timing_settings_are_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = common::simulate(
+        dir.path(),
+        &scenario_file("async-two-ships.toml"),
+        1,
+        "obem",
+    );
+    let config = std::fs::read_to_string(rec.join("estimate.toml")).unwrap();
+    for (from, to, expected) in [
+        (
+            "timing = \"own\"",
+            "timing = \"later\"",
+            "unknown timing `later`",
+        ),
+        (
+            "estimator = \"map\"",
+            "estimator = \"kalman\"",
+            "estimator must be \"map\"",
+        ),
+        (
+            "target_process_noise = [4.0, 4.0, 0.04000000000000001]",
+            "target_process_noise = [4.0, -1.0]",
+            "three finite numbers >= 0",
+        ),
+        (
+            "timing = \"own\"",
+            "timing = \"paired\"",
+            "target_process_noise applies to timing = \"own\" only",
+        ),
+        (
+            "timing = \"own\"\ntarget_process_noise = [4.0, 4.0, 0.04000000000000001]",
+            "",
+            "pairing_tolerance_s is missing",
+        ),
+    ] {
+        assert!(config.contains(from), "{from} not in {config}");
+        let path = write(&rec, "bad.toml", &config.replace(from, to));
+        let o = run(&[
+            "estimate",
+            "--config",
+            path.to_str().unwrap(),
+            "--out",
+            dir.path().join("bad-out").to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{expected}: {}", stderr(&o));
+        assert!(stderr(&o).contains(expected), "{expected}: {}", stderr(&o));
+        assert!(!dir.path().join("bad-out").exists());
+    }
+    // --compare pairs the plots.
+    let o = run(&[
+        "estimate",
+        "--config",
+        rec.join("estimate.toml").to_str().unwrap(),
+        "--out",
+        dir.path().join("cmp").to_str().unwrap(),
+        "--compare",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--compare"), "{}", stderr(&o));
+}
