@@ -170,10 +170,13 @@ pub fn run(
                     s.spawn(move || rectify_file(survey, i, correction, noise, centre, &path, bar))
                 })
                 .collect();
+            let used = match &outcome.own_time {
+                Some(own) => format!("{} plots at their own times", own.plots.len()),
+                None => format!("{} pairs", outcome.survey.pairs),
+            };
             let title = format!(
-                "radar-registration: {} estimates with ±1σ ({} pairs)",
+                "radar-registration: {} estimates with ±1σ ({used})",
                 cfg.model.name(),
-                outcome.survey.pairs
             );
             let h = &outcome.history;
             let per_block = nis_blocks.per_block();
@@ -197,6 +200,11 @@ pub fn run(
                     utc: outcome.survey.utc_times,
                     first_time_s,
                     batch: matches!(outcome.method, Method::Map | Method::Ml),
+                    unit_of_nis: if outcome.own_time.is_some() {
+                        "plot"
+                    } else {
+                        "pair"
+                    },
                 },
             );
             for j in jobs {

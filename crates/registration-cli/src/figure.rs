@@ -28,7 +28,7 @@ pub struct FigureInput<'a> {
     pub values: &'a [Vec<f64>],
     /// Per component, its 1σ at each time.
     pub sigmas: &'a [Vec<f64>],
-    /// The NIS of the last pass in blocks of pairs, with the pairs per block.
+    /// The NIS of the last pass in blocks of pairs (or plots), with the pairs per block.
     pub nis: (&'a [NisBlock], u64),
     /// Whether the times are Unix seconds (UTC).
     pub utc: bool,
@@ -36,6 +36,8 @@ pub struct FigureInput<'a> {
     pub first_time_s: f64,
     /// A batch estimate without history (MAP, ML): shown as its final value.
     pub batch: bool,
+    /// What one NIS is of: "pair" (paired plots) or "plot" (every plot at its own time).
+    pub unit_of_nis: &'a str,
 }
 
 /// A component's display unit for the figure and the factor from the history's display unit
@@ -84,9 +86,12 @@ pub fn draw_estimates(svg: &Path, png: &Path, f: &FigureInput<'_>) -> Result<(),
     let nis_lo: Vec<f64> = blocks.iter().map(|b| b.band.0).collect();
     let nis_hi: Vec<f64> = blocks.iter().map(|b| b.band.1).collect();
     let line = if per_block > 1 {
-        format!("NIS per measurement, mean of {per_block} pairs")
+        format!(
+            "NIS per measurement, mean of {per_block} {}s",
+            f.unit_of_nis
+        )
     } else {
-        "NIS per measurement, each pair".to_string()
+        format!("NIS per measurement, each {}", f.unit_of_nis)
     };
     if !blocks.is_empty() {
         panels.push(Panel {
