@@ -53,7 +53,14 @@ pub struct ClockOffset {
     pub value_s: f64,
     /// Its 1σ, s.
     pub sigma_s: f64,
+    /// Its 1σ were the biases and the other offsets known, s (`1/√(P⁻¹)_kk`): much below
+    /// `sigma_s` when the data cannot tell the offset from the biases.
+    pub sigma_alone_s: f64,
 }
+
+/// A clock offset whose σ exceeds this many times its σ with the biases known is reported as
+/// not separable from them (its variance inflated a hundredfold by their uncertainty).
+pub const INSEPARABLE_RATIO: f64 = 10.0;
 
 impl ClockOffset {
     /// Its key, `time_offset_N_s`.
@@ -166,6 +173,7 @@ pub fn estimate(
             nis,
         });
     }
+    let information = solution.covariance.clone().try_inverse();
     let clock_offsets = own.clock_offset_sigma_s.map(|prior_s| ClockOffsets {
         prior_s,
         estimates: (1..radars)
@@ -175,10 +183,27 @@ pub fn estimate(
                     radar,
                     value_s: solution.state[k],
                     sigma_s: solution.covariance[(k, k)].max(0.0).sqrt(),
+                    sigma_alone_s: information
+                        .as_ref()
+                        .map_or(f64::NAN, |i| 1.0 / i[(k, k)].max(0.0).sqrt()),
                 }
             })
             .collect(),
     });
+    for c in clock_offsets.iter().flat_map(|c| &c.estimates) {
+        if c.sigma_s > INSEPARABLE_RATIO * c.sigma_alone_s {
+            ui.warn(&format!(
+                "{} = {:.3} ± {:.3} s cannot be told apart from the biases: its σ would be \
+                 {:.3} s were they known. One target on a straight course moves a radar's view \
+                 of it by a constant when its clock is offset, which the radar's offsets absorb; \
+                 targets on other courses (or turning) separate it",
+                c.key(),
+                c.value_s,
+                c.sigma_s,
+                c.sigma_alone_s
+            ));
+        }
+    }
     // A batch estimate has no history: the solution from the first plot to the last.
     let span = (
         plots.first().map_or(0.0, |p| p.time_s),

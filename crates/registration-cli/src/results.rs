@@ -144,10 +144,11 @@ pub fn biases_toml(cfg: &EstimateConfig, o: &Outcome) -> String {
     for c in clock_offsets(o) {
         let _ = writeln!(
             s,
-            "{:<width$} = {{ value = {}, sigma = {} }}  # radar {}'s clock minus radar 1's (not in [covariance])",
+            "{:<width$} = {{ value = {}, sigma = {}, sigma_if_biases_known = {} }}  # radar {}'s clock minus radar 1's (not in [covariance])",
             c.key(),
             toml_float(c.value_s),
             toml_float(c.sigma_s),
+            toml_float(c.sigma_alone_s),
             c.radar + 1
         );
     }
@@ -337,7 +338,7 @@ pub fn biases_json(cfg: &EstimateConfig, o: &Outcome) -> String {
     for c in clock_offsets(o) {
         estimates.insert(
             c.key(),
-            serde_json::json!({"value": c.value_s, "sigma": c.sigma_s, "unit": "s", "symbol": format!("δt{}", c.radar + 1)}),
+            serde_json::json!({"value": c.value_s, "sigma": c.sigma_s, "sigma_if_biases_known": c.sigma_alone_s, "unit": "s", "symbol": format!("δt{}", c.radar + 1)}),
         );
     }
     let v = serde_json::json!({

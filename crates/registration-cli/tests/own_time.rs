@@ -94,6 +94,37 @@ fn a_clock_offset_is_estimated_through_the_cli() {
     let (within, mean_z2, _) = consistency(&all, |k| !k.starts_with("time_offset"));
     eprintln!("the biases: within 3σ {within:.3}, mean z² {mean_z2:.3}");
     assert!(within >= 0.95, "within 3σ {within}");
+    // Three targets on different courses separate the offset: no warning.
+    let b = common::toml_file(&dir.path().join("out-1/biases.toml"));
+    let t = &b["estimates"]["time_offset_2_s"];
+    let ratio = t["sigma"].as_float().unwrap() / t["sigma_if_biases_known"].as_float().unwrap();
+    eprintln!("σ against σ with the biases known: {ratio:.2}");
+    assert!(ratio < 10.0, "{ratio}");
+}
+
+/// One target on a straight course: the clock offset is not separable from radar 2's offsets,
+/// and `estimate` says so.
+#[test]
+fn an_inseparable_clock_offset_is_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = common::simulate(
+        dir.path(),
+        &scenario_file("async-two-ships.toml"),
+        1,
+        "merged",
+    );
+    let config = std::fs::read_to_string(rec.join("estimate.toml")).unwrap();
+    let path = write(
+        &rec,
+        "clock.toml",
+        &config.replace("timing = \"own\"", "timing = \"own\"\nclock_offsets = true"),
+    );
+    let (_, err) = estimate(&path, &dir.path().join("out"));
+    assert!(err.contains("time_offset_2_s"), "{err}");
+    assert!(
+        err.contains("cannot be told apart from the biases"),
+        "{err}"
+    );
 }
 
 #[test]
