@@ -9,6 +9,8 @@
 //! estimator = "map"              # optional: "map" (default), "ml", "ukf", "srukf" or "kalman"
 //! linearisation = "fused"        # "kalman" only: "fused" (default), "iterated" or "measured" (the paper's)
 //! gate = 1e-4                    # outlier gate probability (default 1e-4; 0 turns the gate off)
+//! timing = "paired"              # or "own": every plot at its own time ([`Timing`]), with
+//! # target_process_noise = [1.0, 1.0, 0.1], clock_offsets = false, prior_clock_offset_s = 5.0
 //!
 //! [radar1]
 //! plots = "radar1_plots.csv"     # paths relative to this file
@@ -39,8 +41,7 @@
 
 use crate::error::{InputError, line_col};
 use registration_estimators::{
-    BiasModel, Component, JointSettings, Linearisation, MAX_GATE_PROBABILITY, Method, OutlierGate,
-    PriorSigmas,
+    BiasModel, Component, Linearisation, MAX_GATE_PROBABILITY, Method, OutlierGate, PriorSigmas,
 };
 use registration_frames::Geodetic;
 use registration_recording::csvio::{Quantity, TableFormat};
@@ -179,30 +180,7 @@ pub struct RadarInput {
     pub nav_format: TableFormat,
 }
 
-/// How plots of different radars are brought together.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Timing {
-    /// Plots of one track closer in time than `pairing_tolerance_s` form an epoch, taken as
-    /// simultaneous (for radars that scan together).
-    Paired,
-    /// Every plot at its own time: the joint smoother (batch MAP with every track's trajectory,
-    /// [`registration_estimators::JointSmoother`]), for radars that do not scan together.
-    Own(OwnTiming),
-}
-
-/// The settings of [`Timing::Own`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct OwnTiming {
-    /// The targets' white-noise acceleration, spectral density per axis (east, north, up),
-    /// m²/s³.
-    pub process_noise: [f64; 3],
-    /// `Some(σ)`: the clock offsets of radars 2.. (s, radar 1 the reference) are estimated with
-    /// this zero-mean prior 1σ.
-    pub clock_offset_sigma_s: Option<f64>,
-}
-
-/// The default prior 1σ of a clock offset, seconds.
-pub const DEFAULT_PRIOR_CLOCK_OFFSET_S: f64 = 5.0;
+pub use timing::{DEFAULT_PRIOR_CLOCK_OFFSET_S, OwnTiming, Timing};
 
 /// A validated configuration.
 #[derive(Debug, Clone, PartialEq)]
@@ -360,77 +338,9 @@ impl EstimateConfig {
             ));
         }
 
-        let timing = match &raw.timing {
-            None => "paired",
-            Some(t) => match t.get_ref().as_str() {
-                "paired" => "paired",
-                "own" => "own",
-                other => {
-                    return Err(bad(
-                        t.span(),
-                        "timing",
-                        format!(
-                            "unknown timing `{}`: use \"paired\" (plots of the radars closer in \
-                             time than pairing_tolerance_s taken together) or \"own\" (every plot \
-                             at its own time)",
-                            quoted(other)
-                        ),
-                    ));
-                }
-            },
-        };
-        let own_only = [
-            (
-                "target_process_noise",
-                raw.target_process_noise.as_ref().map(|s| s.span()),
-            ),
-            (
-                "clock_offsets",
-                raw.clock_offsets.as_ref().map(|s| s.span()),
-            ),
-            (
-                "prior_clock_offset_s",
-                raw.prior_clock_offset_s.as_ref().map(|s| s.span()),
-            ),
-        ];
-        if timing == "paired"
-            && let Some((key, Some(span))) = own_only.iter().find(|(_, s)| s.is_some())
-        {
-            return Err(bad(
-                span.clone(),
-                key,
-                format!("{key} applies to timing = \"own\" only (every plot at its own time)"),
-            ));
-        }
-        let tol = match &raw.pairing_tolerance_s {
-            Some(tol) if !(tol.get_ref().is_finite() && *tol.get_ref() >= 0.0) => {
-                return Err(bad(
-                    tol.span(),
-                    "pairing_tolerance_s",
-                    format!("must be a finite number >= 0 s, got {}", tol.get_ref()),
-                ));
-            }
-            Some(tol) => Some(tol),
-            None if timing == "paired" => {
-                return Err(InputError::file(
-                    file,
-                    "pairing_tolerance_s is missing: plots of the radars closer in time than \
-                     this (seconds) are taken together; or timing = \"own\" uses every plot at \
-                     its own time",
-                )
-                .key("pairing_tolerance_s"));
-            }
-            None => None,
-        };
-        let prior_value = |v: &Option<Spanned<f64>>, key: &str, default: f64| match v {
-            None => Ok(default),
-            Some(s) if s.get_ref().is_finite() && *s.get_ref() > 0.0 => Ok(*s.get_ref()),
-            Some(s) => Err(bad(
-                s.span(),
-                key,
-                format!("a prior 1σ must be finite and > 0, got {}", s.get_ref()),
-            )),
-        };
+        let (timing, tol) = timing::parse(&raw, file, &bad)?;
+        let prior_value =
+            |v: &Option<Spanned<f64>>, key: &str, default: f64| prior_value(v, key, default, &bad);
         let prior = PriorSigmas {
             range_m: prior_value(&raw.prior_range_m, "prior_range_m", DEFAULT_PRIOR_RANGE_M)?,
             range_gain: prior_value(
@@ -606,59 +516,6 @@ impl EstimateConfig {
             Some(e) => Method::parse(e.get_ref(), linearisation)
                 .map_err(|m| bad(e.span(), "estimator", m))?,
         };
-        let timing = if timing == "paired" {
-            Timing::Paired
-        } else {
-            if let Some(e) = &raw.estimator
-                && e.get_ref() != "map"
-            {
-                return Err(bad(
-                    e.span(),
-                    "estimator",
-                    format!(
-                        "timing = \"own\" uses the joint smoother (MAP with every track's \
-                         trajectory); estimator must be \"map\" or left out, got `{}`",
-                        quoted(e.get_ref())
-                    ),
-                ));
-            }
-            if let Some(l) = &raw.linearisation {
-                return Err(bad(
-                    l.span(),
-                    "linearisation",
-                    "linearisation applies to estimator = \"kalman\" only, not to timing = \"own\""
-                        .into(),
-                ));
-            }
-            let process_noise = match &raw.target_process_noise {
-                None => JointSettings::default().process_noise,
-                Some(q) => match q.get_ref().as_slice() {
-                    [e, n, u] if [e, n, u].iter().all(|v| v.is_finite() && **v >= 0.0) => {
-                        [*e, *n, *u]
-                    }
-                    other => {
-                        return Err(bad(
-                            q.span(),
-                            "target_process_noise",
-                            format!(
-                                "three finite numbers >= 0 (east, north, up; m²/s³, the \
-                                 targets' white-noise acceleration), got {other:?}"
-                            ),
-                        ));
-                    }
-                },
-            };
-            let sigma = prior_value(
-                &raw.prior_clock_offset_s,
-                "prior_clock_offset_s",
-                DEFAULT_PRIOR_CLOCK_OFFSET_S,
-            )?;
-            let clock = raw.clock_offsets.as_ref().is_some_and(|c| *c.get_ref());
-            Timing::Own(OwnTiming {
-                process_noise,
-                clock_offset_sigma_s: clock.then_some(sigma),
-            })
-        };
         let gate = match &raw.gate {
             None => OutlierGate::default(),
             Some(g) => OutlierGate::new(*g.get_ref()).ok_or_else(|| {
@@ -699,7 +556,29 @@ impl EstimateConfig {
     }
 }
 
+/// A prior 1σ from `v` (finite and > 0), `default` when absent.
+fn prior_value(
+    v: &Option<Spanned<f64>>,
+    key: &str,
+    default: f64,
+    bad: &Bad<'_>,
+) -> Result<f64, InputError> {
+    match v {
+        None => Ok(default),
+        Some(s) if s.get_ref().is_finite() && *s.get_ref() > 0.0 => Ok(*s.get_ref()),
+        Some(s) => Err(bad(
+            s.span(),
+            key,
+            format!("a prior 1σ must be finite and > 0, got {}", s.get_ref()),
+        )),
+    }
+}
+
+/// An error at a span of the configuration's text, naming the key.
+type Bad<'a> = dyn Fn(std::ops::Range<usize>, &str, String) -> InputError + 'a;
+
 mod format;
+mod timing;
 
 #[cfg(test)]
 mod tests;
