@@ -15,19 +15,23 @@ use crate::error::Error;
 use crate::figure;
 use crate::output;
 use crate::recording::{self, Survey};
-use crate::text::{push_fixed, toml_float};
 use crate::ui::Ui;
 use registration_estimators::{
     BiasModel, Correction, Epoch, EpochSource, Estimate, Estimator, FilterError, Linearisation,
-    Method, OutlierGate, Rejection, TrueBiases, estimate_gated,
+    Method, OutlierGate, TrueBiases, estimate_gated,
 };
-use registration_frames::Polar;
 use registration_frames::{EnuFrame, Geodetic};
-use registration_recording::{Event, History, NisBlocks, NisFit};
-use registration_sensor::MeasurementNoise;
-use std::fmt::Write as _;
-use std::io::Write as _;
+use registration_recording::{Event, History, NisFit};
 use std::path::Path;
+
+mod rectified;
+mod residuals;
+
+pub use rectified::{
+    RECTIFIED_HEADER, RECTIFIED_VALUES, RectifiedPlot, for_each_rectified, rectify_file,
+};
+pub use residuals::{RESIDUALS_HEADER, RejectedPair};
+use residuals::{rejected_pairs, write_residuals};
 
 /// Plots (all radars) from which the rectification shows a progress bar.
 const PROGRESS_MIN_PLOTS: u64 = 100_000;
@@ -402,120 +406,6 @@ pub fn estimate(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Outcom
     })
 }
 
-/// The header of `residuals.csv`.
-pub const RESIDUALS_HEADER: &str = "pair,time_s,track,nis,misfit,dof,rejected\n";
-
-/// Writes `residuals.csv`: per pair of the recording, its NIS in the last pass (empty for a
-/// rejected pair), its misfit at the final estimate (the gate's statistic; empty where the exact
-/// model cannot predict it) with its degrees of freedom, and whether the gate rejected it.
-/// Writes `residuals.csv`, and returns the last pass's NIS in blocks for the figure (at most
-/// [`NIS_FIGURE_POINTS`] blocks, rejected pairs left out).
-fn write_residuals(
-    cfg: &EstimateConfig,
-    o: &Outcome,
-    ui: &Ui,
-    path: &Path,
-) -> Result<NisBlocks, Error> {
-    let mut blocks = NisBlocks::new(o.history.nis.len() as u64, NIS_FIGURE_POINTS);
-    if let Some(own) = &o.own_time {
-        let text = crate::own_time::residuals_csv(own, &mut blocks);
-        std::fs::write(path, text).map_err(|e| Error::write(path, e))?;
-        return Ok(blocks);
-    }
-    let file = std::fs::File::create(path).map_err(|e| Error::write(path, e))?;
-    let mut w = std::io::BufWriter::with_capacity(1 << 17, file);
-    let io = |e: std::io::Error| Error::write(path, e);
-    w.write_all(RESIDUALS_HEADER.as_bytes()).map_err(io)?;
-    let at = registration_estimators::MisfitModel::new(&o.model, &o.state, cfg.radars.len())
-        .map_err(|e| Error::Failure(format!("the estimate cannot be evaluated: {e}")))?;
-    let mut rejected = o.rejected.iter().map(|r| r.rejection.epoch).peekable();
-    let mut used = 0usize;
-    let mut line = String::with_capacity(128);
-    recording::for_each_epoch(cfg, &o.survey, ui, "writing residuals", |k, event| {
-        let Event::Epoch { epoch, .. } = event else {
-            return Ok(());
-        };
-        let is_rejected = rejected.next_if(|&r| r as u64 == k).is_some();
-        let nis = if is_rejected {
-            String::new()
-        } else {
-            used += 1;
-            o.history
-                .nis
-                .get(used - 1)
-                .filter(|v| v.is_finite())
-                .map_or(String::new(), |v| toml_float(*v))
-        };
-        if !is_rejected && let Some(v) = o.history.nis.get(used - 1) {
-            blocks.add(epoch.time_s, *v, 3 * (epoch.sightings.len() - 1));
-        }
-        let m = at.misfit(epoch)?;
-        line.clear();
-        let _ = writeln!(
-            line,
-            "{},{},{},{nis},{},{},{}",
-            k + 1,
-            toml_float(epoch.time_s),
-            epoch.track,
-            m.map_or(String::new(), |m| toml_float(m.chi2)),
-            3 * (epoch.sightings.len() - 1),
-            u8::from(is_rejected)
-        );
-        w.write_all(line.as_bytes()).map_err(io)
-    })?;
-    w.flush().map_err(io)?;
-    Ok(blocks)
-}
-
-/// At most this many NIS points in the figure (blocks of consecutive pairs).
-const NIS_FIGURE_POINTS: u64 = 400;
-
-/// A pair the outlier gate left out.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RejectedPair {
-    /// The pair's time (its first plot's), seconds.
-    pub time_s: f64,
-    /// Its track.
-    pub track: u32,
-    /// Its plots: radar index and line in that radar's plot file.
-    pub plots: Vec<(usize, u64)>,
-    /// What the gate found.
-    pub rejection: Rejection,
-}
-
-/// The rejected pairs with their plots' lines (one more grouping pass, only if there are any).
-fn rejected_pairs(
-    cfg: &EstimateConfig,
-    survey: &Survey,
-    ui: &Ui,
-    rejected: &[Rejection],
-) -> Result<Vec<RejectedPair>, Error> {
-    let mut out = Vec::with_capacity(rejected.len());
-    if rejected.is_empty() {
-        return Ok(out);
-    }
-    let mut next = rejected.iter().peekable();
-    recording::for_each_epoch(cfg, survey, ui, "listing rejected pairs", |k, event| {
-        if let Event::Epoch { epoch, plots } = event
-            && let Some(r) = next.next_if(|r| r.epoch as u64 == k)
-        {
-            out.push(RejectedPair {
-                time_s: epoch.time_s,
-                track: epoch.track,
-                plots: plots.iter().map(|(i, p)| (*i, p.plot.line)).collect(),
-                rejection: *r,
-            });
-        }
-        Ok(())
-    })?;
-    Ok(out)
-}
-
-/// The header of the rectified plot files.
-pub const RECTIFIED_HEADER: &str = "time_s,track,range_m,azimuth_deg,elevation_deg,\
-east_m,north_m,up_m,cov_ee_m2,cov_en_m2,cov_eu_m2,cov_nn_m2,cov_nu_m2,cov_uu_m2,\
-lat_deg,lon_deg,height_m,x_m,y_m,z_m,centre_east_m,centre_north_m,centre_up_m\n";
-
 /// The fusion centre: radar 1's site at its first navigation fix (or its fixed site), the ENU
 /// frame every radar's rectified plots are also given in.
 pub fn fusion_centre(cfg: &EstimateConfig, survey: &Survey) -> Result<EnuFrame, Error> {
@@ -529,127 +419,4 @@ pub fn fusion_centre(cfg: &EstimateConfig, survey: &Survey) -> Result<EnuFrame, 
         (_, None) => return Err(Error::Failure("radar 1 has no site".into())),
     };
     Ok(EnuFrame::at(g))
-}
-
-/// Columns of [`RECTIFIED_HEADER`] after `time_s` and `track`.
-pub const RECTIFIED_VALUES: usize = 21;
-
-/// Decimals written of each of the [`RECTIFIED_VALUES`] columns: millimetres, 1e-7° (about
-/// 1 cm at 100 km), 1e-9° of latitude and longitude.
-const RECTIFIED_DECIMALS: [usize; RECTIFIED_VALUES] = [
-    3, 7, 7, 3, 3, 3, 3, 3, 3, 3, 3, 3, 9, 9, 3, 3, 3, 3, 3, 3, 3,
-];
-
-/// One plot rectified with the estimate: its time, track and line (row) and the values of the
-/// columns of [`RECTIFIED_HEADER`] after `time_s` and `track`, in that order.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RectifiedPlot {
-    /// Time, seconds.
-    pub time_s: f64,
-    /// Track id.
-    pub track: u32,
-    /// Line of the plot in its file (row + 1 for plots in memory).
-    pub line: u64,
-    /// Range, azimuth, elevation (m, °), ENU (m), its covariance (m², upper triangle by rows),
-    /// latitude, longitude (°), height, ECEF and the fusion centre's ENU (m).
-    pub values: [f64; RECTIFIED_VALUES],
-}
-
-/// Calls `visit` with every plot of radar `radar`, rectified by `correction` (with the radar's
-/// `noise` and the bias estimate's uncertainty propagated) and given in the radar's frame,
-/// geodetic, ECEF and the fusion `centre`'s ENU; returns the number of plots.
-pub fn for_each_rectified(
-    survey: &Survey,
-    radar: usize,
-    correction: &Correction,
-    noise: &MeasurementNoise,
-    centre: &EnuFrame,
-    mut visit: impl FnMut(&RectifiedPlot) -> Result<(), Error>,
-) -> Result<u64, Error> {
-    let mut next = recording::located_plots(survey, radar)?;
-    let mut rows = 0u64;
-    while let Some(loc) = next().map_err(Error::Input)? {
-        let (enu, cov) = correction.rectify(radar, &loc.plot.measurement, noise);
-        let point = loc.frame.point(enu);
-        let ecef = point.to_ecef().vector();
-        let geo = point.to_geodetic().map_err(|e| {
-            Error::Failure(format!(
-                "{}:{}: the rectified plot has no geodetic position: {e}",
-                survey.plots_name(radar),
-                loc.plot.line
-            ))
-        })?;
-        let in_centre = centre.point_from_ecef(&point.to_ecef()).xyz();
-        let polar = Polar::from_cartesian(&enu);
-        let mut az = polar.azimuth_deg();
-        if az >= 360.0 - 5e-8 {
-            az = 0.0; // would print as 360.0000000
-        }
-        visit(&RectifiedPlot {
-            time_s: loc.plot.time_s,
-            track: loc.plot.track,
-            line: loc.plot.line,
-            values: [
-                polar.range_m(),
-                az,
-                polar.elevation_deg(),
-                enu.x,
-                enu.y,
-                enu.z,
-                cov[(0, 0)],
-                cov[(0, 1)],
-                cov[(0, 2)],
-                cov[(1, 1)],
-                cov[(1, 2)],
-                cov[(2, 2)],
-                geo.lat_deg(),
-                geo.lon_deg(),
-                geo.height_m(),
-                ecef.x,
-                ecef.y,
-                ecef.z,
-                in_centre.x,
-                in_centre.y,
-                in_centre.z,
-            ],
-        })?;
-        rows += 1;
-    }
-    Ok(rows)
-}
-
-/// Writes radar `radar`'s rectified plots ([`for_each_rectified`]) to `path` as CSV
-/// ([`RECTIFIED_HEADER`]).
-pub fn rectify_file(
-    survey: &Survey,
-    radar: usize,
-    correction: &Correction,
-    noise: &MeasurementNoise,
-    centre: &EnuFrame,
-    path: &Path,
-    bar: &indicatif::ProgressBar,
-) -> Result<u64, Error> {
-    let file = std::fs::File::create(path).map_err(|e| Error::write(path, e))?;
-    let mut w = std::io::BufWriter::with_capacity(1 << 17, file);
-    let io = |e: std::io::Error| Error::write(path, e);
-    w.write_all(RECTIFIED_HEADER.as_bytes()).map_err(io)?;
-    let mut line: Vec<u8> = Vec::with_capacity(384);
-    let mut rows = 0u64;
-    for_each_rectified(survey, radar, correction, noise, centre, |p| {
-        line.clear();
-        let _ = write!(line, "{},{}", p.time_s, p.track);
-        for (x, d) in p.values.iter().zip(RECTIFIED_DECIMALS) {
-            line.push(b',');
-            push_fixed(&mut line, *x, d);
-        }
-        line.push(b'\n');
-        w.write_all(&line).map_err(io)?;
-        rows += 1;
-        if rows.is_multiple_of(8192) {
-            bar.inc(8192);
-        }
-        Ok(())
-    })?;
-    w.flush().map_err(io)?;
-    Ok(rows)
 }
