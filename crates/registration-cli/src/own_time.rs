@@ -144,14 +144,12 @@ pub fn estimate(
         },
         ..JointSmoother::new(&cfg.model, &cfg.prior, radars, centre)
     };
-    let bar = ui.bar(0, "estimating (every plot at its own time)", "plots", false);
     let solution = smoother.estimate(&plots).map_err(|e| {
         Error::Failure(format!(
             "the joint smoother failed on {} plots: {e}",
             plots.len()
         ))
     })?;
-    bar.finish_and_clear();
     let n = cfg.model.len();
     let estimates = Estimate::all_of(
         cfg.model.components(),
@@ -173,22 +171,24 @@ pub fn estimate(
             nis,
         });
     }
-    let information = solution.covariance.clone().try_inverse();
-    let clock_offsets = own.clock_offset_sigma_s.map(|prior_s| ClockOffsets {
-        prior_s,
-        estimates: (1..radars)
-            .map(|radar| {
-                let k = n + radar - 1;
-                ClockOffset {
-                    radar,
-                    value_s: solution.state[k],
-                    sigma_s: solution.covariance[(k, k)].max(0.0).sqrt(),
-                    sigma_alone_s: information
-                        .as_ref()
-                        .map_or(f64::NAN, |i| 1.0 / i[(k, k)].max(0.0).sqrt()),
-                }
-            })
-            .collect(),
+    let clock_offsets = own.clock_offset_sigma_s.map(|prior_s| {
+        let information = solution.covariance.clone().try_inverse();
+        ClockOffsets {
+            prior_s,
+            estimates: (1..radars)
+                .map(|radar| {
+                    let k = n + radar - 1;
+                    ClockOffset {
+                        radar,
+                        value_s: solution.state[k],
+                        sigma_s: solution.covariance[(k, k)].max(0.0).sqrt(),
+                        sigma_alone_s: information
+                            .as_ref()
+                            .map_or(f64::NAN, |i| 1.0 / i[(k, k)].max(0.0).sqrt()),
+                    }
+                })
+                .collect(),
+        }
     });
     for c in clock_offsets.iter().flat_map(|c| &c.estimates) {
         if c.sigma_s > INSEPARABLE_RATIO * c.sigma_alone_s {
