@@ -9,7 +9,8 @@
 //! estimator = "map"              # optional: "map" (default), "ml", "ukf", "srukf" or "kalman"
 //! linearisation = "fused"        # "kalman" only: "fused" (default), "iterated" or "measured" (the paper's)
 //! gate = 1e-4                    # outlier gate probability (default 1e-4; 0 turns the gate off)
-//! timing = "paired"              # or "own": every plot at its own time ([`Timing`]), with
+//! timing = "paired"              # the default with pairing_tolerance_s; "own" (the default
+//! # without it): every plot at its own time ([`Timing`]), with
 //! # target_process_noise = [1.0, 1.0, 0.1], clock_offsets = false, prior_clock_offset_s = 5.0
 //!
 //! [radar1]

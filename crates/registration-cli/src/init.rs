@@ -13,7 +13,7 @@ use crate::ui::Ui;
 use registration_frames::Geodetic;
 use registration_recording::csvio::infer::{self, InferredNavigation, SAMPLE_ROWS};
 use registration_recording::csvio::open_source;
-use registration_recording::quoted;
+use registration_recording::{SIMULTANEOUS_SHARE, quoted};
 use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
 use text::{nmea_line, one_line, summary_table, table_keys, toml_path, toml_string};
@@ -275,23 +275,24 @@ pub fn run(args: &InitArgs, ui: &Ui) -> Result<Initialised, Error> {
          `estimate --compare` scores them on these data",
         toml_string(DEFAULT_MODEL)
     );
-    let _ = writeln!(
-        s,
+    let estimator_line = format!(
         "estimator = \"{}\"  # the default (maximum a posteriori on the exact model); \"ml\", \
          \"ukf\", \"srukf\",\n# or \"kalman\" with linearisation = \"fused\", \"iterated\" or \
-         \"measured\" (the paper's)",
+         \"measured\" (the paper's)\n",
         registration_estimators::Method::default().name()
     );
-    let _ = writeln!(
-        s,
-        "pairing_tolerance_s = {}  # {}",
+    let paired_line = format!(
+        "pairing_tolerance_s = {}  # {}\n# gate = 1e-4  # the outlier gate (the default; 0 turns \
+         it off)\n",
         toml_float(tolerance),
         tolerance_why
     );
+    s += &estimator_line;
+    s += &paired_line;
     let _ = writeln!(
         s,
         "prior_range_m = {}  # prior 1σ (zero mean): the defaults\nprior_range_gain = {}\n\
-         prior_angle_deg = {}\n# gate = 1e-4  # the outlier gate (the default; 0 turns it off)",
+         prior_angle_deg = {}",
         toml_float(DEFAULT_PRIOR_RANGE_M),
         toml_float(DEFAULT_PRIOR_RANGE_GAIN),
         toml_float(DEFAULT_PRIOR_ANGLE_DEG)
@@ -380,11 +381,6 @@ pub fn run(args: &InitArgs, ui: &Ui) -> Result<Initialised, Error> {
             toml_float(e)
         );
     }
-    let _ = writeln!(
-        summary,
-        "pairing_tolerance_s = {} ({tolerance_why})",
-        toml_float(tolerance)
-    );
     for w in &warnings {
         ui.warn(w);
     }
@@ -396,12 +392,51 @@ pub fn run(args: &InitArgs, ui: &Ui) -> Result<Initialised, Error> {
 
     // What `estimate` will make of it: the configuration must load; the recording is checked
     // as `estimate` checks it (its findings printed as warnings).
-    let cfg = EstimateConfig::from_toml_str(&s, &out_name, &dir).map_err(|e| {
-        Error::Failure(format!(
-            "init wrote a configuration that estimate refuses (a bug; please report it): {e}"
-        ))
-    })?;
+    let load = |s: &str| {
+        EstimateConfig::from_toml_str(s, &out_name, &dir).map_err(|e| {
+            Error::Failure(format!(
+                "init wrote a configuration that estimate refuses (a bug; please report it): {e}"
+            ))
+        })
+    };
+    // Radars whose plots are not at radar 1's times (within a small share of the tolerance,
+    // the median over the plots looked at, known clock offsets applied): every plot at its
+    // own time.
+    let shifted = |i: usize| -> Vec<f64> {
+        let dt = args.time_offsets_s.get(i).copied().unwrap_or(0.0);
+        plots[i].times_s.iter().map(|t| t + dt).collect()
+    };
+    let reference = shifted(0);
+    let mismatch = (1..n)
+        .filter_map(|i| infer::median_time_mismatch_s(&reference, &shifted(i)))
+        .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.max(d))));
+    let own = mismatch.is_some_and(|d| d > SIMULTANEOUS_SHARE * tolerance);
+    if let Some(d) = mismatch.filter(|_| own) {
+        s = s
+            .replacen(&estimator_line, &own_estimator_line(), 1)
+            .replacen(&paired_line, &own_timing_lines(d), 1);
+        let _ = writeln!(
+            summary,
+            "timing = \"own\": {}; every plot is used at its own time",
+            mismatch_words(d)
+        );
+    } else {
+        let _ = writeln!(
+            summary,
+            "pairing_tolerance_s = {} ({tolerance_why})",
+            toml_float(tolerance)
+        );
+    }
+    let cfg = load(&s)?;
     match crate::recording::survey(&cfg, ui) {
+        Ok(sv) if own => {
+            let counts: Vec<String> = sv.plots.iter().map(u64::to_string).collect();
+            let _ = writeln!(
+                summary,
+                "estimate reads the recording as configured: {} plots, each at its own time",
+                counts.join(" + "),
+            );
+        }
         Ok(sv) => {
             let counts: Vec<String> = sv.plots.iter().map(u64::to_string).collect();
             let _ = writeln!(
@@ -426,6 +461,42 @@ pub fn run(args: &InitArgs, ui: &Ui) -> Result<Initialised, Error> {
 
     write_atomically(&args.out, &dir, &s, args.force)?;
     Ok(Initialised { config: s, summary })
+}
+
+/// The estimator line of a configuration with every plot at its own time.
+fn own_estimator_line() -> String {
+    "estimator = \"map\"  # timing = \"own\" takes the joint smoother: maximum a posteriori over the \
+     biases\n# and every track's trajectory\n"
+        .to_string()
+}
+
+/// What a median time mismatch `mismatch_s` between radars' plots means, in words.
+fn mismatch_words(mismatch_s: f64) -> String {
+    format!(
+        "the radars' plots are a median {mismatch_s:.3} s from radar 1's nearest (in the rows \
+         looked at)"
+    )
+}
+
+/// The timing lines for radars that do not scan together (see [`mismatch_words`]).
+fn own_timing_lines(mismatch_s: f64) -> String {
+    let q = registration_estimators::JointSettings::default().process_noise;
+    format!(
+        "# The radars do not scan together: {}.\n\
+         # So every plot is used at its own time (timing = \"paired\" with pairing_tolerance_s\n\
+         # would take plots that far apart as simultaneous, the target's motion between them in\n\
+         # no covariance).\n\
+         timing = \"own\"\n\
+         target_process_noise = [{}, {}, {}]  # m²/s³ per axis (east, north, up): the targets' \
+         white-noise\n# acceleration (the default); set it from how your targets manoeuvre\n\
+         # clock_offsets = true  # estimate radars 2..'s clock offsets against radar 1's \
+         (time_offset_N_s);\n# separable with several targets on different courses or a \
+         manoeuvring one\n",
+        mismatch_words(mismatch_s).replace(" (in", "\n# (in"),
+        toml_float(q[0]),
+        toml_float(q[1]),
+        toml_float(q[2])
+    )
 }
 
 /// Writes `text` to `out` through a temporary file in `dir`, renamed; an existing `out` is

@@ -35,10 +35,11 @@ The configuration (TOML; unknown keys are refused; paths relative to it):
   model = \"obem\"              # \"obem\", \"aam\", \"merged\", or a list of component keys, e.g.
                               # [\"range_offset_1_m\", \"azimuth_minus_yaw_1_deg\", \"elevation_2_deg\"]
   pairing_tolerance_s = 0.5   # plots of one track this close in time form a pair (an epoch)
-  timing = \"paired\"          # optional: \"paired\" (default; the pairs above, for radars that scan
-                              # together) or \"own\" (every plot at its own time: the joint smoother,
-                              # MAP over the biases and every track's trajectory; no pairing_tolerance_s,
-                              # no gate, estimator \"map\"), with, for \"own\" only:
+  timing = \"paired\"          # optional: \"paired\" (the pairs above, for radars that scan together;
+                              # the default with pairing_tolerance_s) or \"own\" (every plot at its
+                              # own time: the joint smoother, MAP over the biases and every track's
+                              # trajectory; no pairing_tolerance_s, no gate, estimator \"map\"; the
+                              # default without pairing_tolerance_s), with, for \"own\" only:
   target_process_noise = [1.0, 1.0, 0.1]  # the targets' white-noise acceleration, m²/s³ per
                               # axis east, north, up (default shown)
   clock_offsets = false       # true: estimate radars 2..'s clock offsets time_offset_N_s (their
@@ -126,7 +127,10 @@ log (lines starting with `$`, checksums checked; height = GGA altitude + geoid s
 ellipsoidal) or a table (lat, lon, height). Not inferred: the noise sigmas (placeholders 50 m,
 0.5 deg, 0.5 deg are written, with a warning: set them from the radars' specifications), clock
 offsets (give --time-offset-s), which flag value is good, km against nautical miles without a
-suffix. The recording is then checked as `estimate` checks it; its unit warnings are printed.
+suffix. Timing: radars whose plots are a median more than a tenth of the pairing tolerance from
+radar 1's nearest plot time (the rows looked at, --time-offset-s applied) do not scan together;
+then timing = \"own\" is written (every plot at its own time) instead of pairing_tolerance_s.
+The recording is then checked as `estimate` checks it; its unit warnings are printed.
 
 Bad input (a file missing or unreadable, no header, a column that cannot be identified, counts of
 --plots and --navigation that differ, a bad site:) exits with 2 and writes nothing. The file is

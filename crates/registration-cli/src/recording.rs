@@ -20,7 +20,7 @@ use registration_recording::csvio::PLOT_COLUMNS;
 use registration_recording::csvio::{Input, NavReader, PlotReader, STDIN, TableFormat};
 use registration_recording::{
     Event, FnSource, Grouped, Grouper, Located, NavFix, NavStats, NavTrack, Plot, PlotStats,
-    RadarRecording, Site, SiteTrack, Source, Timed, stream,
+    RadarRecording, SIMULTANEOUS_SHARE, Site, SiteTrack, Source, Timed, stream,
 };
 use registration_sensor::MeasurementNoise;
 use std::path::{Path, PathBuf};
@@ -168,6 +168,13 @@ pub enum Origin {
 }
 
 impl Survey {
+    /// Whether the epochs' plots are simultaneous enough for `timing = "paired"`: their mean
+    /// time spread is within [`SIMULTANEOUS_SHARE`] of `tolerance_s`. Radars that scan at their
+    /// own times fail it, and are better served by `timing = "own"`.
+    pub fn paired_plots_simultaneous(&self, tolerance_s: f64) -> bool {
+        self.epoch_spread_s.0 <= SIMULTANEOUS_SHARE * tolerance_s
+    }
+
     /// The name of radar `radar`'s plots in messages (a file, or an array such as `plots[0]`).
     pub fn plots_name(&self, radar: usize) -> &str {
         match &self.origin {
@@ -196,6 +203,9 @@ pub struct Survey {
     pub navigation: Vec<Option<NavExtent>>,
     /// Number of distinct tracks seen in epochs.
     pub tracks: usize,
+    /// The mean and the largest time spread of an epoch's plots (latest minus earliest), seconds
+    /// (0 without epochs): how far paired plots are from simultaneous.
+    pub epoch_spread_s: (f64, f64),
     /// Whether every radar's plot times are in UTC (Unix seconds or ISO 8601), so that a figure
     /// can show them as UTC; otherwise they are seconds of an epoch the files do not state.
     pub utc_times: bool,
@@ -318,6 +328,7 @@ fn count<S: Source<Item = Plot, Error = InputError>>(
     let mut pairs = 0u64;
     let mut span = vec![(f64::NAN, f64::NAN); n];
     let mut tracks = std::collections::BTreeSet::new();
+    let mut spread = (0.0f64, 0.0f64);
     let mut stats = vec![PlotStats::default(); n];
     let mut seen = |i: usize, p: &Plot| {
         let t = p.time_s;
@@ -333,6 +344,12 @@ fn count<S: Source<Item = Plot, Error = InputError>>(
             Grouped::Epoch(members) => {
                 pairs += 1;
                 tracks.insert(members[0].1.track());
+                let (lo, hi) = members
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |a, m| {
+                        (a.0.min(m.1.time_s), a.1.max(m.1.time_s))
+                    });
+                spread = (spread.0 + (hi - lo), spread.1.max(hi - lo));
                 for (r, p) in members {
                     seen(r, &p);
                 }
@@ -365,6 +382,14 @@ fn count<S: Source<Item = Plot, Error = InputError>>(
         span_s: span,
         navigation: navigation.to_vec(),
         tracks: tracks.len(),
+        epoch_spread_s: (
+            if pairs > 0 {
+                spread.0 / pairs as f64
+            } else {
+                0.0
+            },
+            spread.1,
+        ),
         utc_times,
     })
 }
@@ -554,6 +579,14 @@ fn reported(cfg: &EstimateConfig, survey: Survey, ui: &Ui) -> Result<Survey, Inp
     }
     for f in &survey.findings {
         ui.warn(f);
+    }
+    if !survey.paired_plots_simultaneous(cfg.pairing_tolerance_s) {
+        ui.warn(&format!(
+            "the paired plots are not simultaneous: their times differ by {:.3} s on average (up \
+             to {:.3} s), and a target's motion in that time is in no covariance; the radars seem \
+             to scan at their own times: timing = \"own\" uses every plot at its own time",
+            survey.epoch_spread_s.0, survey.epoch_spread_s.1
+        ));
     }
     if survey.unpaired.iter().any(|&u| u > 0) {
         let counts: Vec<String> = cfg

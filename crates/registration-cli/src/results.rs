@@ -341,7 +341,7 @@ pub fn biases_json(cfg: &EstimateConfig, o: &Outcome) -> String {
             serde_json::json!({"value": c.value_s, "sigma": c.sigma_s, "sigma_if_biases_known": c.sigma_alone_s, "unit": "s", "symbol": format!("δt{}", c.radar + 1)}),
         );
     }
-    let v = serde_json::json!({
+    let mut v = serde_json::json!({
         "timing": if o.own_time.is_some() { "own" } else { "paired" },
         "version": format!("radar-registration {}", env!("CARGO_PKG_VERSION")),
         "configuration": cfg.file,
@@ -360,6 +360,13 @@ pub fn biases_json(cfg: &EstimateConfig, o: &Outcome) -> String {
             "internal": internal,
         },
     });
+    if let Some(own) = &o.own_time {
+        v["pairs_used"] = 0.into();
+        v["plots_used"] = own.plots.iter().filter(|p| p.nis.is_some()).count().into();
+        v["target_process_noise_m2ps3"] = own.process_noise.to_vec().into();
+        v["smoother_iterations"] = own.iterations.into();
+        v["prior_clock_offset_s"] = own.clock_offsets.as_ref().map(|c| c.prior_s).into();
+    }
     let mut text = serde_json::to_string_pretty(&v).expect("plain JSON values");
     text.push('\n');
     text

@@ -47,36 +47,6 @@ fn same_estimates(a: &Path, b: &Path, rel: f64) -> f64 {
     worst
 }
 
-/// NMEA RMC + GGA sentences at 1 Hz, linear between the simulated fixes, with a geoid
-/// separation of −8.5 m; times of day after 08:00:00 on 2026-12-15.
-fn nmea_1hz(fixes: &[Vec<f64>]) -> String {
-    let mut nmea = String::new();
-    let sep = -8.5;
-    for w in fixes.windows(2) {
-        let last = w[1][0] == fixes.last().unwrap()[0];
-        let steps = (w[1][0] - w[0][0]) as usize;
-        for s in 0..(if last { steps + 1 } else { steps }) {
-            let t = w[0][0] + s as f64;
-            let a = s as f64 / (w[1][0] - w[0][0]);
-            let at = |i: usize| w[0][i] + a * (w[1][i] - w[0][i]);
-            let (lat, _) = nmea_angle(at(1), 2);
-            let (lon, _) = nmea_angle(at(2), 3);
-            let alt = ((at(3) - sep) * 1000.0).round() / 1000.0;
-            let secs = 8 * 3600 + t as u32;
-            let hms = format!("{:02}{:02}{:02}.00", secs / 3600, secs / 60 % 60, secs % 60);
-            nmea += &sentence(&format!(
-                "GPRMC,{hms},A,{lat},N,{lon},E,19.4,45.0,151226,,,A"
-            ));
-            nmea += "\r\n";
-            nmea += &sentence(&format!(
-                "GPGGA,{hms},{lat},N,{lon},E,1,09,0.9,{alt:.3},M,{sep:.1},M,,"
-            ));
-            nmea += "\r\n";
-        }
-    }
-    nmea
-}
-
 /// The fixes the tool reads from a navigation file, written as plain CSV (shortest round-trip
 /// numbers: the same values again).
 fn plain_navigation(from: &Path, to: &Path) {

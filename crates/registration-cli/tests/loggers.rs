@@ -8,14 +8,17 @@ use common::*;
 use std::path::Path;
 
 /// Writes radar `k`'s plots as a logger would: ISO times shifted by `−late_s` (a clock that
-/// is late), range in km, a track id, and a bad row (quality `BAD`) after every tenth.
+/// is late), range in km, a track id (the simulator's, else 5), and a bad row (quality `BAD`)
+/// after every tenth.
 fn logger_plots(from: &Path, to: &Path, header: &str, late_s: f64) {
     let mut text = format!("{header}\n");
     for (i, r) in rows(from).iter().enumerate() {
         let t = iso(r[0] - late_s);
-        text += &format!("{t},{},{},{},5,OK\n", r[1] / 1000.0, r[2], r[3]);
+        // The simulator's track (several targets), or 5.
+        let track = r.get(4).map_or(5, |k| *k as u32);
+        text += &format!("{t},{},{},{},{track},OK\n", r[1] / 1000.0, r[2], r[3]);
         if i % 10 == 0 {
-            text += &format!("{t},0.001,400,99,5,BAD\n");
+            text += &format!("{t},0.001,400,99,{track},BAD\n");
         }
     }
     std::fs::write(to, text).unwrap();
@@ -242,4 +245,90 @@ fn nmea_navigation_at_one_hertz() {
             "{k}: NMEA {v}, simulated {v0} (σ {s0})"
         );
     }
+}
+
+/// Radars that do not scan together (async-three-targets: three targets, detection probability
+/// 0.7), radar 2's clock 1.7 s late, as loggers write them (ISO UTC times, `range_km`,
+/// `track_id`, a quality column, NMEA at 1 Hz with a geoid separation): `init` chooses `timing =
+/// "own"`; with the documented edits (the filter, the model, the targets' process noise and
+/// `clock_offsets = true`) `time_offset_2_s` comes out within 3σ of −1.7 s (the clock's bias:
+/// plot time = true time + offset) and the biases within theirs.
+#[test]
+fn a_late_clock_is_estimated_from_logger_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let text = std::fs::read_to_string(scenarios.join("async-three-targets.toml")).unwrap();
+    // Radar 2's section is the file's last.
+    let scenario = write(
+        dir.path(),
+        "late.toml",
+        &format!("{text}\nclock_offset_s = -1.7\n"),
+    );
+    let mut all = Vec::new();
+    for seed in 1..=3 {
+        let rec = simulate(dir.path(), &scenario, seed, "merged");
+        for k in [1, 2] {
+            logger_plots(
+                &rec.join(format!("radar{k}_plots.csv")),
+                &rec.join(format!("r{k}.log.csv")),
+                "time_utc,range_km,azimuth_deg,elevation_deg,track_id,quality",
+                0.0,
+            );
+            let fixes = rows(&rec.join(format!("ship{k}_nav.csv")));
+            std::fs::write(rec.join(format!("ship{k}.nmea")), nmea_1hz(&fixes)).unwrap();
+        }
+        let cfg = rec.join("init.toml");
+        let o = run(&[
+            "init",
+            "--plots",
+            rec.join("r1.log.csv").to_str().unwrap(),
+            "--plots",
+            rec.join("r2.log.csv").to_str().unwrap(),
+            "--navigation",
+            rec.join("ship1.nmea").to_str().unwrap(),
+            "--navigation",
+            rec.join("ship2.nmea").to_str().unwrap(),
+            "--out",
+            cfg.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            out.contains("timing = \"own\": the radars' plots are a median"),
+            "{out}"
+        );
+        let text = std::fs::read_to_string(&cfg).unwrap();
+        assert!(text.contains("\ntiming = \"own\"\n"), "{text}");
+        assert!(!text.contains("\npairing_tolerance_s"), "{text}");
+        let edited = text
+            .replace(
+                "# filter = { quality = \"...\" }",
+                "filter = { quality = \"OK\" }",
+            )
+            .replace("model = \"obem\"", "model = \"merged\"")
+            .replace(
+                "target_process_noise = [1.0, 1.0, 0.1]",
+                "target_process_noise = [4.0, 4.0, 0.04]",
+            )
+            .replace("# clock_offsets = true", "clock_offsets = true");
+        let res = dir.path().join(format!("out-{seed}"));
+        let (_, err) = estimate(&write(&rec, "edited.toml", &edited), &res);
+        assert!(!err.contains("warning"), "{err}");
+        let c = checks(&rec, &res);
+        let t = c
+            .iter()
+            .find(|c| c.key == "time_offset_2_s")
+            .expect("clock");
+        eprintln!(
+            "seed {seed}: time_offset_2_s {:.3} ± {:.3} s (truth {})",
+            t.value, t.sigma, t.truth
+        );
+        assert_eq!(t.truth, -1.7);
+        assert!(t.z().abs() <= 3.0, "{t:?}");
+        all.extend(c);
+    }
+    let biases: Vec<&Check> = all.iter().filter(|c| c.key != "time_offset_2_s").collect();
+    let within = biases.iter().filter(|c| c.z().abs() <= 3.0).count();
+    eprintln!("the biases: {within} of {} within 3σ", biases.len());
+    assert!(within + 1 >= biases.len(), "{within} of {}", biases.len());
 }

@@ -160,8 +160,13 @@ fn own_timing_settings_are_checked() {
         ),
         (
             "timing = \"own\"\ntarget_process_noise = [4.0, 4.0, 0.04000000000000001]",
-            "",
+            "timing = \"paired\"",
             "pairing_tolerance_s is missing",
+        ),
+        (
+            "estimator = \"map\"",
+            "estimator = \"ukf\"",
+            "timing = \"own\" uses the joint smoother",
         ),
     ] {
         assert!(config.contains(from), "{from} not in {config}");
@@ -177,6 +182,39 @@ fn own_timing_settings_are_checked() {
         assert!(stderr(&o).contains(expected), "{expected}: {}", stderr(&o));
         assert!(!dir.path().join("bad-out").exists());
     }
+    // Without `timing` and without a tolerance every plot is at its own time.
+    let implicit = write(
+        &rec,
+        "implicit.toml",
+        &config.replace("timing = \"own\"", ""),
+    );
+    let out = dir.path().join("implicit");
+    estimate(&implicit, &out);
+    let b = common::toml_file(&out.join("biases.toml"));
+    assert_eq!(b["timing"].as_str(), Some("own"));
+    let ukf = write(
+        &rec,
+        "implicit-ukf.toml",
+        &config
+            .replace("timing = \"own\"", "")
+            .replace("estimator = \"map\"", "estimator = \"ukf\""),
+    );
+    let o = run(&[
+        "estimate",
+        "--config",
+        ukf.to_str().unwrap(),
+        "--out",
+        dir.path().join("bad-out").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(
+            "timing = \"own\" (the default without pairing_tolerance_s) uses the joint smoother"
+        ),
+        "{}",
+        stderr(&o)
+    );
+
     // --compare pairs the plots.
     let o = run(&[
         "estimate",
@@ -188,4 +226,37 @@ fn own_timing_settings_are_checked() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--compare"), "{}", stderr(&o));
+}
+
+/// Nearest-time pairing of radars that do not scan together is warned about, with how far
+/// apart the paired plots are.
+#[test]
+fn pairing_plots_of_asynchronous_radars_is_warned() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = common::simulate(
+        dir.path(),
+        &scenario_file("async-two-ships.toml"),
+        2,
+        "merged",
+    );
+    let config = std::fs::read_to_string(rec.join("estimate.toml")).unwrap();
+    let paired = config
+        .replace(
+            "timing = \"own\"",
+            "timing = \"paired\"\npairing_tolerance_s = 2.0",
+        )
+        .lines()
+        .filter(|l| !l.starts_with("target_process_noise"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let (_, err) = estimate(
+        &write(&rec, "paired.toml", &paired),
+        &dir.path().join("out"),
+    );
+    // Radar 1 every 4 s from 0 s, radar 2 every 6 s from 1.7 s: pairs 0.3 s or 1.7 s apart.
+    assert!(
+        err.contains("warning: the paired plots are not simultaneous: their times differ by 1.0")
+            && err.contains("timing = \"own\" uses every plot at its own time"),
+        "{err}"
+    );
 }

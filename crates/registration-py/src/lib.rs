@@ -79,26 +79,35 @@ fn options_table(options: &Bound<'_, PyDict>) -> PyResult<toml::Table> {
         let value = if let Ok(s) = v.cast::<PyString>() {
             toml::Value::String(s.extract::<String>()?)
         } else if v.is_instance_of::<pyo3::types::PyBool>() {
-            return Err(RegistrationInputError::new_err(format!(
-                "option `{key}`: a number or text is expected, got a bool"
-            )));
+            // Before numbers: a bool is an int in Python. The configuration says which keys
+            // take one (`clock_offsets`).
+            toml::Value::Boolean(v.extract::<bool>()?)
         } else if let Ok(x) = v.extract::<f64>() {
             toml::Value::Float(x)
         } else if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
             let mut items = Vec::new();
             for item in v.try_iter()? {
                 let item = item?;
-                let s: String = item.extract().map_err(|_| {
-                    RegistrationInputError::new_err(format!(
-                        "option `{key}`: a list of component keys (text) is expected"
-                    ))
-                })?;
-                items.push(toml::Value::String(s));
+                let value = if let Ok(s) = item.extract::<String>() {
+                    toml::Value::String(s)
+                } else if let (false, Ok(x)) = (
+                    item.is_instance_of::<pyo3::types::PyBool>(),
+                    item.extract::<f64>(),
+                ) {
+                    toml::Value::Float(x)
+                } else {
+                    return Err(RegistrationInputError::new_err(format!(
+                        "option `{key}`: a list of component keys (text) or of numbers is \
+                         expected, got an item of type {}",
+                        item.get_type().name()?
+                    )));
+                };
+                items.push(value);
             }
             toml::Value::Array(items)
         } else {
             return Err(RegistrationInputError::new_err(format!(
-                "option `{key}`: a number, text or list of text is expected, got {}",
+                "option `{key}`: a number, text, bool or list is expected, got {}",
                 v.get_type().name()?
             )));
         };

@@ -226,3 +226,50 @@ def test_warnings_are_raised(recording):
     # Arrays are named by row, not by a file's line.
     assert any("plots[0], row " in t for t in texts), texts
     assert not any("plots[0]:" in t for t in texts), texts
+
+
+def test_own_timing_and_a_clock_offset(tmp_path):
+    """Radars that do not scan together (async-three-targets), radar 2's clock 0.8 s ahead:
+    ``timing="own"`` with ``clock_offsets=True`` from arrays gives the estimate of the
+    configuration ``simulate`` wrote, ``time_offset_2_s`` among them and within 3 sigma of
+    0.8 s."""
+    scenario = tmp_path / "clock.toml"
+    # Radar 2's section is the file's last: its clock 0.8 s ahead.
+    scenario.write_text((SCENARIOS / "async-three-targets.toml").read_text()
+                        + "\nclock_offset_s = 0.8\n")
+    sim = rr.simulate(scenario, seed=3, out=tmp_path / "rec")
+    config = tmp_path / "rec" / "estimate.toml"
+    written = load_toml(config)
+    assert written["timing"] == "own" and written["clock_offsets"] is True
+    from_config = rr.estimate(config)
+    args = sim.arrays()
+    del args["pairing_tolerance_s"]
+    r = rr.estimate_arrays(**args, model=written["model"], timing="own",
+                           target_process_noise=written["target_process_noise"],
+                           clock_offsets=True)
+    for res in (from_config, r):
+        assert res.timing == "own"
+        assert res.pairs_used == 0
+        assert res.plots_used == sum(len(p) for p in sim.plots) - 3  # each track's first
+        assert list(res.clock_offsets) == ["time_offset_2_s"]
+    assert r.estimates.keys() == from_config.estimates.keys()
+    for k, (v, s) in r.estimates.items():
+        v0, s0 = from_config.estimates[k]
+        assert v == pytest.approx(v0, rel=1e-9, abs=1e-12) and s == pytest.approx(s0, rel=1e-9), k
+    v, s, alone = r.clock_offsets["time_offset_2_s"]
+    assert r.estimates["time_offset_2_s"] == (v, s)
+    assert abs(v - 0.8) <= 3 * s, (v, s)
+    assert 0 < alone < s
+    assert r.to_dict()["clock_offsets"]["time_offset_2_s"] == [v, s, alone]
+
+
+def test_own_timing_options_are_checked(recording):
+    _, sim = recording
+    with pytest.raises(rr.RegistrationInputError, match="clock_offsets applies to timing"):
+        rr.estimate_arrays(**sim.arrays(), clock_offsets=True)
+    with pytest.raises(rr.RegistrationInputError, match="target_process_noise"):
+        rr.estimate_arrays(**sim.arrays(), timing="own", target_process_noise=[1.0, -1.0])
+    with pytest.raises(rr.RegistrationInputError, match="unknown timing"):
+        rr.estimate_arrays(**sim.arrays(), timing="later")
+    with pytest.raises(rr.RegistrationInputError, match="clock_offsets must be True or False"):
+        rr.estimate_arrays(**sim.arrays(), timing="own", clock_offsets=1)

@@ -16,6 +16,12 @@
 
 use std::collections::VecDeque;
 
+/// Plots of several radars are taken as simultaneous when their times differ, typically, by at
+/// most this share of the pairing tolerance (a quarter of the scan period as `init` and
+/// `simulate` set it: 2.5% of the period). Radars that scan at their own times do not pass, and
+/// are better served by every plot at its own time.
+pub const SIMULTANEOUS_SHARE: f64 = 0.1;
+
 /// Something with a time and a track.
 pub trait Timed {
     /// Time, seconds.

@@ -75,7 +75,7 @@ pub use error::{InputError, MAX_QUOTED_CHARS, RecordingError, Subject, line_col,
 pub use fit::{
     FIT_BAND_PROBABILITY, FitCounter, NisBlock, NisBlocks, NisFit, NisTest, chi_square_mean_band,
 };
-pub use group::{Grouped, Grouper, Source, Timed};
+pub use group::{Grouped, Grouper, SIMULTANEOUS_SHARE, Source, Timed};
 pub use located::{Event, FnSource, Located, Plot, for_each_epoch, locate};
 pub use nav::{NavFix, NavTrack, SiteTrack, interpolate, longitude_step_deg};
 pub use pipeline::{History, RadarRecording, Recording, Site, estimate_with_history, rectified};

@@ -340,3 +340,62 @@ impl Accumulator {
         Some((0..self.scans()).map(|k| self.value_at(i, k)).collect())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+
+    fn raw_only() -> Arc<MetricSet> {
+        Arc::new(MetricSet::new(&[], 1))
+    }
+
+    #[test]
+    fn the_interval_is_the_clt_interval_of_the_mean_square() {
+        // Errors 1, 2, 3, 4 m: squares 1, 4, 9, 16; mean 7.5, sample variance 43.
+        let mut a = Accumulator::new(raw_only(), 1);
+        for e in [1.0f64, 2.0, 3.0, 4.0] {
+            a.push(0, &[e * e, 0.0, 0.0]);
+            a.count_run();
+        }
+        let i = a.interval_at(0, 0).unwrap();
+        let half = 1.959_963_984_540_054 * (43.0f64 / 4.0).sqrt();
+        assert!((i.low - (7.5 - half).sqrt()).abs() < 1e-12, "{i:?}");
+        assert!((i.high - (7.5 + half).sqrt()).abs() < 1e-12, "{i:?}");
+        assert!((a.value_at(0, 0) - 7.5f64.sqrt()).abs() < 1e-12);
+        // All runs equal: no spread; one run: no interval.
+        let mut b = Accumulator::new(raw_only(), 1);
+        b.push(0, &[4.0, 0.0, 0.0]);
+        assert!(b.interval_at(0, 0).is_none());
+        b.push(0, &[4.0, 0.0, 0.0]);
+        let i = b.interval_at(0, 0).unwrap();
+        assert!(
+            (i.low - 2.0).abs() < 1e-12 && (i.high - 2.0).abs() < 1e-12,
+            "{i:?}"
+        );
+    }
+
+    #[test]
+    fn the_interval_covers_the_true_rmse_about_95_percent_of_the_time() {
+        // 2000 studies of 200 runs with errors N(0, 3²): the true RMSE is 3 m.
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(11);
+        let normal = Normal::new(0.0, 3.0).unwrap();
+        let studies = 2000;
+        let mut covered = 0;
+        for _ in 0..studies {
+            let mut a = Accumulator::new(raw_only(), 1);
+            for _ in 0..200 {
+                let e: f64 = normal.sample(&mut rng);
+                a.push(0, &[e * e, 0.0, 0.0]);
+            }
+            let i = a.interval_at(0, 0).unwrap();
+            covered += usize::from(i.low <= 3.0 && 3.0 <= i.high);
+        }
+        let share = covered as f64 / studies as f64;
+        eprintln!("coverage of the 95% interval over {studies} studies: {share}");
+        // The binomial 99.9% band around 0.95 over 2000 studies is ±0.016; the CLT interval of a
+        // skewed (χ²₁) mean at n = 200 undercovers slightly, so the band is taken from 0.93.
+        assert!((0.93..=0.966).contains(&share), "coverage {share}");
+    }
+}

@@ -39,8 +39,10 @@ pub(super) fn parse<'r>(
     file: &str,
     bad: &Bad<'_>,
 ) -> Result<(Timing, Option<&'r Spanned<f64>>), InputError> {
+    // Without `timing`: paired when a tolerance says how, else every plot at its own time.
     let timing = match &raw.timing {
-        None => "paired",
+        None if raw.pairing_tolerance_s.is_some() => "paired",
+        None => "own",
         Some(t) => match t.get_ref().as_str() {
             "paired" => "paired",
             "own" => "own",
@@ -101,6 +103,11 @@ pub(super) fn parse<'r>(
         }
         None => None,
     };
+    let implicit = if raw.timing.is_none() {
+        " (the default without pairing_tolerance_s)"
+    } else {
+        ""
+    };
     let timing = if timing == "paired" {
         Timing::Paired
     } else {
@@ -111,9 +118,20 @@ pub(super) fn parse<'r>(
                 e.span(),
                 "estimator",
                 format!(
-                    "timing = \"own\" uses the joint smoother (MAP with every track's \
+                    "timing = \"own\"{} uses the joint smoother (MAP with every track's \
                          trajectory); estimator must be \"map\" or left out, got `{}`",
+                    implicit,
                     quoted(e.get_ref())
+                ),
+            ));
+        }
+        if let Some(g) = &raw.gate {
+            return Err(bad(
+                g.span(),
+                "gate",
+                format!(
+                    "the outlier gate applies to timing = \"paired\" only; the joint smoother of \
+                     timing = \"own\"{implicit} has none (remove the key)"
                 ),
             ));
         }
@@ -121,8 +139,10 @@ pub(super) fn parse<'r>(
             return Err(bad(
                 l.span(),
                 "linearisation",
-                "linearisation applies to estimator = \"kalman\" only, not to timing = \"own\""
-                    .into(),
+                format!(
+                    "linearisation applies to estimator = \"kalman\" only, not to timing = \
+                     \"own\"{implicit}"
+                ),
             ));
         }
         let process_noise = match &raw.target_process_noise {

@@ -127,14 +127,24 @@ class Result:
 
     Attributes:
         estimates: component key -> ``(value, sigma)`` in the key's unit (the keys of
-            ``biases.toml``: ``range_offset_1_m``, ``range_gain_1``, ``azimuth_1_deg``, ...).
+            ``biases.toml``: ``range_offset_1_m``, ``range_gain_1``, ``azimuth_1_deg``, ...;
+            with estimated clock offsets also ``time_offset_N_s``).
         order: the component keys in the order of :attr:`covariance`.
         covariance: the estimate's covariance in the units of the keys.
         covariance_internal: the same in m, 1 and rad.
         mean_nis: mean normalised innovation squared per pair (about 3 for two radars when the
             noise and the model fit the data).
         mean_nis_per_measurement: the same per scalar measurement (about 1).
-        pairs_used: pairs (epochs) used, less those the outlier gate rejected.
+        pairs_used: pairs (epochs) used, less those the outlier gate rejected (0 with
+            ``timing="own"``, which pairs nothing).
+        timing: ``"paired"`` or ``"own"`` (every plot at its own time).
+        plots_used: with ``timing="own"``, the plots that updated the estimate (every plot but
+            each track's first); ``None`` otherwise.
+        clock_offsets: with estimated clock offsets, ``time_offset_N_s`` -> ``(value, sigma,
+            sigma_if_biases_known)`` in seconds (radar N's clock minus radar 1's; the bias: plot
+            time = true time + offset). Their covariance with the biases is not in
+            :attr:`covariance`. A sigma far above ``sigma_if_biases_known`` says the data cannot
+            tell the offset from the biases (a warning is raised at 10 times).
         rejected_pairs: number of pairs the gate rejected; :attr:`rejected` lists them.
         model, estimator: what was estimated, and by which estimator.
         fit: ``"good"`` or ``"poor"`` (the innovations against their chi-square band).
@@ -169,6 +179,9 @@ class Result:
     summary: str
     models: Optional[str] = None
     messages: List[Tuple[bool, str]] = field(default_factory=list)
+    timing: str = "paired"
+    plots_used: Optional[int] = None
+    clock_offsets: Dict[str, Tuple[float, float, float]] = field(default_factory=dict)
 
     @classmethod
     def _of(cls, d: Dict[str, Any]) -> "Result":
@@ -183,8 +196,15 @@ class Result:
         for k, key in enumerate(order):
             history[key] = np.asarray(d["history_values"][k])
             history[key + "_sigma"] = np.asarray(d["history_sigmas"][k])
+        est = j["estimates"]
+        clocks = {
+            k: (e["value"], e["sigma"], e["sigma_if_biases_known"])
+            for k, e in est.items()
+            if k not in order
+        }
+        keys = order + [k for k in est if k not in order]
         return cls(
-            estimates={k: (j["estimates"][k]["value"], j["estimates"][k]["sigma"]) for k in order},
+            estimates={k: (est[k]["value"], est[k]["sigma"]) for k in keys},
             order=order,
             covariance=np.array(cov["units_of_keys"], dtype=np.float64),
             covariance_internal=np.array(cov["internal"], dtype=np.float64),
@@ -204,6 +224,9 @@ class Result:
             summary=d["summary"],
             models=d.get("models_csv"),
             messages=list(d["messages"]),
+            timing=j["timing"],
+            plots_used=j.get("plots_used"),
+            clock_offsets=clocks,
         )
 
     def value(self, key: str) -> float:
@@ -228,6 +251,9 @@ class Result:
             "pairs_used": self.pairs_used,
             "rejected_pairs": self.rejected_pairs,
             "fit": self.fit,
+            "timing": self.timing,
+            "plots_used": self.plots_used,
+            "clock_offsets": {k: list(v) for k, v in self.clock_offsets.items()},
         }
 
     def to_dataframe(self):
@@ -392,6 +418,10 @@ def estimate_arrays(
     names: Optional[Sequence[str]] = None,
     compare: bool = False,
     rectify: bool = True,
+    timing: Optional[str] = None,
+    target_process_noise: Optional[Sequence[float]] = None,
+    clock_offsets: bool = False,
+    prior_clock_offset_s: Optional[float] = None,
 ) -> Result:
     """The biases of two or more radars from arrays.
 
@@ -413,15 +443,30 @@ def estimate_arrays(
         compare: also score every candidate model (see :attr:`Result.models`).
         rectify: rectify every plot (:attr:`Result.rectified`); ``False`` saves the memory of
             24 columns per plot on long recordings.
+        timing: ``"paired"`` (the default: plots of the radars within ``pairing_tolerance_s``
+            taken as simultaneous) or ``"own"`` (every plot at its own time: the joint
+            smoother, MAP over the biases and every track's trajectory; for radars that do not
+            scan together; no gate, estimator ``"map"``).
+        target_process_noise: with ``timing="own"``, the targets' white-noise acceleration,
+            m^2/s^3 per axis (east, north, up); default ``(1, 1, 0.1)``.
+        clock_offsets: with ``timing="own"``, also estimate radars 2..'s clock offsets against
+            radar 1's (:attr:`Result.clock_offsets`, keys ``time_offset_N_s``).
+        prior_clock_offset_s: their prior 1-sigma (default 5 s).
 
     The arrays are read in place when they are C- or F-ordered float64 (no copy). Errors name
     the array, row (0-based) and column, or the option, and say what is allowed.
     """
+    if not isinstance(clock_offsets, bool):
+        raise RegistrationInputError(f"clock_offsets must be True or False, got {clock_offsets!r}")
+    if target_process_noise is not None:
+        target_process_noise = [float(q) for q in target_process_noise]
     surveyed = _survey(plots, navigation, sigmas, sites, names, None, model=model,
                        estimator=estimator, linearisation=linearisation,
                        pairing_tolerance_s=pairing_tolerance_s, prior_range_m=prior_range_m,
                        prior_range_gain=prior_range_gain, prior_angle_deg=prior_angle_deg,
-                       gate=gate)
+                       gate=gate, timing=timing, target_process_noise=target_process_noise,
+                       clock_offsets=True if clock_offsets else None,
+                       prior_clock_offset_s=prior_clock_offset_s)
     return Result._of(_core.estimate(surveyed, compare, rectify))
 
 

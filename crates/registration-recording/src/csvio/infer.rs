@@ -129,6 +129,9 @@ pub struct InferredTable {
     pub first_time_s: Option<f64>,
     /// The median interval between consecutive rows (of a track, for plots), seconds.
     pub median_interval_s: Option<f64>,
+    /// The distinct times of the rows looked at, in file order, seconds (Unix seconds for
+    /// ISO).
+    pub times_s: Vec<f64>,
 }
 
 impl InferredTable {
@@ -489,6 +492,7 @@ fn infer_table(bytes: Bytes, file: &str, kind: TableKind) -> Result<InferredTabl
     let mut last: HashMap<String, f64> = HashMap::new();
     let mut intervals = Vec::new();
     let mut first_time_s = None;
+    let mut times_s: Vec<f64> = Vec::new();
     for (_, row) in &sample.rows {
         let Some(t) = row.get(ti).and_then(|f| match time.unit {
             Unit::Scaled(k) => parse_number(f.as_bytes()).ok().map(|x| x * k),
@@ -498,6 +502,9 @@ fn infer_table(bytes: Bytes, file: &str, kind: TableKind) -> Result<InferredTabl
             continue;
         };
         first_time_s.get_or_insert(t);
+        if times_s.last() != Some(&t) {
+            times_s.push(t);
+        }
         let id = track.and_then(|k| row.get(k)).cloned().unwrap_or_default();
         if let Some(prev) = last.insert(id, t)
             && t > prev
@@ -516,7 +523,27 @@ fn infer_table(bytes: Bytes, file: &str, kind: TableKind) -> Result<InferredTabl
         warnings,
         first_time_s,
         median_interval_s: median(intervals),
+        times_s,
     })
+}
+
+/// How far the times `b` are from the nearest of the times `a`: the median over the times of
+/// `b` within `a`'s span (`a` sorted), seconds; `None` when none is. Radars that scan together
+/// give about 0 however many detections they miss; radars at their own times give a good share
+/// of their periods.
+pub fn median_time_mismatch_s(a: &[f64], b: &[f64]) -> Option<f64> {
+    let (&first, &last) = (a.first()?, a.last()?);
+    let d = b
+        .iter()
+        .filter(|t| (first..=last).contains(*t))
+        .map(|t| {
+            let i = a.partition_point(|x| x < t);
+            let after = a.get(i).map_or(f64::INFINITY, |x| x - t);
+            let before = i.checked_sub(1).map_or(f64::INFINITY, |k| t - a[k]);
+            after.min(before)
+        })
+        .collect();
+    median(d)
 }
 
 /// The pairing tolerance for radars whose plots come every `intervals_s` (per track, median):
