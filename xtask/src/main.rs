@@ -9,7 +9,7 @@ mod reproduce;
 mod shards;
 mod sweep;
 
-use claims::{Claim, claims};
+use claims::{Claim, Verdict, claims};
 use outputs::write_all;
 use paper_metrics as pm;
 use reproduce::Results;

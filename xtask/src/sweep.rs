@@ -234,7 +234,9 @@ fn write(sw: &Sweep, accs: Vec<Accumulator>, seconds: f64, shards: usize, out: &
             "value": v, "final_rmse": outputs::final_rmse(a), "claims": outputs::claims_json(c)
         })).collect::<Vec<_>>(),
         "crossovers": ids.iter().enumerate().map(|(k, (id, statement))| json!({
-            "claim": id, "statement": statement, "holds": holds(k), "where": where_holds[k],
+            "claim": id, "statement": statement, "holds": holds(k),
+            "verdicts": claims.iter().map(|c| c[k].verdict.name()).collect::<Vec<_>>(),
+            "where": where_holds[k],
             "changes": crossovers(values, &holds(k), &margins(k)).iter().map(|c| json!({
                 "before": c.before, "after": c.after, "holds_after": c.holds_after, "estimate": c.estimate
             })).collect::<Vec<_>>(),
@@ -245,7 +247,7 @@ fn write(sw: &Sweep, accs: Vec<Accumulator>, seconds: f64, shards: usize, out: &
     let set = accs[0].metrics();
     let mut csv = spec.parameter.replace(',', ";");
     for (id, _) in &ids {
-        write!(csv, ",claim{id}_holds")?;
+        write!(csv, ",claim{id}_holds,claim{id}_verdict")?;
     }
     for m in set.metrics() {
         write!(csv, ",{}", m.name())?;
@@ -254,7 +256,7 @@ fn write(sw: &Sweep, accs: Vec<Accumulator>, seconds: f64, shards: usize, out: &
     for (i, a) in accs.iter().enumerate() {
         write!(csv, "{}", values[i])?;
         for c in &claims[i] {
-            write!(csv, ",{}", c.holds)?;
+            write!(csv, ",{},{}", c.holds, c.verdict.name())?;
         }
         for k in 0..set.len() {
             write!(csv, ",{}", a.value_at(k, last(a)))?;
@@ -321,6 +323,17 @@ fn write(sw: &Sweep, accs: Vec<Accumulator>, seconds: f64, shards: usize, out: &
     })
 }
 
+/// A claim's cell in the report's table: its verdict with the Monte Carlo intervals, and the
+/// point estimates' where that is undecided.
+fn cell(c: &Claim) -> &'static str {
+    match (c.verdict, c.holds) {
+        (Verdict::Holds, _) => "holds | ",
+        (Verdict::DoesNotHold, _) => "no | ",
+        (Verdict::Undecided, true) => "undecided (holds) | ",
+        (Verdict::Undecided, false) => "undecided (no) | ",
+    }
+}
+
 fn report(
     sw: &Sweep,
     accs: &[Accumulator],
@@ -364,14 +377,17 @@ fn report(
     for (k, w) in where_holds.iter().enumerate() {
         let _ = write!(s, "| {}. {} | ", claims[0][k].id, claims[0][k].statement);
         for c in claims {
-            s.push_str(if c[k].holds { "holds | " } else { "no | " });
+            s.push_str(cell(&c[k]));
         }
         let _ = writeln!(s, "{w} |");
     }
     s.push_str(
-        "\nCrossovers are interpolated linearly in the logarithm of the value (of the \
-                parameter, against the logarithm of the ratio the claim compares).\n\n\
-                ## Final RMSE\n\n",
+        "\nEach cell is the claim's verdict with the Monte Carlo 95% intervals of the RMSEs it \
+         compares (`holds`: every comparison holds with the intervals apart; `no`: one fails \
+         with them apart; `undecided`: the runs cannot tell at 95%, with the point estimates' \
+         verdict in brackets). The last column is located on the point estimates: crossovers are \
+         interpolated linearly in the logarithm of the value (of the parameter, against the \
+         logarithm of the ratio the claim compares).\n\n## Final RMSE\n\n",
     );
     let _ = writeln!(
         s,
