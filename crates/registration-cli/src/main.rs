@@ -94,7 +94,8 @@ nothing is written. Pairs must be near-simultaneous: the target's motion between
 a pair is not compensated. Writes into DIR (atomically): biases.toml (estimates, covariance, fit,
 and [settings]: everything used, with the version), biases.json (the same, the covariance also in
 the keys' units), history.csv (the estimates over the last pass), residuals.csv (per pair: NIS,
-misfit at the estimate, rejected), rejected.csv, rectified_radarN.csv per radar, estimates.svg,
+misfit at the estimate, rejected), rejected.csv, rectified_radarN.csv per radar (with a time_utc
+column, ISO 8601, when the plots' times are UTC), estimates.svg,
 estimates.png. Pairs whose plots do not fit the estimate (their misfit on the
 exact model beyond the gate's chi-square quantile, after a robust scale) are left out and the
 estimate made again without them; rejected.csv lists their plots (file, line, misfit). The fit is tested after the estimate: the mean NIS per

@@ -86,6 +86,30 @@ fn a_logger_recording_needs_no_converter() {
         );
     }
 
+    // ISO times: the figure's time axis is UTC, ticks at times of day; seconds without them.
+    let svg = std::fs::read_to_string(res.join("estimates.svg")).unwrap();
+    assert!(
+        svg.contains("time (UTC), 2026-12-15") && svg.contains("08:05:00"),
+        "no UTC axis"
+    );
+    let plain = std::fs::read_to_string(clean.join("estimates.svg")).unwrap();
+    assert!(plain.contains("time since the first plot (s)") && !plain.contains("UTC"));
+    // And the rectified plots carry the time as ISO 8601 UTC too (radar 2's corrected by its
+    // clock offset, as time_s is).
+    for k in [1, 2] {
+        let text = std::fs::read_to_string(res.join(format!("rectified_radar{k}.csv"))).unwrap();
+        let mut lines = text.lines();
+        assert!(lines.next().unwrap().ends_with(",centre_up_m,time_utc"));
+        for l in lines {
+            let (t, iso) = (l.split(',').next().unwrap(), l.rsplit(',').next().unwrap());
+            let t: f64 = t.parse().unwrap();
+            let back = registration_recording::csvio::parse_iso8601(iso).unwrap();
+            assert!((back - t).abs() < 1e-6, "{l}");
+        }
+    }
+    let plain = std::fs::read_to_string(clean.join("rectified_radar1.csv")).unwrap();
+    assert!(plain.lines().next().unwrap().ends_with(",centre_up_m"));
+
     // Without the clock offset radar 2's first plot is 1.7 s before its ship's first fix
     // (2026-12-15T08:00:00Z is 1797321600 Unix seconds).
     let no_offset = write(

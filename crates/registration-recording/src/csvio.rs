@@ -17,7 +17,9 @@ mod input;
 mod nmea;
 mod table;
 
-pub use format::{ColumnChoice, Quantity, TableFormat, Unit, parse_iso8601, utc_day};
+pub use format::{
+    ColumnChoice, Quantity, TableFormat, Unit, format_iso8601, parse_iso8601, utc_day,
+};
 pub use guard::MAX_LINE_BYTES;
 pub use input::{Bytes, Input, STDIN, decoded, open_source};
 pub use nmea::{NmeaReader, looks_like_nmea};

@@ -5,6 +5,7 @@ use crate::recording::{self, Survey};
 use crate::text::push_fixed;
 use registration_estimators::Correction;
 use registration_frames::{EnuFrame, Polar};
+use registration_recording::csvio::format_iso8601;
 use registration_sensor::MeasurementNoise;
 use std::io::Write as _;
 use std::path::Path;
@@ -101,8 +102,12 @@ pub fn for_each_rectified(
     Ok(rows)
 }
 
+/// The last column of the rectified files when every plot file's times are UTC (Unix seconds
+/// or ISO 8601): `time_s` as ISO 8601 UTC, to the microsecond.
+pub const RECTIFIED_UTC_COLUMN: &str = "time_utc";
+
 /// Writes radar `radar`'s rectified plots ([`for_each_rectified`]) to `path` as CSV
-/// ([`RECTIFIED_HEADER`]).
+/// ([`RECTIFIED_HEADER`], and [`RECTIFIED_UTC_COLUMN`] when the survey's times are UTC).
 pub fn rectify_file(
     survey: &Survey,
     radar: usize,
@@ -115,7 +120,13 @@ pub fn rectify_file(
     let file = std::fs::File::create(path).map_err(|e| Error::write(path, e))?;
     let mut w = std::io::BufWriter::with_capacity(1 << 17, file);
     let io = |e: std::io::Error| Error::write(path, e);
-    w.write_all(RECTIFIED_HEADER.as_bytes()).map_err(io)?;
+    let utc = survey.utc_times;
+    if utc {
+        let header = RECTIFIED_HEADER.trim_end();
+        writeln!(w, "{header},{RECTIFIED_UTC_COLUMN}").map_err(io)?;
+    } else {
+        w.write_all(RECTIFIED_HEADER.as_bytes()).map_err(io)?;
+    }
     let mut line: Vec<u8> = Vec::with_capacity(384);
     let mut rows = 0u64;
     for_each_rectified(survey, radar, correction, noise, centre, |p| {
@@ -124,6 +135,18 @@ pub fn rectify_file(
         for (x, d) in p.values.iter().zip(RECTIFIED_DECIMALS) {
             line.push(b',');
             push_fixed(&mut line, *x, d);
+        }
+        if utc {
+            let iso = format_iso8601(p.time_s).ok_or_else(|| {
+                Error::Failure(format!(
+                    "{}:{}: time {} s has no UTC date",
+                    survey.plots_name(radar),
+                    p.line,
+                    p.time_s
+                ))
+            })?;
+            line.push(b',');
+            line.extend_from_slice(iso.as_bytes());
         }
         line.push(b'\n');
         w.write_all(&line).map_err(io)?;

@@ -193,6 +193,18 @@ pub fn parse_iso8601(text: &str) -> Result<f64, String> {
     Ok(ts.as_second() as f64 + f64::from(ts.subsec_nanosecond()) * 1e-9)
 }
 
+/// `unix_s` (seconds since the Unix epoch) as ISO 8601 UTC to the microsecond, e.g.
+/// `2026-12-15T08:30:00.250000Z`; `None` outside the years jiff can represent. What
+/// [`parse_iso8601`] reads back to the microsecond.
+pub fn format_iso8601(unix_s: f64) -> Option<String> {
+    let micros = (unix_s * 1e6).round();
+    if !micros.is_finite() || micros.abs() > i64::MAX as f64 {
+        return None;
+    }
+    let ts = jiff::Timestamp::from_microsecond(micros as i64).ok()?;
+    Some(ts.strftime("%Y-%m-%dT%H:%M:%S%.6fZ").to_string())
+}
+
 /// The UTC day of `unix_s` (seconds since the Unix epoch): the Unix seconds of its midnight and
 /// its date as `YYYY-MM-DD`; `None` outside the years jiff can represent.
 pub fn utc_day(unix_s: f64) -> Option<(f64, String)> {
@@ -205,6 +217,20 @@ pub fn utc_day(unix_s: f64) -> Option<(f64, String)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn iso_times_round_trip_to_the_microsecond() {
+        for t in [1_797_323_400.25, 1_797_321_598.3, 0.0, 1_797_323_400.000_001] {
+            let text = format_iso8601(t).unwrap();
+            assert!((parse_iso8601(&text).unwrap() - t).abs() < 1e-6, "{t}: {text}");
+        }
+        assert_eq!(
+            format_iso8601(1_797_323_400.25).unwrap(),
+            "2026-12-15T08:30:00.250000Z"
+        );
+        assert_eq!(format_iso8601(f64::NAN), None);
+        assert_eq!(format_iso8601(1e300), None);
+    }
 
     #[test]
     fn utc_days() {
