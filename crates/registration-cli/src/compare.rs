@@ -1,9 +1,10 @@
 //! `estimate --compare`: every candidate model (`registration_recording::advice`) estimated on
 //! the recording with the configured estimator and gate, scored, and a recommendation.
 
-use crate::config::EstimateConfig;
+use crate::config::{DEFAULT_PRIOR_CLOCK_OFFSET_S, EstimateConfig, OwnTiming, Timing};
 use crate::error::Error;
 use crate::estimate::{self, Outcome};
+use crate::own_time::INSEPARABLE_RATIO;
 use crate::recording::{self, Survey};
 use crate::text::toml_float;
 use crate::ui::Ui;
@@ -18,6 +19,8 @@ pub struct Comparison {
     pub scores: Vec<ModelScore>,
     /// The recommended model's index and the reason.
     pub recommendation: Option<(usize, String)>,
+    /// Whether every plot was at its own time (the misfit is then the joint smoother's).
+    pub own_time: bool,
 }
 
 /// Estimates every candidate model and scores it (one more pass over the recording for the
@@ -29,6 +32,9 @@ pub fn compare(
     ui: &Ui,
     configured: &Outcome,
 ) -> Result<Comparison, Error> {
+    if let Timing::Own(own) = &cfg.timing {
+        return compare_own(cfg, survey, own, configured);
+    }
     let radars = cfg.radars.len();
     let models = candidate_models(radars);
     let mut outcomes: Vec<Result<Outcome, String>> = Vec::new();
@@ -117,6 +123,102 @@ pub fn compare(
     Ok(Comparison {
         scores,
         recommendation,
+        own_time: false,
+    })
+}
+
+/// The suffix of a candidate model's name with the clock offsets of radars 2.. estimated too.
+pub const WITH_CLOCKS: &str = "+clocks";
+
+/// `--compare` with every plot at its own time: each candidate model without and with the
+/// clock offsets of radars 2.. (named with [`WITH_CLOCKS`]), through the joint smoother. The
+/// misfit is the smoother's (the plots' `−2 log L` at the estimate, the trajectories eliminated
+/// with their dynamics; 3 rows per plot); a model's observability is that of the information
+/// its plots add to the prior (`P_b⁻¹ − P₀⁻¹`), and a clock offset whose σ is more than
+/// [`INSEPARABLE_RATIO`] times its σ with the biases known counts as not separable.
+fn compare_own(
+    cfg: &EstimateConfig,
+    survey: &Survey,
+    own: &OwnTiming,
+    configured: &Outcome,
+) -> Result<Comparison, Error> {
+    let radars = cfg.radars.len();
+    let sigma_s = own
+        .clock_offset_sigma_s
+        .unwrap_or(DEFAULT_PRIOR_CLOCK_OFFSET_S);
+    let fail = |e: registration_estimators::FilterError| Error::Failure(format!("compare: {e}"));
+    let mut scores = Vec::new();
+    for m in candidate_models(radars) {
+        for clocks in [false, true] {
+            let variant = OwnTiming {
+                clock_offset_sigma_s: clocks.then_some(sigma_s),
+                ..*own
+            };
+            let name = format!("{}{}", m.name(), if clocks { WITH_CLOCKS } else { "" });
+            let components = m.len() + if clocks { radars - 1 } else { 0 };
+            let outcome = if m.components() == cfg.model.components() && variant == *own {
+                Ok(configured.clone())
+            } else {
+                let mut c = cfg.clone();
+                c.model = m.clone();
+                c.timing = Timing::Own(variant);
+                estimate::estimate(&c, survey, &Ui::quiet())
+            };
+            let o = match outcome {
+                Ok(o) => o,
+                Err(e) => {
+                    scores.push(ModelScore {
+                        name,
+                        components,
+                        misfit: f64::NAN,
+                        rows: 0,
+                        fit_good: false,
+                        mean_nis_per_row: f64::NAN,
+                        rejected: 0,
+                        null_directions: Vec::new(),
+                        failed: Some(e.to_string()),
+                        occam: f64::NAN,
+                    });
+                    continue;
+                }
+            };
+            let t = o
+                .own_time
+                .as_ref()
+                .expect("an estimate with timing = \"own\"");
+            let mut null_directions: Vec<String> = Gramian::from_information(&m, &t.information)
+                .and_then(|g| g.report())
+                .map_err(fail)?
+                .null_space
+                .into_iter()
+                .map(|d| d.label)
+                .collect();
+            let mut occam = occam(&m, &o, &cfg.prior);
+            for c in t.clock_offsets.iter().flat_map(|c| &c.estimates) {
+                if c.sigma_s > INSEPARABLE_RATIO * c.sigma_alone_s {
+                    null_directions.push(format!("{} from the biases", c.key()));
+                }
+                occam += (c.value_s / sigma_s).powi(2) + 2.0 * (sigma_s / c.sigma_s).ln();
+            }
+            scores.push(ModelScore {
+                name,
+                components,
+                misfit: t.misfit,
+                rows: 3 * t.misfit_plots as u64,
+                fit_good: o.fit.good(),
+                mean_nis_per_row: o.mean_nis_per_row,
+                rejected: 0,
+                null_directions,
+                failed: None,
+                occam,
+            });
+        }
+    }
+    let recommendation = recommend(&scores);
+    Ok(Comparison {
+        scores,
+        recommendation,
+        own_time: true,
     })
 }
 
@@ -142,13 +244,17 @@ fn occam(
 
 /// The comparison as a table for the terminal.
 pub fn text(c: &Comparison) -> String {
-    let mut s = String::from(
+    let mut s = String::from(if c.own_time {
+        "\nmodels compared (every plot at its own time, the joint smoother on each, without and \
+         with the clock offsets; misfit: the plots' −2 log L at the estimate, the targets' \
+         trajectories eliminated):\n"
+    } else {
         "\nmodels compared (the configured estimator and gate on each; misfit over the pairs no \
-         model rejected):\n",
-    );
+         model rejected):\n"
+    });
     let _ = writeln!(
         s,
-        "  {:<9} {:>10} {:>12} {:>10} {:>10} {:>5} {:>9} {:>9}  observability",
+        "  {:<14} {:>10} {:>12} {:>10} {:>10} {:>5} {:>9} {:>9}  observability",
         "model", "components", "misfit", "BIC", "evidence", "fit", "NIS/meas", "rejected"
     );
     for m in &c.scores {
@@ -159,12 +265,12 @@ pub fn text(c: &Comparison) -> String {
         };
         match &m.failed {
             Some(e) => {
-                let _ = writeln!(s, "  {:<9} {:>10}  failed: {e}", m.name, m.components);
+                let _ = writeln!(s, "  {:<14} {:>10}  failed: {e}", m.name, m.components);
             }
             None => {
                 let _ = writeln!(
                     s,
-                    "  {:<9} {:>10} {:>12.1} {:>10.1} {:>10.1} {:>5} {:>9.3} {:>9}  {obs}",
+                    "  {:<14} {:>10} {:>12.1} {:>10.1} {:>10.1} {:>5} {:>9.3} {:>9}  {obs}",
                     m.name,
                     m.components,
                     m.misfit,

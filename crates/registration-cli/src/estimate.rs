@@ -124,14 +124,6 @@ pub fn run(
         names.push("models.csv");
     }
     let staged = output::stage(out, &names)?;
-    if compare && cfg.timing != crate::config::Timing::Paired {
-        return Err(crate::error::InputError::file(
-            &cfg.file,
-            "--compare pairs the plots; it does not apply to timing = \"own\" yet",
-        )
-        .key("timing")
-        .into());
-    }
     let survey = recording::survey(&cfg, ui)?;
     let outcome = estimate(&cfg, &survey, ui)?;
     let comparison = if compare {

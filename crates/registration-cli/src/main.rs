@@ -106,7 +106,9 @@ outside, `warning:` lines on stderr name the likely causes, biases.toml says fit
 With --compare, every candidate model (offsets, OBEM, merged, AAM) is also estimated and scored
 (misfit on the exact model, BIC, evidence, fit, observability), a model is recommended with its
 reason (lowest BIC among the observable models that fit; a caution when the data cannot rule out a
-richer one), and the table is written as models.csv.
+richer one), and the table is written as models.csv. With timing = \"own\" each model is estimated
+without and with the clock offsets of radars 2.. (obem+clocks, ...) through the joint smoother,
+whose misfit (the targets' trajectories eliminated) is scored.
 
 Example:
   radar-registration estimate --config rec/estimate.toml --out rec-result";

@@ -33,6 +33,14 @@ pub struct OwnTimeResult {
     pub plots: Vec<PlotResidual>,
     /// Gauss–Newton iterations.
     pub iterations: usize,
+    /// The plots' misfit at the estimate, the trajectories eliminated with their dynamics
+    /// ([`registration_estimators::JointSolution::misfit`]), over `misfit_plots` plots.
+    pub misfit: f64,
+    /// The plots in `misfit`.
+    pub misfit_plots: usize,
+    /// What the plots tell of the model's components, `P_b⁻¹ − P₀⁻¹` (`P_b` their covariance,
+    /// the clock offsets marginalised; `P₀` the prior), row-major, internal units.
+    pub information: Vec<f64>,
 }
 
 /// The clock offsets of radars 2.. and their prior.
@@ -220,6 +228,24 @@ pub fn estimate(
             .map(|u| u.nis)
             .collect(),
     };
+    let pb = solution.covariance.view((0, 0), (n, n)).into_owned();
+    let information = match pb.try_inverse() {
+        Some(i) => {
+            let mut v = Vec::with_capacity(n * n);
+            for r in 0..n {
+                for c in 0..n {
+                    let prior = if r == c {
+                        cfg.model.components()[r].prior_sigma(&cfg.prior).powi(-2)
+                    } else {
+                        0.0
+                    };
+                    v.push(i[(r, c)] - prior);
+                }
+            }
+            v
+        }
+        None => vec![0.0; n * n],
+    };
     let mut survey = survey.clone();
     let mut tracks: Vec<u32> = all.iter().map(|(_, l, _)| l.plot.track).collect();
     tracks.sort_unstable();
@@ -245,6 +271,9 @@ pub fn estimate(
             clock_offsets,
             plots: residuals,
             iterations: solution.iterations,
+            misfit: solution.misfit,
+            misfit_plots: solution.misfit_updates,
+            information,
         }),
     })
 }

@@ -74,3 +74,53 @@ fn where_the_data_cannot_tell_the_recommendation_says_so() {
         assert!(why.contains("the data cannot tell whether"), "{why}");
     }
 }
+
+#[test]
+fn with_every_plot_at_its_own_time_the_clock_offsets_are_candidates_too() {
+    // Radars that do not scan together (async-three-targets: three targets, detection
+    // probability 0.7) with 0.05° angle noise: radar 2's clock 0.8 s ahead and 1° of pitch and
+    // roll show in the residuals; with neither, OBEM is enough.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/async-three-targets.toml"
+    ))
+    .unwrap();
+    let precise = set(
+        &set(&text, "sigma_azimuth", "0.05"),
+        "sigma_elevation",
+        "0.05",
+    );
+    // Radar 2's section is the file's last.
+    let late = write(
+        dir.path(),
+        "late.toml",
+        &format!("{precise}\nclock_offset_s = 0.8\n"),
+    );
+    let plain = write(dir.path(), "plain.toml", &flat(&precise));
+    for seed in 1..=2 {
+        let (m, why) = recommended(&dir.path().join("late"), &late, seed);
+        assert_eq!(m, "merged+clocks", "seed {seed}: {why}");
+        let (m, why) = recommended(&dir.path().join("plain"), &plain, seed);
+        assert_eq!(m, "obem", "seed {seed}: {why}");
+    }
+    let csv = std::fs::read_to_string(dir.path().join("late/res-1/models.csv")).unwrap();
+    let names: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "offsets",
+            "offsets+clocks",
+            "obem",
+            "obem+clocks",
+            "merged",
+            "merged+clocks",
+            "aam",
+            "aam+clocks"
+        ]
+    );
+}

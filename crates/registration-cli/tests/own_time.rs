@@ -214,18 +214,6 @@ fn own_timing_settings_are_checked() {
         "{}",
         stderr(&o)
     );
-
-    // --compare pairs the plots.
-    let o = run(&[
-        "estimate",
-        "--config",
-        rec.join("estimate.toml").to_str().unwrap(),
-        "--out",
-        dir.path().join("cmp").to_str().unwrap(),
-        "--compare",
-    ]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("--compare"), "{}", stderr(&o));
 }
 
 /// Nearest-time pairing of radars that do not scan together is warned about, with how far

@@ -95,6 +95,28 @@ impl Gramian {
         }
     }
 
+    /// The Gramian of a given Fisher information of `model`'s components (`n×n` row-major,
+    /// internal units), e.g. what the plots add to the prior, `P⁻¹ − P₀⁻¹`, of an estimate
+    /// that keeps no per-measurement `H` (every plot at its own time). Counted as one
+    /// measurement; symmetrised.
+    pub fn from_information(model: &BiasModel, information: &[f64]) -> Result<Self, FilterError> {
+        let n = model.len();
+        if information.len() != n * n || information.iter().any(|x| !x.is_finite()) {
+            return Err(FilterError::InvalidObservation(format!(
+                "an information matrix of {n}×{n} finite numbers is needed, got {} numbers",
+                information.len()
+            )));
+        }
+        let mut g = Self::new(model, true);
+        for i in 0..n {
+            for j in 0..n {
+                g.m[i * n + j] = 0.5 * (information[i * n + j] + information[j * n + i]);
+            }
+        }
+        g.count = 1;
+        Ok(g)
+    }
+
     /// Also find the first measurement count at which the Gramian is positive definite (one
     /// eigen-decomposition per added pair until then).
     pub fn tracking_rank(mut self) -> Self {

@@ -64,6 +64,14 @@ pub struct JointSolution {
     /// Every plot's smoothed target position and velocity (centre ENU, m and m/s), at the
     /// solution's start point.
     pub targets: Vec<Vector6<f64>>,
+    /// The data's misfit at the last iteration's biases: Σ NIS of the per-track filters with the
+    /// biases (and clock offsets) fixed there, over [`JointSolution::misfit_updates`] plots —
+    /// for linear-Gaussian tracks the minimum over the trajectories of Σ rᵀR⁻¹r + Σ wᵀQ⁻¹w, i.e.
+    /// `−2 log L` of the plots at those biases up to a constant, the trajectories eliminated
+    /// with their dynamics (the statistic `estimate --compare` scores models by).
+    pub misfit: f64,
+    /// The plots in [`JointSolution::misfit`] (every plot but each track's first).
+    pub misfit_updates: usize,
 }
 
 impl JointSmoother {
@@ -156,10 +164,11 @@ impl JointSmoother {
             let smooth = |along: Option<&[Vector6<f64>]>| {
                 smoothed_targets(self, plots, &biases, &clock, along, &map)
             };
-            let mut u = smooth(targets.as_deref())?;
+            let mut smoothed = smooth(targets.as_deref())?;
             if targets.is_none() {
-                u = smooth(Some(&u))?;
+                smoothed = smooth(Some(&smoothed.targets))?;
             }
+            let u = smoothed.targets;
             let (f, updates) = self.run_with_nis(
                 self.filter()?
                     .linearised_at(&state)?
@@ -181,6 +190,8 @@ impl JointSmoother {
                     iterations,
                     targets: u,
                     plots: updates,
+                    misfit: smoothed.misfit,
+                    misfit_updates: smoothed.updates,
                 });
             }
             if iterations >= self.options.max_iterations {

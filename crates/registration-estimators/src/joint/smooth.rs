@@ -44,6 +44,17 @@ fn transition(dt: f64, q: &[f64; 3]) -> (Matrix6<f64>, Matrix6<f64>) {
     (f, qm)
 }
 
+/// What [`smoothed_targets`] found.
+#[derive(Debug, Clone)]
+pub(super) struct Smoothed {
+    /// Every plot's smoothed target position and velocity.
+    pub(super) targets: Vec<Vector6<f64>>,
+    /// Σ NIS of the per-track filters' updates (every plot but each track's first).
+    pub(super) misfit: f64,
+    /// Those updates.
+    pub(super) updates: usize,
+}
+
 /// Every plot's target position and velocity (centre ENU, m and m/s, at the plot's stamped
 /// time), smoothed over its
 /// track at the biases `biases` (the estimator `est`'s centre, settings and model) and the clocks' offsets `clock` (s, per radar; the joint
@@ -57,8 +68,9 @@ pub(super) fn smoothed_targets(
     clock: &[f64],
     along: Option<&[Vector6<f64>]>,
     map: &StateMap,
-) -> Result<Vec<Vector6<f64>>, FilterError> {
+) -> Result<Smoothed, FilterError> {
     let (centre, settings, states) = (&est.centre, &est.settings, est.model.len());
+    let (mut misfit, mut updates) = (0.0, 0usize);
     let mut kept: Vec<Kept> = Vec::with_capacity(plots.len());
     // Per track: its id, its last plot's index and time.
     let mut last: Vec<(u32, usize, f64)> = Vec::new();
@@ -112,6 +124,7 @@ pub(super) fn smoothed_targets(
         let mut x = prior;
         let mut gain = SMatrix::<f64, 6, 3>::zeros();
         let mut h = SMatrix::<f64, 3, 6>::zeros();
+        let mut nis = 0.0;
         for _ in 0..iterations {
             // The point: the fixed one, or the iterate.
             let point = fixed.copied().unwrap_or(x);
@@ -128,7 +141,9 @@ pub(super) fn smoothed_targets(
                 which: "a track's innovation covariance",
                 update: i + 1,
             })?;
-            gain = pp * h.transpose() * chol.inverse();
+            let s_inv = chol.inverse();
+            nis = (y.transpose() * s_inv * y)[(0, 0)];
+            gain = pp * h.transpose() * s_inv;
             let next = prior + gain * y;
             let moved = (next - x).fixed_rows::<3>(0).norm();
             x = next;
@@ -136,6 +151,8 @@ pub(super) fn smoothed_targets(
                 break;
             }
         }
+        misfit += nis;
+        updates += 1;
         let ikh = Matrix6::identity() - gain * h;
         let p = ikh * pp * ikh.transpose() + gain * gain.transpose();
         kept.push(Kept {
@@ -161,5 +178,9 @@ pub(super) fn smoothed_targets(
             smoothed[i] = kept[i].x + c * (smoothed[next.index] - next.x);
         }
     }
-    Ok(smoothed)
+    Ok(Smoothed {
+        targets: smoothed,
+        misfit,
+        updates,
+    })
 }

@@ -220,9 +220,17 @@ mod tests {
 
     #[test]
     fn iso_times_round_trip_to_the_microsecond() {
-        for t in [1_797_323_400.25, 1_797_321_598.3, 0.0, 1_797_323_400.000_001] {
+        for t in [
+            1_797_323_400.25,
+            1_797_321_598.3,
+            0.0,
+            1_797_323_400.000_001,
+        ] {
             let text = format_iso8601(t).unwrap();
-            assert!((parse_iso8601(&text).unwrap() - t).abs() < 1e-6, "{t}: {text}");
+            assert!(
+                (parse_iso8601(&text).unwrap() - t).abs() < 1e-6,
+                "{t}: {text}"
+            );
         }
         assert_eq!(
             format_iso8601(1_797_323_400.25).unwrap(),
