@@ -3,6 +3,7 @@
 mod check;
 mod claims;
 mod compare;
+mod compare_async;
 mod outputs;
 mod paper_metrics;
 mod reproduce;
@@ -147,9 +148,21 @@ fn main() {
             seed,
             out,
         } => {
-            let sc = load_scenario(&root, scenario, runs, seed);
-            let out = out.unwrap_or_else(|| root.join("target/compare-estimators").join(&sc.name));
-            exit_on(compare::compare_estimators(sc, &out));
+            // Radars at their own times: the joint estimators against the bound for
+            // asynchronous data; otherwise the Monte Carlo study's estimators.
+            let mut sc = Scenario::load(&resolve(&root, &scenario))
+                .unwrap_or_else(|e| fail(2, e.to_string()));
+            if sc.check_synchronous().is_ok() {
+                sc = load_scenario(&root, scenario, runs, seed);
+                let out =
+                    out.unwrap_or_else(|| root.join("target/compare-estimators").join(&sc.name));
+                exit_on(compare::compare_estimators(sc, &out));
+            } else {
+                override_runs_seed(&mut sc, runs, seed);
+                let out =
+                    out.unwrap_or_else(|| root.join("target/compare-estimators").join(&sc.name));
+                exit_on(compare_async::compare_estimators_async(sc, &out));
+            }
         }
         Command::ReproducePaper {
             scenario,
@@ -253,6 +266,12 @@ fn resolve(root: &Path, path: &Path) -> PathBuf {
 fn load_scenario(root: &Path, path: PathBuf, runs: Option<usize>, seed: Option<u64>) -> Scenario {
     let mut sc =
         Scenario::load_for_study(&resolve(root, &path)).unwrap_or_else(|e| fail(2, e.to_string()));
+    override_runs_seed(&mut sc, runs, seed);
+    sc
+}
+
+/// `--runs` (at least 1) and `--seed` over the scenario's.
+fn override_runs_seed(sc: &mut Scenario, runs: Option<usize>, seed: Option<u64>) {
     if let Some(r) = runs {
         if r == 0 {
             fail(2, "--runs must be at least 1".into());
@@ -262,7 +281,6 @@ fn load_scenario(root: &Path, path: PathBuf, runs: Option<usize>, seed: Option<u
     if let Some(s) = seed {
         sc.seed = s;
     }
-    sc
 }
 
 /// Prints `error: message` and exits with `code`.

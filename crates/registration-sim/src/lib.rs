@@ -58,6 +58,7 @@ mod timing;
 
 pub use timing::{Fix, Plot, Recording, record};
 
+pub mod asynchronous;
 pub mod bounds;
 pub mod compare;
 
