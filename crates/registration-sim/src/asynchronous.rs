@@ -36,15 +36,38 @@ pub const CHECKPOINTS: usize = 10;
 
 /// One plot of a run, with what its estimate and its bound need.
 #[derive(Debug, Clone, Copy)]
-struct RunPlot {
-    radar: usize,
-    time_s: f64,
-    track: u32,
-    measurement: Measurement,
-    site: EnuFrame,
-    site_velocity_mps: Vector3<f64>,
+pub struct RunPlot {
+    /// Its radar (0-based).
+    pub radar: usize,
+    /// Its stamped time (the radar's clock), seconds.
+    pub time_s: f64,
+    /// Its track.
+    pub track: u32,
+    /// What the radar reported.
+    pub measurement: Measurement,
+    /// The radar's frame at the stamped time, from its navigation (linear between fixes).
+    pub site: EnuFrame,
+    /// The radar's velocity there (its ENU frame), m/s.
+    pub site_velocity_mps: Vector3<f64>,
     /// The true target position and velocity at the stamped time (centre ENU, m, m/s).
-    truth: Vector6<f64>,
+    pub truth: Vector6<f64>,
+}
+
+impl RunPlot {
+    /// As the joint estimators take it, with its radar's `noise`.
+    pub fn timed(&self, noise: MeasurementNoise) -> TimedPlot<'_> {
+        TimedPlot {
+            radar: self.radar,
+            time_s: self.time_s,
+            track: self.track,
+            observation: RadarObservation {
+                measurement: self.measurement,
+                site: &self.site,
+                noise,
+            },
+            site_velocity_mps: self.site_velocity_mps,
+        }
+    }
 }
 
 /// The ship's site and velocity (its ENU frame, m/s) at `t` from its navigation, linear
@@ -66,10 +89,10 @@ fn site_at(nav: &[Fix], t: f64, run: usize) -> Result<(EnuFrame, Vector3<f64>), 
     Ok((frame, velocity))
 }
 
-/// Run `run`'s plots in time order with their true targets (at the stamped time: the true
-/// position moved by the clock offset at the target's velocity, from the track's plots on
-/// either side).
-fn run_plots(sc: &Scenario, run: usize, centre: &EnuFrame) -> Result<Vec<RunPlot>, SimError> {
+/// Run `run`'s plots ([`record`]) in time order with their true targets in the frame `centre`
+/// (at the stamped time: the true position moved by the clock offset at the target's velocity,
+/// from the track's plots on either side).
+pub fn run_plots(sc: &Scenario, run: usize, centre: &EnuFrame) -> Result<Vec<RunPlot>, SimError> {
     let rec = record(sc, run)?;
     let mut all = Vec::new();
     for (i, plots) in rec.plots.iter().enumerate() {
@@ -202,20 +225,7 @@ fn one_run(
 ) -> Result<RunSums, SimError> {
     let all = run_plots(sc, run, &est.centre)?;
     let noise: Vec<MeasurementNoise> = radars.iter().map(|r| r.noise).collect();
-    let timed: Vec<TimedPlot<'_>> = all
-        .iter()
-        .map(|p| TimedPlot {
-            radar: p.radar,
-            time_s: p.time_s,
-            track: p.track,
-            observation: RadarObservation {
-                measurement: p.measurement,
-                site: &p.site,
-                noise: noise[p.radar],
-            },
-            site_velocity_mps: p.site_velocity_mps,
-        })
-        .collect();
+    let timed: Vec<TimedPlot<'_>> = all.iter().map(|p| p.timed(noise[p.radar])).collect();
     let (first, last) = (
         timed.first().map_or(0.0, |p| p.time_s),
         timed.last().map_or(0.0, |p| p.time_s),

@@ -7,26 +7,11 @@
 mod common;
 
 use common::scenario;
-use nalgebra::Vector3;
-use registration_estimators::{BiasModel, JointSmoother, RadarObservation, TimedPlot, TrueBiases};
-use registration_frames::{Ecef, EnuFrame};
+use registration_estimators::{BiasModel, JointSmoother, TimedPlot, TrueBiases};
+use registration_frames::EnuFrame;
 use registration_sensor::Radar;
-use registration_sim::{Fix, Scenario, record};
-
-/// The ship's site and velocity (its ENU frame, m/s) at `t` from its navigation, as a user has
-/// them: linear between the fixes (true time) at the plot's stamped time.
-fn site_at(nav: &[Fix], t: f64) -> (EnuFrame, Vector3<f64>) {
-    let k = nav
-        .partition_point(|f| f.time_s <= t)
-        .clamp(1, nav.len() - 1);
-    let (a, b) = (&nav[k - 1], &nav[k]);
-    let (pa, pb) = (a.position.to_ecef().vector(), b.position.to_ecef().vector());
-    let rate = (pb - pa) / (b.time_s - a.time_s);
-    let at = Ecef::from_vector(pa + rate * (t - a.time_s));
-    let frame = EnuFrame::at(at.to_geodetic().unwrap());
-    let velocity = frame.enu_to_ecef_rotation().transpose() * rate;
-    (frame, velocity)
-}
+use registration_sim::Scenario;
+use registration_sim::asynchronous::run_plots;
 
 /// Per run: each component's error (display units; s for the clock offsets),
 /// z = (estimate − truth)/σ and bound (variance, display units²; [`JointSmoother::bound`]);
@@ -50,67 +35,16 @@ fn z_scores(sc: &Scenario, model: &BiasModel, runs: usize, clock_sigma_s: Option
     let mut z = Vec::new();
     let mut nis = Vec::new();
     for run in 0..runs {
-        let rec = record(sc, run).unwrap();
-        let mut plots: Vec<_> = rec
-            .plots
-            .iter()
-            .enumerate()
-            .flat_map(|(i, p)| {
-                let nav = &rec.navigation[i];
-                p.iter().map(move |p| (i, p, site_at(nav, p.time_s)))
-            })
-            .collect();
-        plots.sort_by(|a, b| a.1.time_s.total_cmp(&b.1.time_s));
+        let plots = run_plots(sc, run, &centre).unwrap();
         let timed: Vec<TimedPlot<'_>> = plots
             .iter()
-            .map(|(i, p, (site, velocity))| TimedPlot {
-                radar: *i,
-                time_s: p.time_s,
-                track: p.track as u32,
-                observation: RadarObservation {
-                    measurement: p.measurement,
-                    site,
-                    noise: radars[*i].noise,
-                },
-                site_velocity_mps: *velocity,
-            })
+            .map(|p| p.timed(radars[p.radar].noise))
             .collect();
         let mut est = JointSmoother::new(model, &sc.estimator.prior(), radars.len(), centre);
         est.settings.process_noise = q;
         est.settings.clock_offsets = clock_sigma_s;
         let sol = est.estimate(&timed).unwrap();
-        // The true targets at the stamped times (at the true times, moved by the clock offset
-        // at the target's velocity, from the plots of the track on either side).
-        let truth_at: Vec<Vector3<f64>> = plots
-            .iter()
-            .map(|(_, p, _)| {
-                let site = EnuFrame::at(p.site);
-                centre
-                    .point_from_ecef(&site.point(p.target_enu_m).to_ecef())
-                    .xyz()
-            })
-            .collect();
-        let targets: Vec<nalgebra::Vector6<f64>> = (0..plots.len())
-            .map(|k| {
-                let track = plots[k].1.track;
-                let same = |j: &usize| plots[*j].1.track == track;
-                let before = (0..k).rev().find(same).unwrap_or(k);
-                let after = (k + 1..plots.len()).find(same).unwrap_or(k);
-                let (a, b) = if before == after {
-                    (k, k)
-                } else {
-                    (before, after)
-                };
-                let dt = plots[b].1.true_time_s - plots[a].1.true_time_s;
-                let v = if dt > 0.0 {
-                    (truth_at[b] - truth_at[a]) / dt
-                } else {
-                    Vector3::zeros()
-                };
-                let p = truth_at[k] + v * (plots[k].1.time_s - plots[k].1.true_time_s);
-                nalgebra::Vector6::new(p[0], p[1], p[2], v[0], v[1], v[2])
-            })
-            .collect();
+        let targets = plots.iter().map(|p| p.truth).collect();
         let bound = est.bound(&timed, &true_state, targets).unwrap();
         z.push(
             true_state
