@@ -209,35 +209,7 @@ fn nmea_navigation_at_one_hertz() {
     // geoid separation of −8.5 m, and the same fixes as CSV.
     for k in [1, 2] {
         let fixes = rows(&rec.join(format!("ship{k}_nav.csv")));
-        let mut nmea = String::new();
-        let mut csv = "time_unix_s,lat_deg,lon_deg,height_m\n".to_string();
-        for w in fixes.windows(2) {
-            let last = w[1][0] == fixes.last().unwrap()[0];
-            for s in 0..(if last { 6 } else { 5 }) {
-                let t = w[0][0] + s as f64;
-                let a = s as f64 / (w[1][0] - w[0][0]);
-                let at = |i: usize| w[0][i] + a * (w[1][i] - w[0][i]);
-                let (lat, lat_deg) = nmea_angle(at(1), 2);
-                let (lon, lon_deg) = nmea_angle(at(2), 3);
-                let sep = -8.5;
-                let alt = ((at(3) - sep) * 1000.0).round() / 1000.0;
-                let secs = 8 * 3600 + t as u32;
-                let hms = format!("{:02}{:02}{:02}.00", secs / 3600, secs / 60 % 60, secs % 60);
-                nmea += &sentence(&format!(
-                    "GPRMC,{hms},A,{lat},N,{lon},E,19.4,45.0,151226,,,A"
-                ));
-                nmea += "\r\n";
-                nmea += &sentence(&format!(
-                    "GPGGA,{hms},{lat},N,{lon},E,1,09,0.9,{alt:.3},M,{sep:.1},M,,"
-                ));
-                nmea += "\r\n";
-                csv += &format!(
-                    "{},{lat_deg},{lon_deg},{}\n",
-                    1_797_321_600.0 + t,
-                    alt + sep
-                );
-            }
-        }
+        let (nmea, csv) = nmea_1hz_and_csv(&fixes);
         std::fs::write(rec.join(format!("ship{k}.nmea")), nmea).unwrap();
         std::fs::write(rec.join(format!("ship{k}_1hz.csv")), csv).unwrap();
     }

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{checks, estimate, run, stderr, write};
+use common::{checks, estimate, write};
 use std::path::{Path, PathBuf};
 
 fn scenario_file(name: &str) -> PathBuf {
@@ -171,16 +171,8 @@ fn own_timing_settings_are_checked() {
     ] {
         assert!(config.contains(from), "{from} not in {config}");
         let path = write(&rec, "bad.toml", &config.replace(from, to));
-        let o = run(&[
-            "estimate",
-            "--config",
-            path.to_str().unwrap(),
-            "--out",
-            dir.path().join("bad-out").to_str().unwrap(),
-        ]);
-        assert_eq!(o.status.code(), Some(2), "{expected}: {}", stderr(&o));
-        assert!(stderr(&o).contains(expected), "{expected}: {}", stderr(&o));
-        assert!(!dir.path().join("bad-out").exists());
+        let e = common::refused(&path, &dir.path().join("bad-out"));
+        assert!(e.contains(expected), "{expected}: {e}");
     }
     // Without `timing` and without a tolerance every plot is at its own time.
     let implicit = write(
@@ -199,20 +191,12 @@ fn own_timing_settings_are_checked() {
             .replace("timing = \"own\"", "")
             .replace("estimator = \"map\"", "estimator = \"ukf\""),
     );
-    let o = run(&[
-        "estimate",
-        "--config",
-        ukf.to_str().unwrap(),
-        "--out",
-        dir.path().join("bad-out").to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = common::refused(&ukf, &dir.path().join("bad-out"));
     assert!(
-        stderr(&o).contains(
+        e.contains(
             "timing = \"own\" (the default without pairing_tolerance_s) uses the joint smoother"
         ),
-        "{}",
-        stderr(&o)
+        "{e}"
     );
 }
 

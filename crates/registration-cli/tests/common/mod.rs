@@ -272,7 +272,14 @@ pub fn nmea_angle(deg: f64, width: usize) -> (String, f64) {
 /// NMEA RMC + GGA sentences at 1 Hz, linear between the simulated fixes, with a geoid
 /// separation of −8.5 m; times of day after 08:00:00 on 2026-12-15.
 pub fn nmea_1hz(fixes: &[Vec<f64>]) -> String {
+    nmea_1hz_and_csv(fixes).0
+}
+
+/// [`nmea_1hz`] and the same fixes as CSV (`time_unix_s,lat_deg,lon_deg,height_m`: the values
+/// the NMEA text stands for, ellipsoidal heights).
+pub fn nmea_1hz_and_csv(fixes: &[Vec<f64>]) -> (String, String) {
     let mut nmea = String::new();
+    let mut csv = "time_unix_s,lat_deg,lon_deg,height_m\n".to_string();
     let sep = -8.5;
     for w in fixes.windows(2) {
         let last = w[1][0] == fixes.last().unwrap()[0];
@@ -281,8 +288,8 @@ pub fn nmea_1hz(fixes: &[Vec<f64>]) -> String {
             let t = w[0][0] + s as f64;
             let a = s as f64 / (w[1][0] - w[0][0]);
             let at = |i: usize| w[0][i] + a * (w[1][i] - w[0][i]);
-            let (lat, _) = nmea_angle(at(1), 2);
-            let (lon, _) = nmea_angle(at(2), 3);
+            let (lat, lat_deg) = nmea_angle(at(1), 2);
+            let (lon, lon_deg) = nmea_angle(at(2), 3);
             let alt = ((at(3) - sep) * 1000.0).round() / 1000.0;
             let secs = 8 * 3600 + t as u32;
             let hms = format!("{:02}{:02}{:02}.00", secs / 3600, secs / 60 % 60, secs % 60);
@@ -294,7 +301,12 @@ pub fn nmea_1hz(fixes: &[Vec<f64>]) -> String {
                 "GPGGA,{hms},{lat},N,{lon},E,1,09,0.9,{alt:.3},M,{sep:.1},M,,"
             ));
             nmea += "\r\n";
+            csv += &format!(
+                "{},{lat_deg},{lon_deg},{}\n",
+                1_797_321_600.0 + t,
+                alt + sep
+            );
         }
     }
-    nmea
+    (nmea, csv)
 }
