@@ -94,8 +94,22 @@ fn assert_consistent(name: &str, sc: &Scenario, clock_sigma_s: Option<f64>) -> R
         .collect();
     let mean_ratio2 =
         efficiency[..model.len()].iter().map(|e| e * e).sum::<f64>() / model.len() as f64;
+    // Per run, the smoother's own σ against its bound (σ = error / z): the bound varies up to
+    // tenfold from run to run with the targets' random trajectories, which makes the RMSE over
+    // 20 runs a noisy judge; the σ are compared run by run.
+    let sigma_ratios: Vec<f64> = z
+        .iter()
+        .flat_map(|r| &r[..model.len()])
+        .filter(|v| v.1 != 0.0)
+        .map(|v| (v.0 / v.1).abs() / v.2.sqrt())
+        .collect();
+    let mean_sigma_ratio = sigma_ratios.iter().sum::<f64>() / sigma_ratios.len() as f64;
     eprintln!(
-        "{name}: within 3σ {within:.3}, mean z² {mean_z2:.3}, NIS {mean_nis:.3}, per component {per:.2?}, RMSE {rmse:.3?}, RMSE/√bound {efficiency:.2?}"
+        "{name}: within 3σ {within:.3}, mean z² {mean_z2:.3}, NIS {mean_nis:.3}, per component {per:.2?}, RMSE {rmse:.3?}, RMSE/√bound {efficiency:.2?}, σ/√bound per run: mean {mean_sigma_ratio:.3}"
+    );
+    assert!(
+        (0.9..=1.1).contains(&mean_sigma_ratio),
+        "{name}: mean σ/√bound {mean_sigma_ratio}"
     );
     // The MAP estimate at its bound: the mean of RMSE²/bound over the components in the same
     // band as the mean z².
