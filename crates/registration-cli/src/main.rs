@@ -80,8 +80,8 @@ with a zone, e.g. 2026-12-15T08:30:00.25Z). A navigation file starting with `$` 
 log: GGA fixes (quality 0 dropped) dated by RMC or ZDA, checksums checked, times in Unix seconds;
 its height is ellipsoidal = altitude + geoid separation. Every height the tool reads is WGS-84
 ellipsoidal, in CSV files too. Values that look like unit mistakes (a median range below 1 km,
-ranges beyond the radio horizon, angles that look like radians, targets faster than 2000 m/s,
-ships faster than 100 m/s) are warned about.
+ranges beyond the radio horizon, angles that look like radians, targets faster than 2000 m/s
+beyond their plots' noise, ships faster than 100 m/s) are warned about.
 
 Two or more radars can instead be [[radars]] entries with the same keys (and an optional name);
 radar N is the N-th entry, named by the component keys (range_offset_3_m). A plot file may have a

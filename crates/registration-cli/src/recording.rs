@@ -329,7 +329,11 @@ fn count<S: Source<Item = Plot, Error = InputError>>(
     let mut span = vec![(f64::NAN, f64::NAN); n];
     let mut tracks = std::collections::BTreeSet::new();
     let mut spread = (0.0f64, 0.0f64);
-    let mut stats = vec![PlotStats::default(); n];
+    let mut stats: Vec<PlotStats> = cfg
+        .radars
+        .iter()
+        .map(|r| PlotStats::with_noise(r.noise))
+        .collect();
     let mut seen = |i: usize, p: &Plot| {
         let t = p.time_s;
         stats[i].add(p);

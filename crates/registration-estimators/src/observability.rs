@@ -365,8 +365,11 @@ fn label(coefficients: &[(Component, f64)]) -> String {
         } else {
             s.push_str(&format!(" {sign} "));
         }
-        if (mag - 1.0).abs() > 1e-6 {
-            s.push_str(&format!("{mag:.4}·"));
+        // A coefficient that prints as 1 is left out.
+        let shown = format!("{mag:.4}");
+        if shown != "1.0000" {
+            s.push_str(&shown);
+            s.push('·');
         }
         s.push_str(&c.symbol());
     }

@@ -8,7 +8,10 @@
 //! * Angles: every azimuth within 2π and every elevation within π/2 "degrees" suggests radians.
 //! * Speeds: a target faster than [`MAX_TARGET_SPEED_MPS`] between two plots of its track, or a
 //!   ship faster than [`MAX_SHIP_SPEED_MPS`] between navigation fixes, suggests times in other
-//!   units (milliseconds), or two targets (ships) under one id (file).
+//!   units (milliseconds), or two targets (ships) under one id (file). With the radar's noise
+//!   known ([`PlotStats::with_noise`]) a target's jump is first reduced by what the noise of the
+//!   two plots explains ([`NOISE_ALLOWANCE_SIGMAS`] σ of their difference), so that plots close
+//!   in time (a fast scan rate) are not taken for a fast target.
 //!
 //! Each finding is a sentence that says what it suspects, for a `warning:` line.
 
@@ -25,6 +28,9 @@ pub const MAX_SHIP_SPEED_MPS: f64 = 100.0;
 /// The fastest a target may move between two plots of its track, m/s (Mach 6, in the radar's
 /// frame: the radar's own motion is far slower).
 pub const MAX_TARGET_SPEED_MPS: f64 = 2000.0;
+/// A target's jump between two plots is reduced by this many σ of the difference of their
+/// positions' noise before its speed is judged.
+pub const NOISE_ALLOWANCE_SIGMAS: f64 = 5.0;
 /// Earth radius for the radio horizon, metres (times 4/3 for standard refraction).
 const EARTH_RADIUS_M: f64 = 6_371_000.0;
 
@@ -59,13 +65,37 @@ pub struct PlotStats {
     max_abs_elevation_deg: f64,
     /// Per track: the last plot's time and position in the radar's frame.
     last: std::collections::HashMap<u32, (f64, nalgebra::Vector3<f64>)>,
+    /// Per track: its first plot's time and position (a long baseline, which the noise
+    /// hardly blurs).
+    first: std::collections::HashMap<u32, (f64, nalgebra::Vector3<f64>)>,
     fastest: Option<(f64, u64)>,
+    /// The radar's noise, if known: jumps are judged beyond what it explains.
+    noise: Option<registration_sensor::MeasurementNoise>,
 }
 
 /// Ranges kept for the median (a sample: every plot up to this many, then every other...).
 const RANGE_SAMPLE: usize = 100_000;
 
 impl PlotStats {
+    /// Statistics of a radar whose noise is `noise`: a target's jump between two plots is
+    /// judged beyond [`NOISE_ALLOWANCE_SIGMAS`] σ of their noise (see the module docs).
+    pub fn with_noise(noise: registration_sensor::MeasurementNoise) -> Self {
+        Self {
+            noise: Some(noise),
+            ..Self::default()
+        }
+    }
+
+    /// The 1σ of a plot's position noise at range `r_m` and elevation `e_rad`, metres (range,
+    /// cross-range and vertical noise together); 0 without a noise.
+    fn position_sigma_m(&self, r_m: f64, e_rad: f64) -> f64 {
+        self.noise.map_or(0.0, |n| {
+            let across = r_m * n.azimuth_rad() * e_rad.cos();
+            let up = r_m * n.elevation_rad();
+            (n.range_m().powi(2) + across * across + up * up).sqrt()
+        })
+    }
+
     /// Adds a plot.
     pub fn add(&mut self, p: &Plot) {
         let r = p.measurement.range_m();
@@ -80,10 +110,18 @@ impl PlotStats {
             .max_abs_elevation_deg
             .max(p.measurement.elevation_deg().abs());
         let x = p.measurement.polar().to_cartesian();
-        if let Some((t, y)) = self.last.insert(p.track, (p.time_s, x)) {
+        // Both plots' noise, at this plot's range (the two are close for a real target).
+        let sigma =
+            std::f64::consts::SQRT_2 * self.position_sigma_m(r, p.measurement.elevation_rad());
+        let first = *self.first.entry(p.track).or_insert((p.time_s, x));
+        let last = self.last.insert(p.track, (p.time_s, x));
+        // From the plot before (a jump) and from the track's first (a drift, e.g. times in
+        // milliseconds read as seconds, which noise hides from one step to the next).
+        for (t, y) in last.into_iter().chain([first]) {
             let dt = p.time_s - t;
             if dt > 0.0 {
-                let v = (x - y).norm() / dt;
+                let jump = ((x - y).norm() - NOISE_ALLOWANCE_SIGMAS * sigma).max(0.0);
+                let v = jump / dt;
                 if self.fastest.is_none_or(|(m, _)| v > m) {
                     self.fastest = Some((v, p.line));
                 }
@@ -125,9 +163,14 @@ impl PlotStats {
             && v > MAX_TARGET_SPEED_MPS
         {
             out.push(format!(
-                "{file}:{line}: the target would move at {v:.0} m/s from its plot before, faster \
-                 than any aircraft ({MAX_TARGET_SPEED_MPS} m/s); are the times in other units \
-                 (milliseconds), or two targets under one track id?"
+                "{file}:{line}: the target would move at {v:.0} m/s from an earlier plot{}, \
+                 faster than any aircraft ({MAX_TARGET_SPEED_MPS} m/s); are the times in other \
+                 units (milliseconds), or two targets under one track id?",
+                if self.noise.is_some() {
+                    format!(" (beyond {NOISE_ALLOWANCE_SIGMAS} σ of the plots' noise)")
+                } else {
+                    String::new()
+                }
             ));
         }
         if angles_look_like_radians(
@@ -205,6 +248,40 @@ mod tests {
         let h = radio_horizon_m(20.0, 30_000.0);
         let thumb = 4_120.0 * (20f64.sqrt() + 30_000f64.sqrt());
         assert!((h / thumb - 1.0).abs() < 0.005, "{h} vs {thumb}");
+    }
+
+    #[test]
+    fn fast_plots_of_a_noisy_radar_are_not_a_fast_target() {
+        // 200 m/s plots 1 ms apart at 80 km with 0.5° angle noise: jumps of about 1 km (noise)
+        // in 1 ms look like 10⁶ m/s without the noise, like nothing with it.
+        let noise = registration_sensor::MeasurementNoise::from_degrees(50.0, 0.5, 0.5).unwrap();
+        let (mut bare, mut aware) = (PlotStats::default(), PlotStats::with_noise(noise));
+        for k in 0..50 {
+            let wobble = if k % 2 == 0 { 0.5 } else { -0.5 };
+            let mut p = plot(80e3 + 0.2 * k as f64, 30.0 + wobble, 2.0, k);
+            p.time_s = 1e-3 * k as f64;
+            bare.add(&p);
+            aware.add(&p);
+        }
+        let f = bare.findings("p.csv", 20.0);
+        assert!(
+            f.len() == 1 && f[0].contains("faster than any aircraft"),
+            "{f:?}"
+        );
+        assert!(aware.findings("p.csv", 20.0).is_empty());
+        // Times in milliseconds read as seconds are still caught with the noise known: 200 m/s
+        // at a 5 s period read as 5 ms.
+        let mut ms = PlotStats::with_noise(noise);
+        for k in 0..50 {
+            let mut p = plot(80e3 + 1000.0 * k as f64, 30.0, 2.0, k);
+            p.time_s = 5e-3 * k as f64;
+            ms.add(&p);
+        }
+        let f = ms.findings("p.csv", 20.0);
+        assert!(
+            f.len() == 1 && f[0].contains("beyond 5 σ of the plots' noise"),
+            "{f:?}"
+        );
     }
 
     #[test]
