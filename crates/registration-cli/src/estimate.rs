@@ -28,7 +28,8 @@ mod rectified;
 mod residuals;
 
 pub use rectified::{
-    RECTIFIED_HEADER, RECTIFIED_VALUES, RectifiedPlot, for_each_rectified, rectify_file,
+    RECTIFIED_HEADER, RECTIFIED_UTC_COLUMN, RECTIFIED_VALUES, RectifiedPlot, for_each_rectified,
+    rectify_file,
 };
 pub use residuals::{RESIDUALS_HEADER, RejectedPair};
 use residuals::{rejected_pairs, write_residuals};
