@@ -6,7 +6,7 @@
 //! weakest observable directions by name, and each component's expected 1σ after all pairs
 //! (`(P₀⁻¹ + Σ HᵀR⁻¹H)⁻¹`, the first-order covariance the filter will reach), next to its prior 1σ.
 
-use crate::config::EstimateConfig;
+use crate::config::{EstimateConfig, OwnTiming, Timing};
 use crate::error::Error;
 use crate::recording::{self, Survey};
 use crate::ui::Ui;
@@ -40,6 +40,8 @@ pub struct Observability {
     /// The least determined observable combinations: posterior/prior 1σ ratio and combination
     /// (components in units of their prior 1σ).
     pub weakest: Vec<(f64, String)>,
+    /// With `timing = "own"`: the plots used (no pairs; the information is the joint smoother's).
+    pub own_time_plots: Option<usize>,
 }
 
 /// Runs `observability --config CONFIG`.
@@ -52,6 +54,9 @@ pub fn run(config: &Path, ui: &Ui) -> Result<(EstimateConfig, Observability), Er
 
 /// The observability of `cfg`'s model over a surveyed recording.
 pub fn observe(cfg: &EstimateConfig, survey: Survey, ui: &Ui) -> Result<Observability, Error> {
+    if let Timing::Own(own) = &cfg.timing {
+        return observe_own(cfg, &survey, own);
+    }
     let fail = |e: registration_estimators::FilterError| Error::Failure(format!("Gramian: {e}"));
     let mut all = Gramian::new(&cfg.model, true);
     let mut early = Gramian::new(&cfg.model, true).tracking_rank();
@@ -99,6 +104,46 @@ pub fn observe(cfg: &EstimateConfig, survey: Survey, ui: &Ui) -> Result<Observab
         expected_sigma,
         prior_sigma,
         weakest,
+        own_time_plots: None,
+    })
+}
+
+/// With every plot at its own time there are no pairs to linearise alone: the plots'
+/// information is that of the joint smoother's estimate, `P_b⁻¹ − P₀⁻¹` linearised at its
+/// solution (the clock offsets marginalised when estimated), and the expected 1σ are the
+/// estimate's.
+fn observe_own(
+    cfg: &EstimateConfig,
+    survey: &Survey,
+    own: &OwnTiming,
+) -> Result<Observability, Error> {
+    let fail = |e: registration_estimators::FilterError| Error::Failure(format!("Gramian: {e}"));
+    let o = crate::own_time::estimate(cfg, survey, &Ui::quiet(), own)?;
+    let t = o
+        .own_time
+        .as_ref()
+        .expect("an estimate with timing = \"own\"");
+    let report = Gramian::from_information(&cfg.model, &t.information)
+        .and_then(|g| g.report())
+        .map_err(fail)?;
+    let comps = cfg.model.components().to_vec();
+    let n = comps.len();
+    let m = DMatrix::from_row_slice(n, n, &t.information);
+    let prior: Vec<f64> = comps.iter().map(|c| c.prior_sigma(&cfg.prior)).collect();
+    let weakest = weakest_directions(&m, &prior, &comps, report.rank, 3);
+    Ok(Observability {
+        report,
+        first_full_rank_at: None,
+        gramian: t.information.clone(),
+        expected_sigma: o.estimates.iter().map(|e| e.sigma).collect(),
+        prior_sigma: comps
+            .iter()
+            .zip(&prior)
+            .map(|(c, p)| c.unit().display(*p))
+            .collect(),
+        weakest,
+        own_time_plots: Some(t.plots.len()),
+        survey: o.survey,
     })
 }
 
@@ -178,18 +223,33 @@ pub fn text(cfg: &EstimateConfig, o: &Observability) -> String {
     let r = &o.report;
     let n = r.components.len();
     let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "Observability of model `{}` ({n} components) over {} plot pairs of {}",
-        r.model, r.measurements, cfg.file
-    );
-    let _ = writeln!(
-        s,
-        "Gramian Σ Hᵀ R⁻¹ H (Fisher information: each pair weighted by its noise), Jacobi-scaled to unit diagonal.\n"
-    );
+    if let Some(plots) = o.own_time_plots {
+        let _ = writeln!(
+            s,
+            "Observability of model `{}` ({n} components) over {plots} plots at their own times \
+             of {}",
+            r.model, cfg.file
+        );
+        let _ = writeln!(
+            s,
+            "timing = \"own\": the information the plots add to the prior, P⁻¹ − P₀⁻¹, of the \
+             joint smoother's estimate (linearised at its solution, the targets' trajectories \
+             eliminated), Jacobi-scaled to unit diagonal.\n"
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "Observability of model `{}` ({n} components) over {} plot pairs of {}",
+            r.model, r.measurements, cfg.file
+        );
+        let _ = writeln!(
+            s,
+            "Gramian Σ Hᵀ R⁻¹ H (Fisher information: each pair weighted by its noise), Jacobi-scaled to unit diagonal.\n"
+        );
+    }
     let full = match o.first_full_rank_at {
         Some(k) => format!("; positive definite from {k} pairs on"),
-        None if r.is_full_rank() => {
+        None if r.is_full_rank() && o.own_time_plots.is_none() => {
             format!("; not yet positive definite after {TRACK_PAIRS} pairs")
         }
         None => String::new(),

@@ -232,3 +232,39 @@ fn pairing_plots_of_asynchronous_radars_is_warned() {
         "{err}"
     );
 }
+
+/// `observability` with every plot at its own time: the information of the joint smoother's
+/// estimate (no pairs to count), full rank for the merged model, AAM's azimuth + yaw null.
+#[test]
+fn observability_with_every_plot_at_its_own_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = common::simulate(
+        dir.path(),
+        &scenario_file("async-three-targets.toml"),
+        1,
+        "merged",
+    );
+    let config = rec.join("estimate.toml");
+    let observe = |cfg: &Path| common::ok(&["observability", "--config", cfg.to_str().unwrap()]);
+    let out = observe(&config);
+    let plots = common::rows(&rec.join("radar1_plots.csv")).len()
+        + common::rows(&rec.join("radar2_plots.csv")).len();
+    assert!(
+        out.contains(&format!("over {plots} plots at their own times"))
+            && out.contains("rank: 12 of 12")
+            && out.contains("null directions: none"),
+        "{out}"
+    );
+    let text = std::fs::read_to_string(&config).unwrap();
+    let aam = write(
+        &rec,
+        "aam.toml",
+        &text.replace("model = \"merged\"", "model = \"aam\""),
+    );
+    let out = observe(&aam);
+    assert!(out.contains("rank: 12 of 14"), "{out}");
+    assert!(
+        out.contains("  Δθ1 + Δφ1") && out.contains("  Δθ2 + Δφ2"),
+        "{out}"
+    );
+}
