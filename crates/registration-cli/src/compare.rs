@@ -4,7 +4,6 @@
 use crate::config::{DEFAULT_PRIOR_CLOCK_OFFSET_S, EstimateConfig, OwnTiming, Timing};
 use crate::error::Error;
 use crate::estimate::{self, Outcome};
-use crate::own_time::INSEPARABLE_RATIO;
 use crate::recording::{self, Survey};
 use crate::text::toml_float;
 use crate::ui::Ui;
@@ -105,18 +104,7 @@ pub fn compare(
                 null_directions,
                 failed: None,
             },
-            Err(e) => ModelScore {
-                name: m.name().to_string(),
-                components: m.len(),
-                misfit: f64::NAN,
-                rows: 0,
-                fit_good: false,
-                mean_nis_per_row: f64::NAN,
-                rejected: 0,
-                null_directions,
-                failed: Some(e.clone()),
-                occam: f64::NAN,
-            },
+            Err(e) => ModelScore::failed(m.name(), m.len(), null_directions, e.clone()),
         });
     }
     let recommendation = recommend(&scores);
@@ -134,8 +122,8 @@ pub const WITH_CLOCKS: &str = "+clocks";
 /// clock offsets of radars 2.. (named with [`WITH_CLOCKS`]), through the joint smoother. The
 /// misfit is the smoother's (the plots' `−2 log L` at the estimate, the trajectories eliminated
 /// with their dynamics; 3 rows per plot); a model's observability is that of the information
-/// its plots add to the prior (`P_b⁻¹ − P₀⁻¹`), and a clock offset whose σ is more than
-/// [`INSEPARABLE_RATIO`] times its σ with the biases known counts as not separable.
+/// its plots add to the prior (`P_b⁻¹ − P₀⁻¹`), and a clock offset the data cannot tell from
+/// the biases ([`crate::own_time::ClockOffset::inseparable`]) counts as not separable.
 fn compare_own(
     cfg: &EstimateConfig,
     survey: &Survey,
@@ -167,18 +155,12 @@ fn compare_own(
             let o = match outcome {
                 Ok(o) => o,
                 Err(e) => {
-                    scores.push(ModelScore {
-                        name,
+                    scores.push(ModelScore::failed(
+                        &name,
                         components,
-                        misfit: f64::NAN,
-                        rows: 0,
-                        fit_good: false,
-                        mean_nis_per_row: f64::NAN,
-                        rejected: 0,
-                        null_directions: Vec::new(),
-                        failed: Some(e.to_string()),
-                        occam: f64::NAN,
-                    });
+                        Vec::new(),
+                        e.to_string(),
+                    ));
                     continue;
                 }
             };
@@ -195,7 +177,7 @@ fn compare_own(
                 .collect();
             let mut occam = occam(&m, &o, &cfg.prior);
             for c in t.clock_offsets.iter().flat_map(|c| &c.estimates) {
-                if c.sigma_s > INSEPARABLE_RATIO * c.sigma_alone_s {
+                if c.inseparable() {
                     null_directions.push(format!("{} from the biases", c.key()));
                 }
                 occam += (c.value_s / sigma_s).powi(2) + 2.0 * (sigma_s / c.sigma_s).ln();

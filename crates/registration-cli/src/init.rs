@@ -255,6 +255,18 @@ pub fn run(args: &InitArgs, ui: &Ui) -> Result<Initialised, Error> {
                 .to_string(),
         ),
     };
+    // Radars whose plots are not at radar 1's times (within a small share of the tolerance,
+    // the median over the plots looked at, known clock offsets applied): every plot at its
+    // own time. `Some(the mismatch)` then.
+    let shifted = |i: usize| -> Vec<f64> {
+        let dt = args.time_offsets_s.get(i).copied().unwrap_or(0.0);
+        plots[i].times_s.iter().map(|t| t + dt).collect()
+    };
+    let reference = shifted(0);
+    let own = (1..n)
+        .filter_map(|i| infer::median_time_mismatch_s(&reference, &shifted(i)))
+        .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.max(d))))
+        .filter(|d| *d > SIMULTANEOUS_SHARE * tolerance);
 
     let mut s = String::new();
     let _ = writeln!(
@@ -275,20 +287,23 @@ pub fn run(args: &InitArgs, ui: &Ui) -> Result<Initialised, Error> {
          `estimate --compare` scores them on these data",
         toml_string(DEFAULT_MODEL)
     );
-    let estimator_line = format!(
-        "estimator = \"{}\"  # the default (maximum a posteriori on the exact model); \"ml\", \
-         \"ukf\", \"srukf\",\n# or \"kalman\" with linearisation = \"fused\", \"iterated\" or \
-         \"measured\" (the paper's)\n",
-        registration_estimators::Method::default().name()
-    );
-    let paired_line = format!(
-        "pairing_tolerance_s = {}  # {}\n# gate = 1e-4  # the outlier gate (the default; 0 turns \
-         it off)\n",
-        toml_float(tolerance),
-        tolerance_why
-    );
-    s += &estimator_line;
-    s += &paired_line;
+    match own {
+        Some(mismatch_s) => {
+            s += &own_timing_lines(mismatch_s);
+        }
+        None => {
+            let _ = writeln!(
+                s,
+                "estimator = \"{}\"  # the default (maximum a posteriori on the exact model); \
+                 \"ml\", \"ukf\", \"srukf\",\n# or \"kalman\" with linearisation = \"fused\", \
+                 \"iterated\" or \"measured\" (the paper's)\npairing_tolerance_s = {}  # {}\n\
+                 # gate = 1e-4  # the outlier gate (the default; 0 turns it off)",
+                registration_estimators::Method::default().name(),
+                toml_float(tolerance),
+                tolerance_why
+            );
+        }
+    }
     let _ = writeln!(
         s,
         "prior_range_m = {}  # prior 1σ (zero mean): the defaults\nprior_range_gain = {}\n\
@@ -392,44 +407,29 @@ pub fn run(args: &InitArgs, ui: &Ui) -> Result<Initialised, Error> {
 
     // What `estimate` will make of it: the configuration must load; the recording is checked
     // as `estimate` checks it (its findings printed as warnings).
-    let load = |s: &str| {
-        EstimateConfig::from_toml_str(s, &out_name, &dir).map_err(|e| {
-            Error::Failure(format!(
-                "init wrote a configuration that estimate refuses (a bug; please report it): {e}"
-            ))
-        })
-    };
-    // Radars whose plots are not at radar 1's times (within a small share of the tolerance,
-    // the median over the plots looked at, known clock offsets applied): every plot at its
-    // own time.
-    let shifted = |i: usize| -> Vec<f64> {
-        let dt = args.time_offsets_s.get(i).copied().unwrap_or(0.0);
-        plots[i].times_s.iter().map(|t| t + dt).collect()
-    };
-    let reference = shifted(0);
-    let mismatch = (1..n)
-        .filter_map(|i| infer::median_time_mismatch_s(&reference, &shifted(i)))
-        .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.max(d))));
-    let own = mismatch.is_some_and(|d| d > SIMULTANEOUS_SHARE * tolerance);
-    if let Some(d) = mismatch.filter(|_| own) {
-        s = s
-            .replacen(&estimator_line, &own_estimator_line(), 1)
-            .replacen(&paired_line, &own_timing_lines(d), 1);
-        let _ = writeln!(
-            summary,
-            "timing = \"own\": {}; every plot is used at its own time",
-            mismatch_words(d)
-        );
-    } else {
-        let _ = writeln!(
-            summary,
-            "pairing_tolerance_s = {} ({tolerance_why})",
-            toml_float(tolerance)
-        );
+    match own {
+        Some(d) => {
+            let _ = writeln!(
+                summary,
+                "timing = \"own\": {}; every plot is used at its own time",
+                mismatch_words(d)
+            );
+        }
+        None => {
+            let _ = writeln!(
+                summary,
+                "pairing_tolerance_s = {} ({tolerance_why})",
+                toml_float(tolerance)
+            );
+        }
     }
-    let cfg = load(&s)?;
+    let cfg = EstimateConfig::from_toml_str(&s, &out_name, &dir).map_err(|e| {
+        Error::Failure(format!(
+            "init wrote a configuration that estimate refuses (a bug; please report it): {e}"
+        ))
+    })?;
     match crate::recording::survey(&cfg, ui) {
-        Ok(sv) if own => {
+        Ok(sv) if own.is_some() => {
             let counts: Vec<String> = sv.plots.iter().map(u64::to_string).collect();
             let _ = writeln!(
                 summary,
@@ -463,13 +463,6 @@ pub fn run(args: &InitArgs, ui: &Ui) -> Result<Initialised, Error> {
     Ok(Initialised { config: s, summary })
 }
 
-/// The estimator line of a configuration with every plot at its own time.
-fn own_estimator_line() -> String {
-    "estimator = \"map\"  # timing = \"own\" takes the joint smoother: maximum a posteriori over the \
-     biases\n# and every track's trajectory\n"
-        .to_string()
-}
-
 /// What a median time mismatch `mismatch_s` between radars' plots means, in words.
 fn mismatch_words(mismatch_s: f64) -> String {
     format!(
@@ -478,11 +471,14 @@ fn mismatch_words(mismatch_s: f64) -> String {
     )
 }
 
-/// The timing lines for radars that do not scan together (see [`mismatch_words`]).
+/// The estimator and timing lines for radars that do not scan together (see
+/// [`mismatch_words`]).
 fn own_timing_lines(mismatch_s: f64) -> String {
     let q = registration_estimators::JointSettings::default().process_noise;
     format!(
-        "# The radars do not scan together: {}.\n\
+        "estimator = \"map\"  # timing = \"own\" takes the joint smoother: maximum a posteriori \
+         over the biases\n# and every track's trajectory\n\
+         # The radars do not scan together: {}.\n\
          # So every plot is used at its own time (timing = \"paired\" with pairing_tolerance_s\n\
          # would take plots that far apart as simultaneous, the target's motion between them in\n\
          # no covariance).\n\

@@ -90,22 +90,47 @@ pub fn observe(cfg: &EstimateConfig, survey: Survey, ui: &Ui) -> Result<Observab
         }
         None => vec![f64::NAN; n],
     };
-    let prior_sigma = comps
-        .iter()
-        .zip(&prior)
-        .map(|(c, p)| c.unit().display(*p))
-        .collect();
-    let weakest = weakest_directions(&m, &prior, &comps, report.rank, 3);
-    Ok(Observability {
+    Ok(assembled(
+        cfg,
         survey,
         report,
         first_full_rank_at,
-        gramian: all.matrix().to_vec(),
+        all.matrix().to_vec(),
         expected_sigma,
-        prior_sigma,
+        None,
+    ))
+}
+
+/// The [`Observability`] of a Gramian (`gramian`, internal units, row-major) and its report:
+/// with the prior's 1σ and the weakest directions.
+fn assembled(
+    cfg: &EstimateConfig,
+    survey: Survey,
+    report: ObservabilityReport,
+    first_full_rank_at: Option<usize>,
+    gramian: Vec<f64>,
+    expected_sigma: Vec<f64>,
+    own_time_plots: Option<usize>,
+) -> Observability {
+    let comps = cfg.model.components();
+    let n = comps.len();
+    let prior: Vec<f64> = comps.iter().map(|c| c.prior_sigma(&cfg.prior)).collect();
+    let m = DMatrix::from_row_slice(n, n, &gramian);
+    let weakest = weakest_directions(&m, &prior, comps, report.rank, 3);
+    Observability {
+        survey,
+        report,
+        first_full_rank_at,
+        gramian,
+        expected_sigma,
+        prior_sigma: comps
+            .iter()
+            .zip(&prior)
+            .map(|(c, p)| c.unit().display(*p))
+            .collect(),
         weakest,
-        own_time_plots: None,
-    })
+        own_time_plots,
+    }
 }
 
 /// With every plot at its own time there are no pairs to linearise alone: the plots'
@@ -126,25 +151,18 @@ fn observe_own(
     let report = Gramian::from_information(&cfg.model, &t.information)
         .and_then(|g| g.report())
         .map_err(fail)?;
-    let comps = cfg.model.components().to_vec();
-    let n = comps.len();
-    let m = DMatrix::from_row_slice(n, n, &t.information);
-    let prior: Vec<f64> = comps.iter().map(|c| c.prior_sigma(&cfg.prior)).collect();
-    let weakest = weakest_directions(&m, &prior, &comps, report.rank, 3);
-    Ok(Observability {
+    let expected_sigma = o.estimates.iter().map(|e| e.sigma).collect();
+    let plots = t.plots.len();
+    let information = t.information.clone();
+    Ok(assembled(
+        cfg,
+        o.survey,
         report,
-        first_full_rank_at: None,
-        gramian: t.information.clone(),
-        expected_sigma: o.estimates.iter().map(|e| e.sigma).collect(),
-        prior_sigma: comps
-            .iter()
-            .zip(&prior)
-            .map(|(c, p)| c.unit().display(*p))
-            .collect(),
-        weakest,
-        own_time_plots: Some(t.plots.len()),
-        survey: o.survey,
-    })
+        None,
+        information,
+        expected_sigma,
+        Some(plots),
+    ))
 }
 
 /// The `count` least determined combinations among the observable ones. Each component is

@@ -71,6 +71,12 @@ pub struct ClockOffset {
 pub const INSEPARABLE_RATIO: f64 = 10.0;
 
 impl ClockOffset {
+    /// Whether the data cannot tell it from the biases: its σ over [`INSEPARABLE_RATIO`] times
+    /// its σ with the biases known.
+    pub fn inseparable(&self) -> bool {
+        self.sigma_s > INSEPARABLE_RATIO * self.sigma_alone_s
+    }
+
     /// Its key, `time_offset_N_s`.
     pub fn key(&self) -> String {
         format!("time_offset_{}_s", self.radar + 1)
@@ -199,7 +205,7 @@ pub fn estimate(
         }
     });
     for c in clock_offsets.iter().flat_map(|c| &c.estimates) {
-        if c.sigma_s > INSEPARABLE_RATIO * c.sigma_alone_s {
+        if c.inseparable() {
             ui.warn(&format!(
                 "{} = {:.3} ± {:.3} s cannot be told apart from the biases: its σ would be \
                  {:.3} s were they known. One target on a straight course moves a radar's view \

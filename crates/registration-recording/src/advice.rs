@@ -40,6 +40,27 @@ pub struct ModelScore {
 }
 
 impl ModelScore {
+    /// A model that could not be estimated (`why`), with what is known of its observability.
+    pub fn failed(
+        name: &str,
+        components: usize,
+        null_directions: Vec<String>,
+        why: String,
+    ) -> Self {
+        Self {
+            name: name.to_string(),
+            components,
+            misfit: f64::NAN,
+            rows: 0,
+            fit_good: false,
+            mean_nis_per_row: f64::NAN,
+            rejected: 0,
+            null_directions,
+            failed: Some(why),
+            occam: f64::NAN,
+        }
+    }
+
     /// The Bayesian information criterion, `misfit + k ln(rows)` (infinite when it failed).
     pub fn bic(&self) -> f64 {
         if self.failed.is_some() || self.rows == 0 {

@@ -18,11 +18,11 @@
 //! does not depend on the number of threads.
 
 use crate::{Fix, Scenario, SimError, record};
-use nalgebra::{DMatrix, Vector3, Vector6};
+use nalgebra::{Vector3, Vector6};
 use rayon::prelude::*;
 use registration_estimators::{
-    BiasModel, Component, FilterError, JointFilter, JointSettings, JointSmoother, RadarObservation,
-    TimedPlot, TrueBiases,
+    BiasModel, Component, FilterError, JointSettings, JointSmoother, RadarObservation, TimedPlot,
+    TrueBiases,
 };
 use registration_frames::{Ecef, EnuFrame};
 use registration_sensor::{Measurement, MeasurementNoise, Radar};
@@ -197,25 +197,6 @@ struct RunSums {
     times_s: Vec<f64>,
 }
 
-/// The two passes of the joint filter: the second linearised in the biases at the first's
-/// estimate. Returns the constants' estimate and covariance.
-fn joint_ekf(
-    est: &JointSmoother,
-    plots: &[TimedPlot<'_>],
-) -> Result<(Vec<f64>, DMatrix<f64>), FilterError> {
-    let filter = || JointFilter::new(&est.model, est.radars, &est.prior, est.centre, est.settings);
-    let mut first = filter()?;
-    for p in plots {
-        first.update(p)?;
-    }
-    let at = first.bias_state().to_vec();
-    let mut second = filter()?.linearised_at(&at)?;
-    for p in plots {
-        second.update(p)?;
-    }
-    Ok((second.bias_state().to_vec(), second.bias_covariance()))
-}
-
 fn one_run(
     sc: &Scenario,
     run: usize,
@@ -259,7 +240,9 @@ fn one_run(
             let t = Instant::now();
             let result = match *name {
                 "joint-map" => est.estimate(part).map(|x| (x.state, x.covariance)),
-                _ => joint_ekf(est, part),
+                _ => est
+                    .two_pass_filter(part)
+                    .map(|f| (f.bias_state().to_vec(), f.bias_covariance())),
             };
             if k == CHECKPOINTS {
                 s.seconds[c] = t.elapsed().as_secs_f64();

@@ -97,6 +97,15 @@ impl JointSmoother {
         )
     }
 
+    /// The joint filter after two passes over `plots`, the second linearised in the biases at
+    /// the first's estimate: the smoother's start, and an estimator of its own (consistent for
+    /// OBEM, not for the merged model; see [`super`]).
+    pub fn two_pass_filter(&self, plots: &[TimedPlot<'_>]) -> Result<JointFilter, FilterError> {
+        let first = self.run(self.filter()?, plots)?;
+        let start = first.bias_state().to_vec();
+        self.run(self.filter()?.linearised_at(&start)?, plots)
+    }
+
     fn run(&self, f: JointFilter, plots: &[TimedPlot<'_>]) -> Result<JointFilter, FilterError> {
         Ok(self.run_with_nis(f, plots)?.0)
     }
@@ -148,10 +157,7 @@ impl JointSmoother {
     pub fn estimate(&self, plots: &[TimedPlot<'_>]) -> Result<JointSolution, FilterError> {
         let n = self.model.len();
         let map = StateMap::new(&self.model, self.radars);
-        let first = self.run(self.filter()?, plots)?;
-        let start = first.bias_state().to_vec();
-        let second = self.run(self.filter()?.linearised_at(&start)?, plots)?;
-        let mut state = second.bias_state().to_vec();
+        let mut state = self.two_pass_filter(plots)?.bias_state().to_vec();
         let mut targets: Option<Vec<Vector6<f64>>> = None;
         let mut iterations = 0;
         let nc = state.len();
