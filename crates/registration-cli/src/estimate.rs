@@ -149,7 +149,6 @@ pub fn run(
             let path = dir.join(name);
             std::fs::write(&path, text).map_err(|e| Error::write(&path, e))?;
         }
-        let nis_blocks = write_residuals(&cfg, &outcome, ui, &dir.join("residuals.csv"))?;
         if let Some(c) = &comparison {
             let path = dir.join("models.csv");
             std::fs::write(&path, crate::compare::csv(c)).map_err(|e| Error::write(&path, e))?;
@@ -167,8 +166,22 @@ pub fn run(
                     s.spawn(move || rectify_file(survey, i, correction, noise, centre, &path, bar))
                 })
                 .collect();
+            // The residuals while the plots are rectified (their own pass over the files).
+            let nis_blocks = write_residuals(&cfg, &outcome, ui, &dir.join("residuals.csv"));
+            let nis_blocks = match nis_blocks {
+                Ok(b) => b,
+                Err(e) => {
+                    for j in jobs {
+                        let _ = j.join();
+                    }
+                    return Err(e);
+                }
+            };
             let used = match &outcome.own_time {
-                Some(own) => format!("{} plots at their own times", own.plots.len()),
+                Some(_) => format!(
+                    "{} plots at their own times",
+                    outcome.survey.plots.iter().sum::<u64>()
+                ),
                 None => format!("{} pairs", outcome.survey.pairs),
             };
             let title = format!(

@@ -152,7 +152,7 @@ fn observe_own(
         .and_then(|g| g.report())
         .map_err(fail)?;
     let expected_sigma = o.estimates.iter().map(|e| e.sigma).collect();
-    let plots = t.plots.len();
+    let plots = o.survey.plots.iter().sum::<u64>() as usize;
     let information = t.information.clone();
     Ok(assembled(
         cfg,

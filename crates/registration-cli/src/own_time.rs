@@ -2,9 +2,11 @@
 //! ([`registration_estimators::JointSmoother`]: batch MAP over the biases and every track's
 //! trajectory, constant velocity with white-noise acceleration, in the fusion centre's frame).
 //!
-//! The plots of every radar are read into memory with their radar's frame at the plot's time
-//! (its navigation interpolated there, as for pairs) and the radar's velocity from the frames of
-//! its neighbouring plots; they are used in time order. No plots are paired, so the outlier gate
+//! The plots of every radar are streamed in time order ([`recording::for_each_plot`]) with their
+//! radar's frame at the plot's time (its navigation interpolated there, as for pairs) and the
+//! radar's velocity from the frames of its neighbouring plots, once per pass of the smoother:
+//! memory holds the tracks in progress, not the plots (the survey counts each track's plots, so
+//! that a track leaves the filters after its last). No plots are paired, so the outlier gate
 //! does not apply. With `clock_offsets = true` the clock offsets of radars 2.. are estimated too
 //! (radar 1's clock is the reference, the navigation's time).
 
@@ -16,10 +18,13 @@ use crate::text::toml_float;
 use crate::ui::Ui;
 use nalgebra::Vector3;
 use registration_estimators::{
-    Estimate, JointSettings, JointSmoother, Method, OutlierGate, TimedPlot,
+    Estimate, FilterError, JointSettings, JointSmoother, Method, OutlierGate, PlotSource, Progress,
+    TimedPlot,
 };
 use registration_recording::{FitCounter, History, Located, NisBlocks};
 use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
 
 /// What the estimate with every plot at its own time adds to an [`Outcome`].
 #[derive(Debug, Clone, PartialEq)]
@@ -28,9 +33,8 @@ pub struct OwnTimeResult {
     pub process_noise: [f64; 3],
     /// The clock offsets, if estimated.
     pub clock_offsets: Option<ClockOffsets>,
-    /// Every plot in time order: its radar (index), line, time, track and NIS in the last
-    /// iteration (`None` for a track's first plot, which starts the track).
-    pub plots: Vec<PlotResidual>,
+    /// Plots used as updates: every plot but each track's first (which starts the track).
+    pub plots_used: usize,
     /// Gauss–Newton iterations.
     pub iterations: usize,
     /// The plots' misfit at the estimate, the trajectories eliminated with their dynamics
@@ -83,51 +87,60 @@ impl ClockOffset {
     }
 }
 
-/// One plot's NIS in the joint smoother's last iteration.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlotResidual {
-    /// Its radar (0 for radar 1).
-    pub radar: usize,
-    /// Its line in the plot file.
-    pub line: u64,
-    /// Its time, seconds.
-    pub time_s: f64,
-    /// Its track.
-    pub track: u32,
-    /// Its NIS (3 degrees of freedom), `None` for a track's first plot.
-    pub nis: Option<f64>,
+/// The plots of a recording for the joint smoother: every pass streams the files again.
+struct Plots<'a> {
+    cfg: &'a EstimateConfig,
+    survey: &'a Survey,
+    ui: &'a Ui,
+    pass: usize,
 }
 
-/// Every located plot of every radar, in time order (radar order at one time), with its
-/// radar's velocity in its frame (m/s; from the frames of the radar's neighbouring plots).
-fn read_all(survey: &Survey) -> Result<Vec<(usize, Located, Vector3<f64>)>, Error> {
-    let mut all = Vec::new();
-    for radar in 0..survey.plots.len() {
-        let mut next = recording::located_plots(survey, radar)?;
-        let mut mine: Vec<Located> = Vec::new();
-        while let Some(l) = next()? {
-            mine.push(l);
-        }
-        let n = mine.len();
-        for k in 0..n {
-            let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
-            let dt = mine[b].plot.time_s - mine[a].plot.time_s;
-            let velocity = if dt > 0.0 {
-                let d = mine[b].frame.origin_ecef().vector() - mine[a].frame.origin_ecef().vector();
-                mine[k].frame.enu_to_ecef_rotation().transpose() * (d / dt)
-            } else {
-                Vector3::zeros()
-            };
-            all.push((radar, mine[k], velocity));
-        }
+impl PlotSource for Plots<'_> {
+    type Error = Error;
+    fn replay(
+        &mut self,
+        visit: &mut dyn FnMut(&TimedPlot<'_>) -> Result<(), Error>,
+    ) -> Result<(), Error> {
+        self.pass += 1;
+        let label = format!("estimating, pass {}", self.pass);
+        let cfg = self.cfg;
+        recording::for_each_plot(cfg, self.survey, self.ui, &label, |radar, l, velocity| {
+            visit(&timed(cfg, radar, l, velocity))
+        })
     }
-    all.sort_by(|x, y| {
-        x.1.plot
-            .time_s
-            .total_cmp(&y.1.plot.time_s)
-            .then(x.0.cmp(&y.0))
-    });
-    Ok(all)
+}
+
+/// A located plot of radar `radar` as the joint smoother's.
+fn timed<'l>(
+    cfg: &EstimateConfig,
+    radar: usize,
+    l: &'l Located,
+    velocity: Vector3<f64>,
+) -> TimedPlot<'l> {
+    TimedPlot {
+        radar,
+        time_s: l.plot.time_s,
+        track: l.plot.track,
+        observation: l.observation(cfg.radars[radar].noise),
+        site_velocity_mps: velocity,
+    }
+}
+
+/// The joint smoother of `cfg`'s model with `own`'s settings.
+fn smoother(
+    cfg: &EstimateConfig,
+    survey: &Survey,
+    own: &OwnTiming,
+) -> Result<JointSmoother, Error> {
+    let centre = crate::estimate::fusion_centre(cfg, survey)?;
+    Ok(JointSmoother {
+        settings: JointSettings {
+            process_noise: own.process_noise,
+            clock_offsets: own.clock_offset_sigma_s,
+            ..JointSettings::default()
+        },
+        ..JointSmoother::new(&cfg.model, &cfg.prior, cfg.radars.len(), centre)
+    })
 }
 
 /// The estimate of `cfg`'s model from every plot of `survey` at its own time.
@@ -138,53 +151,36 @@ pub fn estimate(
     own: &OwnTiming,
 ) -> Result<Outcome, Error> {
     let radars = cfg.radars.len();
-    let all = read_all(survey)?;
-    let plots: Vec<TimedPlot<'_>> = all
-        .iter()
-        .map(|(radar, l, velocity)| TimedPlot {
-            radar: *radar,
-            time_s: l.plot.time_s,
-            track: l.plot.track,
-            observation: l.observation(cfg.radars[*radar].noise),
-            site_velocity_mps: *velocity,
-        })
-        .collect();
-    let centre = crate::estimate::fusion_centre(cfg, survey)?;
-    let smoother = JointSmoother {
-        settings: JointSettings {
-            process_noise: own.process_noise,
-            clock_offsets: own.clock_offset_sigma_s,
-            ..JointSettings::default()
-        },
-        ..JointSmoother::new(&cfg.model, &cfg.prior, radars, centre)
+    let plots: u64 = survey.plots.iter().sum();
+    let smoother = smoother(cfg, survey, own)?;
+    let mut source = Plots {
+        cfg,
+        survey,
+        ui,
+        pass: 0,
     };
-    let solution = smoother.estimate(&plots).map_err(|e| {
-        Error::Failure(format!(
-            "the joint smoother failed on {} plots: {e}",
-            plots.len()
-        ))
-    })?;
+    // The fit of the last iteration's plots, at its constants (the biases taken as known).
+    let mut fit = FitCounter::new(0);
+    let solution = smoother
+        .estimate_observed(&mut source, &survey.track_plots, &mut |p| match p {
+            Progress::Iteration(_) => {
+                fit = FitCounter::new(plots - survey.track_plots.len() as u64)
+            }
+            Progress::Plot(Some(v)) => fit.add(v, 3),
+            Progress::Plot(None) => {}
+        })
+        .map_err(|e| match e {
+            Error::Estimator(e) => {
+                Error::Failure(format!("the joint smoother failed on {plots} plots: {e}"))
+            }
+            e => e,
+        })?;
     let n = cfg.model.len();
     let estimates = Estimate::all_of(
         cfg.model.components(),
         &solution.state,
         &solution.covariance,
     );
-    let mut fit = FitCounter::new(solution.updates as u64);
-    let mut residuals = Vec::with_capacity(plots.len());
-    for ((radar, l, _), u) in all.iter().zip(&solution.plots) {
-        let nis = (u.rows > 0).then_some(u.nis);
-        if let Some(v) = nis {
-            fit.add(v, u.rows);
-        }
-        residuals.push(PlotResidual {
-            radar: *radar,
-            line: l.plot.line,
-            time_s: l.plot.time_s,
-            track: l.plot.track,
-            nis,
-        });
-    }
     let clock_offsets = own.clock_offset_sigma_s.map(|prior_s| {
         let information = solution.covariance.clone().try_inverse();
         ClockOffsets {
@@ -219,20 +215,17 @@ pub fn estimate(
         }
     }
     // A batch estimate has no history: the solution from the first plot to the last.
-    let span = (
-        plots.first().map_or(0.0, |p| p.time_s),
-        plots.last().map_or(0.0, |p| p.time_s),
-    );
+    let span = survey
+        .span_s
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, s| {
+            (a.0.min(s.0), a.1.max(s.1))
+        });
     let history = History {
         time_s: vec![span.0, span.1],
         values: estimates.iter().map(|e| vec![e.value; 2]).collect(),
         sigmas: estimates.iter().map(|e| vec![e.sigma; 2]).collect(),
-        nis: solution
-            .plots
-            .iter()
-            .filter(|u| u.rows > 0)
-            .map(|u| u.nis)
-            .collect(),
+        nis: Vec::new(),
     };
     let pb = solution.covariance.view((0, 0), (n, n)).into_owned();
     let information = match pb.try_inverse() {
@@ -253,10 +246,8 @@ pub fn estimate(
         None => vec![0.0; n * n],
     };
     let mut survey = survey.clone();
-    let mut tracks: Vec<u32> = all.iter().map(|(_, l, _)| l.plot.track).collect();
-    tracks.sort_unstable();
-    tracks.dedup();
-    survey.tracks = tracks.len();
+    survey.tracks = survey.track_plots.len();
+
     Ok(Outcome {
         survey,
         model: cfg.model.clone(),
@@ -275,7 +266,7 @@ pub fn estimate(
         own_time: Some(OwnTimeResult {
             process_noise: own.process_noise,
             clock_offsets,
-            plots: residuals,
+            plots_used: solution.updates,
             iterations: solution.iterations,
             misfit: solution.misfit,
             misfit_plots: solution.misfit_updates,
@@ -287,27 +278,83 @@ pub fn estimate(
 /// The header of `residuals.csv` with every plot at its own time.
 pub const OWN_RESIDUALS_HEADER: &str = "plot,radar,line,time_s,track,nis,dof\n";
 
-/// `residuals.csv` with every plot at its own time: per plot in time order, its radar (1..), its line
-/// in its file, time, track, NIS in the smoother's last iteration and its degrees of freedom
-/// (empty and 0 for a track's first plot); the NIS also go into `blocks` for the figure.
-pub fn residuals_csv(own: &OwnTimeResult, blocks: &mut NisBlocks) -> String {
-    let mut s = String::with_capacity(64 * (own.plots.len() + 1));
-    s.push_str(OWN_RESIDUALS_HEADER);
-    for (k, p) in own.plots.iter().enumerate() {
-        if let Some(v) = p.nis {
-            blocks.add(p.time_s, v, 3);
+/// Calls `f(radar, plot, nis)` for every plot of `o`'s recording in time order, `nis` its NIS (3
+/// degrees of freedom) given its track's earlier plots at the estimate, the biases and clock
+/// offsets taken as known ([`registration_estimators::TrackFits`]; `None` for a track's first
+/// plot, which starts it): the terms of the smoother's misfit.
+pub fn for_each_fit(
+    cfg: &EstimateConfig,
+    o: &Outcome,
+    ui: &Ui,
+    own: &OwnTimeResult,
+    mut f: impl FnMut(usize, &Located, Option<f64>) -> Result<(), Error>,
+) -> Result<(), Error> {
+    let timing = OwnTiming {
+        process_noise: own.process_noise,
+        clock_offset_sigma_s: own.clock_offsets.as_ref().map(|c| c.prior_s),
+    };
+    let smoother = smoother(cfg, &o.survey, &timing)?;
+    let mut constants = o.state.clone();
+    constants.extend(
+        own.clock_offsets
+            .iter()
+            .flat_map(|c| &c.estimates)
+            .map(|c| c.value_s),
+    );
+    let fail = |e: FilterError| Error::Failure(format!("the plots' fit at the estimate: {e}"));
+    let mut fits = smoother
+        .fits(&constants, Some(&o.survey.track_plots))
+        .map_err(fail)?;
+    recording::for_each_plot(
+        cfg,
+        &o.survey,
+        ui,
+        "writing residuals",
+        |radar, l, velocity| {
+            let nis = fits.fit(&timed(cfg, radar, l, velocity)).map_err(fail)?;
+            f(radar, l, nis)
+        },
+    )
+}
+
+/// Writes `residuals.csv` with every plot at its own time: per plot in time order, its radar
+/// (1..), its line in its file, time, track, NIS at the estimate ([`for_each_fit`]) and its
+/// degrees of freedom (empty and 0 for a track's first plot); the NIS also go into `blocks` for
+/// the figure.
+pub fn write_residuals(
+    cfg: &EstimateConfig,
+    o: &Outcome,
+    ui: &Ui,
+    path: &Path,
+    blocks: &mut NisBlocks,
+) -> Result<(), Error> {
+    let own = o
+        .own_time
+        .as_ref()
+        .expect("an estimate with timing = \"own\"");
+    let file = std::fs::File::create(path).map_err(|e| Error::write(path, e))?;
+    let mut w = std::io::BufWriter::with_capacity(1 << 17, file);
+    let io = |e: std::io::Error| Error::write(path, e);
+    w.write_all(OWN_RESIDUALS_HEADER.as_bytes()).map_err(io)?;
+    let mut line = String::with_capacity(96);
+    let mut k = 0u64;
+    for_each_fit(cfg, o, ui, own, |radar, l, nis| {
+        k += 1;
+        if let Some(v) = nis {
+            blocks.add(l.plot.time_s, v, 3);
         }
+        line.clear();
         let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{}",
-            k + 1,
-            p.radar + 1,
-            p.line,
-            toml_float(p.time_s),
-            p.track,
-            p.nis.map_or(String::new(), toml_float),
-            if p.nis.is_some() { 3 } else { 0 }
+            line,
+            "{k},{},{},{},{},{},{}",
+            radar + 1,
+            l.plot.line,
+            toml_float(l.plot.time_s),
+            l.plot.track,
+            nis.map_or(String::new(), toml_float),
+            if nis.is_some() { 3 } else { 0 }
         );
-    }
-    s
+        w.write_all(line.as_bytes()).map_err(io)
+    })?;
+    w.flush().map_err(io)
 }

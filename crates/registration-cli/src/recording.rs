@@ -15,6 +15,7 @@ use crate::config::{EstimateConfig, SiteInput};
 use crate::error::{Error, InputError};
 use crate::ui::{PROGRESS_MIN_BYTES, Ui};
 use indicatif::ProgressBar;
+use registration_estimators::TrackSizes;
 use registration_frames::EnuFrame;
 use registration_recording::csvio::PLOT_COLUMNS;
 use registration_recording::csvio::{Input, PlotReader};
@@ -29,8 +30,10 @@ use std::sync::Arc;
 const PROGRESS_EVERY: u64 = 8192;
 
 mod inputs;
+mod merged;
 use inputs::SiteOf;
 pub use inputs::{Inputs, NavExtent, Origin};
+pub use merged::for_each_plot;
 
 impl Survey {
     /// Whether the epochs' plots are simultaneous enough for `timing = "paired"`: their mean
@@ -68,6 +71,8 @@ pub struct Survey {
     pub navigation: Vec<Option<NavExtent>>,
     /// Number of distinct tracks seen in epochs.
     pub tracks: usize,
+    /// The number of plots of every track, over every radar.
+    pub track_plots: TrackSizes,
     /// The mean and the largest time spread of an epoch's plots (latest minus earliest), seconds
     /// (0 without epochs): how far paired plots are from simultaneous.
     pub epoch_spread_s: (f64, f64),
@@ -199,8 +204,10 @@ fn count<S: Source<Item = Plot, Error = InputError>>(
         .iter()
         .map(|r| PlotStats::with_noise(r.noise))
         .collect();
+    let mut track_plots = TrackSizes::default();
     let mut seen = |i: usize, p: &Plot| {
         let t = p.time_s;
+        track_plots.add(p.track);
         stats[i].add(p);
         plots[i] += 1;
         if plots[i] == 1 {
@@ -251,6 +258,7 @@ fn count<S: Source<Item = Plot, Error = InputError>>(
         span_s: span,
         navigation: navigation.to_vec(),
         tracks: tracks.len(),
+        track_plots,
         epoch_spread_s: (
             if pairs > 0 {
                 spread.0 / pairs as f64

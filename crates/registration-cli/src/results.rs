@@ -43,7 +43,7 @@ pub fn biases_toml(cfg: &EstimateConfig, o: &Outcome) -> String {
         let _ = writeln!(s, "linearisation = \"{name}\"");
     }
     let per = if let Some(own) = &o.own_time {
-        let used = own.plots.iter().filter(|p| p.nis.is_some()).count();
+        let used = own.plots_used;
         let _ = writeln!(
             s,
             "timing = \"own\"  # every plot at its own time (the joint smoother), no pairs"
@@ -189,7 +189,11 @@ fn settings(s: &mut String, cfg: &EstimateConfig, o: &Outcome) {
     );
     let _ = writeln!(s, "estimator = \"{}\"", o.method.name());
     if matches!(o.method, Method::Map | Method::Ml) {
-        let gn = GaussNewton::default();
+        let gn = if o.own_time.is_some() {
+            registration_estimators::JointSmoother::default_options()
+        } else {
+            GaussNewton::default()
+        };
         let _ = writeln!(
             s,
             "gauss_newton = {{ max_iterations = {}, step_tolerance_sigma = {} }}",
@@ -362,7 +366,7 @@ pub fn biases_json(cfg: &EstimateConfig, o: &Outcome) -> String {
     });
     if let Some(own) = &o.own_time {
         v["pairs_used"] = 0.into();
-        v["plots_used"] = own.plots.iter().filter(|p| p.nis.is_some()).count().into();
+        v["plots_used"] = own.plots_used.into();
         v["target_process_noise_m2ps3"] = own.process_noise.to_vec().into();
         v["smoother_iterations"] = own.iterations.into();
         v["prior_clock_offset_s"] = own.clock_offsets.as_ref().map(|c| c.prior_s).into();

@@ -17,7 +17,7 @@
 //! ([`crate::MaximumLikelihood`]) and by the Cramér–Rao bound ([`crate::FisherInformation`]).
 
 use crate::observation::{check_radar_known, check_sightings};
-use crate::{BiasModel, Epoch, FilterError, PHYSICAL_PER_RADAR, TrueBiases};
+use crate::{BiasModel, Epoch, FilterError, PHYSICAL_PER_RADAR, Sighting, TrueBiases};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use registration_frames::wrap_pi;
 use registration_sensor::{Radar, rectify, rectify_with_jacobian};
@@ -146,71 +146,117 @@ pub(crate) fn linearise_exact_in(
     let mut r = DVector::zeros(rows);
     let mut e = DMatrix::zeros(rows, states);
     let mut f = DMatrix::zeros(rows, 3);
-    let t0 = reference.enu_to_ecef_rotation();
-    let o0 = reference.origin_ecef().vector();
+    let reference = Reference::of(reference);
     for (k, sighting) in s.iter().enumerate() {
-        let o = &sighting.observation;
         let b = biases.get(sighting.radar).copied().unwrap_or_default();
-        let tj = o.site.enu_to_ecef_rotation();
-        let rot = tj.tr_mul(&t0);
-        let x = rot * u + tj.tr_mul(&(o0 - o.site.origin_ecef().vector()));
-        let radar = Radar {
-            offset: b.offset,
-            attitude: b.attitude,
-            noise: o.noise,
-        };
-        let outside = |message: String| FilterError::OutsideModel {
-            radar: sighting.radar + 1,
-            message,
-        };
-        let predicted = radar
-            .measure_exact(&x)
-            .map_err(|err| outside(err.to_string()))?;
-        let jac = rectify_with_jacobian(&predicted, &b.offset, &b.attitude);
-        let hm = jac.measurement.try_inverse().ok_or_else(|| {
-            outside("the predicted plot is at the radar or at the zenith".to_string())
-        })?;
-        let sigma = [
-            o.noise.range_m(),
-            o.noise.azimuth_rad(),
-            o.noise.elevation_rad(),
-        ];
-        if sigma.iter().any(|v| v.is_nan() || *v <= 0.0) {
-            return Err(FilterError::InvalidObservation(format!(
-                "radar {}: the exact-model estimators need every noise sigma > 0",
-                sighting.radar + 1
-            )));
-        }
-        let m = &o.measurement;
-        let res = [
-            m.range_m() - predicted.range_m(),
-            wrap_pi(m.azimuth_rad() - predicted.azimuth_rad()),
-            m.elevation_rad() - predicted.elevation_rad(),
-        ];
-        let hu = hm * rot;
-        let mut hb = nalgebra::SMatrix::<f64, 3, PHYSICAL_PER_RADAR>::zeros();
-        hb.fixed_view_mut::<3, 4>(0, 0)
-            .copy_from(&(-hm * jac.offsets));
-        hb.fixed_view_mut::<3, 3>(0, 4)
-            .copy_from(&(-hm * jac.attitude));
+        let t = linearise_sighting(&reference, sighting, &b, u)?;
         let slots = map.slots.get(sighting.radar);
         for row in 0..3 {
-            let w = 1.0 / sigma[row];
             let i = 3 * k + row;
-            r[i] = res[row] * w;
+            r[i] = t.r[row];
             for c in 0..3 {
-                f[(i, c)] = hu[(row, c)] * w;
+                f[(i, c)] = t.hu[(row, c)];
             }
             if let Some(slots) = slots {
                 for (p, slot) in slots.iter().enumerate() {
                     if let Some(col) = slot {
-                        e[(i, *col)] = hb[(row, p)] * w;
+                        e[(i, *col)] = t.hb[(row, p)];
                     }
                 }
             }
         }
     }
     Ok(EpochTerms { r, e, f })
+}
+
+/// The frame targets are given in: its ENU → ECEF rotation and ECEF origin.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Reference {
+    rotation: Matrix3<f64>,
+    origin: Vector3<f64>,
+}
+
+impl Reference {
+    pub(crate) fn of(frame: &registration_frames::EnuFrame) -> Self {
+        Self {
+            rotation: frame.enu_to_ecef_rotation(),
+            origin: frame.origin_ecef().vector(),
+        }
+    }
+}
+
+/// One sighting linearised on the exact model, whitened.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SightingTerms {
+    /// `Σ^{-1/2}(m − h)`, the azimuth wrapped.
+    pub r: Vector3<f64>,
+    /// The Jacobian in the radar's physical biases ([`crate::Physical`] order).
+    pub hb: nalgebra::SMatrix<f64, 3, PHYSICAL_PER_RADAR>,
+    /// The Jacobian in the target (reference ENU).
+    pub hu: Matrix3<f64>,
+}
+
+/// `sighting` linearised at its radar's biases `b` and the target `u` (in `reference`'s ENU
+/// frame, metres).
+pub(crate) fn linearise_sighting(
+    reference: &Reference,
+    sighting: &Sighting<'_>,
+    b: &TrueBiases,
+    u: &Vector3<f64>,
+) -> Result<SightingTerms, FilterError> {
+    let o = &sighting.observation;
+    let tj = o.site.enu_to_ecef_rotation();
+    let rot = tj.tr_mul(&reference.rotation);
+    let x = rot * u + tj.tr_mul(&(reference.origin - o.site.origin_ecef().vector()));
+    let radar = Radar {
+        offset: b.offset,
+        attitude: b.attitude,
+        noise: o.noise,
+    };
+    let outside = |message: String| FilterError::OutsideModel {
+        radar: sighting.radar + 1,
+        message,
+    };
+    let predicted = radar
+        .measure_exact(&x)
+        .map_err(|err| outside(err.to_string()))?;
+    let jac = rectify_with_jacobian(&predicted, &b.offset, &b.attitude);
+    let hm = jac.measurement.try_inverse().ok_or_else(|| {
+        outside("the predicted plot is at the radar or at the zenith".to_string())
+    })?;
+    let sigma = [
+        o.noise.range_m(),
+        o.noise.azimuth_rad(),
+        o.noise.elevation_rad(),
+    ];
+    if sigma.iter().any(|v| v.is_nan() || *v <= 0.0) {
+        return Err(FilterError::InvalidObservation(format!(
+            "radar {}: the exact-model estimators need every noise sigma > 0",
+            sighting.radar + 1
+        )));
+    }
+    let m = &o.measurement;
+    let res = [
+        m.range_m() - predicted.range_m(),
+        wrap_pi(m.azimuth_rad() - predicted.azimuth_rad()),
+        m.elevation_rad() - predicted.elevation_rad(),
+    ];
+    let w = Vector3::new(1.0 / sigma[0], 1.0 / sigma[1], 1.0 / sigma[2]);
+    let mut hb = nalgebra::SMatrix::<f64, 3, PHYSICAL_PER_RADAR>::zeros();
+    hb.fixed_view_mut::<3, 4>(0, 0)
+        .copy_from(&(-hm * jac.offsets));
+    hb.fixed_view_mut::<3, 3>(0, 4)
+        .copy_from(&(-hm * jac.attitude));
+    let mut hu = hm * rot;
+    for row in 0..3 {
+        hb.row_mut(row).scale_mut(w[row]);
+        hu.row_mut(row).scale_mut(w[row]);
+    }
+    Ok(SightingTerms {
+        r: Vector3::new(res[0] * w[0], res[1] * w[1], res[2] * w[2]),
+        hb,
+        hu,
+    })
 }
 
 /// The target of an epoch in the reference radar's ENU frame from its plots rectified with

@@ -172,7 +172,10 @@ pub use gate::{
     DEFAULT_GATE_PROBABILITY, GateDecision, Gated, MAX_GATE_PROBABILITY, MAX_GATE_ROUNDS, Misfit,
     MisfitModel, OutlierGate, Rejection, WithoutEpochs, estimate_gated,
 };
-pub use joint::{JointFilter, JointSettings, JointSmoother, JointSolution, JointUpdate, TimedPlot};
+pub use joint::{
+    JointFilter, JointSettings, JointSmoother, JointSolution, JointUpdate, PlotSource, Progress,
+    TimedPlot, TrackFits, TrackSizes,
+};
 pub use lane_filter::{BiasFilterLanes, KalmanLanes};
 pub use method::{AnyBatch, Method};
 pub use ml::{GaussNewton, MaximumLikelihood, WarmStart};

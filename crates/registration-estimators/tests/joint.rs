@@ -228,10 +228,9 @@ fn clock_sigma(radars: &[Radar; 2], prior: &PriorSigmas) -> f64 {
     let mut f = JointFilter::new(&model, 2, prior, centre, settings)
         .unwrap()
         .linearised_at(&at)
-        .unwrap()
-        .linearised_along(true_targets(&plots));
-    for p in &plots {
-        f.update(&timed(p, radars)).unwrap();
+        .unwrap();
+    for (p, u) in plots.iter().zip(true_targets(&plots)) {
+        f.update_along(&timed(p, radars), &u).unwrap();
     }
     let n = model.len();
     f.bias_covariance()[(n, n)].sqrt()

@@ -90,7 +90,22 @@ pub fn estimate_result<'py>(
     d.set_item("history_time_s", PyArray1::from_slice(py, &h.time_s))?;
     d.set_item("history_values", h.values.clone())?;
     d.set_item("history_sigmas", h.sigmas.clone())?;
-    d.set_item("nis", PyArray1::from_slice(py, &h.nis))?;
+    // With every plot at its own time, each plot's NIS at the estimate (NaN for a track's
+    // first plot), from one more pass.
+    let nis = match &o.own_time {
+        Some(own) => py
+            .detach(|| -> Result<Vec<f64>, Error> {
+                let mut v = Vec::new();
+                registration_cli::own_time::for_each_fit(cfg, o, ui, own, |_, _, nis| {
+                    v.push(nis.unwrap_or(f64::NAN));
+                    Ok(())
+                })?;
+                Ok(v)
+            })
+            .map_err(raise)?,
+        None => h.nis.clone(),
+    };
+    d.set_item("nis", PyArray1::from_vec(py, nis))?;
     let rejected = PyDict::new(py);
     let mut time = Vec::new();
     let mut track = Vec::new();

@@ -28,8 +28,8 @@ pub(super) fn write_residuals(
 ) -> Result<NisBlocks, Error> {
     let mut blocks = NisBlocks::new(o.history.nis.len() as u64, NIS_FIGURE_POINTS);
     if let Some(own) = &o.own_time {
-        let text = crate::own_time::residuals_csv(own, &mut blocks);
-        std::fs::write(path, text).map_err(|e| Error::write(path, e))?;
+        let mut blocks = NisBlocks::new(own.plots_used as u64, NIS_FIGURE_POINTS);
+        crate::own_time::write_residuals(cfg, o, ui, path, &mut blocks)?;
         return Ok(blocks);
     }
     let file = std::fs::File::create(path).map_err(|e| Error::write(path, e))?;

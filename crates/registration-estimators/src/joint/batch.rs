@@ -1,32 +1,35 @@
 //! Batch MAP on asynchronous plots: Gauss–Newton over the biases and every track's trajectory.
 //!
-//! The joint filter ([`JointFilter`]) linearises each plot at the target's *filtered* estimate,
-//! which early in a track is far from the truth; with attitude biases (the merged model) the
-//! Jacobians' errors then bias the estimate and make it overconfident (measured: mean z² 4–5
-//! over 10 seeds with 0.5° and 0.05° plots, while the same filter linearised at the true targets
-//! gives 0.4–0.5). The batch estimator linearises every plot at a fixed point instead, the
-//! biases `b_i` and each track's *smoothed* trajectory `u_i(t)`, and iterates:
+//! The joint filter ([`JointFilter`]) linearises each plot at the target's *filtered* estimate
+//! and the running biases, which early in a track are far from the truth; with attitude biases
+//! (the merged model) the Jacobians' errors then bias the estimate and make it overconfident
+//! (measured: mean z² 4–5 over 10 seeds with 0.5° and 0.05° plots, while the same filter
+//! linearised at the true targets gives 0.4–0.5). The batch estimator linearises every plot at a
+//! fixed point instead, the constants `b_i` and each track's *smoothed* trajectory `u_i(t)`, and
+//! iterates, one pass over the plots per iteration:
 //!
-//! 1. `u_i`: per track, a constant-velocity Kalman filter at the biases `b_i` (exact model,
-//!    [`JointSettings`]'s process noise and new-track velocity σ) and its Rauch–Tung–Striebel
-//!    smoother, linearised along `u_{i−1}` (iterated at the running estimate on the first
-//!    iteration);
-//! 2. `b_{i+1}`: the joint filter over every plot, linearised at `b_i` and `u_i`. Its updates
-//!    are then linear, so its final bias estimate and covariance are the exact MAP solution of
-//!    the problem linearised there (the tracks' trajectories eliminated with their dynamics):
-//!    one Gauss–Newton step.
+//! 1. `u_i`: per track, a constant-velocity Kalman filter at `b_i` (exact model,
+//!    [`JointSettings`]'s process noise and new-track velocity σ, iterated at its running
+//!    estimate) and its Rauch–Tung–Striebel smoother over a lag ([`super::smooth`]);
+//! 2. `b_{i+1}`: the joint filter over every plot as the smoother gives it out, linearised at
+//!    `b_i` and `u_i`. Its updates are then linear, so its final estimate and covariance of the
+//!    constants are the exact MAP solution of the problem linearised there (the tracks'
+//!    trajectories eliminated with their dynamics; the order in which the tracks' plots arrive
+//!    does not change it): one Gauss–Newton step.
 //!
 //! It stops when every component's step is below [`GaussNewton::step_tolerance`] of its σ. The
-//! start `b_0` is the joint filter's two passes (the second linearised in the biases at the
-//! first's estimate). The covariance is the last filter's, the inverse of the information of
-//! the linearised problem at the solution, prior included (MAP, zero-mean prior).
+//! start `b_0` is one pass of the joint filter at its running estimate. The covariance is the
+//! last filter's, the inverse of the information of the linearised problem at the solution,
+//! prior included (MAP, zero-mean prior). Every pass holds the constants, the tracks in
+//! progress and the smoother's lag: memory does not grow with the number of plots.
 
-use super::smooth::smoothed_targets;
-use super::{JointFilter, JointSettings, JointUpdate, TimedPlot};
-use crate::exact::StateMap;
+use super::smooth::{TrackFits, TrackSmoother};
+use super::source::{HeldPlot, PlotSource, TrackSizes};
+use super::{JointFilter, JointSettings, TimedPlot};
 use crate::{BiasModel, FilterError, GaussNewton, PriorSigmas, biases_of};
 use nalgebra::{DMatrix, Vector6};
 use registration_frames::EnuFrame;
+use std::sync::mpsc::sync_channel;
 
 /// Batch MAP of the biases from asynchronous plots (see the module docs).
 #[derive(Debug, Clone)]
@@ -53,25 +56,31 @@ pub struct JointSolution {
     pub state: Vec<f64>,
     /// Its covariance.
     pub covariance: DMatrix<f64>,
-    /// Mean NIS per update of the last iteration (about 3 when the data fit).
+    /// Mean NIS per update of the last iteration's joint filter (about 3 when the data fit).
     pub mean_nis: f64,
     /// Plots used as updates (every plot but each track's first).
     pub updates: usize,
     /// Gauss–Newton iterations made.
     pub iterations: usize,
-    /// What each plot did in the last iteration (its NIS; rows 0 for a track's first plot).
-    pub plots: Vec<JointUpdate>,
-    /// Every plot's smoothed target position and velocity (centre ENU, m and m/s), at the
-    /// solution's start point.
-    pub targets: Vec<Vector6<f64>>,
-    /// The data's misfit at the last iteration's biases: Σ NIS of the per-track filters with the
-    /// biases (and clock offsets) fixed there, over [`JointSolution::misfit_updates`] plots —
-    /// for linear-Gaussian tracks the minimum over the trajectories of Σ rᵀR⁻¹r + Σ wᵀQ⁻¹w, i.e.
-    /// `−2 log L` of the plots at those biases up to a constant, the trajectories eliminated
-    /// with their dynamics (the statistic `estimate --compare` scores models by).
+    /// The data's misfit at the last iteration's constants: Σ NIS of the per-track filters with
+    /// the biases (and clock offsets) fixed there ([`TrackFits`]), over
+    /// [`JointSolution::misfit_updates`] plots — for linear-Gaussian tracks the minimum over the
+    /// trajectories of Σ rᵀR⁻¹r + Σ wᵀQ⁻¹w, i.e. `−2 log L` of the plots at those biases up to a
+    /// constant, the trajectories eliminated with their dynamics (the statistic
+    /// `estimate --compare` scores models by).
     pub misfit: f64,
     /// The plots in [`JointSolution::misfit`] (every plot but each track's first).
     pub misfit_updates: usize,
+}
+
+/// What [`JointSmoother::estimate_observed`] shows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Progress {
+    /// A Gauss–Newton iteration begins (from 1).
+    Iteration(usize),
+    /// The next plot's NIS at the iteration's constants (3 degrees of freedom; `None` for a
+    /// track's first plot, which starts it).
+    Plot(Option<f64>),
 }
 
 impl JointSmoother {
@@ -83,7 +92,18 @@ impl JointSmoother {
             radars,
             centre,
             settings: JointSettings::default(),
-            options: GaussNewton::default(),
+            options: Self::default_options(),
+        }
+    }
+
+    /// The default stopping rule: a step below 10⁻² σ in every component. Gauss–Newton
+    /// converges quadratically here (measured steps 0.5σ, 5·10⁻³σ, 3·10⁻⁵σ), so the estimate
+    /// is then within about 10⁻⁴ σ of the converged one, and each iteration is a pass over the
+    /// plots.
+    pub fn default_options() -> GaussNewton {
+        GaussNewton {
+            step_tolerance: 1e-2,
+            ..GaussNewton::default()
         }
     }
 
@@ -97,30 +117,36 @@ impl JointSmoother {
         )
     }
 
-    /// The joint filter after two passes over `plots`, the second linearised in the biases at
-    /// the first's estimate: the smoother's start, and an estimator of its own (consistent for
-    /// OBEM, not for the merged model; see [`super`]).
-    pub fn two_pass_filter(&self, plots: &[TimedPlot<'_>]) -> Result<JointFilter, FilterError> {
-        let first = self.run(self.filter()?, plots)?;
-        let start = first.bias_state().to_vec();
-        self.run(self.filter()?.linearised_at(&start)?, plots)
-    }
-
-    fn run(&self, f: JointFilter, plots: &[TimedPlot<'_>]) -> Result<JointFilter, FilterError> {
-        Ok(self.run_with_nis(f, plots)?.0)
-    }
-
-    /// The filter after every plot, and what each plot did.
-    fn run_with_nis(
-        &self,
+    /// One pass of `f` over `source`, each plot linearised by `along` (a target, or `None` for
+    /// the running estimate), each track ended after its last plot.
+    fn pass<S: PlotSource>(
         mut f: JointFilter,
-        plots: &[TimedPlot<'_>],
-    ) -> Result<(JointFilter, Vec<JointUpdate>), FilterError> {
-        let mut updates = Vec::with_capacity(plots.len());
-        for p in plots {
-            updates.push(f.update(p)?);
-        }
-        Ok((f, updates))
+        source: &mut S,
+        sizes: &TrackSizes,
+    ) -> Result<JointFilter, S::Error> {
+        let mut countdown = sizes.countdown();
+        source.replay(&mut |p| {
+            f.update(p)?;
+            if countdown.last(p.track) {
+                f.end_track(p.track);
+            }
+            Ok(())
+        })?;
+        Ok(f)
+    }
+
+    /// The joint filter after two passes over `plots`, the second linearised in the constants
+    /// at the first's estimate: an estimator of its own (consistent for OBEM, not for the
+    /// merged model; see [`super`]).
+    pub fn two_pass_filter(&self, plots: &[TimedPlot<'_>]) -> Result<JointFilter, FilterError> {
+        let sizes = TrackSizes::of(plots);
+        let first = Self::pass(self.filter()?, &mut &plots[..], &sizes)?;
+        let start = first.bias_state().to_vec();
+        Self::pass(
+            self.filter()?.linearised_at(&start)?,
+            &mut &plots[..],
+            &sizes,
+        )
     }
 
     /// The bound of the estimate from `plots`: the covariance of the constants (biases, then
@@ -144,43 +170,51 @@ impl JointSmoother {
                 plots.len()
             )));
         }
-        let f = self.run(
-            self.filter()?
-                .linearised_at(truth)?
-                .linearised_along(targets),
-            plots,
-        )?;
+        let mut f = self.filter()?.linearised_at(truth)?;
+        let mut countdown = TrackSizes::of(plots).countdown();
+        for (p, u) in plots.iter().zip(&targets) {
+            f.update_along(p, u)?;
+            if countdown.last(p.track) {
+                f.end_track(p.track);
+            }
+        }
         Ok(f.bias_covariance())
     }
 
     /// The MAP estimate from `plots` (in time order per track).
     pub fn estimate(&self, plots: &[TimedPlot<'_>]) -> Result<JointSolution, FilterError> {
-        let n = self.model.len();
-        let map = StateMap::new(&self.model, self.radars);
-        let mut state = self.two_pass_filter(plots)?.bias_state().to_vec();
-        let mut targets: Option<Vec<Vector6<f64>>> = None;
-        let mut iterations = 0;
+        self.estimate_from(&mut &plots[..], &TrackSizes::of(plots))
+    }
+
+    /// The MAP estimate from the plots of `source`, whose tracks have `sizes` plots (a track
+    /// missing from `sizes` stays in the filters until the end of each pass). Reads the plots
+    /// once per iteration, and once more for the start.
+    pub fn estimate_from<S: PlotSource>(
+        &self,
+        source: &mut S,
+        sizes: &TrackSizes,
+    ) -> Result<JointSolution, S::Error> {
+        self.estimate_observed(source, sizes, &mut |_| {})
+    }
+
+    /// [`JointSmoother::estimate_from`], showing `observe` each iteration's start and then, for
+    /// every plot in the source's order, its fit at the iteration's constants (the per-track
+    /// filters' NIS, the terms of [`JointSolution::misfit`]; the last iteration's are the
+    /// solution's).
+    pub fn estimate_observed<S: PlotSource>(
+        &self,
+        source: &mut S,
+        sizes: &TrackSizes,
+        observe: &mut dyn FnMut(Progress),
+    ) -> Result<JointSolution, S::Error> {
+        let mut state = Self::pass(self.filter()?, source, sizes)?
+            .bias_state()
+            .to_vec();
         let nc = state.len();
+        let mut iterations = 0;
         loop {
-            let biases = biases_of(self.model.components(), &state[..n], self.radars)?;
-            // Radar 1's clock is the reference; the others' offsets follow the biases.
-            let clock: Vec<f64> = std::iter::once(0.0)
-                .chain(state[n..].iter().copied())
-                .collect();
-            let smooth = |along: Option<&[Vector6<f64>]>| {
-                smoothed_targets(self, plots, &biases, &clock, along, &map)
-            };
-            let mut smoothed = smooth(targets.as_deref())?;
-            if targets.is_none() {
-                smoothed = smooth(Some(&smoothed.targets))?;
-            }
-            let u = smoothed.targets;
-            let (f, updates) = self.run_with_nis(
-                self.filter()?
-                    .linearised_at(&state)?
-                    .linearised_along(u.clone()),
-                plots,
-            )?;
+            observe(Progress::Iteration(iterations + 1));
+            let (f, smoother) = self.linearised_pass(source, sizes, &state, observe)?;
             iterations += 1;
             let p = f.bias_covariance();
             let largest = (0..nc)
@@ -194,19 +228,113 @@ impl JointSmoother {
                     mean_nis: f.mean_nis(),
                     updates: f.updates(),
                     iterations,
-                    targets: u,
-                    plots: updates,
-                    misfit: smoothed.misfit,
-                    misfit_updates: smoothed.updates,
+                    misfit: smoother.misfit,
+                    misfit_updates: smoother.updates,
                 });
             }
             if iterations >= self.options.max_iterations {
                 return Err(FilterError::NotConverged {
                     iterations,
                     step_sigmas: largest,
-                });
+                }
+                .into());
             }
-            targets = Some(u);
         }
+    }
+
+    /// One Gauss–Newton pass at the constants `state`: the smoother on this thread, the joint
+    /// filter linearised along its targets on another (they take turns on one core's worth of
+    /// work each; the filter sees the plots in the smoother's order either way).
+    fn linearised_pass<S: PlotSource>(
+        &self,
+        source: &mut S,
+        sizes: &TrackSizes,
+        state: &[f64],
+        observe: &mut dyn FnMut(Progress),
+    ) -> Result<(JointFilter, TrackSmoother), S::Error> {
+        /// Plots per message to the filter's thread, and messages in flight.
+        const CHUNK: usize = 512;
+        const IN_FLIGHT: usize = 8;
+        type Chunk = Vec<(HeldPlot, Vector6<f64>, bool)>;
+        let mut smoother = TrackSmoother::new(self.fits(state, None)?, self.settings.smoothing_lag);
+        let mut f = self.filter()?.linearised_at(state)?;
+        let mut countdown = sizes.countdown();
+        std::thread::scope(|scope| {
+            let (tx, rx) = sync_channel::<Chunk>(IN_FLIGHT);
+            let joint = scope.spawn(move || -> Result<JointFilter, FilterError> {
+                for chunk in rx {
+                    for (p, u, last) in chunk {
+                        f.update_along(&p.timed(), &u)?;
+                        if last {
+                            f.end_track(p.track());
+                        }
+                    }
+                }
+                Ok(f)
+            });
+            let mut chunk: Chunk = Vec::with_capacity(CHUNK);
+            // A send fails only when the filter's thread stopped, with its error.
+            let mut stopped = false;
+            let mut emit = |p: &TimedPlot<'_>, u: &Vector6<f64>, last: bool| {
+                chunk.push((HeldPlot::of(p), *u, last));
+                if chunk.len() == CHUNK && !stopped {
+                    let full = std::mem::replace(&mut chunk, Vec::with_capacity(CHUNK));
+                    stopped = tx.send(full).is_err();
+                }
+                Ok(())
+            };
+            let read = source
+                .replay(&mut |p| {
+                    let last = countdown.last(p.track);
+                    observe(Progress::Plot(smoother.push(p, last, &mut emit)?));
+                    Ok(())
+                })
+                .and_then(|()| smoother.finish(&mut emit).map_err(S::Error::from));
+            if read.is_ok() && !stopped && !chunk.is_empty() {
+                let _ = tx.send(std::mem::take(&mut chunk));
+            }
+            drop(tx);
+            let filtered = joint.join().expect("the joint filter's thread panicked");
+            read?;
+            Ok((filtered?, smoother))
+        })
+    }
+
+    /// Per-track filters at the constants `state` (as in [`JointSolution::state`]): each plot's
+    /// NIS given its track's earlier plots with the biases and clock offsets taken as known
+    /// ([`TrackFits::fit`]; the per-plot terms of [`JointSolution::misfit`]). With `sizes`, a
+    /// track's filter leaves after its last plot.
+    pub fn fits(
+        &self,
+        state: &[f64],
+        sizes: Option<&TrackSizes>,
+    ) -> Result<TrackFits, FilterError> {
+        let n = self.model.len();
+        let offsets = if self.settings.clock_offsets.is_some() {
+            self.radars - 1
+        } else {
+            0
+        };
+        if state.len() != n + offsets {
+            return Err(FilterError::InvalidObservation(format!(
+                "the track filters need {} constants, got {}",
+                n + offsets,
+                state.len()
+            )));
+        }
+        let biases = biases_of(self.model.components(), &state[..n], self.radars)?;
+        // Radar 1's clock is the reference; the others' offsets follow the biases.
+        let clock: Vec<f64> = std::iter::once(0.0)
+            .chain(state[n..].iter().copied())
+            .chain(std::iter::repeat(0.0))
+            .take(self.radars)
+            .collect();
+        Ok(TrackFits::new(
+            self.centre,
+            self.settings,
+            biases,
+            clock,
+            sizes,
+        ))
     }
 }

@@ -1,34 +1,20 @@
-//! The targets' trajectories at fixed biases: a constant-velocity Kalman filter per track and
-//! its Rauch–Tung–Striebel smoother, on the exact measurement model.
+//! The targets' trajectories at fixed constants (biases and clock offsets): a constant-velocity
+//! Kalman filter per track on the exact measurement model ([`TrackFits`]) and its
+//! Rauch–Tung–Striebel smoother over a lag ([`TrackSmoother`]).
+//!
+//! **The lag.** The smoother holds each track's filtered plots. When a track holds
+//! `2 L` plots (`L` = [`super::JointSettings::smoothing_lag`]), the backward pass runs over them
+//! and the oldest `L` leave with their smoothed targets: each plot is smoothed with at least `L`
+//! and fewer than `2 L` later plots of its track (all of them near its end), and memory does not
+//! grow with the track. The smoothed targets are only the points the joint filter is linearised
+//! at; a lag's difference from the full smoother moves the estimate to second order in it.
 
-use super::{
-    JointSmoother, TimedPlot, linearise_plot, plot_covariance, rectified_in_centre, to_centre,
-};
-use crate::exact::StateMap;
-use crate::{FilterError, TrueBiases};
+use super::source::HeldPlot;
+use super::{JointSettings, TimedPlot, plot_covariance, rectified_in_centre, to_centre};
+use crate::exact::{Reference, linearise_sighting};
+use crate::{FilterError, Sighting, TrueBiases};
 use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3, Vector6};
-
-/// What the filter kept of one plot for the smoother.
-#[derive(Debug, Clone, Copy)]
-struct Kept {
-    /// Filtered state (position, velocity) and covariance after the plot.
-    x: Vector6<f64>,
-    p: Matrix6<f64>,
-    /// The next plot of the same track.
-    next: Option<Next>,
-}
-
-/// The next plot of a track, as the smoother needs it.
-#[derive(Debug, Clone, Copy)]
-struct Next {
-    /// Its index.
-    index: usize,
-    /// The state and covariance predicted to it.
-    x: Vector6<f64>,
-    p: Matrix6<f64>,
-    /// The transition to it.
-    f: Matrix6<f64>,
-}
+use registration_frames::EnuFrame;
 
 /// The constant-velocity transition over `dt` and its white-noise-acceleration covariance.
 fn transition(dt: f64, q: &[f64; 3]) -> (Matrix6<f64>, Matrix6<f64>) {
@@ -44,41 +30,83 @@ fn transition(dt: f64, q: &[f64; 3]) -> (Matrix6<f64>, Matrix6<f64>) {
     (f, qm)
 }
 
-/// What [`smoothed_targets`] found.
-#[derive(Debug, Clone)]
-pub(super) struct Smoothed {
-    /// Every plot's smoothed target position and velocity.
-    pub(super) targets: Vec<Vector6<f64>>,
-    /// Σ NIS of the per-track filters' updates (every plot but each track's first).
-    pub(super) misfit: f64,
-    /// Those updates.
-    pub(super) updates: usize,
+/// A track's prediction to a plot from its previous one.
+#[derive(Debug, Clone, Copy)]
+struct Predicted {
+    x: Vector6<f64>,
+    p: Matrix6<f64>,
+    f: Matrix6<f64>,
 }
 
-/// Every plot's target position and velocity (centre ENU, m and m/s, at the plot's stamped
-/// time), smoothed over its
-/// track at the biases `biases` (the estimator `est`'s centre, settings and model) and the clocks' offsets `clock` (s, per radar; the joint
-/// filter's model of a clock offset, see [`super`]): each update linearised at `along[i]` if given (e.g. the previous smoothing), else
-/// iterated at the running estimate ([`super::JointSettings::iterations`]). Plots must be in time
-/// order per track.
-pub(super) fn smoothed_targets(
-    est: &JointSmoother,
-    plots: &[TimedPlot<'_>],
-    biases: &[TrueBiases],
-    clock: &[f64],
-    along: Option<&[Vector6<f64>]>,
-    map: &StateMap,
-) -> Result<Smoothed, FilterError> {
-    let (centre, settings, states) = (&est.centre, &est.settings, est.model.len());
-    let (mut misfit, mut updates) = (0.0, 0usize);
-    let mut kept: Vec<Kept> = Vec::with_capacity(plots.len());
-    // Per track: its id, its last plot's index and time.
-    let mut last: Vec<(u32, usize, f64)> = Vec::new();
-    for (i, plot) in plots.iter().enumerate() {
-        let b = biases.get(plot.radar).copied().unwrap_or_default();
-        let delta = clock.get(plot.radar).copied().unwrap_or(0.0);
+/// One filtered plot.
+#[derive(Debug, Clone, Copy)]
+struct Filtered {
+    /// State (position, velocity; centre ENU) and covariance after the plot.
+    x: Vector6<f64>,
+    p: Matrix6<f64>,
+    /// The prediction to it (`None` for a track's first plot).
+    predicted: Option<Predicted>,
+    /// Its NIS (`None` for a track's first plot).
+    nis: Option<f64>,
+}
+
+/// Per-track filters at fixed constants: each plot's NIS given its track's earlier plots, the
+/// constants taken as known (the plot's misfit, [`super::JointSolution::misfit`]). Tracks end
+/// after their last plot ([`super::TrackSizes`]), so memory holds the tracks in progress.
+#[derive(Debug, Clone)]
+pub struct TrackFits {
+    centre: EnuFrame,
+    reference: Reference,
+    settings: JointSettings,
+    biases: Vec<TrueBiases>,
+    /// Per radar, its clock's offset from radar 1's, s.
+    clock: Vec<f64>,
+    /// Per track in progress: its id, time and last filtered state.
+    last: Vec<(u32, f64, Vector6<f64>, Matrix6<f64>)>,
+    countdown: Option<super::source::Countdown>,
+}
+
+impl TrackFits {
+    pub(super) fn new(
+        centre: EnuFrame,
+        settings: JointSettings,
+        biases: Vec<TrueBiases>,
+        clock: Vec<f64>,
+        sizes: Option<&super::TrackSizes>,
+    ) -> Self {
+        Self {
+            centre,
+            reference: Reference::of(&centre),
+            settings,
+            biases,
+            clock,
+            last: Vec::new(),
+            countdown: sizes.map(super::TrackSizes::countdown),
+        }
+    }
+
+    /// The NIS of `plot` (3 degrees of freedom) given its track's earlier plots, `None` for a
+    /// track's first plot (which starts it). Plots must come in time order per track.
+    pub fn fit(&mut self, plot: &TimedPlot<'_>) -> Result<Option<f64>, FilterError> {
+        let f = self.step(plot)?;
+        if self.countdown.as_mut().is_some_and(|c| c.last(plot.track)) {
+            self.end(plot.track);
+        }
+        Ok(f.nis)
+    }
+
+    /// Forgets track `id`.
+    fn end(&mut self, id: u32) {
+        self.last.retain(|t| t.0 != id);
+    }
+
+    /// The filter's step with `plot`: a new track, or the prediction and the iterated update.
+    fn step(&mut self, plot: &TimedPlot<'_>) -> Result<Filtered, FilterError> {
+        let (centre, settings) = (&self.centre, &self.settings);
+        let b = self.biases.get(plot.radar).copied().unwrap_or_default();
+        let delta = self.clock.get(plot.radar).copied().unwrap_or(0.0);
         let site_velocity = to_centre(centre, plot.observation.site) * plot.site_velocity_mps;
-        let Some(slot) = last.iter().position(|t| t.0 == plot.track) else {
+        let Some(slot) = self.last.iter().position(|t| t.0 == plot.track) else {
             let (position, rot, jac) = rectified_in_centre(centre, plot, &b);
             let pp = plot_covariance(&(rot * jac.measurement), &plot.observation);
             // p = g(m; b) − v_s δ + δ v, the velocity v zero-mean.
@@ -94,11 +122,15 @@ pub(super) fn smoothed_targets(
             let mut x = Vector6::zeros();
             x.fixed_rows_mut::<3>(0)
                 .copy_from(&(position - site_velocity * delta));
-            kept.push(Kept { x, p, next: None });
-            last.push((plot.track, i, plot.time_s));
-            continue;
+            self.last.push((plot.track, plot.time_s, x, p));
+            return Ok(Filtered {
+                x,
+                p,
+                predicted: None,
+                nis: None,
+            });
         };
-        let (_, j, t0) = last[slot];
+        let (_, t0, x0, p0) = self.last[slot];
         let dt = plot.time_s - t0;
         if dt < 0.0 {
             return Err(FilterError::InvalidObservation(format!(
@@ -107,80 +139,164 @@ pub(super) fn smoothed_targets(
             )));
         }
         let (f, q) = transition(dt, &settings.process_noise);
-        let prior = f * kept[j].x;
-        let pp = f * kept[j].p * f.transpose() + q;
-        kept[j].next = Some(Next {
-            index: i,
-            x: prior,
-            p: pp,
-            f,
-        });
-        let fixed = along.and_then(|a| a.get(i));
-        let iterations = if fixed.is_some() {
-            1
-        } else {
-            settings.iterations
+        let prior = f * x0;
+        let pp = f * p0 * f.transpose() + q;
+        let sighting = Sighting {
+            radar: plot.radar,
+            observation: plot.observation,
         };
         let mut x = prior;
         let mut gain = SMatrix::<f64, 6, 3>::zeros();
         let mut h = SMatrix::<f64, 3, 6>::zeros();
         let mut nis = 0.0;
-        for _ in 0..iterations {
-            // The point: the fixed one, or the iterate.
-            let point = fixed.copied().unwrap_or(x);
-            let relative = point.fixed_rows::<3>(3) - site_velocity;
-            let u = point.fixed_rows::<3>(0) - relative * delta;
-            let t = linearise_plot(centre, plot, biases, &u, map, states)?;
-            h.fixed_view_mut::<3, 3>(0, 0).copy_from(&t.f);
-            h.fixed_view_mut::<3, 3>(0, 3)
-                .copy_from(&(t.f.fixed_view::<3, 3>(0, 0) * -delta));
-            let r = Vector3::new(t.r[0], t.r[1], t.r[2]);
-            let y = r - h * (prior - point);
+        for _ in 0..settings.iterations {
+            let relative = x.fixed_rows::<3>(3) - site_velocity;
+            let u = x.fixed_rows::<3>(0) - relative * delta;
+            let t = linearise_sighting(&self.reference, &sighting, &b, &u)?;
+            h.fixed_view_mut::<3, 3>(0, 0).copy_from(&t.hu);
+            h.fixed_view_mut::<3, 3>(0, 3).copy_from(&(t.hu * -delta));
+            let y: Vector3<f64> = t.r - h * (prior - x);
             let s = h * pp * h.transpose() + Matrix3::identity();
             let chol = s.cholesky().ok_or(FilterError::NotPositiveDefinite {
                 which: "a track's innovation covariance",
-                update: i + 1,
+                update: 0,
             })?;
             let s_inv = chol.inverse();
             nis = (y.transpose() * s_inv * y)[(0, 0)];
             gain = pp * h.transpose() * s_inv;
             let next = prior + gain * y;
-            let moved = (next - x).fixed_rows::<3>(0).norm();
+            let moved = (0..6)
+                .map(|k| (next[k] - x[k]).abs() / pp[(k, k)].max(f64::MIN_POSITIVE).sqrt())
+                .fold(0.0, f64::max);
             x = next;
-            if moved < 1e-6 {
+            if moved < super::filter::ITERATION_TOLERANCE {
                 break;
             }
         }
-        misfit += nis;
-        updates += 1;
         let ikh = Matrix6::identity() - gain * h;
         let p = ikh * pp * ikh.transpose() + gain * gain.transpose();
-        kept.push(Kept {
+        let p = (p + p.transpose()) * 0.5;
+        self.last[slot] = (plot.track, plot.time_s, x, p);
+        Ok(Filtered {
             x,
-            p: (p + p.transpose()) * 0.5,
-            next: None,
-        });
-        last[slot] = (plot.track, i, plot.time_s);
+            p,
+            predicted: Some(Predicted { x: prior, p: pp, f }),
+            nis: Some(nis),
+        })
     }
-    // Rauch–Tung–Striebel, backwards: each plot's smoothed state from its track's next one.
-    let mut smoothed: Vec<Vector6<f64>> = kept.iter().map(|k| k.x).collect();
-    for i in (0..kept.len()).rev() {
-        if let Some(next) = kept[i].next {
-            let c = kept[i].p
-                * next.f.transpose()
-                * next
-                    .p
-                    .try_inverse()
-                    .ok_or(FilterError::NotPositiveDefinite {
-                        which: "a track's predicted covariance",
-                        update: next.index + 1,
-                    })?;
-            smoothed[i] = kept[i].x + c * (smoothed[next.index] - next.x);
+}
+
+/// A plot the smoother holds, filtered.
+#[derive(Debug, Clone, Copy)]
+struct Held {
+    plot: HeldPlot,
+    filtered: Filtered,
+}
+
+/// What the smoother gives out: a plot, its smoothed target (position and velocity, centre
+/// ENU, m and m/s, at its stamped time) and whether it is its track's last.
+pub(super) type Emit<'e> =
+    dyn FnMut(&TimedPlot<'_>, &Vector6<f64>, bool) -> Result<(), FilterError> + 'e;
+
+/// The per-track filters with the smoother over a lag (see the module docs).
+#[derive(Debug, Clone)]
+pub(super) struct TrackSmoother {
+    fits: TrackFits,
+    lag: usize,
+    /// Per track in progress, in order of their first plots: its id and held plots.
+    held: Vec<(u32, Vec<Held>)>,
+    /// Σ NIS of the filters' updates, and their number.
+    pub(super) misfit: f64,
+    pub(super) updates: usize,
+}
+
+impl TrackSmoother {
+    pub(super) fn new(fits: TrackFits, lag: usize) -> Self {
+        Self {
+            fits,
+            lag: lag.max(1),
+            held: Vec::new(),
+            misfit: 0.0,
+            updates: 0,
         }
     }
-    Ok(Smoothed {
-        targets: smoothed,
-        misfit,
-        updates,
-    })
+
+    /// Filters `plot` (the last of its track if `last`) and gives out what is smoothed; returns
+    /// the plot's NIS (`None` for a track's first plot).
+    pub(super) fn push(
+        &mut self,
+        plot: &TimedPlot<'_>,
+        last: bool,
+        emit: &mut Emit<'_>,
+    ) -> Result<Option<f64>, FilterError> {
+        let filtered = self.fits.step(plot)?;
+        if let Some(v) = filtered.nis {
+            self.misfit += v;
+            self.updates += 1;
+        }
+        let k = match self.held.iter().position(|h| h.0 == plot.track) {
+            Some(k) => k,
+            None => {
+                self.held.push((plot.track, Vec::new()));
+                self.held.len() - 1
+            }
+        };
+        self.held[k].1.push(Held {
+            plot: HeldPlot::of(plot),
+            filtered,
+        });
+        if last {
+            let (_, plots) = self.held.remove(k);
+            self.fits.end(plot.track);
+            give_out(&plots, plots.len(), true, emit)?;
+        } else {
+            let plots = &mut self.held[k].1;
+            if plots.len() >= 2 * self.lag {
+                let out = plots.len() - self.lag;
+                give_out(plots, out, false, emit)?;
+                plots.drain(..out);
+            }
+        }
+        Ok(filtered.nis)
+    }
+
+    /// Gives out every plot still held (the end of a pass), track by track.
+    pub(super) fn finish(&mut self, emit: &mut Emit<'_>) -> Result<(), FilterError> {
+        for (id, plots) in std::mem::take(&mut self.held) {
+            self.fits.end(id);
+            give_out(&plots, plots.len(), true, emit)?;
+        }
+        Ok(())
+    }
+}
+
+/// The backward pass over a track's held plots, then the first `count` given out (the last of
+/// them marked as the track's last if `ends`).
+fn give_out(
+    plots: &[Held],
+    count: usize,
+    ends: bool,
+    emit: &mut Emit<'_>,
+) -> Result<(), FilterError> {
+    let m = plots.len();
+    let mut smoothed = vec![Vector6::zeros(); m];
+    smoothed[m - 1] = plots[m - 1].filtered.x;
+    for i in (0..m - 1).rev() {
+        let here = &plots[i].filtered;
+        let next = plots[i + 1]
+            .filtered
+            .predicted
+            .expect("a track's later plots are predicted");
+        // x̂ᵢ = xᵢ + Pᵢ Fᵀ P⁻¹ (x̂ᵢ₊₁ − x⁻ᵢ₊₁), P the prediction's covariance.
+        let chol = next.p.cholesky().ok_or(FilterError::NotPositiveDefinite {
+            which: "a track's predicted covariance",
+            update: 0,
+        })?;
+        let g = chol.solve(&(smoothed[i + 1] - next.x));
+        smoothed[i] = here.x + here.p * (next.f.transpose() * g);
+    }
+    for (i, (h, u)) in plots.iter().zip(&smoothed).take(count).enumerate() {
+        emit(&h.plot.timed(), u, ends && i + 1 == m)?;
+    }
+    Ok(())
 }

@@ -152,7 +152,8 @@ class Result:
             estimate, its covariance, latitude/longitude/height, ECEF and the fusion centre's
             ENU (``rectified_radarN.csv``'s columns, plus ``line``: the plot's row in its array
             or line in its file).
-        nis: the NIS of every pair in the last pass.
+        nis: the NIS of every pair in the last pass; with timing "own", every plot's NIS given its
+            track's earlier plots at the estimate (NaN for a track's first plot).
         history: ``time_s`` and per component its value and sigma over the last pass.
         biases_toml, biases_json: the texts the command line writes.
         models: with ``compare=True``, the model comparison table (``models.csv``) as text.

@@ -1,0 +1,562 @@
+//! [`JointFilter`]: the state, its updates and its tracks (see [`super`] for the model).
+//!
+//! An update touches few states: the plot's radar's biases, its clock offset and its track's six
+//! states (at most 14 columns of `H`). `P Hᵀ` is formed from those columns only and `P` is
+//! updated as `P − W Wᵀ` with `W = P Hᵀ L⁻ᵀ` (`S = L Lᵀ`), so one update costs `O(n)` per
+//! iteration and `O(n²)` once, `n` the state's size; a finished track's states are removed
+//! ([`JointFilter::end_track`]: in covariance form deleting its rows and columns marginalises
+//! it exactly), so `n` holds the constants and the tracks in progress only.
+
+use super::{
+    JointSettings, JointUpdate, TimedPlot, plot_covariance, rectified_in_centre, to_centre,
+};
+use crate::exact::{Reference, StateMap, linearise_sighting};
+use crate::{BiasModel, Estimate, FilterError, PriorSigmas, Sighting, TrueBiases, biases_of};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
+use registration_frames::EnuFrame;
+
+/// Most columns of `H` an update touches: 7 biases, a clock offset, 6 track states.
+const MAX_COLUMNS: usize = 14;
+
+/// An iterated update stops when no state moves by more than this share of its σ.
+pub(super) const ITERATION_TOLERANCE: f64 = 1e-3;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct TrackSlot {
+    id: u32,
+    /// Index of the track's first state (its position's east).
+    at: usize,
+    /// Time of its last plot, seconds.
+    time_s: f64,
+}
+
+/// The columns of `H` one plot touches and their entries (whitened, 3 rows).
+struct Columns {
+    index: [usize; MAX_COLUMNS],
+    h: [Vector3<f64>; MAX_COLUMNS],
+    len: usize,
+}
+
+impl Columns {
+    fn new() -> Self {
+        Self {
+            index: [0; MAX_COLUMNS],
+            h: [Vector3::zeros(); MAX_COLUMNS],
+            len: 0,
+        }
+    }
+
+    fn push(&mut self, index: usize, h: Vector3<f64>) {
+        self.index[self.len] = index;
+        self.h[self.len] = h;
+        self.len += 1;
+    }
+
+    fn iter(&self) -> impl Iterator<Item = (usize, &Vector3<f64>)> {
+        self.index[..self.len].iter().copied().zip(&self.h)
+    }
+}
+
+/// The joint target-and-bias filter (see the module docs and [`super`]).
+#[derive(Debug, Clone)]
+pub struct JointFilter {
+    model: BiasModel,
+    radars: usize,
+    /// Clock offsets in the state (radars − 1, or 0).
+    offsets: usize,
+    map: StateMap,
+    centre: EnuFrame,
+    reference: Reference,
+    settings: JointSettings,
+    x: DVector<f64>,
+    p: DMatrix<f64>,
+    tracks: Vec<TrackSlot>,
+    updates: usize,
+    nis_sum: f64,
+    /// Where the constants are linearised, if fixed (a previous pass's estimate), and the
+    /// radars' biases there.
+    at_constants: Option<(Vec<f64>, Vec<TrueBiases>)>,
+    /// Space for `P Hᵀ` (n × 3), kept between updates.
+    scratch: DMatrix<f64>,
+}
+
+impl JointFilter {
+    /// A filter of `model`'s biases for data of `radars` radars, starting from the zero-mean
+    /// prior `prior`, the targets in the ENU frame `centre`.
+    pub fn new(
+        model: &BiasModel,
+        radars: usize,
+        prior: &PriorSigmas,
+        centre: EnuFrame,
+        settings: JointSettings,
+    ) -> Result<Self, FilterError> {
+        model.check_radars(radars)?;
+        let mut v = model.prior_variances(prior)?;
+        let bad = |what: &str| FilterError::InvalidObservation(format!("joint filter: {what}"));
+        let mut offsets = 0;
+        if let Some(sd) = settings.clock_offsets {
+            if !(sd.is_finite() && sd > 0.0) {
+                return Err(bad("the clock offsets' prior σ must be finite and > 0 s"));
+            }
+            offsets = radars - 1;
+            v.extend(std::iter::repeat_n(sd * sd, offsets));
+        }
+        if !(settings.velocity_sigma_mps.is_finite() && settings.velocity_sigma_mps > 0.0) {
+            return Err(bad("the velocity σ of a new track must be finite and > 0"));
+        }
+        if settings
+            .process_noise
+            .iter()
+            .any(|q| !(q.is_finite() && *q >= 0.0))
+        {
+            return Err(bad("the process noise must be finite and >= 0"));
+        }
+        if settings.iterations == 0 {
+            return Err(bad("at least one iteration per update"));
+        }
+        Ok(Self {
+            model: model.clone(),
+            radars,
+            offsets,
+            map: StateMap::new(model, radars),
+            centre,
+            reference: Reference::of(&centre),
+            settings,
+            x: DVector::zeros(v.len()),
+            p: DMatrix::from_diagonal(&DVector::from_vec(v)),
+            tracks: Vec::new(),
+            updates: 0,
+            nis_sum: 0.0,
+            at_constants: None,
+            scratch: DMatrix::zeros(0, 0),
+        })
+    }
+
+    /// Linearises every update in the constants (biases, clock offsets) at `state` (the
+    /// model's order, m, 1, rad; then s; e.g. a first pass's estimate) instead of at the running
+    /// estimate, and starts tracks from plots rectified there (corrected to first order to the
+    /// running estimate). Jacobians that do not change from plot to plot keep the filter from
+    /// gaining information it does not have in weakly observable directions (the running
+    /// estimate's early errors otherwise enter every Jacobian).
+    pub fn linearised_at(mut self, state: &[f64]) -> Result<Self, FilterError> {
+        if state.len() != self.constants() || state.iter().any(|v| !v.is_finite()) {
+            return Err(FilterError::InvalidObservation(format!(
+                "joint filter: a linearisation point of {} finite values is needed",
+                self.constants()
+            )));
+        }
+        let biases = biases_of(
+            self.model.components(),
+            &state[..self.model.len()],
+            self.radars,
+        )?;
+        self.at_constants = Some((state.to_vec(), biases));
+        Ok(self)
+    }
+
+    /// The model.
+    pub fn model(&self) -> &BiasModel {
+        &self.model
+    }
+
+    /// The constants of the state: the model's biases, then the clock offsets if estimated.
+    pub fn constants(&self) -> usize {
+        self.model.len() + self.offsets
+    }
+
+    /// The estimate of the constants (m, 1, rad; s): the model's components in its order, then
+    /// the clock offsets of radars 2 to R if estimated.
+    pub fn bias_state(&self) -> &[f64] {
+        &self.x.as_slice()[..self.constants()]
+    }
+
+    /// The constants' covariance (m, 1, rad; s).
+    pub fn bias_covariance(&self) -> DMatrix<f64> {
+        let n = self.constants();
+        self.p.view((0, 0), (n, n)).into_owned()
+    }
+
+    /// Each component's estimate and 1σ (display units).
+    pub fn estimates(&self) -> Vec<Estimate> {
+        Estimate::all_of(self.model.components(), self.x.as_slice(), &self.p)
+    }
+
+    /// Track `id`'s position (m) and velocity (m/s) in the centre's ENU frame at its last plot,
+    /// with their 6 × 6 covariance (`None` for a track not in progress).
+    pub fn track(&self, id: u32) -> Option<(Vector3<f64>, Vector3<f64>, DMatrix<f64>)> {
+        let t = self.tracks.iter().find(|t| t.id == id)?;
+        let a = t.at;
+        Some((
+            Vector3::new(self.x[a], self.x[a + 1], self.x[a + 2]),
+            Vector3::new(self.x[a + 3], self.x[a + 4], self.x[a + 5]),
+            self.p.view((a, a), (6, 6)).into_owned(),
+        ))
+    }
+
+    /// Tracks in the state (started and not ended).
+    pub fn tracks_in_progress(&self) -> usize {
+        self.tracks.len()
+    }
+
+    /// Updates (plots that were not a track's first).
+    pub fn updates(&self) -> usize {
+        self.updates
+    }
+
+    /// Mean NIS per update (about 3 when consistent).
+    pub fn mean_nis(&self) -> f64 {
+        if self.updates == 0 {
+            f64::NAN
+        } else {
+            self.nis_sum / self.updates as f64
+        }
+    }
+
+    /// Uses one plot, linearised at the running estimate of its track (iterated, see
+    /// [`JointSettings::iterations`]). Plots of a track must come in non-decreasing time.
+    pub fn update(&mut self, plot: &TimedPlot<'_>) -> Result<JointUpdate, FilterError> {
+        self.update_with(plot, None)
+    }
+
+    /// Uses one plot, linearised at the target `along` (position and velocity in the centre's
+    /// ENU frame, m and m/s, at the plot's stamped time; e.g. a smoother's estimate or the
+    /// truth): with [`JointFilter::linearised_at`] the update is then linear.
+    pub fn update_along(
+        &mut self,
+        plot: &TimedPlot<'_>,
+        along: &Vector6<f64>,
+    ) -> Result<JointUpdate, FilterError> {
+        self.update_with(plot, Some(along))
+    }
+
+    /// Ends track `id`: its states leave the filter (marginalised), and a later plot of the
+    /// same id starts a new track. Returns whether it was in progress.
+    pub fn end_track(&mut self, id: u32) -> bool {
+        let Some(k) = self.tracks.iter().position(|t| t.id == id) else {
+            return false;
+        };
+        let at = self.tracks.remove(k).at;
+        let x = std::mem::replace(&mut self.x, DVector::zeros(0));
+        self.x = x.remove_rows(at, 6);
+        let p = std::mem::replace(&mut self.p, DMatrix::zeros(0, 0));
+        self.p = p.remove_rows(at, 6).remove_columns(at, 6);
+        for t in self.tracks.iter_mut().filter(|t| t.at > at) {
+            t.at -= 6;
+        }
+        true
+    }
+
+    fn update_with(
+        &mut self,
+        plot: &TimedPlot<'_>,
+        along: Option<&Vector6<f64>>,
+    ) -> Result<JointUpdate, FilterError> {
+        if plot.radar >= self.radars {
+            return Err(FilterError::InvalidObservation(format!(
+                "radar {} of a recording of {} radars",
+                plot.radar + 1,
+                self.radars
+            )));
+        }
+        if !plot.time_s.is_finite() {
+            return Err(FilterError::InvalidObservation(format!(
+                "plot time must be finite, got {}",
+                plot.time_s
+            )));
+        }
+        let Some(k) = self.tracks.iter().position(|t| t.id == plot.track) else {
+            self.start_track(plot)?;
+            return Ok(JointUpdate { nis: 0.0, rows: 0 });
+        };
+        let dt = plot.time_s - self.tracks[k].time_s;
+        if dt < 0.0 {
+            return Err(FilterError::InvalidObservation(format!(
+                "track {}: plot at {} s before its last at {} s; plots must be in time order",
+                plot.track, plot.time_s, self.tracks[k].time_s
+            )));
+        }
+        let at = self.tracks[k].at;
+        self.predict(at, dt);
+        self.tracks[k].time_s = plot.time_s;
+        let nis = self.correct(plot, at, along)?;
+        self.updates += 1;
+        self.nis_sum += nis;
+        Ok(JointUpdate { nis, rows: 3 })
+    }
+
+    /// Where radar `radar`'s clock offset sits in the state, if it is estimated.
+    fn clock_slot(&self, radar: usize) -> Option<usize> {
+        (self.offsets > 0 && radar > 0).then(|| self.model.len() + radar - 1)
+    }
+
+    /// The constant-velocity prediction of the track at `at` by `dt` seconds.
+    fn predict(&mut self, at: usize, dt: f64) {
+        if dt == 0.0 {
+            return;
+        }
+        let n = self.x.len();
+        for a in 0..3 {
+            self.x[at + a] += dt * self.x[at + 3 + a];
+        }
+        // P ← F P Fᵀ with F = I + dt·(position ← velocity): rows, then columns.
+        for a in 0..3 {
+            let (pr, vr) = (at + a, at + 3 + a);
+            for j in 0..n {
+                let v = self.p[(vr, j)];
+                self.p[(pr, j)] += dt * v;
+            }
+            for i in 0..n {
+                let v = self.p[(i, vr)];
+                self.p[(i, pr)] += dt * v;
+            }
+        }
+        for (a, q) in self.settings.process_noise.iter().enumerate() {
+            let (pr, vr) = (at + a, at + 3 + a);
+            self.p[(pr, pr)] += q * dt.powi(3) / 3.0;
+            self.p[(pr, vr)] += q * dt * dt / 2.0;
+            self.p[(vr, pr)] += q * dt * dt / 2.0;
+            self.p[(vr, vr)] += q * dt;
+        }
+    }
+
+    /// The whitened residual of `plot` and the columns of its Jacobian, linearised at the
+    /// constants `constants` (biases `biases`) and the track's `target` (position, velocity).
+    fn linearise(
+        &self,
+        plot: &TimedPlot<'_>,
+        at: usize,
+        biases: &[TrueBiases],
+        constants: &[f64],
+        target: &Vector6<f64>,
+    ) -> Result<(Vector3<f64>, Columns), FilterError> {
+        let p = target.fixed_rows::<3>(0).into_owned();
+        let v = target.fixed_rows::<3>(3).into_owned();
+        let clock = self.clock_slot(plot.radar);
+        let delta = clock.map_or(0.0, |c| constants[c]);
+        let relative = v - to_centre(&self.centre, plot.observation.site) * plot.site_velocity_mps;
+        let u = p - relative * delta;
+        let sighting = Sighting {
+            radar: plot.radar,
+            observation: plot.observation,
+        };
+        let b = biases.get(plot.radar).copied().unwrap_or_default();
+        let t = linearise_sighting(&self.reference, &sighting, &b, &u)?;
+        let mut cols = Columns::new();
+        if let Some(slots) = self.map.slots(plot.radar) {
+            for (s, slot) in slots.iter().enumerate() {
+                if let Some(col) = slot {
+                    cols.push(*col, t.hb.column(s).into_owned());
+                }
+            }
+        }
+        if let Some(c) = clock {
+            cols.push(c, -(t.hu * relative));
+        }
+        for a in 0..3 {
+            cols.push(at + a, t.hu.column(a).into_owned());
+        }
+        if delta != 0.0 {
+            for a in 0..3 {
+                cols.push(at + 3 + a, t.hu.column(a) * -delta);
+            }
+        }
+        Ok((t.r, cols))
+    }
+
+    /// The iterated update with `plot` of the track at `at`; returns the NIS. The iteration
+    /// stops when no state moves by more than [`ITERATION_TOLERANCE`] of its σ.
+    fn correct(
+        &mut self,
+        plot: &TimedPlot<'_>,
+        at: usize,
+        along: Option<&Vector6<f64>>,
+    ) -> Result<f64, FilterError> {
+        let n = self.x.len();
+        let nb = self.model.len();
+        let nc = self.constants();
+        let iterations = if along.is_some() && self.at_constants.is_some() {
+            1
+        } else {
+            self.settings.iterations
+        };
+        let mut ph = std::mem::replace(&mut self.scratch, DMatrix::zeros(0, 0));
+        ph.resize_mut(n, 3, 0.0);
+        let mut x = self.x.clone();
+        let mut nis = f64::NAN;
+        for i in 0..iterations {
+            // The point: the iterate, its constants and target replaced by the fixed ones.
+            let running;
+            let (constants, biases): (&[f64], &[TrueBiases]) = match &self.at_constants {
+                Some((c, b)) => (c, b),
+                None => {
+                    running = biases_of(self.model.components(), &x.as_slice()[..nb], self.radars)?;
+                    (&x.as_slice()[..nc], &running)
+                }
+            };
+            let target = along
+                .copied()
+                .unwrap_or_else(|| x.fixed_rows::<6>(at).into_owned());
+            let (r, cols) = self.linearise(plot, at, biases, constants, &target)?;
+            // The innovation of the linearisation at the point: r − H (prior − point).
+            let mut y = r;
+            for (j, h) in cols.iter() {
+                let point = if j < nc { constants[j] } else { target[j - at] };
+                y -= h * (self.x[j] - point);
+            }
+            // P Hᵀ over the touched columns (P symmetric, column-major: column j is row j).
+            let pd = self.p.as_slice();
+            let phd = ph.as_mut_slice();
+            phd.fill(0.0);
+            for (j, h) in cols.iter() {
+                let pj = &pd[j * n..(j + 1) * n];
+                for c in 0..3 {
+                    let hc = h[c];
+                    for (d, v) in phd[c * n..(c + 1) * n].iter_mut().zip(pj) {
+                        *d += hc * v;
+                    }
+                }
+            }
+            let mut s = Matrix3::identity();
+            for (j, h) in cols.iter() {
+                for c in 0..3 {
+                    let v = phd[c * n + j];
+                    for r in 0..3 {
+                        s[(r, c)] += h[r] * v;
+                    }
+                }
+            }
+            let chol = s.cholesky().ok_or(FilterError::NotPositiveDefinite {
+                which: "innovation covariance",
+                update: self.updates + 1,
+            })?;
+            // W = P Hᵀ L⁻ᵀ (in place of P Hᵀ): each row solves L wᵢ = (P Hᵀ)ᵢ.
+            let l = chol.l();
+            let (l00, l10, l11, l20, l21, l22) = (
+                l[(0, 0)],
+                l[(1, 0)],
+                l[(1, 1)],
+                l[(2, 0)],
+                l[(2, 1)],
+                l[(2, 2)],
+            );
+            let (w0, rest) = phd.split_at_mut(n);
+            let (w1, w2) = rest.split_at_mut(n);
+            for ((a, b), c) in w0.iter_mut().zip(w1.iter_mut()).zip(w2.iter_mut()) {
+                *a /= l00;
+                *b = (*b - l10 * *a) / l11;
+                *c = (*c - l20 * *a - l21 * *b) / l22;
+            }
+            let mut z = y;
+            let _ = l.solve_lower_triangular_mut(&mut z);
+            if i == 0 {
+                nis = z.norm_squared();
+            }
+            // The next iterate, prior + W z, and how far it moved.
+            let mut moved = 0.0f64;
+            let last = i + 1 == iterations;
+            for k in 0..n {
+                let next = self.x[k] + w0[k] * z[0] + w1[k] * z[1] + w2[k] * z[2];
+                if !last {
+                    let sd = pd[k * n + k].max(0.0).sqrt();
+                    if sd > 0.0 {
+                        moved = moved.max((next - x[k]).abs() / sd);
+                    }
+                }
+                x[k] = next;
+            }
+            if last || moved < ITERATION_TOLERANCE {
+                break;
+            }
+        }
+        // P ← P − W Wᵀ, exactly symmetric (each entry the same sum of products).
+        {
+            let phd = ph.as_slice();
+            let (w0, w1, w2) = (&phd[..n], &phd[n..2 * n], &phd[2 * n..3 * n]);
+            let pd = self.p.as_mut_slice();
+            for j in 0..n {
+                let (a, b, c) = (w0[j], w1[j], w2[j]);
+                for (i, v) in pd[j * n..(j + 1) * n].iter_mut().enumerate() {
+                    *v -= w0[i] * a + w1[i] * b + w2[i] * c;
+                }
+            }
+        }
+        self.scratch = ph;
+        self.x = x;
+        Ok(nis)
+    }
+
+    /// Starts a track at `plot` (see [`super`], 3).
+    fn start_track(&mut self, plot: &TimedPlot<'_>) -> Result<(), FilterError> {
+        let n = self.model.len();
+        let nc = self.constants();
+        let running;
+        let (point, biases): (&[f64], &[TrueBiases]) = match &self.at_constants {
+            Some((c, b)) => (c, b),
+            None => {
+                running = biases_of(
+                    self.model.components(),
+                    &self.x.as_slice()[..n],
+                    self.radars,
+                )?;
+                (&self.x.as_slice()[..nc], &running)
+            }
+        };
+        let b = biases[plot.radar];
+        let o = &plot.observation;
+        let (position, rot, jac) = rectified_in_centre(&self.centre, plot, &b);
+        // G: the start's Jacobian in the constants (biases, then the plot's clock offset).
+        let mut g = DMatrix::zeros(3, nc);
+        if let Some(slots) = self.map.slots(plot.radar) {
+            for (s, slot) in slots.iter().enumerate() {
+                if let Some(col) = slot {
+                    let d = if s < 4 {
+                        jac.offsets.column(s).into_owned()
+                    } else {
+                        jac.attitude.column(s - 4).into_owned()
+                    };
+                    g.column_mut(*col).copy_from(&(rot * d));
+                }
+            }
+        }
+        let site_velocity = rot * plot.site_velocity_mps;
+        let clock = self.clock_slot(plot.radar);
+        let delta = clock.map_or(0.0, |c| point[c]);
+        if let Some(c) = clock {
+            g.column_mut(c).copy_from(&-site_velocity);
+        }
+        // Rectified at the linearisation point, moved to first order to the running estimate.
+        let shift = &g * (self.x.rows(0, nc) - DVector::from_column_slice(point));
+        let position =
+            position - site_velocity * delta + Vector3::new(shift[0], shift[1], shift[2]);
+        let old = self.x.len();
+        let at = old;
+        // Cross-covariances: the position is g(m; b) − v_s δ, so P_p· = G P_c· over every old
+        // state (c: the constants).
+        let cross = &g * self.p.rows(0, nc); // 3 × old
+        let v = self.settings.velocity_sigma_mps.powi(2);
+        let pp = &g * self.p.view((0, 0), (nc, nc)) * g.transpose()
+            + plot_covariance(&(rot * jac.measurement), o)
+            + Matrix3::identity() * (delta * delta * v);
+        let x = std::mem::replace(&mut self.x, DVector::zeros(0));
+        self.x = x.resize_vertically(old + 6, 0.0);
+        self.x.fixed_rows_mut::<3>(at).copy_from(&position);
+        let p = std::mem::replace(&mut self.p, DMatrix::zeros(0, 0));
+        self.p = p.resize(old + 6, old + 6, 0.0);
+        self.p.view_mut((at, 0), (3, old)).copy_from(&cross);
+        self.p
+            .view_mut((0, at), (old, 3))
+            .copy_from(&cross.transpose());
+        self.p.view_mut((at, at), (3, 3)).copy_from(&pp);
+        for a in 0..3 {
+            self.p[(at + 3 + a, at + 3 + a)] = v;
+            self.p[(at + a, at + 3 + a)] = delta * v;
+            self.p[(at + 3 + a, at + a)] = delta * v;
+        }
+        self.tracks.push(TrackSlot {
+            id: plot.track,
+            at,
+            time_s: plot.time_s,
+        });
+        Ok(())
+    }
+}
