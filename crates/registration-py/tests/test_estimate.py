@@ -252,6 +252,11 @@ def test_own_timing_and_a_clock_offset(tmp_path):
         assert res.pairs_used == 0
         assert res.plots_used == sum(len(p) for p in sim.plots) - 3  # each track's first
         assert list(res.clock_offsets) == ["time_offset_2_s"]
+        # Every plot's NIS at the estimate, NaN for each track's first plot.
+        nis = np.asarray(res.nis)
+        assert nis.shape == (sum(len(p) for p in sim.plots),)
+        assert np.isnan(nis).sum() == 3
+        assert 2.0 < np.nanmean(nis) < 4.0, np.nanmean(nis)
     assert r.estimates.keys() == from_config.estimates.keys()
     for k, (v, s) in r.estimates.items():
         v0, s0 = from_config.estimates[k]
