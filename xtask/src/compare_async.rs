@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 /// Runs the comparison on `sc` (radars at their own times) and writes it into `out`.
 pub(crate) fn compare_estimators_async(sc: Scenario, out: &Path) -> Res<()> {
     eprintln!(
-        "{}: joint-map and joint-ekf × {} runs (radars at their own times) ...",
+        "{}: joint-map, joint-ekf and joint-ukf × {} runs (radars at their own times) ...",
         sc.name, sc.runs
     );
     let t = Instant::now();
@@ -180,7 +180,8 @@ fn report(
          root mean over runs; statistics at ten checkpoints, the plots up to k/10 of the span. \
          `joint-map`: the joint smoother (batch MAP over the biases and every track's \
          trajectory); `joint-ekf`: the joint filter, two passes (the second linearised in the \
-         biases at the first's estimate).\n",
+         biases at the first's estimate); `joint-ukf`: the joint filter's unscented form, one \
+         pass (its square-root form gives the same numbers to 10⁻¹¹ σ).\n",
         c.scenario,
         c.runs,
         c.plots_per_run,

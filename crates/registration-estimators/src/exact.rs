@@ -172,8 +172,8 @@ pub(crate) fn linearise_exact_in(
 /// The frame targets are given in: its ENU → ECEF rotation and ECEF origin.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Reference {
-    rotation: Matrix3<f64>,
-    origin: Vector3<f64>,
+    pub(crate) rotation: Matrix3<f64>,
+    pub(crate) origin: Vector3<f64>,
 }
 
 impl Reference {

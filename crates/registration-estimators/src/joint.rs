@@ -31,7 +31,13 @@
 //!    [`JointSettings::velocity_sigma_mps`] per axis, uncorrelated. This plot updates nothing
 //!    else: its information is in the track's start.
 //!
-//! A track that is never seen again costs only its six states.
+//! A track's six states leave the state after its last plot ([`JointFilter::end_track`]; in
+//! covariance form deleting their rows and columns marginalises them exactly), so the state holds
+//! the constants and the tracks in progress.
+//!
+//! **Forms** ([`JointForm`]): the update above is the extended one (the default); the unscented
+//! forms take the transform over the plot's states instead, in covariance or square-root form
+//! (module `unscented`).
 //!
 //! **Clock offsets.** Radar `k`'s clock runs `δ_k` ahead of true time (measured = true + bias:
 //! its plot stamped `t` was made at `τ = t − δ_k`), and its site is looked up at `t`. The track
@@ -53,6 +59,7 @@ mod batch;
 mod filter;
 mod smooth;
 mod source;
+mod unscented;
 
 pub use batch::{JointSmoother, JointSolution, Progress};
 pub use filter::JointFilter;
@@ -110,6 +117,8 @@ pub struct JointSettings {
     /// `Some(σ)`: estimate the clock offsets of radars 2 to R (s, radar 1 the reference) with
     /// this zero-mean prior 1σ (s); `None`: every clock keeps the navigation's time.
     pub clock_offsets: Option<f64>,
+    /// The joint filter's update (the joint smoother's passes are linear and ignore it).
+    pub form: JointForm,
     /// The smoother's lag in plots per track ([`JointSmoother`]; see `smooth`'s docs): each
     /// plot's target is smoothed with at least this many later plots of its track.
     pub smoothing_lag: usize,
@@ -123,8 +132,21 @@ impl Default for JointSettings {
             iterations: 5,
             clock_offsets: None,
             smoothing_lag: 32,
+            form: JointForm::Extended,
         }
     }
+}
+
+/// How the joint filter updates with a plot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum JointForm {
+    /// The iterated extended Kalman filter on the exact Jacobians (the module docs, 2).
+    #[default]
+    Extended,
+    /// The unscented transform over the plot's states, covariance form (see `unscented`).
+    Unscented,
+    /// The same transform carrying the lower factor of the covariance (square root).
+    SquareRootUnscented,
 }
 
 /// One plot for the joint filter: its radar, time and track.

@@ -173,8 +173,8 @@ pub use gate::{
     MisfitModel, OutlierGate, Rejection, WithoutEpochs, estimate_gated,
 };
 pub use joint::{
-    JointFilter, JointSettings, JointSmoother, JointSolution, JointUpdate, PlotSource, Progress,
-    TimedPlot, TrackFits, TrackSizes,
+    JointFilter, JointForm, JointSettings, JointSmoother, JointSolution, JointUpdate, PlotSource,
+    Progress, TimedPlot, TrackFits, TrackSizes,
 };
 pub use lane_filter::{BiasFilterLanes, KalmanLanes};
 pub use method::{AnyBatch, Method};

@@ -6,7 +6,8 @@ mod common;
 use nalgebra::Vector3;
 use rand::SeedableRng;
 use registration_estimators::{
-    BiasModel, JointFilter, JointSettings, PriorSigmas, RadarObservation, TimedPlot, TrueBiases,
+    BiasModel, JointFilter, JointForm, JointSettings, PriorSigmas, RadarObservation, TimedPlot,
+    TrueBiases,
 };
 use registration_frames::{EnuFrame, Geodetic};
 use registration_sensor::{Measurement, MeasurementNoise, Radar};
@@ -301,4 +302,108 @@ fn bad_settings_are_refused() {
         .unwrap_err();
         assert!(e.to_string().contains(expected), "{e}");
     }
+}
+
+/// One pass of the joint filter in `form` over the plots of `seed`, the track split in two at
+/// `split_s` if given (track 0 ended there, the rest as track 1).
+fn unscented_pass(
+    form: JointForm,
+    radars: &[Radar; 2],
+    seed: u64,
+    split_s: Option<f64>,
+) -> (JointFilter, Vec<f64>) {
+    let model = BiasModel::obem();
+    let (centre, plots) = asynchronous(radars, 1000.0, seed);
+    let settings = JointSettings {
+        process_noise: [0.01, 0.01, 0.001],
+        form,
+        ..JointSettings::default()
+    };
+    let mut f = JointFilter::new(&model, 2, &PriorSigmas::default(), centre, settings).unwrap();
+    let mut ended = false;
+    for p in &plots {
+        let mut t = timed(p, radars);
+        if let Some(s) = split_s
+            && p.time_s > s
+        {
+            if !ended {
+                assert!(f.end_track(0).unwrap());
+                assert_eq!(f.tracks_in_progress(), 0);
+                ended = true;
+            }
+            t.track = 1;
+        }
+        f.update(&t).unwrap();
+    }
+    let truth: Vec<TrueBiases> = radars.iter().map(TrueBiases::of).collect();
+    (f, model.true_state(&truth))
+}
+
+/// The unscented forms of the joint filter (one pass, OBEM on offset biases, 20 seeds): at least
+/// 95% of the estimates within 3σ and the mean z² within [0.5, 2] at 0.5° and 0.05° plots; the
+/// square-root form gives the covariance form's estimate (the same transform, carried as a
+/// factor), also through a track's end and a new track's start.
+#[test]
+fn the_unscented_forms_are_consistent_on_asynchronous_plots() {
+    for angle_noise_deg in [0.5, 0.05] {
+        let radars = offset_radars(angle_noise_deg);
+        let mut z2 = Vec::new();
+        let mut nis = Vec::new();
+        let mut worst = 0.0f64;
+        for seed in 1..=20 {
+            let split = (seed % 2 == 0).then_some(500.0);
+            let (f, truth) = unscented_pass(JointForm::Unscented, &radars, seed, split);
+            let (g, _) = unscented_pass(JointForm::SquareRootUnscented, &radars, seed, split);
+            let (p, q) = (f.bias_covariance(), g.bias_covariance());
+            for (i, t) in truth.iter().enumerate() {
+                let sd = p[(i, i)].sqrt();
+                let z = (f.bias_state()[i] - t) / sd;
+                z2.push(z * z);
+                worst = worst
+                    .max(((f.bias_state()[i] - g.bias_state()[i]) / sd).abs())
+                    .max((q[(i, i)].sqrt() / sd - 1.0).abs());
+            }
+            nis.push(f.mean_nis());
+            assert!((f.mean_nis() - g.mean_nis()).abs() < 1e-6 * f.mean_nis());
+        }
+        let within = z2.iter().filter(|z| **z <= 9.0).count() as f64 / z2.len() as f64;
+        let mean_z2 = z2.iter().sum::<f64>() / z2.len() as f64;
+        let mean_nis = nis.iter().sum::<f64>() / nis.len() as f64;
+        eprintln!(
+            "UKF, σ {angle_noise_deg}°: within 3σ {within:.3}, mean z² {mean_z2:.3}, NIS \
+             {mean_nis:.3}; square root against covariance form: largest difference {worst:.1e} σ"
+        );
+        assert!(
+            within >= 0.95,
+            "{angle_noise_deg}°: only {within} within 3σ"
+        );
+        assert!(
+            (0.5..=2.0).contains(&mean_z2),
+            "{angle_noise_deg}°: mean z² {mean_z2}"
+        );
+        assert!(
+            (2.7..=3.3).contains(&mean_nis),
+            "{angle_noise_deg}°: mean NIS {mean_nis}"
+        );
+        assert!(worst < 1e-6, "square root against covariance: {worst}");
+    }
+}
+
+#[test]
+fn the_unscented_forms_take_no_linearisation_point() {
+    let centre = EnuFrame::at(Geodetic::from_degrees(40.0, 116.0, 10.0).unwrap());
+    let settings = JointSettings {
+        form: JointForm::Unscented,
+        ..JointSettings::default()
+    };
+    let f = JointFilter::new(
+        &BiasModel::obem(),
+        2,
+        &PriorSigmas::default(),
+        centre,
+        settings,
+    )
+    .unwrap();
+    let e = f.linearised_at(&[0.0; 8]).unwrap_err();
+    assert!(e.to_string().contains("extended form"), "{e}");
 }

@@ -21,15 +21,15 @@ use crate::{Fix, Scenario, SimError, record};
 use nalgebra::{Vector3, Vector6};
 use rayon::prelude::*;
 use registration_estimators::{
-    BiasModel, Component, FilterError, JointSettings, JointSmoother, RadarObservation, TimedPlot,
-    TrueBiases,
+    BiasModel, Component, FilterError, JointForm, JointSettings, JointSmoother, RadarObservation,
+    TimedPlot, TrueBiases,
 };
 use registration_frames::{Ecef, EnuFrame};
 use registration_sensor::{Measurement, MeasurementNoise, Radar};
 use std::time::Instant;
 
 /// The estimators compared on asynchronous data.
-pub const ASYNC_CONTENDERS: [&str; 2] = ["joint-map", "joint-ekf"];
+pub const ASYNC_CONTENDERS: [&str; 3] = ["joint-map", "joint-ekf", "joint-ukf"];
 
 /// Checkpoints: the plots up to `k / CHECKPOINTS` of the span, `k = 1..=CHECKPOINTS`.
 pub const CHECKPOINTS: usize = 10;
@@ -240,6 +240,9 @@ fn one_run(
             let t = Instant::now();
             let result = match *name {
                 "joint-map" => est.estimate(part).map(|x| (x.state, x.covariance)),
+                "joint-ukf" => est
+                    .filter_once(part, JointForm::Unscented)
+                    .map(|f| (f.bias_state().to_vec(), f.bias_covariance())),
                 _ => est
                     .two_pass_filter(part)
                     .map(|f| (f.bias_state().to_vec(), f.bias_covariance())),

@@ -25,7 +25,7 @@
 
 use super::smooth::{TrackFits, TrackSmoother};
 use super::source::{HeldPlot, PlotSource, TrackSizes};
-use super::{JointFilter, JointSettings, TimedPlot};
+use super::{JointFilter, JointForm, JointSettings, TimedPlot};
 use crate::{BiasModel, FilterError, GaussNewton, PriorSigmas, biases_of};
 use nalgebra::{DMatrix, Vector6};
 use registration_frames::EnuFrame;
@@ -107,13 +107,17 @@ impl JointSmoother {
         }
     }
 
+    /// The joint filter of the smoother's passes: the extended form, whatever `settings.form`.
     fn filter(&self) -> Result<JointFilter, FilterError> {
         JointFilter::new(
             &self.model,
             self.radars,
             &self.prior,
             self.centre,
-            self.settings,
+            JointSettings {
+                form: JointForm::Extended,
+                ..self.settings
+            },
         )
     }
 
@@ -128,7 +132,7 @@ impl JointSmoother {
         source.replay(&mut |p| {
             f.update(p)?;
             if countdown.last(p.track) {
-                f.end_track(p.track);
+                f.end_track(p.track)?;
             }
             Ok(())
         })?;
@@ -147,6 +151,27 @@ impl JointSmoother {
             &mut &plots[..],
             &sizes,
         )
+    }
+
+    /// The joint filter after one pass over `plots` in `form` (the unscented forms are used so:
+    /// their sigma points sit about the running estimate, there is no linearisation point to
+    /// fix for a second pass).
+    pub fn filter_once(
+        &self,
+        plots: &[TimedPlot<'_>],
+        form: JointForm,
+    ) -> Result<JointFilter, FilterError> {
+        let f = JointFilter::new(
+            &self.model,
+            self.radars,
+            &self.prior,
+            self.centre,
+            JointSettings {
+                form,
+                ..self.settings
+            },
+        )?;
+        Self::pass(f, &mut &plots[..], &TrackSizes::of(plots))
     }
 
     /// The bound of the estimate from `plots`: the covariance of the constants (biases, then
@@ -175,7 +200,7 @@ impl JointSmoother {
         for (p, u) in plots.iter().zip(&targets) {
             f.update_along(p, u)?;
             if countdown.last(p.track) {
-                f.end_track(p.track);
+                f.end_track(p.track)?;
             }
         }
         Ok(f.bias_covariance())
@@ -266,7 +291,7 @@ impl JointSmoother {
                     for (p, u, last) in chunk {
                         f.update_along(&p.timed(), &u)?;
                         if last {
-                            f.end_track(p.track());
+                            f.end_track(p.track())?;
                         }
                     }
                 }

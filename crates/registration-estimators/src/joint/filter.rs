@@ -7,10 +7,13 @@
 //! ([`JointFilter::end_track`]: in covariance form deleting its rows and columns marginalises
 //! it exactly), so `n` holds the constants and the tracks in progress only.
 
+use super::unscented::remove_block;
 use super::{
-    JointSettings, JointUpdate, TimedPlot, plot_covariance, rectified_in_centre, to_centre,
+    JointForm, JointSettings, JointUpdate, TimedPlot, plot_covariance, rectified_in_centre,
+    to_centre,
 };
 use crate::exact::{Reference, StateMap, linearise_sighting};
+use crate::unscented::factor::cholesky;
 use crate::{BiasModel, Estimate, FilterError, PriorSigmas, Sighting, TrueBiases, biases_of};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
 use registration_frames::EnuFrame;
@@ -22,7 +25,7 @@ const MAX_COLUMNS: usize = 14;
 pub(super) const ITERATION_TOLERANCE: f64 = 1e-3;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct TrackSlot {
+pub(super) struct TrackSlot {
     id: u32,
     /// Index of the track's first state (its position's east).
     at: usize,
@@ -60,24 +63,27 @@ impl Columns {
 /// The joint target-and-bias filter (see the module docs and [`super`]).
 #[derive(Debug, Clone)]
 pub struct JointFilter {
-    model: BiasModel,
-    radars: usize,
+    pub(super) model: BiasModel,
+    pub(super) radars: usize,
     /// Clock offsets in the state (radars − 1, or 0).
-    offsets: usize,
-    map: StateMap,
-    centre: EnuFrame,
-    reference: Reference,
-    settings: JointSettings,
-    x: DVector<f64>,
-    p: DMatrix<f64>,
-    tracks: Vec<TrackSlot>,
-    updates: usize,
-    nis_sum: f64,
+    pub(super) offsets: usize,
+    pub(super) map: StateMap,
+    pub(super) centre: EnuFrame,
+    pub(super) reference: Reference,
+    pub(super) settings: JointSettings,
+    pub(super) x: DVector<f64>,
+    pub(super) p: DMatrix<f64>,
+    pub(super) tracks: Vec<TrackSlot>,
+    pub(super) updates: usize,
+    pub(super) nis_sum: f64,
     /// Where the constants are linearised, if fixed (a previous pass's estimate), and the
     /// radars' biases there.
-    at_constants: Option<(Vec<f64>, Vec<TrueBiases>)>,
+    pub(super) at_constants: Option<(Vec<f64>, Vec<TrueBiases>)>,
     /// Space for `P Hᵀ` (n × 3), kept between updates.
-    scratch: DMatrix<f64>,
+    pub(super) scratch: DMatrix<f64>,
+    /// Whether `p` holds the lower factor `S` of the covariance (`P = S Sᵀ`; the square-root
+    /// form) rather than `P`.
+    pub(super) factor: bool,
 }
 
 impl JointFilter {
@@ -114,6 +120,10 @@ impl JointFilter {
         if settings.iterations == 0 {
             return Err(bad("at least one iteration per update"));
         }
+        let factor = settings.form == JointForm::SquareRootUnscented;
+        if factor {
+            v.iter_mut().for_each(|x| *x = x.sqrt());
+        }
         Ok(Self {
             model: model.clone(),
             radars,
@@ -129,6 +139,7 @@ impl JointFilter {
             nis_sum: 0.0,
             at_constants: None,
             scratch: DMatrix::zeros(0, 0),
+            factor,
         })
     }
 
@@ -139,6 +150,7 @@ impl JointFilter {
     /// gaining information it does not have in weakly observable directions (the running
     /// estimate's early errors otherwise enter every Jacobian).
     pub fn linearised_at(mut self, state: &[f64]) -> Result<Self, FilterError> {
+        self.extended_only("a fixed linearisation point")?;
         if state.len() != self.constants() || state.iter().any(|v| !v.is_finite()) {
             return Err(FilterError::InvalidObservation(format!(
                 "joint filter: a linearisation point of {} finite values is needed",
@@ -172,13 +184,38 @@ impl JointFilter {
 
     /// The constants' covariance (m, 1, rad; s).
     pub fn bias_covariance(&self) -> DMatrix<f64> {
-        let n = self.constants();
-        self.p.view((0, 0), (n, n)).into_owned()
+        self.covariance_block(0, self.constants())
+    }
+
+    /// The covariance of states `at..at + len`.
+    fn covariance_block(&self, at: usize, len: usize) -> DMatrix<f64> {
+        if self.factor {
+            let rows = self.p.rows(at, len);
+            rows * rows.transpose()
+        } else {
+            self.p.view((at, at), (len, len)).into_owned()
+        }
+    }
+
+    /// Refuses what only the extended form does.
+    fn extended_only(&self, what: &str) -> Result<(), FilterError> {
+        if self.settings.form == JointForm::Extended {
+            Ok(())
+        } else {
+            Err(FilterError::InvalidObservation(format!(
+                "joint filter: {what} is for the extended form; the unscented forms take their \
+                 sigma points about the running estimate"
+            )))
+        }
     }
 
     /// Each component's estimate and 1σ (display units).
     pub fn estimates(&self) -> Vec<Estimate> {
-        Estimate::all_of(self.model.components(), self.x.as_slice(), &self.p)
+        Estimate::all_of(
+            self.model.components(),
+            self.x.as_slice(),
+            &self.bias_covariance(),
+        )
     }
 
     /// Track `id`'s position (m) and velocity (m/s) in the centre's ENU frame at its last plot,
@@ -189,7 +226,7 @@ impl JointFilter {
         Some((
             Vector3::new(self.x[a], self.x[a + 1], self.x[a + 2]),
             Vector3::new(self.x[a + 3], self.x[a + 4], self.x[a + 5]),
-            self.p.view((a, a), (6, 6)).into_owned(),
+            self.covariance_block(a, 6),
         ))
     }
 
@@ -226,24 +263,35 @@ impl JointFilter {
         plot: &TimedPlot<'_>,
         along: &Vector6<f64>,
     ) -> Result<JointUpdate, FilterError> {
+        self.extended_only("an update along a given target")?;
         self.update_with(plot, Some(along))
     }
 
     /// Ends track `id`: its states leave the filter (marginalised), and a later plot of the
-    /// same id starts a new track. Returns whether it was in progress.
-    pub fn end_track(&mut self, id: u32) -> bool {
+    /// same id starts a new track. Returns whether it was in progress; fails only in the
+    /// square-root form, when the remaining covariance is singular.
+    pub fn end_track(&mut self, id: u32) -> Result<bool, FilterError> {
         let Some(k) = self.tracks.iter().position(|t| t.id == id) else {
-            return false;
+            return Ok(false);
         };
-        let at = self.tracks.remove(k).at;
+        let at = self.tracks[k].at;
+        let p = if self.factor {
+            remove_block(&self.p, at).ok_or(FilterError::NotPositiveDefinite {
+                which: "state (a track's end)",
+                update: self.updates,
+            })?
+        } else {
+            let p = std::mem::replace(&mut self.p, DMatrix::zeros(0, 0));
+            p.remove_rows(at, 6).remove_columns(at, 6)
+        };
+        self.p = p;
+        self.tracks.remove(k);
         let x = std::mem::replace(&mut self.x, DVector::zeros(0));
         self.x = x.remove_rows(at, 6);
-        let p = std::mem::replace(&mut self.p, DMatrix::zeros(0, 0));
-        self.p = p.remove_rows(at, 6).remove_columns(at, 6);
         for t in self.tracks.iter_mut().filter(|t| t.at > at) {
             t.at -= 6;
         }
-        true
+        Ok(true)
     }
 
     fn update_with(
@@ -276,16 +324,23 @@ impl JointFilter {
             )));
         }
         let at = self.tracks[k].at;
-        self.predict(at, dt);
+        if self.factor {
+            self.predict_factor(at, dt)?;
+        } else {
+            self.predict(at, dt);
+        }
         self.tracks[k].time_s = plot.time_s;
-        let nis = self.correct(plot, at, along)?;
+        let nis = match self.settings.form {
+            JointForm::Extended => self.correct(plot, at, along)?,
+            _ => self.correct_unscented(plot, at)?,
+        };
         self.updates += 1;
         self.nis_sum += nis;
         Ok(JointUpdate { nis, rows: 3 })
     }
 
     /// Where radar `radar`'s clock offset sits in the state, if it is estimated.
-    fn clock_slot(&self, radar: usize) -> Option<usize> {
+    pub(super) fn clock_slot(&self, radar: usize) -> Option<usize> {
         (self.offsets > 0 && radar > 0).then(|| self.model.len() + radar - 1)
     }
 
@@ -531,27 +586,43 @@ impl JointFilter {
         let old = self.x.len();
         let at = old;
         // Cross-covariances: the position is g(m; b) − v_s δ, so P_p· = G P_c· over every old
-        // state (c: the constants).
+        // state (c: the constants); with the factor, its new rows G S_c (see `unscented`).
         let cross = &g * self.p.rows(0, nc); // 3 × old
         let v = self.settings.velocity_sigma_mps.powi(2);
-        let pp = &g * self.p.view((0, 0), (nc, nc)) * g.transpose()
-            + plot_covariance(&(rot * jac.measurement), o)
+        // The start's covariance beyond what the constants explain: the plot's noise, and the
+        // clock offset's share of the unknown velocity.
+        let own = plot_covariance(&(rot * jac.measurement), o)
             + Matrix3::identity() * (delta * delta * v);
+        let pp = if self.factor {
+            own
+        } else {
+            &g * self.p.view((0, 0), (nc, nc)) * g.transpose() + own
+        };
         let x = std::mem::replace(&mut self.x, DVector::zeros(0));
         self.x = x.resize_vertically(old + 6, 0.0);
         self.x.fixed_rows_mut::<3>(at).copy_from(&position);
         let p = std::mem::replace(&mut self.p, DMatrix::zeros(0, 0));
         self.p = p.resize(old + 6, old + 6, 0.0);
         self.p.view_mut((at, 0), (3, old)).copy_from(&cross);
-        self.p
-            .view_mut((0, at), (old, 3))
-            .copy_from(&cross.transpose());
-        self.p.view_mut((at, at), (3, 3)).copy_from(&pp);
-        for a in 0..3 {
-            self.p[(at + 3 + a, at + 3 + a)] = v;
-            self.p[(at + a, at + 3 + a)] = delta * v;
-            self.p[(at + 3 + a, at + a)] = delta * v;
+        if !self.factor {
+            self.p
+                .view_mut((0, at), (old, 3))
+                .copy_from(&cross.transpose());
         }
+        let mut d = DMatrix::zeros(6, 6);
+        d.view_mut((0, 0), (3, 3)).copy_from(&pp);
+        for a in 0..3 {
+            d[(3 + a, 3 + a)] = v;
+            d[(a, 3 + a)] = delta * v;
+            d[(3 + a, a)] = delta * v;
+        }
+        if self.factor {
+            d = cholesky(&d).ok_or(FilterError::NotPositiveDefinite {
+                which: "state (a new track)",
+                update: self.updates,
+            })?;
+        }
+        self.p.view_mut((at, at), (6, 6)).copy_from(&d);
         self.tracks.push(TrackSlot {
             id: plot.track,
             at,

@@ -120,7 +120,7 @@
 //! ([`PlotModel::Exact`]) has neither limitation.
 
 mod batch;
-mod factor;
+pub(crate) mod factor;
 mod plots;
 mod sigma;
 mod update;
