@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 /// Runs the comparison on `sc` (radars at their own times) and writes it into `out`.
 pub(crate) fn compare_estimators_async(sc: Scenario, out: &Path) -> Res<()> {
     eprintln!(
-        "{}: joint-map, joint-ekf and joint-ukf × {} runs (radars at their own times) ...",
+        "{}: joint-map, joint-ml, joint-ekf and joint-ukf × {} runs (radars at their own times) ...",
         sc.name, sc.runs
     );
     let t = Instant::now();
@@ -47,26 +47,30 @@ fn write(sc: &Scenario, c: &AsyncComparison, seconds: f64, dir: &Path) -> Res<()
         );
     }
     let mut bound = serde_json::Map::new();
+    let mut crlb = serde_json::Map::new();
     for (k, comp) in c.components.iter().enumerate() {
         bound.insert(comp.key(), json!(show(k, c.bound_sd[fin][k])));
+        crlb.insert(comp.key(), json!(show(k, c.crlb_sd[fin][k])));
     }
     for (i, key) in clock_keys.iter().enumerate() {
         bound.insert(key.clone(), json!(c.clock_bound_sd[fin][i]));
+        crlb.insert(key.clone(), json!(c.clock_crlb_sd[fin][i]));
     }
     let summary = json!({
         "scenario": c.scenario, "runs": c.runs, "timing": "own",
         "plots_per_run": c.plots_per_run, "estimators": estimators,
-        "bound_final_sd": bound, "seconds": seconds,
+        "bound_final_sd": bound, "crlb_final_sd": crlb, "seconds": seconds,
     });
     std::fs::write(
         dir.join("comparison.json"),
         serde_json::to_string_pretty(&summary)? + "\n",
     )?;
+    let nb = c.components.len();
     let mut csv = String::from("estimator,component,time_s,rmse,bound_sd,rmse_over_bound\n");
     for e in &c.contenders {
         for (i, t) in c.times_s.iter().enumerate() {
             for (k, comp) in c.components.iter().enumerate() {
-                let (v, b) = (e.rmse[i][k], c.bound_sd[i][k]);
+                let (v, b) = (e.rmse[i][k], c.bound_for(e, i, k));
                 let _ = writeln!(
                     csv,
                     "{},{},{t},{},{},{}",
@@ -78,7 +82,7 @@ fn write(sc: &Scenario, c: &AsyncComparison, seconds: f64, dir: &Path) -> Res<()
                 );
             }
             for (j, key) in clock_keys.iter().enumerate() {
-                let (v, b) = (e.clock_rmse[i][j], c.clock_bound_sd[i][j]);
+                let (v, b) = (e.clock_rmse[i][j], c.bound_for(e, i, nb + j));
                 let _ = writeln!(csv, "{},{key},{t},{v},{b},{}", e.name, v / b);
             }
         }
@@ -102,10 +106,10 @@ fn figure(c: &AsyncComparison, dir: &Path) -> Res<String> {
         (0..c.times_s.len())
             .map(|i| {
                 if k < c.components.len() {
-                    x.rmse[i][k] / c.bound_sd[i][k]
+                    x.rmse[i][k] / c.bound_for(x, i, k)
                 } else {
                     let j = k - c.components.len();
-                    x.clock_rmse[i][j] / c.clock_bound_sd[i][j]
+                    x.clock_rmse[i][j] / c.bound_for(x, i, k)
                 }
             })
             .collect()
@@ -154,7 +158,7 @@ fn figure(c: &AsyncComparison, dir: &Path) -> Res<String> {
             x_label: "time of the last plot used (s)".into(),
             log_y: true,
             log_x: false,
-            reference: Some((1.0, "bound".into())),
+            reference: Some((1.0, "bound (joint-ml: CRLB without the prior)".into())),
         },
         &panels,
     )?;
@@ -179,7 +183,8 @@ fn report(
          target's trajectory with the scenario's process noise, the prior), per component the \
          root mean over runs; statistics at ten checkpoints, the plots up to k/10 of the span. \
          `joint-map`: the joint smoother (batch MAP over the biases and every track's \
-         trajectory); `joint-ekf`: the joint filter, two passes (the second linearised in the \
+         trajectory); `joint-ml`: the same without the prior (maximum likelihood, its ratio \
+         taken against the Cramér–Rao bound without the prior); `joint-ekf`: the joint filter, two passes (the second linearised in the \
          biases at the first's estimate); `joint-ukf`: the joint filter's unscented form, one \
          pass (its square-root form gives the same numbers to 10⁻¹¹ σ).\n",
         c.scenario,
@@ -192,34 +197,47 @@ fn report(
             ""
         }
     );
-    s.push_str("## Final RMSE over the bound\n\n| component | bound (1σ) |");
+    s.push_str(
+        "## Final RMSE over the bound\n\n| component | bound (1σ) | CRLB without the prior (1σ) |",
+    );
     for e in &c.contenders {
         let _ = write!(s, " {} RMSE | ratio |", e.name);
     }
-    s.push_str("\n|---|---|");
+    s.push_str("\n|---|---|---|");
     s.push_str(&"---|---|".repeat(c.contenders.len()));
     s.push('\n');
     for (k, comp) in c.components.iter().enumerate() {
         let d = |x: f64| comp.unit().display(x);
-        let _ = write!(s, "| {} | {:.4} |", comp.key(), d(c.bound_sd[fin][k]));
+        let _ = write!(
+            s,
+            "| {} | {:.4} | {:.4} |",
+            comp.key(),
+            d(c.bound_sd[fin][k]),
+            d(c.crlb_sd[fin][k])
+        );
         for e in &c.contenders {
             let _ = write!(
                 s,
                 " {:.4} | {:.2} |",
                 d(e.rmse[fin][k]),
-                e.rmse[fin][k] / c.bound_sd[fin][k]
+                e.rmse[fin][k] / c.bound_for(e, fin, k)
             );
         }
         s.push('\n');
     }
     for (j, key) in clock_keys.iter().enumerate() {
-        let _ = write!(s, "| {key} | {:.4} |", c.clock_bound_sd[fin][j]);
+        let _ = write!(
+            s,
+            "| {key} | {:.4} | {:.4} |",
+            c.clock_bound_sd[fin][j], c.clock_crlb_sd[fin][j]
+        );
         for e in &c.contenders {
+            let nb = c.components.len();
             let _ = write!(
                 s,
                 " {:.4} | {:.2} |",
                 e.clock_rmse[fin][j],
-                e.clock_rmse[fin][j] / c.clock_bound_sd[fin][j]
+                e.clock_rmse[fin][j] / c.bound_for(e, fin, nb + j)
             );
         }
         s.push('\n');

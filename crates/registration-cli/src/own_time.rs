@@ -139,6 +139,7 @@ fn smoother(
             clock_offsets: own.clock_offset_sigma_s,
             ..JointSettings::default()
         },
+        ml: cfg.method == Method::Ml,
         ..JointSmoother::new(&cfg.model, &cfg.prior, cfg.radars.len(), centre)
     })
 }
@@ -161,20 +162,39 @@ pub fn estimate(
     };
     // The fit of the last iteration's plots, at its constants (the biases taken as known).
     let mut fit = FitCounter::new(0);
-    let solution = smoother
-        .estimate_observed(&mut source, &survey.track_plots, &mut |p| match p {
+    let mut run = |smoother: &JointSmoother| {
+        smoother.estimate_observed(&mut source, &survey.track_plots, &mut |p| match p {
             Progress::Iteration(_) => {
                 fit = FitCounter::new(plots - survey.track_plots.len() as u64)
             }
             Progress::Plot(Some(v)) => fit.add(v, 3),
             Progress::Plot(None) => {}
         })
-        .map_err(|e| match e {
-            Error::Estimator(e) => {
-                Error::Failure(format!("the joint smoother failed on {plots} plots: {e}"))
-            }
-            e => e,
-        })?;
+    };
+    // Maximum likelihood has no solution where the plots leave a component undetermined, and
+    // may not converge where they determine it weakly: MAP is then reported, and said so.
+    let (solution, method) = match run(&smoother) {
+        Err(Error::Estimator(
+            e @ (FilterError::NotObservable(_) | FilterError::NotConverged { .. }),
+        )) if smoother.ml => {
+            ui.warn(&format!(
+                "estimator \"ml\" failed ({e}); the joint smoother's MAP estimate (estimator = \
+                 \"map\") is reported instead"
+            ));
+            let map = JointSmoother {
+                ml: false,
+                ..smoother.clone()
+            };
+            (run(&map), Method::Map)
+        }
+        r => (r, cfg.method.clone()),
+    };
+    let solution = solution.map_err(|e| match e {
+        Error::Estimator(e) => {
+            Error::Failure(format!("the joint smoother failed on {plots} plots: {e}"))
+        }
+        e => e,
+    })?;
     let n = cfg.model.len();
     let estimates = Estimate::all_of(
         cfg.model.components(),
@@ -233,7 +253,8 @@ pub fn estimate(
             let mut v = Vec::with_capacity(n * n);
             for r in 0..n {
                 for c in 0..n {
-                    let prior = if r == c {
+                    // ML's covariance is the data's information alone.
+                    let prior = if r == c && method != Method::Ml {
                         cfg.model.components()[r].prior_sigma(&cfg.prior).powi(-2)
                     } else {
                         0.0
@@ -251,7 +272,7 @@ pub fn estimate(
     Ok(Outcome {
         survey,
         model: cfg.model.clone(),
-        method: Method::Map,
+        method,
         estimates,
         covariance: (0..n)
             .map(|i| (0..n).map(|j| solution.covariance[(i, j)]).collect())

@@ -56,6 +56,61 @@ fn asynchronous_radars_are_estimated_consistently_through_the_cli() {
     assert_eq!(residuals.lines().count(), 1 + 200 + 134);
 }
 
+/// `estimator = "ml"` with every plot at its own time: maximum likelihood (the prior's
+/// information out of every Gauss–Newton step) on async-three-targets (three targets,
+/// detection probability 0.7, merged model), 10 seeds: issue 12's criteria, and the estimate
+/// reported as ML (no fallback to MAP).
+#[test]
+fn maximum_likelihood_with_every_plot_at_its_own_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = scenario_file("async-three-targets.toml");
+    let mut all = Vec::new();
+    for seed in 1..=10 {
+        let rec = common::simulate(dir.path(), &scenario, seed, "merged");
+        let map_cfg = std::fs::read_to_string(rec.join("estimate.toml")).unwrap();
+        assert!(map_cfg.contains("estimator = \"map\""), "{map_cfg}");
+        let ml = write(
+            &rec,
+            "ml.toml",
+            &map_cfg.replace("estimator = \"map\"", "estimator = \"ml\""),
+        );
+        let ml_out = dir.path().join(format!("ml-{seed}"));
+        let (_, err) = estimate(&ml, &ml_out);
+        assert!(!err.contains("failed"), "seed {seed}: {err}");
+        let b = common::toml_file(&ml_out.join("biases.toml"));
+        assert_eq!(b["estimator"].as_str(), Some("ml"));
+        all.push(checks(&rec, &ml_out));
+    }
+    let (within, mean_z2, n) = consistency(&all, |_| true);
+    eprintln!(
+        "ML, async-three-targets, 10 seeds: {n} estimates, within 3σ {within:.3}, mean z² {mean_z2:.3}"
+    );
+    assert!(within >= 0.97, "within 3σ {within}");
+    assert!((0.5..=2.0).contains(&mean_z2), "mean z² {mean_z2}");
+}
+
+/// AAM's azimuth offsets and yaws are not separable (Proposition 1): maximum likelihood has no
+/// solution, and the MAP estimate is reported with a warning that says so.
+#[test]
+fn maximum_likelihood_of_an_unobservable_model_falls_back_to_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = common::simulate(dir.path(), &scenario_file("async-two-ships.toml"), 1, "aam");
+    let cfg = std::fs::read_to_string(rec.join("estimate.toml")).unwrap();
+    let ml = write(
+        &rec,
+        "ml.toml",
+        &cfg.replace("estimator = \"map\"", "estimator = \"ml\""),
+    );
+    let out = dir.path().join("out");
+    let (_, err) = estimate(&ml, &out);
+    assert!(
+        err.contains("estimator \"ml\" failed (not observable"),
+        "{err}"
+    );
+    let b = common::toml_file(&out.join("biases.toml"));
+    assert_eq!(b["estimator"].as_str(), Some("map"));
+}
+
 /// Radar 2's clock 0.8 s ahead on three targets: `simulate` asks for the clock offsets, and
 /// `time_offset_2_s` comes out within 3σ of 0.8 s.
 #[test]
@@ -146,7 +201,7 @@ fn own_timing_settings_are_checked() {
         (
             "estimator = \"map\"",
             "estimator = \"kalman\"",
-            "estimator must be \"map\"",
+            "estimator must be \"map\", \"ml\" or left out",
         ),
         (
             "target_process_noise = [4.0, 4.0, 0.04000000000000001]",

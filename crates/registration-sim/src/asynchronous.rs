@@ -29,7 +29,11 @@ use registration_sensor::{Measurement, MeasurementNoise, Radar};
 use std::time::Instant;
 
 /// The estimators compared on asynchronous data.
-pub const ASYNC_CONTENDERS: [&str; 3] = ["joint-map", "joint-ekf", "joint-ukf"];
+pub const ASYNC_CONTENDERS: [&str; 4] = ["joint-map", "joint-ml", "joint-ekf", "joint-ukf"];
+
+/// The contender judged against the Cramér–Rao bound without the prior (the others against the
+/// bound with it).
+pub const AGAINST_CRLB: &str = "joint-ml";
 
 /// Checkpoints: the plots up to `k / CHECKPOINTS` of the span, `k = 1..=CHECKPOINTS`.
 pub const CHECKPOINTS: usize = 10;
@@ -159,6 +163,8 @@ pub struct AsyncContender {
     pub runs_used: Vec<usize>,
     /// Wall-clock seconds of one estimate over a whole recording, averaged over runs.
     pub seconds_per_run: f64,
+    /// Whether its bound is the Cramér–Rao bound without the prior ([`AGAINST_CRLB`]).
+    pub against_crlb: bool,
 }
 
 /// The outcome of [`compare_async`].
@@ -180,8 +186,28 @@ pub struct AsyncComparison {
     pub bound_sd: Vec<Vec<f64>>,
     /// Per checkpoint, per clock offset: the root mean bound variance, s.
     pub clock_bound_sd: Vec<Vec<f64>>,
+    /// Per checkpoint, per component: the root mean variance of the Cramér–Rao bound without
+    /// the prior, `(B⁻¹ − P₀⁻¹)⁻¹` of the bound `B` (NaN where the plots leave it undetermined).
+    pub crlb_sd: Vec<Vec<f64>>,
+    /// The same per clock offset, s.
+    pub clock_crlb_sd: Vec<Vec<f64>>,
     /// The estimators, in [`ASYNC_CONTENDERS`] order.
     pub contenders: Vec<AsyncContender>,
+}
+
+impl AsyncComparison {
+    /// The 1σ bound `e` is judged against at checkpoint `i` for component `k` (the clock
+    /// offsets after the components): the Cramér–Rao bound without the prior for
+    /// [`AGAINST_CRLB`], the bound with it for the others.
+    pub fn bound_for(&self, e: &AsyncContender, i: usize, k: usize) -> f64 {
+        let nb = self.components.len();
+        match (e.against_crlb, k < nb) {
+            (false, true) => self.bound_sd[i][k],
+            (false, false) => self.clock_bound_sd[i][k - nb],
+            (true, true) => self.crlb_sd[i][k],
+            (true, false) => self.clock_crlb_sd[i][k - nb],
+        }
+    }
 }
 
 /// Per-run sums: per contender per checkpoint its squared errors, NEES, within-3σ count,
@@ -192,6 +218,7 @@ struct RunSums {
     within: Vec<Vec<usize>>,
     used: Vec<Vec<bool>>,
     bound: Vec<Vec<f64>>,
+    crlb: Vec<Vec<f64>>,
     seconds: Vec<f64>,
     plots: usize,
     times_s: Vec<f64>,
@@ -203,8 +230,13 @@ fn one_run(
     radars: &[Radar],
     truth: &[f64],
     est: &JointSmoother,
+    prior_variances: &[f64],
 ) -> Result<RunSums, SimError> {
     let all = run_plots(sc, run, &est.centre)?;
+    let ml = JointSmoother {
+        ml: true,
+        ..est.clone()
+    };
     let noise: Vec<MeasurementNoise> = radars.iter().map(|r| r.noise).collect();
     let timed: Vec<TimedPlot<'_>> = all.iter().map(|p| p.timed(noise[p.radar])).collect();
     let (first, last) = (
@@ -219,6 +251,7 @@ fn one_run(
         within: vec![Vec::new(); m],
         used: vec![Vec::new(); m],
         bound: Vec::new(),
+        crlb: Vec::new(),
         seconds: vec![0.0; m],
         plots: timed.len(),
         times_s: Vec::new(),
@@ -236,10 +269,12 @@ fn one_run(
         let targets: Vec<Vector6<f64>> = all[..count].iter().map(|p| p.truth).collect();
         let bound = est.bound(part, truth, targets).map_err(filter_err)?;
         s.bound.push((0..n).map(|i| bound[(i, i)]).collect());
+        s.crlb.push(without_prior(&bound, prior_variances));
         for (c, name) in ASYNC_CONTENDERS.iter().enumerate() {
             let t = Instant::now();
             let result = match *name {
                 "joint-map" => est.estimate(part).map(|x| (x.state, x.covariance)),
+                "joint-ml" => ml.estimate(part).map(|x| (x.state, x.covariance)),
                 "joint-ukf" => est
                     .filter_once(part, JointForm::Unscented)
                     .map(|f| (f.bias_state().to_vec(), f.bias_covariance())),
@@ -273,6 +308,24 @@ fn one_run(
         }
     }
     Ok(s)
+}
+
+/// The diagonal of `(B⁻¹ − P₀⁻¹)⁻¹`: the bound `B` (prior included) without the prior's
+/// information `P₀⁻¹ = diag(1/prior_variances)`; NaN where that leaves no information.
+fn without_prior(bound: &nalgebra::DMatrix<f64>, prior_variances: &[f64]) -> Vec<f64> {
+    let n = bound.nrows();
+    let undetermined = vec![f64::NAN; n];
+    let Some(info) = bound.clone().try_inverse() else {
+        return undetermined;
+    };
+    let mut j = info;
+    for (k, v) in prior_variances.iter().enumerate() {
+        j[(k, k)] -= 1.0 / v;
+    }
+    match j.cholesky() {
+        Some(c) => c.inverse().diagonal().iter().copied().collect(),
+        None => undetermined,
+    }
 }
 
 /// Compares the joint estimators with the bound over the scenario's runs (see the module
@@ -315,9 +368,23 @@ pub fn compare_async(sc: &Scenario) -> Result<AsyncComparison, SimError> {
         clock_offsets: clock_offsets.then_some(5.0),
         ..JointSettings::default()
     };
+    let mut prior_variances =
+        model
+            .prior_variances(&est.prior)
+            .map_err(|source| SimError::Filter {
+                run: 0,
+                scan: 0,
+                source,
+            })?;
+    if let Some(sd) = est.settings.clock_offsets {
+        prior_variances.extend(std::iter::repeat_n(
+            sd * sd,
+            truth.len() - prior_variances.len(),
+        ));
+    }
     let runs: Vec<Result<RunSums, SimError>> = (0..sc.runs)
         .into_par_iter()
-        .map(|run| one_run(sc, run, &radars, &truth, &est))
+        .map(|run| one_run(sc, run, &radars, &truth, &est, &prior_variances))
         .collect();
     let (n, nb) = (truth.len(), model.len());
     let m = ASYNC_CONTENDERS.len();
@@ -326,6 +393,7 @@ pub fn compare_async(sc: &Scenario) -> Result<AsyncComparison, SimError> {
     let mut within = vec![vec![0usize; CHECKPOINTS]; m];
     let mut used = vec![vec![0usize; CHECKPOINTS]; m];
     let mut bound = vec![vec![0.0; n]; CHECKPOINTS];
+    let mut crlb = vec![vec![0.0; n]; CHECKPOINTS];
     let mut seconds = vec![0.0; m];
     let mut plots = 0usize;
     let mut times_s = Vec::new();
@@ -338,6 +406,7 @@ pub fn compare_async(sc: &Scenario) -> Result<AsyncComparison, SimError> {
         let add = |to: &mut [f64], from: &[f64]| to.iter_mut().zip(from).for_each(|(a, b)| *a += b);
         for k in 0..CHECKPOINTS {
             add(&mut bound[k], &run.bound[k]);
+            add(&mut crlb[k], &run.crlb[k]);
             for c in 0..m {
                 if run.used[c][k] {
                     used[c][k] += 1;
@@ -354,6 +423,7 @@ pub fn compare_async(sc: &Scenario) -> Result<AsyncComparison, SimError> {
         v.iter().map(|x| (x / count.max(1.0)).sqrt()).collect()
     };
     let bound_sd: Vec<Vec<f64>> = bound.iter().map(|b| root(b, runs_f)).collect();
+    let crlb_sd: Vec<Vec<f64>> = crlb.iter().map(|b| root(b, runs_f)).collect();
     let contenders = ASYNC_CONTENDERS
         .iter()
         .enumerate()
@@ -373,6 +443,7 @@ pub fn compare_async(sc: &Scenario) -> Result<AsyncComparison, SimError> {
                     .collect(),
                 runs_used: used[c].clone(),
                 seconds_per_run: seconds[c] / runs_f,
+                against_crlb: *name == AGAINST_CRLB,
             }
         })
         .collect();
@@ -385,6 +456,8 @@ pub fn compare_async(sc: &Scenario) -> Result<AsyncComparison, SimError> {
         clock_offsets,
         clock_bound_sd: bound_sd.iter().map(|b| b[nb..].to_vec()).collect(),
         bound_sd: bound_sd.iter().map(|b| b[..nb].to_vec()).collect(),
+        clock_crlb_sd: crlb_sd.iter().map(|b| b[nb..].to_vec()).collect(),
+        crlb_sd: crlb_sd.iter().map(|b| b[..nb].to_vec()).collect(),
         contenders,
     })
 }

@@ -112,14 +112,15 @@ pub(super) fn parse<'r>(
         Timing::Paired
     } else {
         if let Some(e) = &raw.estimator
-            && e.get_ref() != "map"
+            && !matches!(e.get_ref().as_str(), "map" | "ml")
         {
             return Err(bad(
                 e.span(),
                 "estimator",
                 format!(
-                    "timing = \"own\"{} uses the joint smoother (MAP with every track's \
-                         trajectory); estimator must be \"map\" or left out, got `{}`",
+                    "timing = \"own\"{} uses the joint smoother (MAP, or maximum likelihood, \
+                     with every track's trajectory); estimator must be \"map\", \"ml\" or left \
+                     out, got `{}`",
                     implicit,
                     quoted(e.get_ref())
                 ),

@@ -20,14 +20,18 @@
 //! It stops when every component's step is below [`GaussNewton::step_tolerance`] of its σ. The
 //! start `b_0` is one pass of the joint filter at its running estimate. The covariance is the
 //! last filter's, the inverse of the information of the linearised problem at the solution,
-//! prior included (MAP, zero-mean prior). Every pass holds the constants, the tracks in
+//! prior included (MAP, zero-mean prior). With [`JointSmoother::ml`], from the converged MAP
+//! estimate on, each step is the same linearised problem's without the prior (maximum likelihood: the prior's information taken out
+//! of the pass's, [`JointSmoother`]'s `likelihood_step`), and the covariance the inverse of the
+//! data's information alone; a component the plots do not determine is then an error. Every
+//! pass holds the constants, the tracks in
 //! progress and the smoother's lag: memory does not grow with the number of plots.
 
 use super::smooth::{TrackFits, TrackSmoother};
 use super::source::{HeldPlot, PlotSource, TrackSizes};
 use super::{JointFilter, JointForm, JointSettings, TimedPlot};
 use crate::{BiasModel, FilterError, GaussNewton, PriorSigmas, biases_of};
-use nalgebra::{DMatrix, Vector6};
+use nalgebra::{DMatrix, DVector, Vector6};
 use registration_frames::EnuFrame;
 use std::sync::mpsc::sync_channel;
 
@@ -46,6 +50,9 @@ pub struct JointSmoother {
     pub settings: JointSettings,
     /// When to stop.
     pub options: GaussNewton,
+    /// Maximum likelihood: the prior's information leaves every Gauss–Newton step (see the
+    /// module docs); `false` is MAP.
+    pub ml: bool,
 }
 
 /// The batch estimate.
@@ -73,6 +80,10 @@ pub struct JointSolution {
     pub misfit_updates: usize,
 }
 
+/// Maximum likelihood refuses a direction where the plots' information is below this share of
+/// the prior's (it is the difference of two nearly equal inverses there, round-off).
+const UNDETERMINED: f64 = 1e-9;
+
 /// What [`JointSmoother::estimate_observed`] shows.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Progress {
@@ -93,6 +104,7 @@ impl JointSmoother {
             centre,
             settings: JointSettings::default(),
             options: Self::default_options(),
+            ml: false,
         }
     }
 
@@ -237,16 +249,25 @@ impl JointSmoother {
             .to_vec();
         let nc = state.len();
         let mut iterations = 0;
+        // Maximum likelihood starts from the converged MAP estimate: from the filter's start
+        // its first steps, unbounded by the prior, can leave for a far linearisation point.
+        let mut likelihood = false;
         loop {
             observe(Progress::Iteration(iterations + 1));
             let (f, smoother) = self.linearised_pass(source, sizes, &state, observe)?;
             iterations += 1;
-            let p = f.bias_covariance();
+            let (next, p) = if likelihood {
+                self.likelihood_step(&state, &f)?
+            } else {
+                (f.bias_state().to_vec(), f.bias_covariance())
+            };
             let largest = (0..nc)
-                .map(|k| (f.bias_state()[k] - state[k]).abs() / p[(k, k)].sqrt())
+                .map(|k| (next[k] - state[k]).abs() / p[(k, k)].sqrt())
                 .fold(0.0, f64::max);
-            state = f.bias_state().to_vec();
-            if largest < self.options.step_tolerance {
+            state = next;
+            if largest < self.options.step_tolerance && self.ml && !likelihood {
+                likelihood = true;
+            } else if largest < self.options.step_tolerance {
                 return Ok(JointSolution {
                     state,
                     covariance: p,
@@ -265,6 +286,63 @@ impl JointSmoother {
                 .into());
             }
         }
+    }
+
+    /// The maximum-likelihood step from the MAP pass `f` linearised at `at`: with `P` its
+    /// covariance, `b` its estimate and `P₀` the prior's (zero mean), the data's information is
+    /// `J = P⁻¹ − P₀⁻¹` and their gradient `g = P⁻¹ (b − at) + P₀⁻¹ at`, so the step of the same
+    /// linearised problem without the prior is `at + J⁻¹ g`, with covariance `J⁻¹`.
+    fn likelihood_step(
+        &self,
+        at: &[f64],
+        f: &JointFilter,
+    ) -> Result<(Vec<f64>, DMatrix<f64>), FilterError> {
+        let n = at.len();
+        let mut p0 = self.model.prior_variances(&self.prior)?;
+        if let Some(sd) = self.settings.clock_offsets {
+            p0.extend(std::iter::repeat_n(sd * sd, n - p0.len()));
+        }
+        let unobservable = || {
+            FilterError::NotObservable(
+                "the plots do not determine every component without the prior: maximum \
+                 likelihood has no solution (MAP, estimator = \"map\", has)"
+                    .into(),
+            )
+        };
+        let p_inv = f
+            .bias_covariance()
+            .cholesky()
+            .ok_or(FilterError::NotPositiveDefinite {
+                which: "state",
+                update: f.updates(),
+            })?
+            .inverse();
+        let mut j = p_inv.clone();
+        for (k, v) in p0.iter().enumerate() {
+            j[(k, k)] -= 1.0 / v;
+        }
+        // The data's information relative to the prior's: a direction where it is below
+        // round-off's reach of the subtraction is undetermined by the plots.
+        let scaled = DMatrix::from_fn(n, n, |r, c| j[(r, c)] * (p0[r] * p0[c]).sqrt());
+        let least = scaled
+            .symmetric_eigenvalues()
+            .iter()
+            .fold(f64::INFINITY, |a, v| a.min(*v));
+        if least.is_nan() || least <= UNDETERMINED {
+            return Err(unobservable());
+        }
+        let chol = j.cholesky().ok_or_else(unobservable)?;
+        let b = DVector::from_column_slice(f.bias_state());
+        let a = DVector::from_column_slice(at);
+        let mut g = &p_inv * (b - &a);
+        for (k, v) in p0.iter().enumerate() {
+            g[k] += a[k] / v;
+        }
+        let next = a + chol.solve(&g);
+        if next.iter().any(|v| !v.is_finite()) {
+            return Err(unobservable());
+        }
+        Ok((next.as_slice().to_vec(), chol.inverse()))
     }
 
     /// One Gauss–Newton pass at the constants `state`: the smoother on this thread, the joint
