@@ -138,25 +138,23 @@ fn two_passes_are_consistent_on_asynchronous_plots() {
             // 251 plots of radar 1, 167 of radar 2; the first starts the track.
             assert_eq!(f.updates(), 251 + 167 - 1);
         }
-        let within = z2.iter().filter(|z| **z <= 9.0).count() as f64 / z2.len() as f64;
-        let mean_z2 = z2.iter().sum::<f64>() / z2.len() as f64;
-        let mean_nis = nis.iter().sum::<f64>() / nis.len() as f64;
-        eprintln!(
-            "σ {angle_noise_deg}°: within 3σ {within:.3}, mean z² {mean_z2:.3}, NIS {mean_nis:.3}"
-        );
-        assert!(
-            within >= 0.95,
-            "{angle_noise_deg}°: only {within} within 3σ"
-        );
-        assert!(
-            (0.5..=2.0).contains(&mean_z2),
-            "{angle_noise_deg}°: mean z² {mean_z2}"
-        );
-        assert!(
-            (2.7..=3.3).contains(&mean_nis),
-            "{angle_noise_deg}°: mean NIS {mean_nis}"
-        );
+        assert_consistent(&format!("σ {angle_noise_deg}°"), &z2, &nis);
     }
+}
+
+/// At least 95% of the z² within 9 (3σ), their mean within [0.5, 2] (issue 12's criteria), the
+/// mean NIS within [2.7, 3.3] (3 per plot); prints them, labelled `what`.
+fn assert_consistent(what: &str, z2: &[f64], nis: &[f64]) {
+    let within = z2.iter().filter(|z| **z <= 9.0).count() as f64 / z2.len() as f64;
+    let mean_z2 = z2.iter().sum::<f64>() / z2.len() as f64;
+    let mean_nis = nis.iter().sum::<f64>() / nis.len() as f64;
+    eprintln!("{what}: within 3σ {within:.3}, mean z² {mean_z2:.3}, NIS {mean_nis:.3}");
+    assert!(within >= 0.95, "{what}: only {within} within 3σ");
+    assert!((0.5..=2.0).contains(&mean_z2), "{what}: mean z² {mean_z2}");
+    assert!(
+        (2.7..=3.3).contains(&mean_nis),
+        "{what}: mean NIS {mean_nis}"
+    );
 }
 
 /// The target's track: after the recording its position is within 3σ of the truth.
@@ -366,25 +364,10 @@ fn the_unscented_forms_are_consistent_on_asynchronous_plots() {
             nis.push(f.mean_nis());
             assert!((f.mean_nis() - g.mean_nis()).abs() < 1e-6 * f.mean_nis());
         }
-        let within = z2.iter().filter(|z| **z <= 9.0).count() as f64 / z2.len() as f64;
-        let mean_z2 = z2.iter().sum::<f64>() / z2.len() as f64;
-        let mean_nis = nis.iter().sum::<f64>() / nis.len() as f64;
         eprintln!(
-            "UKF, σ {angle_noise_deg}°: within 3σ {within:.3}, mean z² {mean_z2:.3}, NIS \
-             {mean_nis:.3}; square root against covariance form: largest difference {worst:.1e} σ"
+            "UKF, σ {angle_noise_deg}°: square root against covariance form: largest difference {worst:.1e} σ"
         );
-        assert!(
-            within >= 0.95,
-            "{angle_noise_deg}°: only {within} within 3σ"
-        );
-        assert!(
-            (0.5..=2.0).contains(&mean_z2),
-            "{angle_noise_deg}°: mean z² {mean_z2}"
-        );
-        assert!(
-            (2.7..=3.3).contains(&mean_nis),
-            "{angle_noise_deg}°: mean NIS {mean_nis}"
-        );
+        assert_consistent(&format!("UKF, σ {angle_noise_deg}°"), &z2, &nis);
         assert!(worst < 1e-6, "square root against covariance: {worst}");
     }
 }
