@@ -56,6 +56,7 @@ use registration_frames::EnuFrame;
 use registration_sensor::{RectifyJacobian, rectify_with_jacobian};
 
 mod batch;
+mod extended;
 mod filter;
 mod smooth;
 mod source;

@@ -153,7 +153,7 @@ impl JointSmoother {
 
     /// The joint filter after two passes over `plots`, the second linearised in the constants
     /// at the first's estimate: an estimator of its own (consistent for OBEM, not for the
-    /// merged model; see [`super`]).
+    /// merged model; see the module docs of `joint`).
     pub fn two_pass_filter(&self, plots: &[TimedPlot<'_>]) -> Result<JointFilter, FilterError> {
         let sizes = TrackSizes::of(plots);
         let first = Self::pass(self.filter()?, &mut &plots[..], &sizes)?;

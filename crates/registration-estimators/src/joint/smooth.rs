@@ -169,7 +169,7 @@ impl TrackFits {
                 .map(|k| (next[k] - x[k]).abs() / pp[(k, k)].max(f64::MIN_POSITIVE).sqrt())
                 .fold(0.0, f64::max);
             x = next;
-            if moved < super::filter::ITERATION_TOLERANCE {
+            if moved < super::extended::ITERATION_TOLERANCE {
                 break;
             }
         }
