@@ -294,7 +294,8 @@ pub(crate) fn target_from_plots(
 const TARGET_ITERATIONS: usize = 5;
 
 /// Moves `u` to the epoch's best target position at fixed biases (Gauss–Newton in `u` alone,
-/// until its step is below a millimetre) and returns the epoch linearised there, so that every
+/// until its step is below a millimetre, the last step taken to first order) and returns the
+/// epoch linearised there, so that every
 /// pass evaluates the profile likelihood of the biases.
 pub(crate) fn profile_target(
     epoch: &Epoch<'_>,
@@ -311,10 +312,13 @@ pub(crate) fn profile_target(
         let fr = terms.f.tr_mul(&terms.r);
         let du = chol.solve(&Vector3::new(fr[0], fr[1], fr[2]));
         *u += du;
-        terms = linearise_exact(epoch, biases, u, map, n)?;
         if du.norm() < 1e-3 {
+            // A step below a millimetre moves the residuals to first order, r ← r − F δu (the
+            // terms' Jacobians change by δu over the range, 10⁻⁸ of them): no new linearisation.
+            terms.r -= &terms.f * du;
             break;
         }
+        terms = linearise_exact(epoch, biases, u, map, n)?;
     }
     Ok(terms)
 }

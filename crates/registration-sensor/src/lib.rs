@@ -297,6 +297,20 @@ impl AttitudeBiases {
         ]
     }
 
+    /// [`AttitudeBiases::platform_to_enu`] and its derivatives together (one evaluation of the
+    /// angles' sines and cosines).
+    pub fn platform_to_enu_with_derivatives(&self) -> (Matrix3<f64>, [Matrix3<f64>; 3]) {
+        let ([yaw, pitch, roll], [d_yaw, d_pitch, d_roll]) = self.single_rotations();
+        (
+            yaw * pitch * roll,
+            [
+                d_yaw * pitch * roll,
+                yaw * d_pitch * roll,
+                yaw * pitch * d_roll,
+            ],
+        )
+    }
+
     /// The first-order skew matrix `Δ` of eq 9, `T_p2ENU ≈ I + Δ`.
     pub fn skew(&self) -> Matrix3<f64> {
         let (f, e, s) = (self.yaw_rad, self.pitch_rad, self.roll_rad);

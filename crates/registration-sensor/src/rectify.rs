@@ -54,14 +54,13 @@ pub fn rectify_with_jacobian(
     let eps = m.elevation_rad() - offset.elevation_rad;
     let j = polar_jacobian(rho, theta, eps);
     let xp = j.column(0) * rho;
-    let t = attitude.platform_to_enu();
+    let (t, d) = attitude.platform_to_enu_with_derivatives();
     let tj = t * j;
     let mut offsets = Matrix3x4::zeros();
     offsets.set_column(0, &(tj.column(0) * (-1.0 / g)));
     offsets.set_column(1, &(tj.column(0) * (-rho / g)));
     offsets.set_column(2, &-tj.column(1));
     offsets.set_column(3, &-tj.column(2));
-    let d = attitude.platform_to_enu_derivatives();
     let att = Matrix3::from_columns(&[d[0] * xp, d[1] * xp, d[2] * xp]);
     let mut meas = tj;
     meas.column_mut(0).scale_mut(1.0 / g);
