@@ -23,8 +23,9 @@ use registration_estimators::{
 };
 use registration_recording::{FitCounter, History, Located, NisBlocks};
 use std::fmt::Write as _;
-use std::io::Write as _;
+use std::io::{Read as _, Seek as _, SeekFrom, Write as _};
 use std::path::Path;
+use std::sync::Arc;
 
 /// What the estimate with every plot at its own time adds to an [`Outcome`].
 #[derive(Debug, Clone, PartialEq)]
@@ -35,6 +36,8 @@ pub struct OwnTimeResult {
     pub clock_offsets: Option<ClockOffsets>,
     /// Plots used as updates: every plot but each track's first (which starts the track).
     pub plots_used: usize,
+    /// Every plot's NIS in the last iteration, in time order (NaN for a track's first plot).
+    pub nis: StoredNis,
     /// Gauss–Newton iterations.
     pub iterations: usize,
     /// The plots' misfit at the estimate, the trajectories eliminated with their dynamics
@@ -68,6 +71,78 @@ pub struct ClockOffset {
     /// Its 1σ were the biases and the other offsets known, s (`1/√(P⁻¹)_kk`): much below
     /// `sigma_s` when the data cannot tell the offset from the biases.
     pub sigma_alone_s: f64,
+}
+
+/// Every plot's NIS in the smoother's last iteration, kept in an anonymous temporary file (8
+/// bytes per plot, not memory), in the order of [`recording::for_each_plot`].
+#[derive(Debug, Clone)]
+pub struct StoredNis(Arc<std::fs::File>);
+
+impl PartialEq for StoredNis {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
+}
+
+/// Writes each iteration's NIS over the previous iteration's.
+struct NisWriter {
+    file: Arc<std::fs::File>,
+    out: Option<std::io::BufWriter<std::fs::File>>,
+    error: Option<std::io::Error>,
+}
+
+impl NisWriter {
+    fn new() -> Result<Self, Error> {
+        let file = tempfile::tempfile()
+            .map_err(|e| Error::Failure(format!("a temporary file for the plots' NIS: {e}")))?;
+        Ok(Self {
+            file: Arc::new(file),
+            out: None,
+            error: None,
+        })
+    }
+
+    /// Starts an iteration: its NIS go from the file's start (through a second handle of the
+    /// same file).
+    fn restart(&mut self) {
+        self.finish_pass();
+        let handle = self.file.try_clone().and_then(|mut f| {
+            f.seek(SeekFrom::Start(0))?;
+            Ok(f)
+        });
+        match handle {
+            Ok(f) => self.out = Some(std::io::BufWriter::with_capacity(1 << 16, f)),
+            Err(e) => {
+                self.error.get_or_insert(e);
+            }
+        }
+    }
+
+    fn push(&mut self, nis: Option<f64>) {
+        if let Some(w) = self.out.as_mut()
+            && let Err(e) = w.write_all(&nis.unwrap_or(f64::NAN).to_le_bytes())
+        {
+            self.error.get_or_insert(e);
+        }
+    }
+
+    fn finish_pass(&mut self) {
+        if let Some(mut w) = self.out.take()
+            && let Err(e) = w.flush()
+        {
+            self.error.get_or_insert(e);
+        }
+    }
+
+    fn into_stored(mut self) -> Result<StoredNis, Error> {
+        self.finish_pass();
+        match self.error.take() {
+            Some(e) => Err(Error::Failure(format!(
+                "writing the plots' NIS to a temporary file: {e}"
+            ))),
+            None => Ok(StoredNis(self.file.clone())),
+        }
+    }
 }
 
 /// A clock offset whose σ exceeds this many times its σ with the biases known is reported as
@@ -162,13 +237,19 @@ pub fn estimate(
     };
     // The fit of the last iteration's plots, at its constants (the biases taken as known).
     let mut fit = FitCounter::new(0);
+    let mut stored = NisWriter::new()?;
     let mut run = |smoother: &JointSmoother| {
         smoother.estimate_observed(&mut source, &survey.track_plots, &mut |p| match p {
             Progress::Iteration(_) => {
-                fit = FitCounter::new(plots - survey.track_plots.len() as u64)
+                fit = FitCounter::new(plots - survey.track_plots.len() as u64);
+                stored.restart();
             }
-            Progress::Plot(Some(v)) => fit.add(v, 3),
-            Progress::Plot(None) => {}
+            Progress::Plot(nis) => {
+                if let Some(v) = nis {
+                    fit.add(v, 3);
+                }
+                stored.push(nis);
+            }
         })
     };
     // Maximum likelihood has no solution where the plots leave a component undetermined, and
@@ -288,6 +369,7 @@ pub fn estimate(
             process_noise: own.process_noise,
             clock_offsets,
             plots_used: solution.updates,
+            nis: stored.into_stored()?,
             iterations: solution.iterations,
             misfit: solution.misfit,
             misfit_plots: solution.misfit_updates,
@@ -300,9 +382,10 @@ pub fn estimate(
 pub const OWN_RESIDUALS_HEADER: &str = "plot,radar,line,time_s,track,nis,dof\n";
 
 /// Calls `f(radar, plot, nis)` for every plot of `o`'s recording in time order, `nis` its NIS (3
-/// degrees of freedom) given its track's earlier plots at the estimate, the biases and clock
-/// offsets taken as known ([`registration_estimators::TrackFits`]; `None` for a track's first
-/// plot, which starts it): the terms of the smoother's misfit.
+/// degrees of freedom) in the smoother's last iteration: given its track's earlier plots at that
+/// iteration's constants (within 10⁻² σ of the estimate), the biases and clock offsets taken as
+/// known (the per-track filters of [`registration_estimators::TrackFits`], the terms of the
+/// smoother's misfit); `None` for a track's first plot, which starts it.
 pub fn for_each_fit(
     cfg: &EstimateConfig,
     o: &Outcome,
@@ -310,32 +393,16 @@ pub fn for_each_fit(
     own: &OwnTimeResult,
     mut f: impl FnMut(usize, &Located, Option<f64>) -> Result<(), Error>,
 ) -> Result<(), Error> {
-    let timing = OwnTiming {
-        process_noise: own.process_noise,
-        clock_offset_sigma_s: own.clock_offsets.as_ref().map(|c| c.prior_s),
-    };
-    let smoother = smoother(cfg, &o.survey, &timing)?;
-    let mut constants = o.state.clone();
-    constants.extend(
-        own.clock_offsets
-            .iter()
-            .flat_map(|c| &c.estimates)
-            .map(|c| c.value_s),
-    );
-    let fail = |e: FilterError| Error::Failure(format!("the plots' fit at the estimate: {e}"));
-    let mut fits = smoother
-        .fits(&constants, Some(&o.survey.track_plots))
-        .map_err(fail)?;
-    recording::for_each_plot(
-        cfg,
-        &o.survey,
-        ui,
-        "writing residuals",
-        |radar, l, velocity| {
-            let nis = fits.fit(&timed(cfg, radar, l, velocity)).map_err(fail)?;
-            f(radar, l, nis)
-        },
-    )
+    let fail = |e: std::io::Error| Error::Failure(format!("reading the plots' NIS back: {e}"));
+    let mut file = own.nis.0.try_clone().map_err(fail)?;
+    file.seek(SeekFrom::Start(0)).map_err(fail)?;
+    let mut stored = std::io::BufReader::with_capacity(1 << 16, file);
+    recording::for_each_plot(cfg, &o.survey, ui, "writing residuals", |radar, l, _| {
+        let mut bytes = [0u8; 8];
+        stored.read_exact(&mut bytes).map_err(fail)?;
+        let v = f64::from_le_bytes(bytes);
+        f(radar, l, (!v.is_nan()).then_some(v))
+    })
 }
 
 /// Writes `residuals.csv` with every plot at its own time: per plot in time order, its radar
