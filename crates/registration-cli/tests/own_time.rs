@@ -56,19 +56,26 @@ fn asynchronous_radars_are_estimated_consistently_through_the_cli() {
     assert_eq!(residuals.lines().count(), 1 + 200 + 134);
 }
 
-/// `estimator = "ml"` with every plot at its own time: maximum likelihood (the prior's
-/// information out of every Gauss–Newton step) on async-three-targets (three targets,
-/// detection probability 0.7, merged model), 10 seeds: issue 12's criteria, and the estimate
-/// reported as ML (no fallback to MAP).
+/// async-three-targets (three targets, detection probability 0.7 on both radars, merged
+/// model): the default estimator (MAP) over 20 seeds and `estimator = "ml"` (maximum
+/// likelihood, the prior's information out of every Gauss–Newton step) over the first 10,
+/// each against issue 12's criteria, and ML reported as ML (no fallback to MAP).
 #[test]
-fn maximum_likelihood_with_every_plot_at_its_own_time() {
+fn missed_detections_and_three_targets_map_and_ml() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = scenario_file("async-three-targets.toml");
     let mut all = Vec::new();
-    for seed in 1..=10 {
+    let mut map = Vec::new();
+    for seed in 1..=20 {
         let rec = common::simulate(dir.path(), &scenario, seed, "merged");
         let map_cfg = std::fs::read_to_string(rec.join("estimate.toml")).unwrap();
         assert!(map_cfg.contains("estimator = \"map\""), "{map_cfg}");
+        let map_out = dir.path().join(format!("map-{seed}"));
+        estimate(&rec.join("estimate.toml"), &map_out);
+        map.push(checks(&rec, &map_out));
+        if seed > 10 {
+            continue;
+        }
         let ml = write(
             &rec,
             "ml.toml",
@@ -81,12 +88,15 @@ fn maximum_likelihood_with_every_plot_at_its_own_time() {
         assert_eq!(b["estimator"].as_str(), Some("ml"));
         all.push(checks(&rec, &ml_out));
     }
-    let (within, mean_z2, n) = consistency(&all, |_| true);
-    eprintln!(
-        "ML, async-three-targets, 10 seeds: {n} estimates, within 3σ {within:.3}, mean z² {mean_z2:.3}"
-    );
-    assert!(within >= 0.97, "within 3σ {within}");
-    assert!((0.5..=2.0).contains(&mean_z2), "mean z² {mean_z2}");
+    for (what, all, runs) in [("MAP", &map, 20), ("ML", &all, 10)] {
+        let (within, mean_z2, n) = consistency(all, |_| true);
+        eprintln!(
+            "{what}, async-three-targets, {runs} seeds: {n} estimates, within 3σ {within:.3}, mean z² {mean_z2:.3}"
+        );
+        assert_eq!(n, runs * 12);
+        assert!(within >= 0.97, "{what}: within 3σ {within}");
+        assert!((0.5..=2.0).contains(&mean_z2), "{what}: mean z² {mean_z2}");
+    }
 }
 
 /// AAM's azimuth offsets and yaws are not separable (Proposition 1): maximum likelihood has no
@@ -111,8 +121,8 @@ fn maximum_likelihood_of_an_unobservable_model_falls_back_to_map() {
     assert_eq!(b["estimator"].as_str(), Some("map"));
 }
 
-/// Radar 2's clock 0.8 s ahead on three targets: `simulate` asks for the clock offsets, and
-/// `time_offset_2_s` comes out within 3σ of 0.8 s.
+/// Radar 2's clock 0.8 s ahead on three targets, 20 seeds: `simulate` asks for the clock
+/// offsets, `time_offset_2_s` comes out within 3σ of 0.8 s, and the biases stay consistent.
 #[test]
 fn a_clock_offset_is_estimated_through_the_cli() {
     let dir = tempfile::tempdir().unwrap();
@@ -123,7 +133,7 @@ fn a_clock_offset_is_estimated_through_the_cli() {
         "clock.toml",
         &format!("{text}\nclock_offset_s = 0.8\n"),
     );
-    let all: Vec<_> = (1..=5)
+    let all: Vec<_> = (1..=20)
         .map(|seed| simulated_and_estimated(dir.path(), &scenario, seed))
         .collect();
     let text = std::fs::read_to_string(dir.path().join("rec-1/estimate.toml")).unwrap();
@@ -133,7 +143,7 @@ fn a_clock_offset_is_estimated_through_the_cli() {
         .flatten()
         .filter(|c| c.key == "time_offset_2_s")
         .collect();
-    assert_eq!(clock.len(), 5);
+    assert_eq!(clock.len(), 20);
     for c in &clock {
         eprintln!(
             "time_offset_2_s {:.3} ± {:.3} s (truth {})",
@@ -142,13 +152,25 @@ fn a_clock_offset_is_estimated_through_the_cli() {
         assert_eq!(c.truth, 0.8);
     }
     let within = clock.iter().filter(|c| c.z().abs() <= 3.0).count();
+    let rmse_s = (clock
+        .iter()
+        .map(|c| (c.value - c.truth).powi(2))
+        .sum::<f64>()
+        / 20.0)
+        .sqrt();
+    let mean_sigma_s = clock.iter().map(|c| c.sigma).sum::<f64>() / 20.0;
+    eprintln!(
+        "time_offset_2_s within 3σ in {within} of 20 seeds, RMSE {rmse_s:.3} s, mean σ {mean_sigma_s:.3} s"
+    );
+    // At least 19 of 20: 3σ holds with probability 0.997 per seed.
     assert!(
-        within >= 4,
-        "time_offset_2_s within 3σ in {within} of 5 seeds"
+        within >= 19,
+        "time_offset_2_s within 3σ in {within} of 20 seeds"
     );
     let (within, mean_z2, _) = consistency(&all, |k| !k.starts_with("time_offset"));
     eprintln!("the biases: within 3σ {within:.3}, mean z² {mean_z2:.3}");
-    assert!(within >= 0.95, "within 3σ {within}");
+    assert!(within >= 0.97, "within 3σ {within}");
+    assert!((0.5..=2.0).contains(&mean_z2), "mean z² {mean_z2}");
     // Three targets on different courses separate the offset: no warning.
     let b = common::toml_file(&dir.path().join("out-1/biases.toml"));
     let t = &b["estimates"]["time_offset_2_s"];

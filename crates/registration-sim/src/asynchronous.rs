@@ -224,21 +224,14 @@ struct RunSums {
     times_s: Vec<f64>,
 }
 
-fn one_run(
-    sc: &Scenario,
-    run: usize,
-    radars: &[Radar],
-    truth: &[f64],
-    est: &JointSmoother,
-    prior_variances: &[f64],
-) -> Result<RunSums, SimError> {
-    let all = run_plots(sc, run, &est.centre)?;
+fn one_run(sc: &Scenario, run: usize, setup: &JointSetup) -> Result<RunSums, SimError> {
+    let (truth, est) = (&setup.truth, &setup.smoother);
+    let all = setup.run_plots(sc, run)?;
     let ml = JointSmoother {
         ml: true,
         ..est.clone()
     };
-    let noise: Vec<MeasurementNoise> = radars.iter().map(|r| r.noise).collect();
-    let timed: Vec<TimedPlot<'_>> = all.iter().map(|p| p.timed(noise[p.radar])).collect();
+    let timed = setup.timed(&all);
     let (first, last) = (
         timed.first().map_or(0.0, |p| p.time_s),
         timed.last().map_or(0.0, |p| p.time_s),
@@ -269,7 +262,7 @@ fn one_run(
         let targets: Vec<Vector6<f64>> = all[..count].iter().map(|p| p.truth).collect();
         let bound = est.bound(part, truth, targets).map_err(filter_err)?;
         s.bound.push((0..n).map(|i| bound[(i, i)]).collect());
-        s.crlb.push(without_prior(&bound, prior_variances));
+        s.crlb.push(without_prior(&bound, &setup.prior_variances));
         for (c, name) in ASYNC_CONTENDERS.iter().enumerate() {
             let t = Instant::now();
             let result = match *name {
@@ -328,64 +321,122 @@ fn without_prior(bound: &nalgebra::DMatrix<f64>, prior_variances: &[f64]) -> Vec
     }
 }
 
-/// Compares the joint estimators with the bound over the scenario's runs (see the module
-/// docs). The scenario must have targets that two radars see; every run must give plots.
-pub fn compare_async(sc: &Scenario) -> Result<AsyncComparison, SimError> {
-    sc.validate()?;
-    let radars: Vec<Radar> = sc
-        .ships
-        .iter()
-        .map(|s| s.radar.radar())
-        .collect::<Result<_, _>>()
-        .map_err(|source| SimError::Sensor {
-            run: 0,
-            scan: 0,
-            source,
-        })?;
-    let model = BiasModel::merged_for(radars.len());
-    let biases: Vec<TrueBiases> = radars.iter().map(TrueBiases::of).collect();
-    let mut truth = model.true_state(&biases);
-    let clocks: Vec<f64> = sc.timings().iter().map(|t| t.clock_offset_s).collect();
-    let clock_offsets = clocks.iter().any(|c| *c != clocks[0]);
-    if clock_offsets {
-        truth.extend(clocks[1..].iter().map(|c| c - clocks[0]));
-    }
-    let centre = EnuFrame::at(sc.fusion_centre().map_err(|source| SimError::Frame {
-        run: 0,
-        scan: 0,
-        source,
-    })?);
-    let mut est = JointSmoother::new(&model, &sc.estimator.prior(), radars.len(), centre);
-    // White-noise acceleration equivalent to σ_a drawn per grid step T: q = σ_a² T per axis.
-    let mut q = [0.0f64; 3];
-    for t in sc.all_targets() {
-        for (a, s) in t.process_noise_mps2.iter().enumerate() {
-            q[a] = q[a].max(s * s * sc.period_s);
-        }
-    }
-    est.settings = JointSettings {
-        process_noise: q,
-        clock_offsets: clock_offsets.then_some(5.0),
-        ..JointSettings::default()
-    };
-    let mut prior_variances =
-        model
-            .prior_variances(&est.prior)
-            .map_err(|source| SimError::Filter {
+/// What the joint estimators of a scenario with real timing are run with: its radars, the
+/// merged model, the truth in its parametrisation, and the joint smoother set up from the
+/// scenario (its prior, its targets' process noise, the clock offsets when the clocks differ).
+#[derive(Debug, Clone)]
+pub struct JointSetup {
+    /// The scenario's radars, in ship order (their noise is the plots').
+    pub radars: Vec<Radar>,
+    /// The merged model for these radars.
+    pub model: BiasModel,
+    /// The true constants in [`registration_estimators::JointSolution::state`]'s order: the
+    /// model's components, then radars 2..'s clock offsets relative to radar 1 (when estimated).
+    pub truth: Vec<f64>,
+    /// Whether the clocks differ (then their offsets are estimated, zero-mean prior σ 5 s).
+    pub clock_offsets: bool,
+    /// The joint smoother (MAP; `ml = true` for maximum likelihood).
+    pub smoother: JointSmoother,
+    /// The prior's variance of every constant, in `truth`'s order.
+    pub prior_variances: Vec<f64>,
+}
+
+impl JointSetup {
+    /// The set-up of the scenario `sc` (validated).
+    ///
+    /// # Errors
+    ///
+    /// An invalid scenario, a radar that cannot be built, or a fusion centre off the ellipsoid's
+    /// domain.
+    pub fn of(sc: &Scenario) -> Result<Self, SimError> {
+        sc.validate()?;
+        let radars: Vec<Radar> = sc
+            .ships
+            .iter()
+            .map(|s| s.radar.radar())
+            .collect::<Result<_, _>>()
+            .map_err(|source| SimError::Sensor {
                 run: 0,
                 scan: 0,
                 source,
             })?;
-    if let Some(sd) = est.settings.clock_offsets {
-        prior_variances.extend(std::iter::repeat_n(
-            sd * sd,
-            truth.len() - prior_variances.len(),
-        ));
+        let model = BiasModel::merged_for(radars.len());
+        let biases: Vec<TrueBiases> = radars.iter().map(TrueBiases::of).collect();
+        let mut truth = model.true_state(&biases);
+        let clocks: Vec<f64> = sc.timings().iter().map(|t| t.clock_offset_s).collect();
+        let clock_offsets = clocks.iter().any(|c| *c != clocks[0]);
+        if clock_offsets {
+            truth.extend(clocks[1..].iter().map(|c| c - clocks[0]));
+        }
+        let centre = EnuFrame::at(sc.fusion_centre().map_err(|source| SimError::Frame {
+            run: 0,
+            scan: 0,
+            source,
+        })?);
+        let mut smoother = JointSmoother::new(&model, &sc.estimator.prior(), radars.len(), centre);
+        // White-noise acceleration equivalent to σ_a drawn per grid step T: q = σ_a² T per axis.
+        let mut q = [0.0f64; 3];
+        for t in sc.all_targets() {
+            for (a, s) in t.process_noise_mps2.iter().enumerate() {
+                q[a] = q[a].max(s * s * sc.period_s);
+            }
+        }
+        smoother.settings = JointSettings {
+            process_noise: q,
+            clock_offsets: clock_offsets.then_some(5.0),
+            ..JointSettings::default()
+        };
+        let mut prior_variances =
+            model
+                .prior_variances(&smoother.prior)
+                .map_err(|source| SimError::Filter {
+                    run: 0,
+                    scan: 0,
+                    source,
+                })?;
+        if let Some(sd) = smoother.settings.clock_offsets {
+            prior_variances.extend(std::iter::repeat_n(
+                sd * sd,
+                truth.len() - prior_variances.len(),
+            ));
+        }
+        Ok(Self {
+            radars,
+            model,
+            truth,
+            clock_offsets,
+            smoother,
+            prior_variances,
+        })
     }
+
+    /// Run `run`'s plots in time order ([`run_plots`] in the smoother's centre frame).
+    ///
+    /// # Errors
+    ///
+    /// As [`run_plots`].
+    pub fn run_plots(&self, sc: &Scenario, run: usize) -> Result<Vec<RunPlot>, SimError> {
+        run_plots(sc, run, &self.smoother.centre)
+    }
+
+    /// `plots` as the joint estimators take them, each with its radar's noise.
+    pub fn timed<'a>(&self, plots: &'a [RunPlot]) -> Vec<TimedPlot<'a>> {
+        plots
+            .iter()
+            .map(|p| p.timed(self.radars[p.radar].noise))
+            .collect()
+    }
+}
+
+/// Compares the joint estimators with the bound over the scenario's runs (see the module
+/// docs). The scenario must have targets that two radars see; every run must give plots.
+pub fn compare_async(sc: &Scenario) -> Result<AsyncComparison, SimError> {
+    let setup = JointSetup::of(sc)?;
     let runs: Vec<Result<RunSums, SimError>> = (0..sc.runs)
         .into_par_iter()
-        .map(|run| one_run(sc, run, &radars, &truth, &est, &prior_variances))
+        .map(|run| one_run(sc, run, &setup))
         .collect();
+    let (truth, model, clock_offsets) = (&setup.truth, &setup.model, setup.clock_offsets);
     let (n, nb) = (truth.len(), model.len());
     let m = ASYNC_CONTENDERS.len();
     let mut sq = vec![vec![vec![0.0; n]; CHECKPOINTS]; m];
