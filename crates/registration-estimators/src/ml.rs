@@ -12,7 +12,8 @@
 //! reduced normal equations `N δb = g` give the step in `b`; the targets start the next pass
 //! from `u_e + U_e⁻¹(F_eᵀr_e − V_e δb)`. A step that raises the cost is shortened along its
 //! direction (to the minimum of the parabola through the cost at both ends, at most 12 times);
-//! one that lowers it is lengthened while longer steps still lower it. The iteration stops when
+//! a whole step that lowers it by more than 4/3 of the predicted decrease (the quadratic model
+//! says a longer one would lower it more) is lengthened while longer steps still lower it. The iteration stops when
 //! every component of the next step is below [`GaussNewton::step_tolerance`] times its standard
 //! deviation, or when the decrease of the cost (`−2 log` likelihood) the step predicts, `gᵀδ`,
 //! is below `10⁻⁸` (or the cost's round-off); the covariance is `N⁻¹` there, the inverse Fisher
@@ -330,6 +331,7 @@ impl MaximumLikelihood {
             // The Gauss–Newton step, shortened along its direction while it does not lower the
             // cost (first to the minimum of the parabola through the cost at 0 and 1, then by
             // halves), lengthened while longer steps still lower it.
+            let before = current.cost;
             let mut alpha = 1.0;
             let mut accepted = false;
             for _ in 0..MAX_SHORTENINGS {
@@ -366,7 +368,12 @@ impl MaximumLikelihood {
                 }
                 .into());
             }
-            if alpha == 1.0 {
+            // Lengthened only where the parabola through the cost at 0 and 1 (slope −2gᵀδ at
+            // 0) has its minimum beyond 1.5: where the decrease was at most 4/3 of the predicted
+            // gᵀδ, the quadratic model holds and a longer step would raise the cost (near the
+            // solution, every step), so that pass is saved.
+            let q = current.cost - before + 2.0 * predicted;
+            if alpha == 1.0 && (q <= 0.0 || predicted >= 1.5 * q) {
                 let base = state.clone();
                 let mut m = 2.0;
                 while m <= MAX_EXPANSION {
