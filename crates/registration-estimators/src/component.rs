@@ -259,10 +259,8 @@ const KINDS: [KindSpec; 8] = [
 impl KindSpec {
     /// The definition of `kind`.
     pub fn of(kind: ComponentKind) -> &'static KindSpec {
-        KINDS
-            .iter()
-            .find(|s| s.kind == kind)
-            .expect("every kind is in the table")
+        // The table lists the kinds in their declaration order (tested).
+        &KINDS[kind as usize]
     }
     /// Every kind's definition.
     pub fn all() -> &'static [KindSpec] {
@@ -438,18 +436,20 @@ pub fn corrections_of(
     values: &[f64],
     radars: usize,
 ) -> Result<Vec<TrueBiases>, FilterError> {
-    let mut v = vec![[0.0f64; PHYSICAL_PER_RADAR]; radars];
-    for (c, x) in components.iter().zip(values) {
-        if let Some(r) = v.get_mut(c.radar) {
-            for (p, k) in c.spec().correction {
-                r[*p as usize] += k * x;
+    // Radar by radar (the components' terms added in their order), one allocation.
+    let mut out = Vec::with_capacity(radars);
+    for radar in 0..radars {
+        let mut b = [0.0f64; PHYSICAL_PER_RADAR];
+        for (c, x) in components.iter().zip(values) {
+            if c.radar == radar {
+                for (p, k) in c.spec().correction {
+                    b[*p as usize] += k * x;
+                }
             }
         }
+        out.push(TrueBiases::from_array(b, radar)?);
     }
-    v.into_iter()
-        .enumerate()
-        .map(|(r, b)| TrueBiases::from_array(b, r))
-        .collect()
+    Ok(out)
 }
 
 /// The key of a physical bias of radar `radar` (0-based), e.g. `azimuth_1_deg`, `yaw_2_deg`.
@@ -469,6 +469,14 @@ pub fn physical_key(radar: usize, p: Physical) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_kind_table_is_in_declaration_order() {
+        for (i, s) in KindSpec::all().iter().enumerate() {
+            assert_eq!(s.kind as usize, i, "{:?}", s.kind);
+            assert_eq!(KindSpec::of(s.kind).kind, s.kind);
+        }
+    }
 
     #[test]
     fn keys_parse_back_for_many_radars() {

@@ -8,7 +8,7 @@
 //!
 //! Prints the estimate's state.
 
-use registration_estimators::{BatchEstimator, Epoch, EpochSlice};
+use registration_estimators::{BatchEstimator, EpochSlice};
 use registration_sim::compare::Contender;
 use registration_sim::{Scenario, Study};
 
@@ -31,26 +31,14 @@ fn main() {
     else {
         fail(&format!("no estimator `{name}`"))
     };
-    let records = study.recording(0).unwrap_or_else(|e| fail(&e));
-    let sites: Vec<_> = records.iter().map(|r| r.sites()).collect();
-    let sightings: Vec<_> = records
-        .iter()
-        .zip(&sites)
-        .map(|(r, s)| r.sightings(0, s, study.radars()))
-        .collect();
-    let epochs: Vec<Epoch<'_>> = records
-        .iter()
-        .zip(&sightings)
-        .filter(|(_, s)| s.len() >= 2)
-        .map(|(r, s)| Epoch {
-            track: 0,
-            time_s: r.scan as f64,
-            sightings: s,
-        })
-        .collect();
     let prior = study.scenario().estimator.prior();
     let batch = contender.batch(&prior, radars);
-    match batch.estimate(&mut EpochSlice(&epochs), &mut |_| {}) {
+    let done = study
+        .with_epochs(0, |epochs| {
+            batch.estimate(&mut EpochSlice(epochs), &mut |_| {})
+        })
+        .unwrap_or_else(|e| fail(&e));
+    match done {
         Ok(s) => println!("{name}: {:?}", s.state),
         Err(e) => fail(&e),
     }

@@ -22,6 +22,15 @@ fn fast_two_sum(a: f64, b: f64) -> (f64, f64) {
     (hi, b - (hi - a))
 }
 
+/// `a + b` as the rounded sum and its exact error, any order (Knuth's two-sum).
+#[inline(always)]
+fn two_sum(a: f64, b: f64) -> (f64, f64) {
+    let hi = a + b;
+    let b_virtual = hi - a;
+    let a_virtual = hi - b_virtual;
+    (hi, (a - a_virtual) + (b - b_virtual))
+}
+
 impl ExactSum {
     /// The empty sum (zero).
     pub fn new() -> Self {
@@ -29,32 +38,27 @@ impl ExactSum {
     }
 
     /// Adds `x` exactly.
+    #[inline]
     pub fn add(&mut self, x: f64) {
         if !x.is_finite() {
             self.special += x;
             return;
         }
         // Add x to every partial from the smallest up, keeping the nonzero rounding errors as
-        // the new partials; what is carried up is the new largest one.
+        // the new partials; what is carried up is the new largest one. Knuth's two-sum needs no
+        // ordering of its operands (no branch) and gives the same sum and error as Dekker's.
         let mut carry = x;
         let mut kept = 0;
-        for j in 0..self.partials.len() {
-            let p = self.partials[j];
-            let (big, small) = if carry.abs() < p.abs() {
-                (p, carry)
-            } else {
-                (carry, p)
-            };
-            let (hi, lo) = fast_two_sum(big, small);
+        let partials = self.partials.as_mut_slice();
+        for j in 0..partials.len() {
+            let (hi, lo) = two_sum(carry, partials[j]);
             if !hi.is_finite() {
                 // Beyond f64's range: the sum is ±∞ whatever comes later.
                 self.special += hi;
                 return;
             }
-            if lo != 0.0 {
-                self.partials[kept] = lo;
-                kept += 1;
-            }
+            partials[kept] = lo;
+            kept += usize::from(lo != 0.0);
             carry = hi;
         }
         self.partials.truncate(kept);

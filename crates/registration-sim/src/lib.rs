@@ -442,6 +442,43 @@ impl Study {
         Ok(out)
     }
 
+    /// Calls `f` with the epochs of run `run` as the batch estimators take them: per scan, every
+    /// target that at least two radars report (track = target index, time = scan × period).
+    ///
+    /// # Errors
+    ///
+    /// As [`Study::recording`].
+    pub fn with_epochs<R>(
+        &self,
+        run: usize,
+        f: impl FnOnce(&[registration_estimators::Epoch<'_>]) -> R,
+    ) -> Result<R, SimError> {
+        let records = self.recording(run)?;
+        let sites: Vec<Vec<EnuFrame>> = records.iter().map(|r| r.sites()).collect();
+        let sightings: Vec<Vec<Vec<Sighting<'_>>>> = records
+            .iter()
+            .zip(&sites)
+            .map(|(r, s)| {
+                (0..r.measurements.len())
+                    .map(|t| r.sightings(t, s, self.radars()))
+                    .collect()
+            })
+            .collect();
+        let mut epochs = Vec::new();
+        for (r, per_track) in records.iter().zip(&sightings) {
+            for (t, s) in per_track.iter().enumerate() {
+                if s.len() >= 2 {
+                    epochs.push(registration_estimators::Epoch {
+                        track: t as u32,
+                        time_s: r.scan as f64 * self.scenario.period_s,
+                        sightings: s,
+                    });
+                }
+            }
+        }
+        Ok(f(&epochs))
+    }
+
     /// The recording of one run: truth and plots of every scan, no estimator run (writing a
     /// recording needs none). Every scan is there, with the plots a radar could not report
     /// `None`.
