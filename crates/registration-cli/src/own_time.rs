@@ -4,9 +4,11 @@
 //!
 //! The plots of every radar are streamed in time order ([`recording::for_each_plot`]) with their
 //! radar's frame at the plot's time (its navigation interpolated there, as for pairs) and the
-//! radar's velocity from the frames of its neighbouring plots, once per pass of the smoother:
-//! memory holds the tracks in progress, not the plots (the survey counts each track's plots, so
-//! that a track leaves the filters after its last). No plots are paired, so the outlier gate
+//! radar's velocity from the frames of its neighbouring plots: from the files in the smoother's
+//! first pass, which also writes them to a binary temporary copy that the later passes and the
+//! residuals read ([`recording::CachedPlots`], 96 bytes per plot on disk). Memory holds the
+//! tracks in progress, not the plots (the survey counts each track's plots, so that a track
+//! leaves the filters after its last). No plots are paired, so the outlier gate
 //! does not apply. With `clock_offsets = true` the clock offsets of radars 2.. are estimated too
 //! (radar 1's clock is the reference, the navigation's time).
 
@@ -38,6 +40,8 @@ pub struct OwnTimeResult {
     pub plots_used: usize,
     /// Every plot's NIS in the last iteration, in time order (NaN for a track's first plot).
     pub nis: StoredNis,
+    /// The plots in that order (their copy, for the residuals).
+    pub plots: recording::CachedPlots,
     /// Gauss–Newton iterations.
     pub iterations: usize,
     /// The plots' misfit at the estimate, the trajectories eliminated with their dynamics
@@ -162,12 +166,14 @@ impl ClockOffset {
     }
 }
 
-/// The plots of a recording for the joint smoother: every pass streams the files again.
+/// The plots of a recording for the joint smoother: the first pass streams the files, the
+/// later ones their binary copy ([`recording::CachedPlots`]).
 struct Plots<'a> {
     cfg: &'a EstimateConfig,
     survey: &'a Survey,
     ui: &'a Ui,
     pass: usize,
+    cached: recording::CachedPlots,
 }
 
 impl PlotSource for Plots<'_> {
@@ -179,9 +185,10 @@ impl PlotSource for Plots<'_> {
         self.pass += 1;
         let label = format!("estimating, pass {}", self.pass);
         let cfg = self.cfg;
-        recording::for_each_plot(cfg, self.survey, self.ui, &label, |radar, l, velocity| {
-            visit(&timed(cfg, radar, l, velocity))
-        })
+        self.cached
+            .for_each_plot(cfg, self.survey, self.ui, &label, |radar, l, velocity| {
+                visit(&timed(cfg, radar, l, velocity))
+            })
     }
 }
 
@@ -234,6 +241,7 @@ pub fn estimate(
         survey,
         ui,
         pass: 0,
+        cached: recording::CachedPlots::new(),
     };
     // The fit of the last iteration's plots, at its constants (the biases taken as known).
     let mut fit = FitCounter::new(0);
@@ -370,6 +378,7 @@ pub fn estimate(
             clock_offsets,
             plots_used: solution.updates,
             nis: stored.into_stored()?,
+            plots: source.cached.clone(),
             iterations: solution.iterations,
             misfit: solution.misfit,
             misfit_plots: solution.misfit_updates,
@@ -397,12 +406,13 @@ pub fn for_each_fit(
     let mut file = own.nis.0.try_clone().map_err(fail)?;
     file.seek(SeekFrom::Start(0)).map_err(fail)?;
     let mut stored = std::io::BufReader::with_capacity(1 << 16, file);
-    recording::for_each_plot(cfg, &o.survey, ui, "writing residuals", |radar, l, _| {
-        let mut bytes = [0u8; 8];
-        stored.read_exact(&mut bytes).map_err(fail)?;
-        let v = f64::from_le_bytes(bytes);
-        f(radar, l, (!v.is_nan()).then_some(v))
-    })
+    own.plots
+        .replay(cfg, &o.survey, ui, "writing residuals", |radar, l, _| {
+            let mut bytes = [0u8; 8];
+            stored.read_exact(&mut bytes).map_err(fail)?;
+            let v = f64::from_le_bytes(bytes);
+            f(radar, l, (!v.is_nan()).then_some(v))
+        })
 }
 
 /// Writes `residuals.csv` with every plot at its own time: per plot in time order, its radar

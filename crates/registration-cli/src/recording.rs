@@ -29,8 +29,10 @@ use std::sync::Arc;
 /// Rows between progress updates.
 const PROGRESS_EVERY: u64 = 8192;
 
+mod cached;
 mod inputs;
 mod merged;
+pub use cached::CachedPlots;
 use inputs::SiteOf;
 pub use inputs::{Inputs, NavExtent, Origin};
 pub use merged::for_each_plot;

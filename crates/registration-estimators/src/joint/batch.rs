@@ -35,6 +35,60 @@ use nalgebra::{DMatrix, DVector, Vector6};
 use registration_frames::EnuFrame;
 use std::sync::mpsc::sync_channel;
 
+/// Plots per message to the joint filter's thread, and messages in flight.
+const CHUNK: usize = 512;
+const IN_FLIGHT: usize = 8;
+
+/// What `feed` gives [`on_own_thread`]'s filter: a plot, the target to linearise it along (none:
+/// the filter's running estimate), and whether it is its track's last (the track then ends).
+type Emit<'e> = dyn FnMut(&TimedPlot<'_>, Option<&Vector6<f64>>, bool) + 'e;
+
+/// Runs the joint filter `f` on a thread of its own over the plots `feed` emits, in their order
+/// (in chunks through a bounded channel, so memory holds a few chunks): the source's reading
+/// and the filter's updates overlap. Returns the filter after every plot and what `feed`
+/// returned; `feed`'s error comes first, then the filter's (after which it ignores the plots).
+fn on_own_thread<T, E: From<FilterError>>(
+    mut f: JointFilter,
+    feed: impl FnOnce(&mut Emit<'_>) -> Result<T, E>,
+) -> Result<(JointFilter, T), E> {
+    type Chunk = Vec<(HeldPlot, Option<Vector6<f64>>, bool)>;
+    std::thread::scope(|scope| {
+        let (tx, rx) = sync_channel::<Chunk>(IN_FLIGHT);
+        let joint = scope.spawn(move || -> Result<JointFilter, FilterError> {
+            for chunk in rx {
+                for (p, u, last) in chunk {
+                    match u {
+                        Some(u) => f.update_along(&p.timed(), &u)?,
+                        None => f.update(&p.timed())?,
+                    };
+                    if last {
+                        f.end_track(p.track())?;
+                    }
+                }
+            }
+            Ok(f)
+        });
+        let mut chunk: Chunk = Vec::with_capacity(CHUNK);
+        // A send fails only when the filter's thread stopped, with its error.
+        let mut stopped = false;
+        let mut emit = |p: &TimedPlot<'_>, u: Option<&Vector6<f64>>, last: bool| {
+            chunk.push((HeldPlot::of(p), u.copied(), last));
+            if chunk.len() == CHUNK && !stopped {
+                let full = std::mem::replace(&mut chunk, Vec::with_capacity(CHUNK));
+                stopped = tx.send(full).is_err();
+            }
+        };
+        let fed = feed(&mut emit);
+        if fed.is_ok() && !stopped && !chunk.is_empty() {
+            let _ = tx.send(std::mem::take(&mut chunk));
+        }
+        drop(tx);
+        let filtered = joint.join().expect("the joint filter's thread panicked");
+        let fed = fed?;
+        Ok((filtered?, fed))
+    })
+}
+
 /// Batch MAP of the biases from asynchronous plots (see the module docs).
 #[derive(Debug, Clone)]
 pub struct JointSmoother {
@@ -133,20 +187,20 @@ impl JointSmoother {
         )
     }
 
-    /// One pass of `f` over `source`, each plot linearised by `along` (a target, or `None` for
-    /// the running estimate), each track ended after its last plot.
+    /// One pass of `f` over `source` at its running estimate, each track ended after its last
+    /// plot; `f` runs on a thread of its own while the source is read.
     fn pass<S: PlotSource>(
-        mut f: JointFilter,
+        f: JointFilter,
         source: &mut S,
         sizes: &TrackSizes,
     ) -> Result<JointFilter, S::Error> {
         let mut countdown = sizes.countdown();
-        source.replay(&mut |p| {
-            f.update(p)?;
-            if countdown.last(p.track) {
-                f.end_track(p.track)?;
-            }
-            Ok(())
+        let (f, ()) = on_own_thread(f, |emit| {
+            source.replay(&mut |p| {
+                let last = countdown.last(p.track);
+                emit(p, None, last);
+                Ok(())
+            })
         })?;
         Ok(f)
     }
@@ -355,52 +409,23 @@ impl JointSmoother {
         state: &[f64],
         observe: &mut dyn FnMut(Progress),
     ) -> Result<(JointFilter, TrackSmoother), S::Error> {
-        /// Plots per message to the filter's thread, and messages in flight.
-        const CHUNK: usize = 512;
-        const IN_FLIGHT: usize = 8;
-        type Chunk = Vec<(HeldPlot, Vector6<f64>, bool)>;
         let mut smoother = TrackSmoother::new(self.fits(state, None)?, self.settings.smoothing_lag);
-        let mut f = self.filter()?.linearised_at(state)?;
+        let f = self.filter()?.linearised_at(state)?;
         let mut countdown = sizes.countdown();
-        std::thread::scope(|scope| {
-            let (tx, rx) = sync_channel::<Chunk>(IN_FLIGHT);
-            let joint = scope.spawn(move || -> Result<JointFilter, FilterError> {
-                for chunk in rx {
-                    for (p, u, last) in chunk {
-                        f.update_along(&p.timed(), &u)?;
-                        if last {
-                            f.end_track(p.track())?;
-                        }
-                    }
-                }
-                Ok(f)
-            });
-            let mut chunk: Chunk = Vec::with_capacity(CHUNK);
-            // A send fails only when the filter's thread stopped, with its error.
-            let mut stopped = false;
-            let mut emit = |p: &TimedPlot<'_>, u: &Vector6<f64>, last: bool| {
-                chunk.push((HeldPlot::of(p), *u, last));
-                if chunk.len() == CHUNK && !stopped {
-                    let full = std::mem::replace(&mut chunk, Vec::with_capacity(CHUNK));
-                    stopped = tx.send(full).is_err();
-                }
+        let (f, ()) = on_own_thread(f, |emit| {
+            let mut along = |p: &TimedPlot<'_>, u: &Vector6<f64>, last: bool| {
+                emit(p, Some(u), last);
                 Ok(())
             };
-            let read = source
+            source
                 .replay(&mut |p| {
                     let last = countdown.last(p.track);
-                    observe(Progress::Plot(smoother.push(p, last, &mut emit)?));
+                    observe(Progress::Plot(smoother.push(p, last, &mut along)?));
                     Ok(())
                 })
-                .and_then(|()| smoother.finish(&mut emit).map_err(S::Error::from));
-            if read.is_ok() && !stopped && !chunk.is_empty() {
-                let _ = tx.send(std::mem::take(&mut chunk));
-            }
-            drop(tx);
-            let filtered = joint.join().expect("the joint filter's thread panicked");
-            read?;
-            Ok((filtered?, smoother))
-        })
+                .and_then(|()| smoother.finish(&mut along).map_err(S::Error::from))
+        })?;
+        Ok((f, smoother))
     }
 
     /// Per-track filters at the constants `state` (as in [`JointSolution::state`]): each plot's

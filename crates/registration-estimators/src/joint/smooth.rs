@@ -168,8 +168,23 @@ impl TrackFits {
             let moved = (0..6)
                 .map(|k| (next[k] - x[k]).abs() / pp[(k, k)].max(f64::MIN_POSITIVE).sqrt())
                 .fold(0.0, f64::max);
+            // How far the linearisation point moved (position, and velocity times the offset).
+            let step = next - x;
+            let d = (step.fixed_rows::<3>(0) - step.fixed_rows::<3>(3) * delta).norm();
             x = next;
             if moved < super::extended::ITERATION_TOLERANCE {
+                break;
+            }
+            // A point moved by d changes the exact model's Jacobians by about d / range (its
+            // second derivatives are of order 1 / range), so the next iterate would move by
+            // about d² / range: below a tenth of the tolerance of the smallest position σ, the
+            // iteration has converged without another linearisation.
+            let range = plot.observation.measurement.range_m();
+            let sd = (0..3)
+                .map(|k| pp[(k, k)])
+                .fold(f64::INFINITY, f64::min)
+                .sqrt();
+            if d * d < 0.1 * super::extended::ITERATION_TOLERANCE * sd * range {
                 break;
             }
         }
