@@ -166,7 +166,8 @@ pub fn run(
                     s.spawn(move || rectify_file(survey, i, correction, noise, centre, &path, bar))
                 })
                 .collect();
-            // The residuals while the plots are rectified (their own pass over the files).
+            // The residuals while the plots are rectified (their own pass: over the files, or
+            // over the copy of the plots that own timing kept).
             let nis_blocks = write_residuals(&cfg, &outcome, ui, &dir.join("residuals.csv"));
             let nis_blocks = match nis_blocks {
                 Ok(b) => b,
