@@ -1,0 +1,131 @@
+//! An estimator's errors over the runs of a scenario against its own covariance and against the
+//! Cramér–Rao bound of each run, per merged component:
+//!
+//! ```sh
+//! cargo run --release -p registration-sim --example efficiency -- scenarios/paper-2013-arcmin.toml 500 ml
+//! ```
+//!
+//! Printed per component: the mean error over the RMSE (a bias shows here); the mean over runs
+//! of `e²/σ²` with the estimator's own σ and of `e²/CRLB` with each run's bound (≈ 1 for an
+//! efficient, consistent estimator, run by run); and the ratio `Σe²/ΣCRLB` (RMSE² over the mean
+//! bound, what `compare-estimators` reports as (RMSE/√CRLB)²) with its Monte Carlo standard error
+//! `√(2 ΣCRLB²)/ΣCRLB` for Gaussian errors at the bound, and the effective number of runs
+//! `(ΣCRLB)²/ΣCRLB²`: when a few runs have bounds many times the mean they decide that ratio.
+//! Runs where the estimator fails are left out (counted).
+
+use registration_estimators::{BatchEstimator, BiasModel, Epoch, EpochSlice, FisherInformation};
+use registration_sim::compare::Contender;
+use registration_sim::{Scenario, Study};
+
+/// Per component, sums over runs.
+#[derive(Default, Clone)]
+struct Sums {
+    error: f64,
+    squared: f64,
+    z2_own: f64,
+    z2_bound: f64,
+    bound: f64,
+    bound_squared: f64,
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let [path, runs, name] = args.as_slice() else {
+        eprintln!(
+            "usage: efficiency SCENARIO RUNS ESTIMATOR (kf-merged, ukf-merged, map, ml, ...)"
+        );
+        std::process::exit(2)
+    };
+    let fail = |e: &dyn std::fmt::Display| -> ! {
+        eprintln!("{e}");
+        std::process::exit(2)
+    };
+    let runs: usize = runs.parse().unwrap_or_else(|e| fail(&e));
+    let scenario = Scenario::load(std::path::Path::new(path)).unwrap_or_else(|e| fail(&e));
+    let study = Study::new(scenario).unwrap_or_else(|e| fail(&e));
+    let radars = study.radars().len();
+    let merged = BiasModel::merged_for(radars);
+    let Some(contender) = Contender::standard(radars)
+        .into_iter()
+        .find(|c| &c.name == name)
+    else {
+        fail(&format!("no estimator `{name}`"))
+    };
+    if contender.model != merged {
+        fail(&format!(
+            "`{name}` does not estimate the merged model's components"
+        ));
+    }
+    let truth = merged.true_state(study.truth());
+    let prior = study.scenario().estimator.prior();
+    let n = truth.len();
+    let mut sums = vec![Sums::default(); n];
+    let (mut used, mut failed) = (0usize, 0usize);
+    for run in 0..runs {
+        let records = study.recording(run).unwrap_or_else(|e| fail(&e));
+        let sites: Vec<_> = records.iter().map(|r| r.sites()).collect();
+        let sightings: Vec<_> = records
+            .iter()
+            .zip(&sites)
+            .map(|(r, s)| r.sightings(0, s, study.radars()))
+            .collect();
+        let mut epochs = Vec::new();
+        let mut fisher = FisherInformation::new(&merged, radars).unwrap_or_else(|e| fail(&e));
+        for ((r, s), site) in records.iter().zip(&sightings).zip(&sites) {
+            if s.len() >= 2 {
+                let epoch = Epoch {
+                    track: 0,
+                    time_s: r.scan as f64 * study.scenario().period_s,
+                    sightings: s,
+                };
+                let target = site[0].point(r.target_enu_m[0][0]).to_ecef();
+                fisher
+                    .add(&epoch, &truth, &target)
+                    .unwrap_or_else(|e| fail(&e));
+                epochs.push(epoch);
+            }
+        }
+        let Some(crlb) = fisher.crlb() else {
+            failed += 1;
+            continue;
+        };
+        let batch = contender.batch(&prior, radars);
+        let Ok(solution) = batch.estimate(&mut EpochSlice(&epochs), &mut |_| {}) else {
+            failed += 1;
+            continue;
+        };
+        used += 1;
+        for (k, s) in sums.iter_mut().enumerate() {
+            let e = solution.state[k] - truth[k];
+            let b = crlb[(k, k)];
+            s.error += e;
+            s.squared += e * e;
+            s.z2_own += e * e / solution.covariance[(k, k)];
+            s.z2_bound += e * e / b;
+            s.bound += b;
+            s.bound_squared += b * b;
+        }
+    }
+    let u = used as f64;
+    println!(
+        "{name} on {}: {used} runs ({failed} failed)",
+        study.scenario().name
+    );
+    println!(
+        "{:26} {:>10} {:>9} {:>10} {:>16} {:>9}",
+        "component", "mean/RMSE", "e²/σ²", "e²/CRLB", "Σe²/ΣCRLB ± se", "eff. runs"
+    );
+    for (c, s) in merged.components().iter().zip(&sums) {
+        let rmse = (s.squared / u).sqrt();
+        println!(
+            "{:26} {:>+10.3} {:>9.3} {:>10.3} {:>9.3} ± {:.3} {:>9.0}",
+            c.key(),
+            s.error / u / rmse,
+            s.z2_own / u,
+            s.z2_bound / u,
+            s.squared / s.bound,
+            (2.0 * s.bound_squared).sqrt() / s.bound,
+            s.bound * s.bound / s.bound_squared,
+        );
+    }
+}
