@@ -13,8 +13,9 @@
 //! from `u_e + U_e⁻¹(F_eᵀr_e − V_e δb)`. A step that raises the cost is shortened along its
 //! direction (to the minimum of the parabola through the cost at both ends, at most 12 times);
 //! a whole step that lowers it by more than 4/3 of the predicted decrease (the quadratic model
-//! says a longer one would lower it more) is lengthened while longer steps still lower it. The iteration stops when
-//! every component of the next step is below [`GaussNewton::step_tolerance`] times its standard
+//! says a longer one would lower it more) is lengthened while longer steps still lower it. The
+//! iteration stops when every component of the next step is below
+//! [`GaussNewton::step_tolerance`] times its standard
 //! deviation, or when the decrease of the cost (`−2 log` likelihood) the step predicts, `gᵀδ`,
 //! is below `10⁻⁸` (or the cost's round-off); the covariance is `N⁻¹` there, the inverse Fisher
 //! information of the profile likelihood at the solution (with the prior's information for

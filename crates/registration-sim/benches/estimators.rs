@@ -16,7 +16,7 @@ fn bench_runs(c: &mut Criterion) {
         let mut group = c.benchmark_group(format!("run_{}", study.scenario().name));
         group.sample_size(20);
         study
-            .with_epochs(0, |epochs| {
+            .with_epochs(0, |epochs, _| {
                 for contender in Contender::standard(2) {
                     bench_one(&mut group, &study, &contender, &prior, epochs);
                 }

@@ -13,7 +13,9 @@
 //! `(ΣCRLB)²/ΣCRLB²`: when a few runs have bounds many times the mean they decide that ratio.
 //! Runs where the estimator fails are left out (counted).
 
-use registration_estimators::{BatchEstimator, BiasModel, Epoch, EpochSlice, FisherInformation};
+use registration_estimators::{
+    BatchEstimator, BiasModel, EpochSlice, FilterError, FisherInformation,
+};
 use registration_sim::compare::Contender;
 use registration_sim::{Scenario, Study};
 
@@ -62,35 +64,19 @@ fn main() {
     let mut sums = vec![Sums::default(); n];
     let (mut used, mut failed) = (0usize, 0usize);
     for run in 0..runs {
-        let records = study.recording(run).unwrap_or_else(|e| fail(&e));
-        let sites: Vec<_> = records.iter().map(|r| r.sites()).collect();
-        let sightings: Vec<_> = records
-            .iter()
-            .zip(&sites)
-            .map(|(r, s)| r.sightings(0, s, study.radars()))
-            .collect();
-        let mut epochs = Vec::new();
-        let mut fisher = FisherInformation::new(&merged, radars).unwrap_or_else(|e| fail(&e));
-        for ((r, s), site) in records.iter().zip(&sightings).zip(&sites) {
-            if s.len() >= 2 {
-                let epoch = Epoch {
-                    track: 0,
-                    time_s: r.scan as f64 * study.scenario().period_s,
-                    sightings: s,
-                };
-                let target = site[0].point(r.target_enu_m[0][0]).to_ecef();
-                fisher
-                    .add(&epoch, &truth, &target)
-                    .unwrap_or_else(|e| fail(&e));
-                epochs.push(epoch);
-            }
-        }
-        let Some(crlb) = fisher.crlb() else {
-            failed += 1;
-            continue;
-        };
-        let batch = contender.batch(&prior, radars);
-        let Ok(solution) = batch.estimate(&mut EpochSlice(&epochs), &mut |_| {}) else {
+        let solved = study
+            .with_epochs(run, |epochs, targets| {
+                let mut fisher = FisherInformation::new(&merged, radars)?;
+                for (epoch, target) in epochs.iter().zip(targets) {
+                    fisher.add(epoch, &truth, target)?;
+                }
+                let batch = contender.batch(&prior, radars);
+                let solution = batch.estimate(&mut EpochSlice(epochs), &mut |_| {});
+                Ok::<_, FilterError>(fisher.crlb().zip(solution.ok()))
+            })
+            .unwrap_or_else(|e| fail(&e))
+            .unwrap_or_else(|e| fail(&e));
+        let Some((crlb, solution)) = solved else {
             failed += 1;
             continue;
         };

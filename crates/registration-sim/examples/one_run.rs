@@ -34,7 +34,7 @@ fn main() {
     let prior = study.scenario().estimator.prior();
     let batch = contender.batch(&prior, radars);
     let done = study
-        .with_epochs(0, |epochs| {
+        .with_epochs(0, |epochs, _| {
             batch.estimate(&mut EpochSlice(epochs), &mut |_| {})
         })
         .unwrap_or_else(|e| fail(&e));

@@ -443,7 +443,8 @@ impl Study {
     }
 
     /// Calls `f` with the epochs of run `run` as the batch estimators take them: per scan, every
-    /// target that at least two radars report (track = target index, time = scan × period).
+    /// target that at least two radars report (track = target index, time = scan × period);
+    /// and, epoch by epoch, the target's true position (what the bounds are computed at).
     ///
     /// # Errors
     ///
@@ -451,7 +452,7 @@ impl Study {
     pub fn with_epochs<R>(
         &self,
         run: usize,
-        f: impl FnOnce(&[registration_estimators::Epoch<'_>]) -> R,
+        f: impl FnOnce(&[registration_estimators::Epoch<'_>], &[registration_frames::Ecef]) -> R,
     ) -> Result<R, SimError> {
         let records = self.recording(run)?;
         let sites: Vec<Vec<EnuFrame>> = records.iter().map(|r| r.sites()).collect();
@@ -464,8 +465,8 @@ impl Study {
                     .collect()
             })
             .collect();
-        let mut epochs = Vec::new();
-        for (r, per_track) in records.iter().zip(&sightings) {
+        let (mut epochs, mut targets) = (Vec::new(), Vec::new());
+        for ((r, per_track), site) in records.iter().zip(&sightings).zip(&sites) {
             for (t, s) in per_track.iter().enumerate() {
                 if s.len() >= 2 {
                     epochs.push(registration_estimators::Epoch {
@@ -473,10 +474,11 @@ impl Study {
                         time_s: r.scan as f64 * self.scenario.period_s,
                         sightings: s,
                     });
+                    targets.push(site[0].point(r.target_enu_m[t][0]).to_ecef());
                 }
             }
         }
-        Ok(f(&epochs))
+        Ok(f(&epochs, &targets))
     }
 
     /// The recording of one run: truth and plots of every scan, no estimator run (writing a

@@ -149,6 +149,18 @@ impl TrackFits {
         let mut gain = SMatrix::<f64, 6, 3>::zeros();
         let mut h = SMatrix::<f64, 3, 6>::zeros();
         let mut nis = 0.0;
+        // A point moved by d changes the exact model's Jacobians by about d / range (its second
+        // derivatives are of order 1 / range), so the next iterate would move by about
+        // d² / range: below a tenth of the tolerance of the smallest position σ, the iteration
+        // has converged without another linearisation.
+        let sd = (0..3)
+            .map(|k| pp[(k, k)])
+            .fold(f64::INFINITY, f64::min)
+            .sqrt();
+        let converged_d2 = 0.1
+            * super::extended::ITERATION_TOLERANCE
+            * sd
+            * plot.observation.measurement.range_m();
         for _ in 0..settings.iterations {
             let relative = x.fixed_rows::<3>(3) - site_velocity;
             let u = x.fixed_rows::<3>(0) - relative * delta;
@@ -175,16 +187,7 @@ impl TrackFits {
             if moved < super::extended::ITERATION_TOLERANCE {
                 break;
             }
-            // A point moved by d changes the exact model's Jacobians by about d / range (its
-            // second derivatives are of order 1 / range), so the next iterate would move by
-            // about d² / range: below a tenth of the tolerance of the smallest position σ, the
-            // iteration has converged without another linearisation.
-            let range = plot.observation.measurement.range_m();
-            let sd = (0..3)
-                .map(|k| pp[(k, k)])
-                .fold(f64::INFINITY, f64::min)
-                .sqrt();
-            if d * d < 0.1 * super::extended::ITERATION_TOLERANCE * sd * range {
+            if d * d < converged_d2 {
                 break;
             }
         }
