@@ -436,20 +436,55 @@ pub fn corrections_of(
     values: &[f64],
     radars: usize,
 ) -> Result<Vec<TrueBiases>, FilterError> {
-    // Radar by radar (the components' terms added in their order), one allocation.
     let mut out = Vec::with_capacity(radars);
-    for radar in 0..radars {
-        let mut b = [0.0f64; PHYSICAL_PER_RADAR];
-        for (c, x) in components.iter().zip(values) {
-            if c.radar == radar {
-                for (p, k) in c.spec().correction {
-                    b[*p as usize] += k * x;
+    Corrections::new(components, radars).apply_into(values, &mut out)?;
+    Ok(out)
+}
+
+/// [`corrections_of`] prepared once for a model, for callers that rectify with many states of
+/// it (a study, every scan): the terms of each radar's corrections, in the components' order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Corrections {
+    /// Per radar, `(physical slot, coefficient, component index)`.
+    terms: Vec<Vec<(usize, f64, usize)>>,
+}
+
+impl Corrections {
+    /// The corrections of `components` for `radars` radars.
+    pub fn new(components: &[Component], radars: usize) -> Self {
+        let terms = (0..radars)
+            .map(|radar| {
+                components
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, c)| c.radar == radar)
+                    .flat_map(|(i, c)| {
+                        c.spec()
+                            .correction
+                            .iter()
+                            .map(move |(p, k)| (*p as usize, *k, i))
+                    })
+                    .collect()
+            })
+            .collect();
+        Self { terms }
+    }
+
+    /// The biases that rectify each radar's plots at the state `values` (see
+    /// [`corrections_of`]), into `out` (cleared first).
+    pub fn apply_into(&self, values: &[f64], out: &mut Vec<TrueBiases>) -> Result<(), FilterError> {
+        out.clear();
+        for (radar, terms) in self.terms.iter().enumerate() {
+            let mut b = [0.0f64; PHYSICAL_PER_RADAR];
+            for &(p, k, i) in terms {
+                if let Some(x) = values.get(i) {
+                    b[p] += k * x;
                 }
             }
+            out.push(TrueBiases::from_array(b, radar)?);
         }
-        out.push(TrueBiases::from_array(b, radar)?);
+        Ok(())
     }
-    Ok(out)
 }
 
 /// The key of a physical bias of radar `radar` (0-based), e.g. `azimuth_1_deg`, `yaw_2_deg`.

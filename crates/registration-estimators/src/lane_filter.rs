@@ -109,7 +109,6 @@ pub struct BiasFilterLanes {
     model: BiasModel,
     radars: usize,
     filters: Sized,
-    h: Vec<f64>,
     arch: pulp::Arch,
 }
 
@@ -117,7 +116,6 @@ pub struct BiasFilterLanes {
 fn gather<const N: usize>(
     obs: &[Option<&Observation>; LANES],
     model: &BiasModel,
-    h_buf: &mut Vec<f64>,
 ) -> ([F64x4; 3], [[F64x4; 3]; N], [[F64x4; 3]; 3]) {
     // Lanes without data get z = 0, H = 0, R = I (a harmless update that is not committed).
     let mut z = [F64x4::default(); 3];
@@ -126,25 +124,19 @@ fn gather<const N: usize>(
     for (c, col) in r.iter_mut().enumerate() {
         col[c] = F64x4::splat(1.0);
     }
-    h_buf.resize(3 * N, 0.0);
     for (l, o) in obs.iter().enumerate() {
         let Some(o) = o else { continue };
         let mut zl = [0.0; 3];
         o.z_into(&mut zl);
         let mut rl = [0.0; 9];
         o.r_into(&mut rl);
-        o.h_into(model, h_buf);
         for c in 0..3 {
             z[c].0[l] = zl[c];
             for d in 0..3 {
                 r[d][c].0[l] = rl[d * 3 + c];
             }
         }
-        for (k, col) in h.iter_mut().enumerate() {
-            for (c, v) in col.iter_mut().enumerate() {
-                v.0[l] = h_buf[k * 3 + c];
-            }
-        }
+        o.h_entries(model, |k, c, v| h[k][c].0[l] = v);
     }
     (z, h, r)
 }
@@ -154,7 +146,6 @@ fn gather<const N: usize>(
 struct UpdateOp<'a> {
     filters: &'a mut Sized,
     model: &'a BiasModel,
-    h_buf: &'a mut Vec<f64>,
     obs: &'a [Option<&'a Observation>; LANES],
     active: [bool; LANES],
 }
@@ -166,15 +157,15 @@ impl pulp::WithSimd for UpdateOp<'_> {
         let (obs, model, active) = (self.obs, self.model, self.active);
         match self.filters {
             Sized::S8(f) => {
-                let (z, h, r) = gather::<8>(obs, model, self.h_buf);
+                let (z, h, r) = gather::<8>(obs, model);
                 f.update(&z, &h, &r, active)
             }
             Sized::S12(f) => {
-                let (z, h, r) = gather::<12>(obs, model, self.h_buf);
+                let (z, h, r) = gather::<12>(obs, model);
                 f.update(&z, &h, &r, active)
             }
             Sized::S14(f) => {
-                let (z, h, r) = gather::<14>(obs, model, self.h_buf);
+                let (z, h, r) = gather::<14>(obs, model);
                 f.update(&z, &h, &r, active)
             }
         }
@@ -209,7 +200,6 @@ impl BiasFilterLanes {
             model: model.clone(),
             radars,
             filters,
-            h: Vec::new(),
             arch: pulp::Arch::new(),
         }))
     }
@@ -246,14 +236,13 @@ impl BiasFilterLanes {
             }
         }
         let active = usable.map(|o| o.is_some());
-        let (filters, model, h_buf) = (&mut self.filters, &self.model, &mut self.h);
+        let (filters, model) = (&mut self.filters, &self.model);
         // Inside `dispatch` the (inlined) update is compiled for the best instruction set the
         // CPU has (AVX2: one instruction per F64x4 operation), found at run time; the numbers
         // are the same on every path (IEEE operations, none fused).
         let done = self.arch.dispatch(UpdateOp {
             filters,
             model,
-            h_buf,
             obs: &usable,
             active,
         });

@@ -278,7 +278,13 @@ pub struct UpdateMasks<T: Real> {
 }
 
 fn all_finite<T: Real>(v: &[T]) -> T::Mask {
-    v.iter().fold(T::all_true(), |m, x| T::and(m, x.finite()))
+    // `x − x` is 0 for a finite `x` and NaN for ±∞ or NaN, so the sum is finite exactly where
+    // every value is (two operations a value instead of a mask each).
+    let mut acc = T::splat(0.0);
+    for x in v {
+        acc += *x - *x;
+    }
+    acc.finite()
 }
 
 /// One measurement update `z = Hx + v`, `v ~ N(0, R)`, of the constant state `x`, `P` with the

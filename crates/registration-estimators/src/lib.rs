@@ -158,8 +158,8 @@ mod unscented;
 
 pub use bound::FisherInformation;
 pub use component::{
-    Component, ComponentKind, KindSpec, PHYSICAL_PER_RADAR, Physical, TrueBiases, Unit, biases_of,
-    corrections_of, physical_key,
+    Component, ComponentKind, Corrections, KindSpec, PHYSICAL_PER_RADAR, Physical, TrueBiases,
+    Unit, biases_of, corrections_of, physical_key,
 };
 pub use correct::Correction;
 pub use dynamic::{BiasFilter, DynKalmanFilter, Update, nees};

@@ -111,7 +111,12 @@ fn first_order_block(o: &RadarObservation<'_>, radar: usize, at: &Measurement) -
     RadarBlock {
         radar,
         site: o.site.origin_ecef().vector(),
-        offset: t * o.measurement.cartesian(),
+        // Linearised at the plot itself, `T_i X_i` is the plot in ECEF: no second sin/cos.
+        offset: if *at == o.measurement {
+            b.tx
+        } else {
+            t * o.measurement.cartesian()
+        },
         g,
         sigma: weighted_gram(&b.tc, &o.noise),
     }
@@ -330,19 +335,27 @@ impl Observation {
     pub fn h_into(&self, model: &BiasModel, out: &mut [f64]) {
         let m = self.rows();
         out.fill(0.0);
+        self.h_entries(model, |col, row, v| out[col * m + row] = v);
+    }
+
+    /// The entries of `H` of `model` that can be nonzero, as `put(column, row, value)` (each
+    /// once; the others are zero), for callers that lay `H` out their own way.
+    #[inline]
+    pub fn h_entries(&self, model: &BiasModel, mut put: impl FnMut(usize, usize, f64)) {
         let r0 = self.blocks[0].radar;
         for (col, c) in model.components().iter().enumerate() {
             let slot = c.spec().column as usize;
-            let dst = &mut out[col * m..(col + 1) * m];
             if c.radar == r0 {
                 let g = self.blocks[0].g.column(slot);
                 for j in 0..self.blocks.len() - 1 {
-                    dst[3 * j..3 * j + 3].copy_from_slice(g.as_slice());
+                    for (i, x) in g.iter().enumerate() {
+                        put(col, 3 * j + i, *x);
+                    }
                 }
             } else if let Some(j) = self.blocks[1..].iter().position(|b| b.radar == c.radar) {
                 let g = self.blocks[j + 1].g.column(slot);
-                for (d, x) in dst[3 * j..3 * j + 3].iter_mut().zip(g.iter()) {
-                    *d = -x;
+                for (i, x) in g.iter().enumerate() {
+                    put(col, 3 * j + i, -x);
                 }
             }
         }

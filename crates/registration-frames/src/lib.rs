@@ -33,7 +33,9 @@
 //! from `H = p cosL + Z sinL − a²/N`, which has no division by `cos L` and is exact at the poles.
 //! It was chosen over closed forms (Heikkinen, Vermeille) because it reaches full double precision
 //! from −11 km to beyond geostationary height with a few lines whose error is easy to bound, and
-//! because every step is a pair of `atan2`, which has no pole or equator singularity. Inside the
+//! because every step normalises a vector (the sine and cosine of a latitude, as `atan2` would
+//! give them: no pole or equator singularity, and no trigonometric function until the one
+//! `atan2` at the end). Inside the
 //! evolute of the meridian ellipse (within about 43 km of the Earth's centre) the geodetic latitude
 //! is not unique; points closer than [`MIN_GEOCENTRIC_DISTANCE_M`] are refused with
 //! [`FrameError::NearEarthCentre`].
@@ -64,7 +66,7 @@ use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 mod polar;
-pub use polar::{Polar, polar_jacobian, polar_to_cartesian};
+pub use polar::{Polar, hypot, polar_jacobian, polar_to_cartesian};
 
 /// WGS-84 ellipsoid constants.
 pub mod wgs84 {
@@ -233,20 +235,25 @@ impl Geodetic {
     pub fn to_ecef(&self) -> Ecef {
         let (sl, cl) = self.lat_rad.sin_cos();
         let (sr, cr) = self.lon_rad.sin_cos();
+        Ecef(self.ecef_from_trig(sl, cl, sr, cr))
+    }
+
+    /// [`Geodetic::to_ecef`] from the sines and cosines of latitude and longitude.
+    fn ecef_from_trig(&self, sl: f64, cl: f64, sr: f64, cr: f64) -> Vector3<f64> {
         let n = wgs84::A_M / (1.0 - wgs84::E2 * sl * sl).sqrt();
         let nh = n + self.height_m;
-        Ecef(Vector3::new(
+        Vector3::new(
             nh * cl * cr,
             nh * cl * sr,
             (n * (1.0 - wgs84::E2) + self.height_m) * sl,
-        ))
+        )
     }
 
     /// The ENU → ECEF rotation `T` at this position (paper eq 19).
     pub fn enu_to_ecef_rotation(&self) -> Matrix3<f64> {
         let (a, b) = self.lat_rad.sin_cos();
         let (c, d) = self.lon_rad.sin_cos();
-        Matrix3::new(-c, -a * d, b * d, d, -a * c, b * c, 0.0, b, a)
+        enu_to_ecef(a, b, c, d)
     }
 }
 
@@ -284,8 +291,8 @@ impl Ecef {
         for (field, v) in [("ECEF x", x), ("ECEF y", y), ("ECEF z", z)] {
             finite(field, v)?;
         }
-        let p = x.hypot(y);
-        let distance_m = p.hypot(z);
+        let p = hypot(x, y);
+        let distance_m = hypot(p, z);
         if distance_m < MIN_GEOCENTRIC_DISTANCE_M {
             return Err(FrameError::NearEarthCentre { distance_m });
         }
@@ -296,31 +303,40 @@ impl Ecef {
         // Parametric latitude β (as sin, cos) guessed from the sphere, then Bowring's update.
         // β follows from the latitude without trigonometry: tan β = (1 − f) tan L.
         let (mut sb, mut cb) = {
-            let n = z.hypot((1.0 - F) * p);
+            let n = hypot(z, (1.0 - F) * p);
             (z / n, (1.0 - F) * p / n)
         };
-        let mut lat = f64::NAN;
-        let (mut sl, mut cl) = (0.0, 0.0);
+        // Distances here are 5·10⁴ m to 10⁸ m: their squares neither overflow nor underflow.
+        let (mut num, mut den) = (f64::NAN, f64::NAN);
+        let (mut sl, mut cl) = (f64::NAN, f64::NAN);
         for _ in 0..ECEF_TO_GEODETIC_MAX_ITERATIONS {
-            let next = (z + EP2 * B_M * sb * sb * sb).atan2(p - E2 * A_M * cb * cb * cb);
-            let step = (next - lat).abs();
-            lat = next;
-            (sl, cl) = lat.sin_cos();
-            // Convergence is at least linear with ratio < 1e-2 (cubic near the surface): a step
-            // below 1e-14 rad leaves an error far below it.
+            num = z + EP2 * B_M * sb * sb * sb;
+            den = p - E2 * A_M * cb * cb * cb;
+            let n = (num * num + den * den).sqrt();
+            let (s, c) = (num / n, den / n);
+            // The sine of the latitude's step. Convergence is at least linear with ratio < 1e-2
+            // (cubic near the surface): a step below 1e-14 rad leaves an error far below it.
+            let step = (s * cl - c * sl).abs();
+            (sl, cl) = (s, c);
             if step <= 1e-14 {
                 break;
             }
-            let n = cl.hypot((1.0 - F) * sl);
+            let n = (cl * cl + (1.0 - F) * (1.0 - F) * sl * sl).sqrt();
             (sb, cb) = ((1.0 - F) * sl / n, cl / n);
         }
         let height_m = p * cl + z * sl - A_M * (1.0 - E2 * sl * sl).sqrt();
         Ok(Geodetic {
-            lat_rad: lat,
+            lat_rad: num.atan2(den),
             lon_rad: lon,
             height_m,
         })
     }
+}
+
+/// The ENU → ECEF rotation `T` of paper eq 19 from `a = sin L`, `b = cos L`, `c = sin R`,
+/// `d = cos R`.
+fn enu_to_ecef(a: f64, b: f64, c: f64, d: f64) -> Matrix3<f64> {
+    Matrix3::new(-c, -a * d, b * d, d, -a * c, b * c, 0.0, b, a)
 }
 
 /// A local East-North-Up frame at a geodetic origin.
@@ -337,10 +353,12 @@ pub struct EnuFrame {
 impl EnuFrame {
     /// The ENU frame at `origin`.
     pub fn at(origin: Geodetic) -> Self {
+        let (a, b) = origin.lat_rad.sin_cos();
+        let (c, d) = origin.lon_rad.sin_cos();
         Self {
             origin,
-            origin_ecef: origin.to_ecef().0,
-            enu_to_ecef: origin.enu_to_ecef_rotation(),
+            origin_ecef: origin.ecef_from_trig(a, b, c, d),
+            enu_to_ecef: enu_to_ecef(a, b, c, d),
         }
     }
 

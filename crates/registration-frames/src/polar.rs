@@ -56,7 +56,7 @@ impl Polar {
 
     /// Polar coordinates of a Cartesian ENU vector (see the type docs for the zenith).
     pub fn from_cartesian(enu_m: &Vector3<f64>) -> Self {
-        let horizontal = enu_m.x.hypot(enu_m.y);
+        let horizontal = hypot(enu_m.x, enu_m.y);
         let azimuth_rad = if horizontal == 0.0 {
             0.0
         } else {
@@ -104,6 +104,18 @@ impl Polar {
     }
 }
 
+/// `√(a² + b²)`: `(a·a + b·b).sqrt()` where the squares neither overflow nor underflow (within
+/// an ulp or so of [`f64::hypot`], at a fraction of its cost), else [`f64::hypot`] itself.
+#[inline]
+pub fn hypot(a: f64, b: f64) -> f64 {
+    let s = a * a + b * b;
+    if s.is_finite() && s >= f64::MIN_POSITIVE {
+        s.sqrt()
+    } else {
+        a.hypot(b)
+    }
+}
+
 /// `x = r sinθ cosε`, `y = r cosθ cosε`, `z = r sinε` (no range checks: any real input).
 #[inline]
 pub fn polar_to_cartesian(range_m: f64, azimuth_rad: f64, elevation_rad: f64) -> Vector3<f64> {
@@ -135,6 +147,28 @@ pub fn polar_jacobian(range_m: f64, azimuth_rad: f64, elevation_rad: f64) -> Mat
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn hypot_is_f64_hypot_within_an_ulp_at_every_scale() {
+        let mut worst = 0.0f64;
+        for ea in (-320..=305).step_by(5) {
+            for eb in (-320..=305).step_by(7) {
+                for (ma, mb) in [(1.0, 1.0), (1.7, -0.3), (-9.99, 4.2)] {
+                    let (a, b) = (ma * 10f64.powi(ea), mb * 10f64.powi(eb));
+                    let (fast, exact) = (hypot(a, b), a.hypot(b));
+                    assert!(fast.is_finite() == exact.is_finite(), "{a} {b}");
+                    if exact > 0.0 && exact.is_finite() {
+                        worst = worst.max((fast - exact).abs() / (exact * f64::EPSILON));
+                    }
+                }
+            }
+        }
+        assert!(worst <= 1.0, "{worst} ulp");
+        assert_eq!(hypot(0.0, 0.0), 0.0);
+        assert_eq!(hypot(3.0, 4.0), 5.0);
+        assert!(hypot(f64::NAN, 1.0).is_nan());
+        assert_eq!(hypot(f64::INFINITY, 1.0), f64::INFINITY);
+    }
 
     #[test]
     fn zenith_and_origin_are_defined() {

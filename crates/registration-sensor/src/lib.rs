@@ -565,7 +565,7 @@ impl Radar {
 /// [`registration_frames::Polar`] (the azimuth is not wrapped).
 #[inline]
 fn cartesian_to_polar(v: &Vector3<f64>) -> (f64, f64, f64) {
-    let rho = v.x.hypot(v.y);
+    let rho = registration_frames::hypot(v.x, v.y);
     (v.norm(), v.x.atan2(v.y), v.z.atan2(rho))
 }
 

@@ -364,7 +364,7 @@ fn one_run(
     let records = study.recording(run)?;
     let sites: Vec<Vec<EnuFrame>> = records.iter().map(|r| r.sites()).collect();
     let ferr = |source| filter_error(run, sc.scans, source);
-    let sightings: Vec<Vec<Vec<registration_estimators::Sighting<'_>>>> = records
+    let sightings: Vec<Vec<crate::Sightings<'_>>> = records
         .iter()
         .zip(&sites)
         .map(|(r, s)| {

@@ -16,7 +16,7 @@ use rand_pcg::Pcg64;
 use registration_estimators::lanes::LANES;
 use registration_estimators::{
     BiasFilter, BiasFilterLanes, Epoch, Estimator, FilterError, Linearisation, Observation,
-    RecursiveEstimator, corrections_of,
+    RecursiveEstimator, TrueBiases,
 };
 use registration_frames::EnuFrame;
 use registration_sensor::{AttitudeBiases, SensorError, rectify_offsets};
@@ -90,6 +90,8 @@ struct Lane {
     states: Vec<Vec<f64>>,
     /// Per estimator, its NEES after this scan.
     nees: Vec<f64>,
+    /// Working space of the metrics: an estimate's corrections, per radar.
+    fixes: Vec<TrueBiases>,
     /// The run's first error; the lane then stops.
     error: Option<SimError>,
 }
@@ -178,6 +180,7 @@ impl Study {
                 sites: Vec::with_capacity(n),
                 states: vec![Vec::new(); self.estimators.len()],
                 nees: vec![0.0; self.estimators.len()],
+                fixes: Vec::with_capacity(n),
                 error: None,
             })
             .collect();
@@ -392,7 +395,7 @@ impl Study {
         if rec.complete() {
             rec.metrics.resize(self.metrics.len(), 0.0);
             let mut out = std::mem::take(&mut rec.metrics);
-            let done = self.scan_metrics(&lane.states, &lane.nees, rec, &mut out);
+            let done = self.scan_metrics(&lane.states, &lane.nees, rec, &mut lane.fixes, &mut out);
             rec.metrics = out;
             done
         } else {
@@ -408,6 +411,7 @@ impl Study {
         states: &[Vec<f64>],
         nees: &[f64],
         record: &ScanRecord,
+        fixes: &mut Vec<TrueBiases>,
         out: &mut [f64],
     ) -> Result<(), FilterError> {
         let n = self.radars.len();
@@ -434,7 +438,7 @@ impl Study {
                     put(out, &mut k, s / targets);
                 }
             }
-            let fixes = corrections_of(e.model.components(), x, n)?;
+            e.corrections.apply_into(x, fixes)?;
             // Rectified with the estimate, and (where it has them) without its pitch and roll
             // (metrics in that order: variant, radar, axis): the offsets are removed once for
             // both, and a zero attitude is the identity (exactly: the rotation of zero angles has

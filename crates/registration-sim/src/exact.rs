@@ -1,6 +1,11 @@
 //! Exact sums of `f64` values, whose rounded result does not depend on the order of the
 //! additions nor on how they are grouped (so a study split into shards sums to the same bits).
 
+use smallvec::SmallVec;
+
+/// Partials kept without a heap allocation.
+const INLINE_PARTIALS: usize = 6;
+
 /// The exact sum of any number of finite `f64` values, kept as a non-overlapping expansion
 /// (Shewchuk, "Adaptive precision floating-point arithmetic and fast robust geometric
 /// predicates", 1997): nonzero partials of strictly increasing magnitude whose exact
@@ -11,7 +16,9 @@
 /// value is `±∞` or NaN, as a plain sum would give.
 #[derive(Debug, Clone, Default)]
 pub struct ExactSum {
-    partials: Vec<f64>,
+    /// The partials, smallest first. A study's sums need 2–4 (6 at most seen, 200 runs of
+    /// paper-2013): kept inline, so that adding a block's sums follows no pointers.
+    partials: SmallVec<[f64; INLINE_PARTIALS]>,
     /// 0, or the `f64` sum of the non-finite values added (and of any overflow).
     special: f64,
 }

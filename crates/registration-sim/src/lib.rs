@@ -82,12 +82,17 @@ use registration_estimators::{
 };
 use registration_frames::{EnuFrame, FrameError, Geodetic};
 use registration_sensor::{Measurement, Radar, SensorError};
+use smallvec::SmallVec;
 use std::sync::Arc;
 
 /// Runs per block: the unit of work and of summation order.
-pub const BLOCK_RUNS: usize = 4;
+pub const BLOCK_RUNS: usize = 8;
 /// Blocks per parallel batch (bounds memory).
 const BATCH_BLOCKS: usize = 64;
+
+/// The plots of one target in one scan as the estimators' sightings ([`ScanRecord::sightings`]);
+/// up to four radars without a heap allocation.
+pub type Sightings<'a> = SmallVec<[Sighting<'a>; 4]>;
 
 /// Errors of a simulation.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -187,6 +192,8 @@ pub struct StudyEstimator {
     /// The true state (m, 1, rad), for NEES.
     truth: Vec<f64>,
     pitch_roll: bool,
+    /// The model's corrections, prepared for its states of every scan.
+    corrections: registration_estimators::Corrections,
 }
 
 /// How a reported quantity is read from a state.
@@ -254,7 +261,7 @@ impl ScanRecord {
         track: usize,
         sites: &'a [EnuFrame],
         radars: &[Radar],
-    ) -> Vec<Sighting<'a>> {
+    ) -> Sightings<'a> {
         self.measurements[track]
             .iter()
             .enumerate()
@@ -321,6 +328,7 @@ impl Study {
                 gross,
                 truth: true_state,
                 pitch_roll: has_pitch_roll(&model),
+                corrections: registration_estimators::Corrections::new(model.components(), n),
                 model,
                 linearisation: e.linearisation().map_err(bad)?,
             });
@@ -456,7 +464,7 @@ impl Study {
     ) -> Result<R, SimError> {
         let records = self.recording(run)?;
         let sites: Vec<Vec<EnuFrame>> = records.iter().map(|r| r.sites()).collect();
-        let sightings: Vec<Vec<Vec<Sighting<'_>>>> = records
+        let sightings: Vec<Vec<Sightings<'_>>> = records
             .iter()
             .zip(&sites)
             .map(|(r, s)| {

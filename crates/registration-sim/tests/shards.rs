@@ -120,11 +120,12 @@ fn shards_cover_the_runs_in_whole_blocks() {
             assert_eq!(next, runs);
         }
     }
-    // As even as whole blocks allow: 250 blocks in 4 shards.
+    // As even as whole blocks allow: 125 blocks of 8 runs in 4 shards (31, 31, 31, 32).
     let sizes: Vec<usize> = (1..=4)
         .map(|k| ShardSpec { index: k, count: 4 }.runs(1000).len())
         .collect();
-    assert_eq!(sizes, [248, 252, 248, 252]);
+    assert_eq!(BLOCK_RUNS, 8);
+    assert_eq!(sizes, [248, 248, 248, 256]);
     assert_eq!(
         "2/4".parse::<ShardSpec>().unwrap(),
         ShardSpec { index: 2, count: 4 }
@@ -190,9 +191,11 @@ fn missing_duplicate_and_mismatched_shards_are_refused() {
 
 #[test]
 fn bad_shard_files_are_refused_with_the_reason() {
-    let study = Study::new(paper(8, 3)).unwrap();
+    // Two blocks, one per shard.
+    let runs = 2 * BLOCK_RUNS;
+    let study = Study::new(paper(runs, 3)).unwrap();
     let spec = ShardSpec { index: 1, count: 2 };
-    let p = study.run_partial(spec.runs(8), &|_| {}).unwrap();
+    let p = study.run_partial(spec.runs(runs), &|_| {}).unwrap();
     let text = ShardFile::new("t", study.scenario(), None, spec, vec![p], 0.0).to_json();
     let read = |t: &str| ShardFile::from_json(t, "s.json").unwrap_err().to_string();
     assert!(read("{").starts_with("s.json: not a shard file (not JSON"));
@@ -219,20 +222,27 @@ fn bad_shard_files_are_refused_with_the_reason() {
     assert_ne!(edited, text);
     assert!(read(&edited).contains("does not match its scenario_sha256"));
     assert!(
-        read(&text.replace("\"run_range\":[0,4]", "\"run_range\":[0,8]"))
-            .contains("runs 0..8 are not shard 1/2's")
+        read(&text.replace(
+            &format!("\"run_range\":[0,{BLOCK_RUNS}]"),
+            &format!("\"run_range\":[0,{runs}]")
+        ))
+        .contains(&format!("runs 0..{runs} are not shard 1/2's"))
     );
     assert!(
         read(&text.replace("\"shard\":[1,2]", "\"shard\":[3,2]")).contains("shard 3/2 is not K/N")
     );
     assert!(
-        read(&text.replace("\"block_runs\":4", "\"block_runs\":8")).contains("blocks of 8 runs")
+        read(&text.replace(
+            &format!("\"block_runs\":{BLOCK_RUNS}"),
+            &format!("\"block_runs\":{runs}")
+        ))
+        .contains(&format!("blocks of {runs} runs"))
     );
     // A sum's partials are read back exactly, in any order.
     let back = ShardFile::from_json(&text, "s.json").unwrap();
     let a = back.partials[0].accumulator();
     let b = study
-        .run_partial(spec.runs(8), &|_| {})
+        .run_partial(spec.runs(runs), &|_| {})
         .unwrap()
         .accumulator();
     assert_eq!(a, b);
