@@ -278,11 +278,12 @@ pub struct UpdateMasks<T: Real> {
 }
 
 fn all_finite<T: Real>(v: &[T]) -> T::Mask {
-    // `x − x` is 0 for a finite `x` and NaN for ±∞ or NaN, so the sum is finite exactly where
+    // `0·x` is ±0 for a finite `x` and NaN for ±∞ or NaN, so the sum is finite exactly where
     // every value is (two operations a value instead of a mask each).
-    let mut acc = T::splat(0.0);
+    let zero = T::splat(0.0);
+    let mut acc = zero;
     for x in v {
-        acc += *x - *x;
+        acc += *x * zero;
     }
     acc.finite()
 }

@@ -12,9 +12,17 @@
 //! `√(2 ΣCRLB²)/ΣCRLB` for Gaussian errors at the bound, and the effective number of runs
 //! `(ΣCRLB)²/ΣCRLB²`: when a few runs have bounds many times the mean they decide that ratio.
 //! Runs where the estimator fails are left out (counted).
+//!
+//! Then, per component, how much of its error is a second-order function of the pitch and roll
+//! errors (a least-squares fit of the errors on 1, the pitch and roll errors of every platform
+//! and all their products): the share of the error's variance that the linear terms explain,
+//! that all of them explain, and the mean and RMS of the quadratic part. A first-order bound
+//! cannot see that part: where pitch and roll are known only to tenths of a degree, it can
+//! exceed the bound of a well-determined component.
 
+use nalgebra::{DMatrix, DVector};
 use registration_estimators::{
-    BatchEstimator, BiasModel, EpochSlice, FilterError, FisherInformation,
+    BatchEstimator, BiasModel, ComponentKind, EpochSlice, FilterError, FisherInformation,
 };
 use registration_sim::compare::Contender;
 use registration_sim::{Scenario, Study};
@@ -63,6 +71,7 @@ fn main() {
     let n = truth.len();
     let mut sums = vec![Sums::default(); n];
     let (mut used, mut failed) = (0usize, 0usize);
+    let mut errors: Vec<Vec<f64>> = Vec::new();
     for run in 0..runs {
         let solved = study
             .with_epochs(run, |epochs, targets| {
@@ -81,6 +90,7 @@ fn main() {
             continue;
         };
         used += 1;
+        errors.push((0..n).map(|k| solution.state[k] - truth[k]).collect());
         for (k, s) in sums.iter_mut().enumerate() {
             let e = solution.state[k] - truth[k];
             let b = crlb[(k, k)];
@@ -112,6 +122,75 @@ fn main() {
             s.squared / s.bound,
             (2.0 * s.bound_squared).sqrt() / s.bound,
             s.bound * s.bound / s.bound_squared,
+        );
+    }
+    second_order(&merged, &errors);
+}
+
+/// The second-order part of each component's error: see the crate docs above.
+fn second_order(merged: &BiasModel, errors: &[Vec<f64>]) {
+    let attitude: Vec<usize> = merged
+        .components()
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| matches!(c.kind, ComponentKind::Pitch | ComponentKind::Roll))
+        .map(|(k, _)| k)
+        .collect();
+    let a = attitude.len();
+    let products: Vec<(usize, usize)> = (0..a)
+        .flat_map(|i| (i..a).map(move |j| (i, j)))
+        .map(|(i, j)| (attitude[i], attitude[j]))
+        .collect();
+    let columns = 1 + a + products.len();
+    let runs = errors.len();
+    if runs <= columns {
+        println!("(too few runs for the second-order fit: {runs} ≤ {columns})");
+        return;
+    }
+    let x = DMatrix::from_fn(runs, columns, |r, c| {
+        let e = &errors[r];
+        match c {
+            0 => 1.0,
+            c if c <= a => e[attitude[c - 1]],
+            c => {
+                let (i, j) = products[c - 1 - a];
+                e[i] * e[j]
+            }
+        }
+    });
+    let linear = x.columns(0, 1 + a).into_owned();
+    println!();
+    println!(
+        "second-order part of the errors (fit on 1, {a} pitch/roll errors and their {} products):",
+        products.len()
+    );
+    println!(
+        "{:26} {:>10} {:>10} {:>16} {:>15}",
+        "component", "R² linear", "R² all", "quad. part mean", "quad. part RMS"
+    );
+    let fit = |m: &DMatrix<f64>, y: &DVector<f64>| -> Option<DVector<f64>> {
+        m.clone().svd(true, true).solve(y, 1e-12).ok()
+    };
+    for (k, c) in merged.components().iter().enumerate() {
+        if attitude.contains(&k) {
+            continue;
+        }
+        let y = DVector::from_fn(runs, |r, _| errors[r][k]);
+        let mean = y.mean();
+        let total: f64 = y.iter().map(|v| (v - mean).powi(2)).sum();
+        let (Some(bl), Some(ba)) = (fit(&linear, &y), fit(&x, &y)) else {
+            continue;
+        };
+        let r2 = |m: &DMatrix<f64>, b: &DVector<f64>| 1.0 - (&y - m * b).norm_squared() / total;
+        let quadratic = x.columns(1 + a, products.len()) * ba.rows(1 + a, products.len());
+        let unit = c.unit();
+        println!(
+            "{:26} {:>10.3} {:>10.3} {:>16.3e} {:>15.3e}",
+            c.key(),
+            r2(&linear, &bl),
+            r2(&x, &ba),
+            unit.display(quadratic.mean()),
+            unit.display((quadratic.norm_squared() / runs as f64).sqrt()),
         );
     }
 }
