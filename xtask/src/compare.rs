@@ -3,7 +3,7 @@
 
 use super::*;
 use registration_estimators::Component;
-use registration_sim::compare::{Comparison, Contender, ContenderResult, compare};
+use registration_sim::compare::{Comparison, Contender, ContenderResult, Efficiency, compare};
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 use std::fmt::Write as _;
 
@@ -49,6 +49,22 @@ fn write_comparison(sc: &Scenario, c: &Comparison, seconds: f64, dir: &Path) -> 
                 rmse.insert(comp.key(), json!(display(comp, v)));
             }
         }
+        let mut efficiency = serde_json::Map::new();
+        for (k, comp) in c.components.iter().enumerate() {
+            if let Some(f) = e.final_efficiency[k] {
+                efficiency.insert(
+                    comp.key(),
+                    json!({
+                        "runs": f.runs,
+                        "pooled": f.pooled,
+                        "pooled_se": f.pooled_se,
+                        "run_by_run": f.run_by_run,
+                        "run_by_run_se": f.run_by_run_se,
+                        "effective_runs": f.effective_runs,
+                    }),
+                );
+            }
+        }
         let band = nees_band(e.states, e.runs_used[fin]);
         estimators.insert(
             e.name.clone(),
@@ -60,6 +76,7 @@ fn write_comparison(sc: &Scenario, c: &Comparison, seconds: f64, dir: &Path) -> 
                 "runs_used": e.runs_used[fin],
                 "rectified_radar1_m": e.rectified_radar1_m,
                 "seconds_per_run": e.seconds_per_run,
+                "final_e2_over_crlb": efficiency,
             }),
         );
     }
@@ -231,6 +248,7 @@ fn report(sc: &Scenario, c: &Comparison, seconds: f64, figs: &[(String, String)]
         }
         s.push('\n');
     }
+    efficiency_tables(&mut s, c, &header);
     let _ = writeln!(s, "\n## Final RMSE (m, 1, deg) and the bounds\n");
     header(&mut s, "estimator");
     for e in &c.contenders {
@@ -296,6 +314,87 @@ fn report(sc: &Scenario, c: &Comparison, seconds: f64, figs: &[(String, String)]
         let _ = writeln!(s, "![{title}]({stem}.png)\n");
     }
     s
+}
+
+/// RMSE within this factor of √CRLB is "efficient" in the report's verdicts.
+const EFFICIENT_WITHIN: f64 = 1.1;
+
+/// Fewer effective runs than this give no verdict: the normal interval of the ratio is not
+/// to be trusted on them (its errors are heavy-tailed: with a third of 300 runs effective it
+/// covers about 92%, tested in `registration_sim::compare`).
+const MIN_EFFECTIVE_RUNS: f64 = 30.0;
+
+/// Whether `Σe²/ΣCRLB ≤ EFFICIENT_WITHIN²` at 95% (two-sided normal interval of the ratio).
+fn efficient_verdict(f: &Efficiency) -> &'static str {
+    if f.effective_runs < MIN_EFFECTIVE_RUNS {
+        return "?";
+    }
+    let limit = EFFICIENT_WITHIN * EFFICIENT_WITHIN;
+    let half = 1.96 * f.pooled_se;
+    if f.pooled + half <= limit {
+        "yes"
+    } else if f.pooled - half > limit {
+        "no"
+    } else {
+        "?"
+    }
+}
+
+/// The final errors against each run's own bound: the pooled ratio with its Monte Carlo error,
+/// the run-by-run mean, and the verdict on "RMSE within 10% of √CRLB".
+fn efficiency_tables(s: &mut String, c: &Comparison, header: &dyn Fn(&mut String, &str)) {
+    let _ = writeln!(
+        s,
+        "\n## Efficiency with its Monte Carlo error\n\n\
+         The ratio above, squared, is Σe²/ΣCRLB over the runs. Where the runs' bounds differ \
+         by tens of times a few runs decide it, so it is shown here with its Monte Carlo \
+         standard error (delta method, from the runs' own spread) and, after the slash, the mean \
+         of e²/CRLB run by run (each run's error against its own bound) with its standard \
+         error. Both are 1 for an efficient estimator. The last row is the effective number of \
+         runs of the pooled ratio, (ΣCRLB)²/ΣCRLB², of the first estimator that has the \
+         component.\n"
+    );
+    header(s, "estimator");
+    for e in &c.contenders {
+        let _ = write!(s, "| {} |", e.name);
+        for f in &e.final_efficiency {
+            let _ = match f {
+                Some(f) => write!(
+                    s,
+                    " {:.2} ± {:.2} / {:.2} ± {:.2} |",
+                    f.pooled, f.pooled_se, f.run_by_run, f.run_by_run_se
+                ),
+                None => write!(s, " – |"),
+            };
+        }
+        s.push('\n');
+    }
+    let _ = write!(s, "| *effective runs* |");
+    for k in 0..c.components.len() {
+        let eff = c
+            .contenders
+            .iter()
+            .find_map(|e| e.final_efficiency[k].map(|f| f.effective_runs));
+        let _ = write!(s, " {} |", fmt(eff, 0));
+    }
+    s.push('\n');
+    let _ = writeln!(
+        s,
+        "\nRMSE within {:.0}% of √CRLB (Σe²/ΣCRLB ≤ {:.2}) at 95% (a normal interval of the \
+         pooled ratio, approximate: it covers a little less where few runs are effective): yes, \
+         no, or ? (undecided with these runs, or fewer than {MIN_EFFECTIVE_RUNS} effective \
+         runs).\n",
+        100.0 * (EFFICIENT_WITHIN - 1.0),
+        EFFICIENT_WITHIN * EFFICIENT_WITHIN
+    );
+    header(s, "estimator");
+    for e in &c.contenders {
+        let _ = write!(s, "| {} |", e.name);
+        for f in &e.final_efficiency {
+            let _ = write!(s, " {} |", f.as_ref().map_or("–", efficient_verdict));
+        }
+        s.push('\n');
+    }
 }
 
 /// The bound on pitch and roll against their true values: where the bound is larger, estimating
