@@ -342,6 +342,22 @@ impl Observation {
     /// once; the others are zero), for callers that lay `H` out their own way.
     #[inline]
     pub fn h_entries(&self, model: &BiasModel, mut put: impl FnMut(usize, usize, f64)) {
+        // Two radars (one difference), the common case, without the general bookkeeping.
+        if let [b0, b1] = self.blocks.as_slice() {
+            for (col, c) in model.components().iter().enumerate() {
+                let slot = c.spec().column as usize;
+                if c.radar == b0.radar {
+                    for i in 0..3 {
+                        put(col, i, b0.g[(i, slot)]);
+                    }
+                } else if c.radar == b1.radar {
+                    for i in 0..3 {
+                        put(col, i, -b1.g[(i, slot)]);
+                    }
+                }
+            }
+            return;
+        }
         let r0 = self.blocks[0].radar;
         for (col, c) in model.components().iter().enumerate() {
             let slot = c.spec().column as usize;
