@@ -391,7 +391,8 @@ pub fn kalman_update<T: Real, const N: usize>(
     if T::all(committed) {
         // The common case: every lane takes the update.
         *p = *next;
-        std::mem::swap(factors, scratch);
+        // (`scratch` is working space: a copy, not a swap, which would move three times as much.)
+        *factors = *scratch;
     } else {
         for i in 0..N {
             factors.inv_d[i] = T::select(committed, scratch.inv_d[i], factors.inv_d[i]);
