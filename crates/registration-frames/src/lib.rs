@@ -306,13 +306,12 @@ impl Ecef {
             let n = hypot(z, (1.0 - F) * p);
             (z / n, (1.0 - F) * p / n)
         };
-        // Distances here are 5·10⁴ m to 10⁸ m: their squares neither overflow nor underflow.
         let (mut num, mut den) = (f64::NAN, f64::NAN);
         let (mut sl, mut cl) = (f64::NAN, f64::NAN);
         for _ in 0..ECEF_TO_GEODETIC_MAX_ITERATIONS {
             num = z + EP2 * B_M * sb * sb * sb;
             den = p - E2 * A_M * cb * cb * cb;
-            let n = (num * num + den * den).sqrt();
+            let n = hypot(num, den);
             let (s, c) = (num / n, den / n);
             // The sine of the latitude's step. Convergence is at least linear with ratio < 1e-2
             // (cubic near the surface): a step below 1e-14 rad leaves an error far below it.
@@ -321,6 +320,7 @@ impl Ecef {
             if step <= 1e-14 {
                 break;
             }
+            // A unit vector scaled by at most 1: no overflow or underflow.
             let n = (cl * cl + (1.0 - F) * (1.0 - F) * sl * sl).sqrt();
             (sb, cb) = ((1.0 - F) * sl / n, cl / n);
         }
@@ -567,6 +567,23 @@ mod tests {
             .unwrap();
         assert_eq!(g.lat_rad(), -FRAC_PI_2);
         assert!(g.height_m().abs() < 1e-6);
+    }
+
+    #[test]
+    fn far_points_whose_squares_overflow_keep_their_latitude() {
+        for (x, z, lat_deg) in [
+            (1e200, 0.0, 0.0),
+            (1e200, 1e200, 45.0),
+            (0.0, -1e300, -90.0),
+        ] {
+            let g = Ecef::new(x, 0.0, z).unwrap().to_geodetic().unwrap();
+            assert!(
+                (g.lat_deg() - lat_deg).abs() < 1e-9,
+                "{x} {z}: {}",
+                g.lat_deg()
+            );
+            assert!(g.height_m().is_finite() && g.height_m() > 0.5 * x.hypot(z));
+        }
     }
 
     #[test]
