@@ -6,12 +6,12 @@
 //! ```
 //!
 //! Printed per component: the mean error over the RMSE (a bias shows here); the mean over runs
-//! of `e²/σ²` with the estimator's own σ and of `e²/CRLB` with each run's bound (≈ 1 for an
-//! efficient, consistent estimator, run by run); and the ratio `Σe²/ΣCRLB` (RMSE² over the mean
-//! bound, what `compare-estimators` reports as (RMSE/√CRLB)²) with its Monte Carlo standard error
-//! `√(2 ΣCRLB²)/ΣCRLB` for Gaussian errors at the bound, and the effective number of runs
-//! `(ΣCRLB)²/ΣCRLB²`: when a few runs have bounds many times the mean they decide that ratio.
-//! Runs where the estimator fails are left out (counted).
+//! of `e²/σ²` with the estimator's own σ; and, as `compare-estimators` reports them
+//! ([`registration_sim::compare::Efficiency`]), the mean of `e²/CRLB` with each run's bound (≈ 1
+//! for an efficient estimator, run by run) and the ratio `Σe²/ΣCRLB` (RMSE² over the mean bound,
+//! the square of the report's RMSE/√CRLB), each with its Monte Carlo standard error, and the
+//! effective number of runs `(ΣCRLB)²/ΣCRLB²`: when a few runs have bounds many times the mean
+//! they decide that ratio. Runs where the estimator fails are left out (counted).
 //!
 //! Then, per component, how much of its error is a second-order function of the pitch and roll
 //! errors (a least-squares fit of the errors on 1, the pitch and roll errors of every platform
@@ -24,7 +24,7 @@ use nalgebra::{DMatrix, DVector};
 use registration_estimators::{
     BatchEstimator, BiasModel, ComponentKind, EpochSlice, FilterError, FisherInformation,
 };
-use registration_sim::compare::Contender;
+use registration_sim::compare::{Contender, EfficiencySums};
 use registration_sim::{Scenario, Study};
 
 /// Per component, sums over runs.
@@ -33,9 +33,7 @@ struct Sums {
     error: f64,
     squared: f64,
     z2_own: f64,
-    z2_bound: f64,
-    bound: f64,
-    bound_squared: f64,
+    bound: EfficiencySums,
 }
 
 fn main() {
@@ -97,9 +95,7 @@ fn main() {
             s.error += e;
             s.squared += e * e;
             s.z2_own += e * e / solution.covariance[(k, k)];
-            s.z2_bound += e * e / b;
-            s.bound += b;
-            s.bound_squared += b * b;
+            s.bound.push(e * e, b);
         }
     }
     let u = used as f64;
@@ -108,20 +104,24 @@ fn main() {
         study.scenario().name
     );
     println!(
-        "{:26} {:>10} {:>9} {:>10} {:>16} {:>9}",
-        "component", "mean/RMSE", "e²/σ²", "e²/CRLB", "Σe²/ΣCRLB ± se", "eff. runs"
+        "{:26} {:>10} {:>9} {:>16} {:>16} {:>9}",
+        "component", "mean/RMSE", "e²/σ²", "e²/CRLB ± se", "Σe²/ΣCRLB ± se", "eff. runs"
     );
     for (c, s) in merged.components().iter().zip(&sums) {
         let rmse = (s.squared / u).sqrt();
+        let Some(f) = s.bound.efficiency() else {
+            continue;
+        };
         println!(
-            "{:26} {:>+10.3} {:>9.3} {:>10.3} {:>9.3} ± {:.3} {:>9.0}",
+            "{:26} {:>+10.3} {:>9.3} {:>9.3} ± {:.3} {:>9.3} ± {:.3} {:>9.0}",
             c.key(),
             s.error / u / rmse,
             s.z2_own / u,
-            s.z2_bound / u,
-            s.squared / s.bound,
-            (2.0 * s.bound_squared).sqrt() / s.bound,
-            s.bound * s.bound / s.bound_squared,
+            f.run_by_run,
+            f.run_by_run_se,
+            f.pooled,
+            f.pooled_se,
+            f.effective_runs,
         );
     }
     second_order(&merged, &errors);

@@ -181,9 +181,10 @@ pub struct Efficiency {
     pub effective_runs: f64,
 }
 
-/// Sums over runs for an [`Efficiency`].
+/// Sums over runs for an [`Efficiency`]: [`EfficiencySums::push`] each run's squared error and
+/// bound, then [`EfficiencySums::efficiency`].
 #[derive(Debug, Clone, Copy, Default)]
-struct EfficiencySums {
+pub struct EfficiencySums {
     runs: usize,
     z2: f64,
     z2_sq: f64,
@@ -195,7 +196,8 @@ struct EfficiencySums {
 }
 
 impl EfficiencySums {
-    fn push(&mut self, e2: f64, c: f64) {
+    /// Adds one run: its squared error `e2` and its bound `c` (a variance, finite and > 0).
+    pub fn push(&mut self, e2: f64, c: f64) {
         self.runs += 1;
         self.z2 += e2 / c;
         self.z2_sq += (e2 / c).powi(2);
@@ -217,7 +219,8 @@ impl EfficiencySums {
         self.e2c += o.e2c;
     }
 
-    fn efficiency(&self) -> Option<Efficiency> {
+    /// The statistics of the runs pushed; `None` before any.
+    pub fn efficiency(&self) -> Option<Efficiency> {
         if self.runs == 0 || self.c <= 0.0 {
             return None;
         }
