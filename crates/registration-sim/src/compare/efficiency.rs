@@ -3,8 +3,8 @@
 /// One component's final errors `e` against each run's own Cramér–Rao bound `c` (its variance),
 /// over the runs with an estimate and a finite bound.
 ///
-/// `(RMSE/√CRLB)²` of [`super::ContenderResult::rmse`] over [`super::Comparison::crlb_sd`] is `Σe²/Σc`
-/// ([`Efficiency::pooled`]): where the runs' bounds differ by tens of times, a few runs decide it
+/// `(RMSE/√CRLB)²` of [`super::ContenderResult::rmse`] over [`super::Comparison::crlb_sd`] is
+/// `Σe²/Σc` ([`Efficiency::pooled`]): where the runs' bounds differ by tens of times, a few runs decide it
 /// ([`Efficiency::effective_runs`]), so it comes here with its Monte Carlo standard error, and
 /// beside it the run-by-run mean of `e²/c`, which weighs every run alike. Both are 1 for an
 /// efficient estimator.

@@ -10,8 +10,8 @@
 //! `Δθ−Δφ` against its own (first-order) truth and leaves pitch and roll out.
 //!
 //! The bound: the Fisher information of the merged model at the true biases and target
-//! positions ([`registration_estimators::FisherInformation`]), per run; per component the root mean over runs of the
-//! per-run variance bound (CRLB), and of the Bayesian bound with the prior.
+//! positions ([`registration_estimators::FisherInformation`]), per run; per component the root
+//! mean over runs of the per-run variance bound (CRLB), and of the Bayesian bound with the prior.
 //!
 //! Recursive estimators run once per recording; batch estimators (two-pass Kalman, ML, MAP) are
 //! solved again on the recording up to each checkpoint (ML warm-started from the previous one);
