@@ -4,10 +4,10 @@
 /// over the runs with an estimate and a finite bound.
 ///
 /// `(RMSE/√CRLB)²` of [`super::ContenderResult::rmse`] over [`super::Comparison::crlb_sd`] is
-/// `Σe²/Σc` ([`Efficiency::pooled`]): where the runs' bounds differ by tens of times, a few runs decide it
-/// ([`Efficiency::effective_runs`]), so it comes here with its Monte Carlo standard error, and
-/// beside it the run-by-run mean of `e²/c`, which weighs every run alike. Both are 1 for an
-/// efficient estimator.
+/// `Σe²/Σc` ([`Efficiency::pooled`]): where the runs' bounds differ by tens of times, a few runs
+/// decide it ([`Efficiency::effective_runs`]), so it comes here with its Monte Carlo standard
+/// error, and beside it the run-by-run mean of `e²/c`, which weighs every run alike. Both are 1
+/// for an efficient estimator.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Efficiency {
     /// Runs counted.
