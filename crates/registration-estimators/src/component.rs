@@ -387,11 +387,13 @@ impl TrueBiases {
         }
     }
 
-    /// `[Δr, k_r, Δθ, Δε, Δφ, Δη, Δψ]` (m, 1, rad), in [`Physical`] order.
+    /// `[Δr, k_r, Δθ, Δε, Δφ, Δη, Δψ]` (m, 1, rad), in [`Physical`] order; in the merged
+    /// chart ([`TrueBiases::from_array_merged`]) the azimuth slot holds `Δθ'`.
     pub fn to_array(&self) -> [f64; PHYSICAL_PER_RADAR] {
         let o = self.offset.to_array();
         let a = self.attitude.to_array();
-        [o[0], o[1], o[2], o[3], a[0], a[1], a[2]]
+        let azimuth = self.attitude.merged_azimuth_rad().unwrap_or(o[2]);
+        [o[0], o[1], azimuth, o[3], a[0], a[1], a[2]]
     }
     /// From `[Δr, k_r, Δθ, Δε, Δφ, Δη, Δψ]`; `radar` (0-based) names the radar in the error.
     pub fn from_array(v: [f64; PHYSICAL_PER_RADAR], radar: usize) -> Result<Self, FilterError> {
@@ -404,10 +406,50 @@ impl TrueBiases {
             attitude: AttitudeBiases::new(v[4], v[5], v[6]).map_err(err)?,
         })
     }
+    /// From the same array in the merged model's chart: the azimuth slot is `Δθ'` and, with
+    /// pitch and roll, the rotation vector of the platform's rotation
+    /// ([`AttitudeBiases::merged`]); the radar's own azimuth offset is then zero, and the yaw
+    /// slot must be zero (the merged model has no yaw).
+    pub fn from_array_merged(
+        v: [f64; PHYSICAL_PER_RADAR],
+        radar: usize,
+    ) -> Result<Self, FilterError> {
+        debug_assert_eq!(v[4], 0.0, "the merged chart has no yaw");
+        let err = |e: registration_sensor::SensorError| FilterError::OutsideModel {
+            radar: radar + 1,
+            message: e.to_string(),
+        };
+        Ok(Self {
+            offset: OffsetBiases::new(v[0], v[1], 0.0, v[3]).map_err(err)?,
+            attitude: AttitudeBiases::merged(v[2], v[5], v[6]).map_err(err)?,
+        })
+    }
+    /// [`TrueBiases::from_array_merged`] if `merged`, else [`TrueBiases::from_array`].
+    fn from_array_in(
+        v: [f64; PHYSICAL_PER_RADAR],
+        radar: usize,
+        merged: bool,
+    ) -> Result<Self, FilterError> {
+        if merged {
+            Self::from_array_merged(v, radar)
+        } else {
+            Self::from_array(v, radar)
+        }
+    }
+}
+
+/// Whether `components` carry radar `radar`'s rotation in the merged model's chart: they hold
+/// its `Δθ − Δφ`, pitch and roll, and not its yaw. Their three angles are then the rotation
+/// vector of the platform's rotation ([`AttitudeBiases::merged`], which says why), in the
+/// estimators, the bounds, the truth and the corrections alike.
+pub fn merged_chart(components: &[Component], radar: usize) -> bool {
+    let has = |k| components.contains(&Component::new(k, radar));
+    has(K::AzimuthMinusYaw) && has(K::Pitch) && has(K::Roll) && !has(K::Yaw)
 }
 
 /// Bias values per radar (`radars` of them) from a state: what the model does not estimate is
-/// zero, a merged `Δθ − Δφ` is the azimuth offset with yaw zero. This is the point at which the
+/// zero, a merged `Δθ − Δφ` is the azimuth offset with yaw zero (with pitch and roll, the three
+/// are the merged chart's rotation vector: [`merged_chart`]). This is the point at which the
 /// exact model is evaluated ([`crate::Linearisation::Iterated`]). A value the sensor model
 /// refuses (a range gain ≤ −1) is an error ([`FilterError::OutsideModel`]).
 pub fn biases_of(
@@ -423,7 +465,7 @@ pub fn biases_of(
     }
     v.into_iter()
         .enumerate()
-        .map(|(r, b)| TrueBiases::from_array(b, r))
+        .map(|(r, b)| TrueBiases::from_array_in(b, r, merged_chart(components, r)))
         .collect()
 }
 
@@ -447,6 +489,8 @@ pub fn corrections_of(
 pub struct Corrections {
     /// Per radar, `(physical slot, coefficient, component index)`.
     terms: Vec<Vec<(usize, f64, usize)>>,
+    /// Per radar, whether its angles are in the merged chart ([`merged_chart`]).
+    merged: Vec<bool>,
 }
 
 impl Corrections {
@@ -467,7 +511,8 @@ impl Corrections {
                     .collect()
             })
             .collect();
-        Self { terms }
+        let merged = (0..radars).map(|r| merged_chart(components, r)).collect();
+        Self { terms, merged }
     }
 
     /// The biases that rectify each radar's plots at the state `values` (see
@@ -481,7 +526,7 @@ impl Corrections {
                     b[p] += k * x;
                 }
             }
-            out.push(TrueBiases::from_array(b, radar)?);
+            out.push(TrueBiases::from_array_in(b, radar, self.merged[radar])?);
         }
         Ok(())
     }

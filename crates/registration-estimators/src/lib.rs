@@ -159,7 +159,7 @@ mod unscented;
 pub use bound::FisherInformation;
 pub use component::{
     Component, ComponentKind, Corrections, KindSpec, PHYSICAL_PER_RADAR, Physical, TrueBiases,
-    Unit, biases_of, corrections_of, physical_key,
+    Unit, biases_of, corrections_of, merged_chart, physical_key,
 };
 pub use correct::Correction;
 pub use dynamic::{BiasFilter, DynKalmanFilter, Update, nees};

@@ -223,7 +223,7 @@ impl BiasModel {
 pub(crate) fn exact_true_state(components: &[Component], truth: &[TrueBiases]) -> Vec<f64> {
     let mut x: Vec<f64> = components.iter().map(|c| c.true_value(truth)).collect();
     let radars = components.iter().map(|c| c.radar + 1).max().unwrap_or(0);
-    for r in 0..radars {
+    for r in (0..radars).filter(|r| crate::merged_chart(components, *r)) {
         let at = |k| components.iter().position(|c| *c == Component::new(k, r));
         if let (Some(a), Some(p), Some(q)) = (
             at(ComponentKind::AzimuthMinusYaw),

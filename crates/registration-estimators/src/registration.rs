@@ -71,8 +71,10 @@ impl PairBlocks {
             columns
                 .fixed_view_mut::<3, 3>(0, 8 + 3 * i)
                 .copy_from(&(t * j.attitude * sign));
-            b_full[4 * i..4 * i + 4].copy_from_slice(&biases[i].offset.to_array());
-            b_full[8 + 3 * i..11 + 3 * i].copy_from_slice(&biases[i].attitude.to_array());
+            // In the merged chart the azimuth slot holds the rotation's `Δθ'`.
+            let b = biases[i].to_array();
+            b_full[4 * i..4 * i + 4].copy_from_slice(&b[..4]);
+            b_full[8 + 3 * i..11 + 3 * i].copy_from_slice(&b[4..]);
             r += weighted_gram(&(t * j.measurement), &o.noise);
         }
         let z = columns * nalgebra::SVector::<f64, FULL_COLUMNS>::from(b_full) - f;

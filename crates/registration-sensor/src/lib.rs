@@ -66,9 +66,11 @@ use std::f64::consts::FRAC_PI_2;
 
 pub use registration_frames;
 
+mod attitude;
 mod first_order;
 mod rectify;
 
+pub use attitude::AttitudeBiases;
 pub use first_order::{
     FirstOrder, FirstOrderEcef, PolarError, attitude_induced_errors_exact, attitude_matrix,
     proposition2_first_order,
@@ -208,113 +210,6 @@ impl OffsetBiases {
             self.azimuth_rad,
             self.elevation_rad,
         ]
-    }
-}
-
-/// Attitude biases of a stabilised platform, `a = [Δφ, Δη, Δψ]` (yaw, pitch, roll).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct AttitudeBiases {
-    yaw_rad: f64,
-    pitch_rad: f64,
-    roll_rad: f64,
-}
-
-impl AttitudeBiases {
-    /// From radians; refuses non-finite values.
-    pub fn new(yaw_rad: f64, pitch_rad: f64, roll_rad: f64) -> Result<Self, SensorError> {
-        Ok(Self {
-            yaw_rad: finite("yaw", yaw_rad)?,
-            pitch_rad: finite("pitch", pitch_rad)?,
-            roll_rad: finite("roll", roll_rad)?,
-        })
-    }
-    /// From degrees.
-    pub fn from_degrees(yaw_deg: f64, pitch_deg: f64, roll_deg: f64) -> Result<Self, SensorError> {
-        Self::new(
-            yaw_deg.to_radians(),
-            pitch_deg.to_radians(),
-            roll_deg.to_radians(),
-        )
-    }
-    /// Yaw `Δφ`, radians.
-    pub fn yaw_rad(&self) -> f64 {
-        self.yaw_rad
-    }
-    /// Pitch `Δη`, radians.
-    pub fn pitch_rad(&self) -> f64 {
-        self.pitch_rad
-    }
-    /// Roll `Δψ`, radians.
-    pub fn roll_rad(&self) -> f64 {
-        self.roll_rad
-    }
-    /// `[Δφ, Δη, Δψ]`.
-    pub fn to_array(&self) -> [f64; 3] {
-        [self.yaw_rad, self.pitch_rad, self.roll_rad]
-    }
-    /// The same biases multiplied by `s` (used by the second-order checks).
-    pub fn scaled(&self, s: f64) -> Self {
-        Self {
-            yaw_rad: self.yaw_rad * s,
-            pitch_rad: self.pitch_rad * s,
-            roll_rad: self.roll_rad * s,
-        }
-    }
-
-    /// The single rotations `T_Δφ`, `T_Δη`, `T_Δψ` (eqs 2–4) and their derivatives.
-    fn single_rotations(&self) -> ([Matrix3<f64>; 3], [Matrix3<f64>; 3]) {
-        let (sf, cf) = self.yaw_rad.sin_cos();
-        let (se, ce) = self.pitch_rad.sin_cos();
-        let (ss, cs) = self.roll_rad.sin_cos();
-        (
-            [
-                Matrix3::new(cf, sf, 0.0, -sf, cf, 0.0, 0.0, 0.0, 1.0),
-                Matrix3::new(1.0, 0.0, 0.0, 0.0, ce, -se, 0.0, se, ce),
-                Matrix3::new(cs, 0.0, -ss, 0.0, 1.0, 0.0, ss, 0.0, cs),
-            ],
-            [
-                Matrix3::new(-sf, cf, 0.0, -cf, -sf, 0.0, 0.0, 0.0, 0.0),
-                Matrix3::new(0.0, 0.0, 0.0, 0.0, -se, -ce, 0.0, ce, -se),
-                Matrix3::new(-ss, 0.0, -cs, 0.0, 0.0, 0.0, cs, 0.0, -ss),
-            ],
-        )
-    }
-
-    /// The exact platform → ENU rotation `T_p2ENU = T_Δφ·T_Δη·T_Δψ` (eq 5).
-    pub fn platform_to_enu(&self) -> Matrix3<f64> {
-        let ([yaw, pitch, roll], _) = self.single_rotations();
-        yaw * pitch * roll
-    }
-
-    /// The derivatives of [`AttitudeBiases::platform_to_enu`] with respect to yaw, pitch and
-    /// roll at these biases.
-    pub fn platform_to_enu_derivatives(&self) -> [Matrix3<f64>; 3] {
-        let ([yaw, pitch, roll], [d_yaw, d_pitch, d_roll]) = self.single_rotations();
-        [
-            d_yaw * pitch * roll,
-            yaw * d_pitch * roll,
-            yaw * pitch * d_roll,
-        ]
-    }
-
-    /// [`AttitudeBiases::platform_to_enu`] and its derivatives together (one evaluation of the
-    /// angles' sines and cosines).
-    pub fn platform_to_enu_with_derivatives(&self) -> (Matrix3<f64>, [Matrix3<f64>; 3]) {
-        let ([yaw, pitch, roll], [d_yaw, d_pitch, d_roll]) = self.single_rotations();
-        (
-            yaw * pitch * roll,
-            [
-                d_yaw * pitch * roll,
-                yaw * d_pitch * roll,
-                yaw * pitch * d_roll,
-            ],
-        )
-    }
-
-    /// The first-order skew matrix `Δ` of eq 9, `T_p2ENU ≈ I + Δ`.
-    pub fn skew(&self) -> Matrix3<f64> {
-        let (f, e, s) = (self.yaw_rad, self.pitch_rad, self.roll_rad);
-        Matrix3::new(0.0, f, -s, -f, 0.0, -e, s, e, 0.0)
     }
 }
 

@@ -54,12 +54,16 @@ pub fn rectify_with_jacobian(
     let eps = m.elevation_rad() - offset.elevation_rad;
     let j = polar_jacobian(rho, theta, eps);
     let xp = j.column(0) * rho;
-    let (t, d) = attitude.platform_to_enu_with_derivatives();
+    let (t, d, d_merged) = attitude.rotation_with_derivatives();
     let tj = t * j;
     let mut offsets = Matrix3x4::zeros();
     offsets.set_column(0, &(tj.column(0) * (-1.0 / g)));
     offsets.set_column(1, &(tj.column(0) * (-rho / g)));
-    offsets.set_column(2, &-tj.column(1));
+    // In the merged chart the azimuth is inside the rotation (the plot's own offset is zero).
+    match d_merged {
+        Some(da) => offsets.set_column(2, &(da * xp)),
+        None => offsets.set_column(2, &-tj.column(1)),
+    }
     offsets.set_column(3, &-tj.column(2));
     let att = Matrix3::from_columns(&[d[0] * xp, d[1] * xp, d[2] * xp]);
     let mut meas = tj;
@@ -73,9 +77,10 @@ pub fn rectify_with_jacobian(
 }
 
 /// The paper's rectification (section 3, Fig 10): the azimuth is corrected by the merged estimate
-/// `azimuth_minus_yaw_rad = Δθ − Δφ`, yaw is set to zero, and pitch and roll are applied if given
-/// (`None`: as OBEM, which does not estimate them). A negative corrected range is kept, as in
-/// [`rectify`].
+/// `azimuth_minus_yaw_rad = Δθ − Δφ` and yaw is set to zero; with pitch and roll given, the three
+/// angles are the merged chart's rotation ([`AttitudeBiases::merged`]), without them
+/// (`None`: as OBEM, which does not estimate them) the azimuth offset alone. A negative corrected
+/// range is kept, as in [`rectify`].
 pub fn rectify_merged(
     m: &Measurement,
     range_m: f64,
@@ -84,69 +89,63 @@ pub fn rectify_merged(
     elevation_rad: f64,
     pitch_roll_rad: Option<(f64, f64)>,
 ) -> Vector3<f64> {
-    let offset = OffsetBiases {
+    let offset = |azimuth_rad| OffsetBiases {
         range_m,
         range_gain,
-        azimuth_rad: azimuth_minus_yaw_rad,
+        azimuth_rad,
         elevation_rad,
     };
-    let xp = remove_offsets(m, &offset);
     match pitch_roll_rad {
-        None => xp,
+        None => remove_offsets(m, &offset(azimuth_minus_yaw_rad)),
         Some((pitch_rad, roll_rad)) => {
-            AttitudeBiases {
+            // Not validated: a non-finite angle gives a non-finite point, as without pitch.
+            let a = AttitudeBiases {
                 yaw_rad: 0.0,
                 pitch_rad,
                 roll_rad,
-            }
-            .platform_to_enu()
-                * xp
+                merged_azimuth_rad: Some(azimuth_minus_yaw_rad),
+            };
+            a.platform_to_enu() * remove_offsets(m, &offset(0.0))
         }
     }
 }
 
 /// The merged model's angles exactly equivalent to an azimuth offset and an attitude: the
-/// `(Δθ', Δη', Δψ')` for which [`rectify_merged`] (azimuth offset `Δθ'` inside the platform,
-/// yaw zero, pitch `Δη'`, roll `Δψ'`) rotates every plot as [`rectify`] does with azimuth offset
-/// `azimuth_rad` and attitude `attitude`.
+/// `(Δθ', Δη', Δψ')` whose merged-chart rotation ([`AttitudeBiases::merged`], used by
+/// [`rectify_merged`]) turns every plot as [`rectify`] does with azimuth offset `azimuth_rad`
+/// and attitude `attitude`.
 ///
-/// Both rectifications apply one rotation to the offset-corrected plot: `T_Δφ T_Δη T_Δψ T_Δφ(−Δθ)`
-/// (an azimuth offset turns the plot about the platform's vertical, as a yaw of `−Δθ` inside the
-/// attitude would) and `T_Δη' T_Δψ' T_Δφ(−Δθ')`. Any rotation has one such pitch–roll–azimuth
-/// decomposition (for `|Δψ'| < 90°`), which this function computes. To first order
-/// `Δθ' = Δθ − Δφ`, `Δη' = Δη`, `Δψ' = Δψ` (Proposition 1); at second order the yaw turns the
-/// pitch and roll axes: for yaw 2°, pitch 1°, roll 1° and no azimuth offset,
-/// `(Δθ', Δη', Δψ') ≈ (−2.00002°, 0.9645°, 1.0343°)`.
+/// Both rectifications apply one rotation to the plot with its range and elevation offsets
+/// removed: `Q = T_p2ENU T_Δφ(−Δθ)` (an azimuth offset turns the plot about the platform's
+/// vertical, as a yaw of `−Δθ` inside the attitude would) and `exp([ω]×)`; so
+/// `ω = (Δη', −Δψ', Δθ')` is the rotation vector of `Q`. To first order `Δθ' = Δθ − Δφ`,
+/// `Δη' = Δη`, `Δψ' = Δψ` (Proposition 1); beyond it, for yaw 2°, pitch 1°, roll 1° and no
+/// azimuth offset, `(Δθ', Δη', Δψ') ≈ (−2.00863°, 0.98242°, 1.01733°)` (the Euler chart
+/// `T_Δη' T_Δψ' T_Δφ(−Δθ')` would give (−2.00002°, 0.9645°, 1.0343°)).
 pub fn merged_equivalent(azimuth_rad: f64, attitude: &AttitudeBiases) -> MergedAngles {
     let inner = AttitudeBiases {
         yaw_rad: -azimuth_rad,
         pitch_rad: 0.0,
         roll_rad: 0.0,
+        merged_azimuth_rad: None,
     };
-    let q = attitude.platform_to_enu() * inner.platform_to_enu();
-    // Q T_Δφ(c) = T_Δη' T_Δψ' has a zero in row 0, column 1.
-    let c = (-q[(0, 1)]).atan2(q[(0, 0)]);
-    let p = q * AttitudeBiases {
-        yaw_rad: c,
-        pitch_rad: 0.0,
-        roll_rad: 0.0,
-    }
-    .platform_to_enu();
+    let w = attitude::rotation_vector_of(&(attitude.platform_to_enu() * inner.platform_to_enu()));
     MergedAngles {
-        azimuth_minus_yaw_rad: c,
-        pitch_rad: p[(2, 1)].atan2(p[(1, 1)]),
-        roll_rad: (-p[(0, 2)]).atan2(p[(0, 0)]),
+        azimuth_minus_yaw_rad: w.z,
+        pitch_rad: w.x,
+        roll_rad: -w.y,
     }
 }
 
 /// The merged model's angles of one radar (see [`merged_equivalent`]), radians.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MergedAngles {
-    /// The merged azimuth angle `Δθ'` (first order `Δθ − Δφ`), applied as an azimuth offset.
+    /// The merged azimuth angle `Δθ'` (first order `Δθ − Δφ`): the rotation vector's vertical
+    /// component.
     pub azimuth_minus_yaw_rad: f64,
-    /// Pitch `Δη'` with yaw zero.
+    /// Pitch `Δη'` (first order `Δη`): the rotation vector's East component.
     pub pitch_rad: f64,
-    /// Roll `Δψ'` with yaw zero.
+    /// Roll `Δψ'` (first order `Δψ`): minus the rotation vector's North component.
     pub roll_rad: f64,
 }
 

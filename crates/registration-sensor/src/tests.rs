@@ -114,15 +114,20 @@ fn single_rotations_have_the_papers_signs() {
 #[test]
 fn merged_equivalent_rectifies_as_the_full_model() {
     let deg = |d: f64| d.to_radians();
-    // The numbers: yaw 2°, pitch 1°, roll 1°, no azimuth offset.
+    // The attitude: yaw 2°, pitch 1°, roll 1°, no azimuth offset. First order
+    // (−2°, 1°, 1°); the rotation vector's components differ at second order.
     let a = AttitudeBiases::from_degrees(2.0, 1.0, 1.0).unwrap();
     let m = merged_equivalent(0.0, &a);
-    assert!(
-        (m.azimuth_minus_yaw_rad.to_degrees() + 2.00002).abs() < 5e-6,
-        "{m:?}"
-    );
-    assert!((m.pitch_rad.to_degrees() - 0.9645).abs() < 5e-4, "{m:?}");
-    assert!((m.roll_rad.to_degrees() - 1.0343).abs() < 5e-4, "{m:?}");
+    let got = [m.azimuth_minus_yaw_rad, m.pitch_rad, m.roll_rad].map(f64::to_degrees);
+    for (g, first) in got.iter().zip([-2.0, 1.0, 1.0]) {
+        assert!(
+            (g - first).abs() < 0.02 && (g - first).abs() > 1e-4,
+            "{got:?}"
+        );
+    }
+    // The merged rotation is the full model's rotation.
+    let merged = AttitudeBiases::merged(m.azimuth_minus_yaw_rad, m.pitch_rad, m.roll_rad).unwrap();
+    assert!((merged.platform_to_enu() - a.platform_to_enu()).norm() < 1e-15);
     // Any plot is rectified to the same point by both parametrisations.
     for (az, yaw, pitch, roll) in [
         (2.0, 2.0, 1.0, 1.0),
@@ -146,11 +151,11 @@ fn merged_equivalent_rectifies_as_the_full_model() {
             assert!((full - merged).norm() < 1e-9 * r, "{full} vs {merged}");
         }
     }
-    // No yaw, no azimuth offset: nothing moves.
-    let a = AttitudeBiases::from_degrees(0.0, 1.0, -2.0).unwrap();
-    let e = merged_equivalent(0.0, &a);
-    assert!((e.pitch_rad - deg(1.0)).abs() < 1e-15 && (e.roll_rad + deg(2.0)).abs() < 1e-15);
-    assert!(e.azimuth_minus_yaw_rad.abs() < 1e-15);
+    // An azimuth offset and a yaw alone turn about the vertical only: exactly Δθ − Δφ, no tilt.
+    let a = AttitudeBiases::from_degrees(3.0, 0.0, 0.0).unwrap();
+    let e = merged_equivalent(deg(1.25), &a);
+    assert!((e.azimuth_minus_yaw_rad - deg(1.25 - 3.0)).abs() < 1e-16);
+    assert!(e.pitch_rad == 0.0 && e.roll_rad == 0.0, "{e:?}");
 }
 
 #[test]

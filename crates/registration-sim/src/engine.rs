@@ -447,6 +447,13 @@ impl Study {
             for (r, fix) in fixes.iter().enumerate() {
                 let rotation = (fix.attitude != AttitudeBiases::default())
                     .then(|| fix.attitude.platform_to_enu());
+                // The merged chart carries the azimuth in the rotation: without pitch and roll
+                // the plot still turns by it about the vertical.
+                let azimuth_only = fix
+                    .attitude
+                    .merged_azimuth_rad()
+                    .and_then(|c| AttitudeBiases::merged(c, 0.0, 0.0).ok())
+                    .map(|a| a.platform_to_enu());
                 let mut s = [Vector3::zeros(); 2];
                 for (ti, enu) in record.target_enu_m.iter().enumerate() {
                     let xp = rectify_offsets(&plot(ti, r), &fix.offset);
@@ -454,8 +461,12 @@ impl Study {
                         Some(t) => t * xp,
                         None => xp,
                     };
+                    let without = match &azimuth_only {
+                        Some(t) => t * xp,
+                        None => xp,
+                    };
                     s[0] += (with - enu[r]).map(sq);
-                    s[1] += (xp - enu[r]).map(sq);
+                    s[1] += (without - enu[r]).map(sq);
                 }
                 for (v, sv) in s.iter().enumerate().take(variants) {
                     for axis in 0..3 {

@@ -73,6 +73,17 @@ fn run_any(
 
 /// RMSE over runs divided by the root mean CRLB, per component.
 fn efficiency(outcomes: &[Outcome], truth: &[f64]) -> Vec<f64> {
+    efficiency_and_runs(outcomes, truth)
+        .into_iter()
+        .map(|(r, _)| r)
+        .collect()
+}
+
+/// Per component, RMSE/√CRLB (`√(Σe²/ΣCRLB)`) and the effective number of runs
+/// `(ΣCRLB)²/ΣCRLB²`: the runs' bounds differ, and `Σe²/ΣCRLB` of an efficient, Gaussian
+/// estimator is then a weighted sum of χ²₁ whose spread is that of `χ²_d/d` with `d` the
+/// effective number (Satterthwaite), not the count of runs.
+fn efficiency_and_runs(outcomes: &[Outcome], truth: &[f64]) -> Vec<(f64, f64)> {
     (0..truth.len())
         .map(|k| {
             let sq: f64 = outcomes
@@ -80,16 +91,17 @@ fn efficiency(outcomes: &[Outcome], truth: &[f64]) -> Vec<f64> {
                 .map(|o| (o.solution.state[k] - truth[k]).powi(2))
                 .sum();
             let b: f64 = outcomes.iter().map(|o| o.crlb[k]).sum();
-            (sq / b).sqrt()
+            let b2: f64 = outcomes.iter().map(|o| o.crlb[k].powi(2)).sum();
+            ((sq / b).sqrt(), b * b / b2)
         })
         .collect()
 }
 
 /// The 99% band of `sqrt(χ²_d / d)`: RMSE/√CRLB of an efficient, Gaussian estimator over `d`
-/// runs.
-fn ratio_band(d: usize) -> (f64, f64) {
-    let chi = ChiSquared::new(d as f64).unwrap();
-    let q = |p: f64| (chi.inverse_cdf(p) / d as f64).sqrt();
+/// (effective) runs.
+fn ratio_band(d: f64) -> (f64, f64) {
+    let chi = ChiSquared::new(d).unwrap();
+    let q = |p: f64| (chi.inverse_cdf(p) / d).sqrt();
     (q(0.005), q(0.995))
 }
 
@@ -165,20 +177,24 @@ fn merged_truth_is_the_exact_models_fixed_point() {
 #[test]
 fn ml_reaches_the_crlb_on_the_offsets_at_arcminute_noise() {
     let mut sc = scenario("paper-2013-arcmin.toml");
-    sc.runs = 40;
+    sc.runs = 100;
     let study = Study::new(sc).unwrap();
     let model = BiasModel::merged_for(2);
     let truth = model.true_state(study.truth());
     let o = run_all(&study, &model, &MaximumLikelihood::ml(&model, 2), false);
-    let ratio = efficiency(&o, &truth);
-    let (lo, hi) = ratio_band(o.len());
-    for (c, r) in model.components().iter().zip(&ratio) {
-        eprintln!("{:26} RMSE/sqrt(CRLB) {r:.3}", c.key());
-    }
-    // The radars' offsets; pitch and roll share the weakly determined common rotation about
-    // the baseline (see the ML module docs) and are reported, not asserted.
-    for (c, r) in model.components().iter().zip(&ratio).take(8) {
-        assert!(*r > lo && *r < hi, "{}: {r} not in [{lo}, {hi}]", c.key());
+    assert_eq!(o.len(), 100, "ML converges on every run");
+    for (c, (r, d)) in model
+        .components()
+        .iter()
+        .zip(efficiency_and_runs(&o, &truth))
+    {
+        let (lo, hi) = ratio_band(d);
+        eprintln!(
+            "{:26} RMSE/sqrt(CRLB) {r:.3}, band [{lo:.3}, {hi:.3}] ({d:.0} runs)",
+            c.key()
+        );
+        // Every merged component, angles in the merged chart (rotation vector).
+        assert!(r > lo && r < hi, "{}: {r} not in [{lo}, {hi}]", c.key());
     }
 }
 
