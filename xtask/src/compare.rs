@@ -217,8 +217,9 @@ fn report(sc: &Scenario, c: &Comparison, seconds: f64, figs: &[(String, String)]
     );
     let _ = writeln!(
         s,
-        "Errors are stated in the merged model's exact parametrisation (azimuth offset inside the \
-         attitude, yaw zero; see `registration_sensor::merged_equivalent`). Estimators that \
+        "Errors are stated in the merged model's exact parametrisation (azimuth−yaw, pitch and \
+         roll the rotation vector of the platform's bias rotation; see \
+         `registration_sensor::merged_equivalent`). Estimators that \
          estimate azimuth and yaw apart (kf-aam, abcm-srukf) are converted exactly; kf-obem has no \
          pitch and roll and is compared on its own components. The bound is the Fisher information \
          of the merged model at the true biases and targets, per run; its root mean over runs is \

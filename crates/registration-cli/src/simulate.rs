@@ -305,7 +305,7 @@ fn truth_section(s: &mut String, name: &str, r: &RadarSpec, timing: &RadarTiming
         let m = registration_sensor::merged_equivalent(radar.offset.azimuth_rad(), &radar.attitude);
         let _ = writeln!(
             s,
-            "\n# The merged model's exact equivalent (azimuth offset inside the attitude, yaw 0):\n\
+            "\n# The merged model's exact equivalent (the rotation vector of the platform's rotation):\n\
              # what a model with azimuth_minus_yaw, pitch and roll estimates (first order: the above).\n\
              [{name}.merged]"
         );

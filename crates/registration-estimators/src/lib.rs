@@ -53,9 +53,11 @@
 //!   ([`MisfitModel`], χ² with `3(k − 1)` degrees of freedom at the truth), robust to an outlier
 //!   among the first updates (module docs in `gate.rs`).
 //!
-//! The merged model's angles are stated exactly: its `Δθ−Δφ` is an azimuth offset inside the
-//! attitude with yaw zero, and its truth is the rotation-equivalent triple of
-//! `registration_sensor::merged_equivalent` ([`BiasModel::true_state`]).
+//! The merged model's angles are stated exactly: with pitch and roll, its `Δθ−Δφ`, pitch and roll
+//! are the rotation vector of the platform's bias rotation ([`merged_chart`],
+//! `registration_sensor::AttitudeBiases::merged`, whose docs say why this chart), and its truth
+//! is the rotation-equivalent triple of `registration_sensor::merged_equivalent`
+//! ([`BiasModel::true_state`]).
 //!
 //! # Bias models are layouts
 //!

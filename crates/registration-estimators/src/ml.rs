@@ -60,10 +60,12 @@ pub struct GaussNewton {
 }
 
 impl Default for GaussNewton {
-    /// 100 iterations, steps below 10⁻⁴ σ.
+    /// 1000 iterations, steps below 10⁻⁴ σ. Well-determined models converge in a few; with
+    /// 0.5° plots the merged model's weak rotation about the baseline took up to 468 (100 runs
+    /// of the paper's scenario, all converged).
     fn default() -> Self {
         Self {
-            max_iterations: 100,
+            max_iterations: 1000,
             step_tolerance: 1e-4,
         }
     }

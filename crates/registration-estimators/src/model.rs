@@ -196,10 +196,11 @@ impl BiasModel {
     }
     /// The true state vector (m, 1, rad), given every radar's true biases.
     ///
-    /// A radar whose merged azimuth `Δθ−Δφ`, pitch and roll are all in the model is stated in the
-    /// exact parametrisation of the merged model ([`registration_sensor::merged_equivalent`]:
-    /// the azimuth offset inside the attitude, yaw zero), the one its exact-model estimators and
-    /// rectification use; to first order it is `(Δθ − Δφ, Δη, Δψ)`. Every other component is its
+    /// A radar whose merged azimuth `Δθ−Δφ`, pitch and roll are all in the model (and not its
+    /// yaw: [`crate::merged_chart`]) is stated in the exact parametrisation of the merged model
+    /// ([`registration_sensor::merged_equivalent`]: the rotation vector of the platform's
+    /// rotation), the one its estimators and rectification use; to first order it is
+    /// `(Δθ − Δφ, Δη, Δψ)`. Every other component is its
     /// [`Component::true_value`].
     pub fn true_state(&self, truth: &[TrueBiases]) -> Vec<f64> {
         exact_true_state(&self.components, truth)
