@@ -3,7 +3,14 @@
 //!
 //! ```sh
 //! cargo run --release -p registration-sim --example efficiency -- scenarios/paper-2013-arcmin.toml 500 ml
+//! cargo run --release -p registration-sim --example efficiency -- scenarios/paper-2013-arcmin.toml 500 ml 20
 //! ```
+//!
+//! `RUNS` is a count (runs 0..RUNS) or a range `A..B`. With a fourth argument `DRAWS`, each run's geometry (its truth) is kept and its plots' noise
+//! drawn `DRAWS` times afresh ([`Study::with_redrawn_epochs`]); every sum below is then over the
+//! runs and draws, so `Σe²/ΣCRLB` is `Σ_g MSE_g / Σ_g CRLB_g` over the geometries, free of the luck
+//! of one draw in the runs with the largest bounds (standard errors treat the draws as
+//! independent runs).
 //!
 //! Printed per component: the mean error over the RMSE (a bias shows here); the mean over runs
 //! of `e²/σ²` with the estimator's own σ; and, as `compare-estimators` reports them
@@ -22,8 +29,9 @@
 
 use nalgebra::{DMatrix, DVector};
 use registration_estimators::{
-    BatchEstimator, BiasModel, ComponentKind, EpochSlice, FilterError, FisherInformation,
+    BatchEstimator, BiasModel, ComponentKind, Epoch, EpochSlice, FilterError, FisherInformation,
 };
+use registration_frames::Ecef;
 use registration_sim::compare::{Contender, EfficiencySums};
 use registration_sim::{Scenario, Study};
 
@@ -38,17 +46,34 @@ struct Sums {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let [path, runs, name] = args.as_slice() else {
-        eprintln!(
-            "usage: efficiency SCENARIO RUNS ESTIMATOR (kf-merged, ukf-merged, map, ml, ...)"
-        );
-        std::process::exit(2)
+    let (path, runs, name, draws) = match args.as_slice() {
+        [p, r, n] => (p, r, n, None),
+        [p, r, n, d] => (p, r, n, Some(d)),
+        _ => {
+            eprintln!(
+                "usage: efficiency SCENARIO RUNS|A..B ESTIMATOR [DRAWS] (estimators: kf-merged, ukf-merged, map, ml, ...)"
+            );
+            std::process::exit(2)
+        }
     };
     let fail = |e: &dyn std::fmt::Display| -> ! {
         eprintln!("{e}");
         std::process::exit(2)
     };
-    let runs: usize = runs.parse().unwrap_or_else(|e| fail(&e));
+    // `N` for runs 0..N, or `A..B`.
+    let runs: std::ops::Range<usize> = match runs.split_once("..") {
+        Some((a, b)) => {
+            a.parse().unwrap_or_else(|e| fail(&e))..b.parse().unwrap_or_else(|e| fail(&e))
+        }
+        None => 0..runs.parse().unwrap_or_else(|e| fail(&e)),
+    };
+    if runs.is_empty() {
+        fail(&"RUNS is empty: give N (runs 0..N) or A..B with A < B");
+    }
+    let draws: Option<u64> = draws.map(|d| match d.parse() {
+        Ok(d) if d > 0 => d,
+        _ => fail(&format!("DRAWS must be a positive integer, not `{d}`")),
+    });
     let scenario = Scenario::load(std::path::Path::new(path)).unwrap_or_else(|e| fail(&e));
     let study = Study::new(scenario).unwrap_or_else(|e| fail(&e));
     let radars = study.radars().len();
@@ -70,19 +95,29 @@ fn main() {
     let mut sums = vec![Sums::default(); n];
     let (mut used, mut failed) = (0usize, 0usize);
     let mut errors: Vec<Vec<f64>> = Vec::new();
-    for run in 0..runs {
-        let solved = study
-            .with_epochs(run, |epochs, targets| {
-                let mut fisher = FisherInformation::new(&merged, radars)?;
-                for (epoch, target) in epochs.iter().zip(targets) {
-                    fisher.add(epoch, &truth, target)?;
-                }
-                let batch = contender.batch(&prior, radars);
-                let solution = batch.estimate(&mut EpochSlice(epochs), &mut |_| {});
-                Ok::<_, FilterError>(fisher.crlb().zip(solution.ok()))
-            })
-            .unwrap_or_else(|e| fail(&e))
-            .unwrap_or_else(|e| fail(&e));
+    let solve = |epochs: &[Epoch<'_>], targets: &[Ecef]| {
+        let mut fisher = FisherInformation::new(&merged, radars)?;
+        for (epoch, target) in epochs.iter().zip(targets) {
+            fisher.add(epoch, &truth, target)?;
+        }
+        let batch = contender.batch(&prior, radars);
+        let solution = batch.estimate(&mut EpochSlice(epochs), &mut |_| {});
+        Ok::<_, FilterError>(fisher.crlb().zip(solution.ok()))
+    };
+    let cases: Vec<(usize, Option<u64>)> = runs
+        .clone()
+        .flat_map(|run| match draws {
+            None => vec![(run, None)],
+            Some(d) => (0..d).map(|draw| (run, Some(draw))).collect(),
+        })
+        .collect();
+    for (run, draw) in cases {
+        let solved = match draw {
+            None => study.with_epochs(run, solve),
+            Some(draw) => study.with_redrawn_epochs(run, draw, solve),
+        }
+        .unwrap_or_else(|e| fail(&e))
+        .unwrap_or_else(|e| fail(&e));
         let Some((crlb, solution)) = solved else {
             failed += 1;
             continue;
@@ -99,10 +134,17 @@ fn main() {
         }
     }
     let u = used as f64;
-    println!(
-        "{name} on {}: {used} runs ({failed} failed)",
-        study.scenario().name
-    );
+    match draws {
+        None => println!(
+            "{name} on {}: {used} runs ({failed} failed)",
+            study.scenario().name
+        ),
+        Some(d) => println!(
+            "{name} on {}: {} geometries (runs {runs:?}) × {d} noise draws, {used} solved ({failed} failed)",
+            study.scenario().name,
+            runs.len()
+        ),
+    }
     println!(
         "{:26} {:>10} {:>9} {:>16} {:>16} {:>9}",
         "component", "mean/RMSE", "e²/σ²", "e²/CRLB ± se", "Σe²/ΣCRLB ± se", "eff. runs"

@@ -63,6 +63,7 @@ pub mod bounds;
 pub mod compare;
 
 mod exact;
+mod redraw;
 pub mod shard;
 pub mod sweep;
 

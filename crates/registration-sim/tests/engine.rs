@@ -283,3 +283,61 @@ fn simd_lanes_give_the_numbers_of_one_filter_per_run() {
     let replay_each = study.clone().with_lanes(false).replay(5).unwrap();
     assert_eq!(replay, replay_each);
 }
+
+#[test]
+fn redrawn_plots_keep_the_truth_and_differ_only_in_their_noise() {
+    use registration_frames::Ecef;
+    let mut sc = common::paper();
+    sc.runs = 2;
+    let study = registration_sim::Study::new(sc).unwrap();
+    // (time, radar, range, azimuth, elevation) of every plot, and the epochs' targets.
+    type Plots = (Vec<(f64, usize, f64, f64, f64)>, Vec<Ecef>);
+    let plots = |epochs: &[registration_estimators::Epoch<'_>], targets: &[Ecef]| -> Plots {
+        let p = epochs
+            .iter()
+            .flat_map(|e| {
+                e.sightings.iter().map(|s| {
+                    let m = &s.observation.measurement;
+                    (
+                        e.time_s,
+                        s.radar,
+                        m.range_m(),
+                        m.azimuth_rad(),
+                        m.elevation_rad(),
+                    )
+                })
+            })
+            .collect();
+        (p, targets.to_vec())
+    };
+    let own = study.with_epochs(1, plots).unwrap();
+    let a = study.with_redrawn_epochs(1, 0, plots).unwrap();
+    let again = study.with_redrawn_epochs(1, 0, plots).unwrap();
+    let b = study.with_redrawn_epochs(1, 1, plots).unwrap();
+    assert_eq!(a, again, "the same draw gives the same plots");
+    for other in [&a, &b] {
+        assert_eq!(other.1, own.1, "the targets are the run's");
+        assert_eq!(
+            other.0.len(),
+            own.0.len(),
+            "no plot of this run leaves the model"
+        );
+    }
+    // Each plot differs from the run's own by about two noise σ (the difference of two draws),
+    // never by much more, and the two draws differ from each other.
+    let mut z2 = 0.0;
+    for ((x, y), w) in own.0.iter().zip(&a.0).zip(&b.0) {
+        assert_eq!((x.0, x.1), (y.0, y.1));
+        let noise = study.radars()[x.1].noise;
+        assert_ne!(y.2, w.2);
+        let dr = (y.2 - x.2) / noise.range_m();
+        let de = (y.4 - x.4) / noise.elevation_rad();
+        assert!(dr.abs() < 12.0 && de.abs() < 12.0, "{dr} {de}");
+        z2 += (dr * dr + de * de) / 2.0;
+    }
+    let mean = z2 / own.0.len() as f64;
+    assert!(
+        (1.6..2.4).contains(&mean),
+        "mean squared difference {mean} (2 expected)"
+    );
+}

@@ -5,9 +5,10 @@ mod common;
 
 use common::{Source, epochs_of, paper, scenario};
 use registration_estimators::{
-    AnyBatch, BatchEstimator, BiasModel, Component, Estimator, FilterError, FisherInformation,
-    MaximumLikelihood, Method, Solution, WarmStart,
+    AnyBatch, BatchEstimator, BiasModel, Component, Epoch, EpochSlice, Estimator, FilterError,
+    FisherInformation, MaximumLikelihood, Method, Solution, WarmStart,
 };
+use registration_frames::Ecef;
 use registration_sim::{Scenario, Study};
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
@@ -194,6 +195,75 @@ fn ml_reaches_the_crlb_on_the_offsets_at_arcminute_noise() {
             c.key()
         );
         // Every merged component, angles in the merged chart (rotation vector).
+        assert!(r > lo && r < hi, "{}: {r} not in [{lo}, {hi}]", c.key());
+    }
+}
+
+#[test]
+fn ml_reaches_the_crlb_on_the_least_determined_geometry() {
+    // A study's RMSE/√CRLB is decided by the runs with the largest bounds (radar 2's range offset
+    // and gain, where its target keeps to a narrow band of ranges, have bounds tens of times the
+    // median) and, in each, by one noise draw. Here the run of the first 100 whose range offset 2
+    // is the least determined, its truth kept and its plots' noise drawn 100 times afresh: ML's
+    // errors over the draws against that geometry's bound, every merged component.
+    let mut sc = scenario("paper-2013-arcmin.toml");
+    sc.runs = 100;
+    let study = Study::new(sc).unwrap();
+    let model = BiasModel::merged_for(2);
+    let truth = model.true_state(study.truth());
+    let n = model.len();
+    let crlb = |epochs: &[Epoch<'_>], targets: &[Ecef]| {
+        let mut fisher = FisherInformation::new(&model, 2).unwrap();
+        for (e, t) in epochs.iter().zip(targets) {
+            fisher.add(e, &truth, t).unwrap();
+        }
+        let c = fisher.crlb().expect("the model is observable");
+        (0..n).map(|k| c[(k, k)]).collect::<Vec<f64>>()
+    };
+    let ro2 = model
+        .components()
+        .iter()
+        .position(|c| c.key() == "range_offset_2_m")
+        .unwrap();
+    let bounds: Vec<f64> = (0..100)
+        .map(|run| study.with_epochs(run, |e, t| crlb(e, t)[ro2]).unwrap())
+        .collect();
+    let worst = (0..100)
+        .max_by(|&a, &b| bounds[a].total_cmp(&bounds[b]))
+        .unwrap();
+    let median = {
+        let mut b = bounds.clone();
+        b.sort_by(f64::total_cmp);
+        b[50]
+    };
+    eprintln!(
+        "run {worst}: √CRLB of range offset 2 {:.1} m, {:.1} times the median",
+        bounds[worst].sqrt(),
+        (bounds[worst] / median).sqrt()
+    );
+    let ml = MaximumLikelihood::ml(&model, 2);
+    let o: Vec<Outcome> = (0..100)
+        .map(|draw| {
+            study
+                .with_redrawn_epochs(worst, draw, |e, t| Outcome {
+                    solution: ml
+                        .estimate(&mut EpochSlice(e), &mut |_| {})
+                        .unwrap_or_else(|err| panic!("draw {draw}: {err}")),
+                    crlb: crlb(e, t),
+                })
+                .unwrap()
+        })
+        .collect();
+    for (c, (r, d)) in model
+        .components()
+        .iter()
+        .zip(efficiency_and_runs(&o, &truth))
+    {
+        let (lo, hi) = ratio_band(d);
+        eprintln!(
+            "{:26} RMSE/sqrt(CRLB) {r:.3}, band [{lo:.3}, {hi:.3}] ({d:.0} draws)",
+            c.key()
+        );
         assert!(r > lo && r < hi, "{}: {r} not in [{lo}, {hi}]", c.key());
     }
 }
