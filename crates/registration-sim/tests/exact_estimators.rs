@@ -184,17 +184,19 @@ fn ml_reaches_the_crlb_on_the_offsets_at_arcminute_noise() {
     let truth = model.true_state(study.truth());
     let o = run_all(&study, &model, &MaximumLikelihood::ml(&model, 2), false);
     assert_eq!(o.len(), 100, "ML converges on every run");
-    for (c, (r, d)) in model
-        .components()
-        .iter()
-        .zip(efficiency_and_runs(&o, &truth))
-    {
+    // Every merged component, angles in the merged chart (rotation vector).
+    assert_within_the_band(&model, &o, &truth, "runs");
+}
+
+/// Every component's RMSE/√CRLB within the 99% band of an efficient estimator over the
+/// outcomes' effective number (`what`: runs or draws).
+fn assert_within_the_band(model: &BiasModel, o: &[Outcome], truth: &[f64], what: &str) {
+    for (c, (r, d)) in model.components().iter().zip(efficiency_and_runs(o, truth)) {
         let (lo, hi) = ratio_band(d);
         eprintln!(
-            "{:26} RMSE/sqrt(CRLB) {r:.3}, band [{lo:.3}, {hi:.3}] ({d:.0} runs)",
+            "{:26} RMSE/sqrt(CRLB) {r:.3}, band [{lo:.3}, {hi:.3}] ({d:.0} {what})",
             c.key()
         );
-        // Every merged component, angles in the merged chart (rotation vector).
         assert!(r > lo && r < hi, "{}: {r} not in [{lo}, {hi}]", c.key());
     }
 }
@@ -254,18 +256,7 @@ fn ml_reaches_the_crlb_on_the_least_determined_geometry() {
                 .unwrap()
         })
         .collect();
-    for (c, (r, d)) in model
-        .components()
-        .iter()
-        .zip(efficiency_and_runs(&o, &truth))
-    {
-        let (lo, hi) = ratio_band(d);
-        eprintln!(
-            "{:26} RMSE/sqrt(CRLB) {r:.3}, band [{lo:.3}, {hi:.3}] ({d:.0} draws)",
-            c.key()
-        );
-        assert!(r > lo && r < hi, "{}: {r} not in [{lo}, {hi}]", c.key());
-    }
+    assert_within_the_band(&model, &o, &truth, "draws");
 }
 
 fn model_of(keys: &[&str]) -> BiasModel {
