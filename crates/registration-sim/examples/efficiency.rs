@@ -6,11 +6,11 @@
 //! cargo run --release -p registration-sim --example efficiency -- scenarios/paper-2013-arcmin.toml 500 ml 20
 //! ```
 //!
-//! `RUNS` is a count (runs 0..RUNS) or a range `A..B`. With a fourth argument `DRAWS`, each
-//! run's geometry (its truth) is kept and its plots' noise drawn `DRAWS` times afresh
-//! ([`Study::with_redrawn_epochs`]); every sum below is then over the runs and draws, so `Σe²/ΣCRLB` is `Σ_g MSE_g / Σ_g CRLB_g` over the geometries, free of the luck
-//! of one draw in the runs with the largest bounds (standard errors treat the draws as
-//! independent runs).
+//! `RUNS` is a count (runs 0..RUNS) or a range `A..B`. With a fourth argument `DRAWS`, each run's
+//! geometry (its truth) is kept and its plots' noise drawn `DRAWS` times afresh
+//! ([`Study::with_redrawn_epochs`]); every sum below is then over the runs and draws, so
+//! `Σe²/ΣCRLB` is `Σ_g MSE_g / Σ_g CRLB_g` over the geometries, free of the luck of one draw in the
+//! runs with the largest bounds (standard errors treat the draws as independent runs).
 //!
 //! Printed per component: the mean error over the RMSE (a bias shows here); the mean over runs
 //! of `e²/σ²` with the estimator's own σ; and, as `compare-estimators` reports them
