@@ -25,7 +25,8 @@ impl Study {
     /// per run and draw). Each plot is measured afresh by its radar's sensor model
     /// ([`registration_sensor::Radar::measure_ecef`]) at the target's true position; a plot the
     /// new noise takes outside the sensor model (past the zenith, a negative range) is left out,
-    /// and so is an epoch left with fewer than two plots, with its target.
+    /// and so is an epoch left with fewer than two plots, with its target (a plot the run's own
+    /// noise left out is not tried again).
     ///
     /// # Errors
     ///

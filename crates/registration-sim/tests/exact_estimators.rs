@@ -66,7 +66,7 @@ fn run_any(
             .unwrap_or_else(|e| panic!("run {run}: {e}"));
             Outcome {
                 solution,
-                crlb: (0..model.len()).map(|k| crlb[(k, k)]).collect(),
+                crlb: crlb.diagonal().iter().copied().collect(),
             }
         })
         .collect()
@@ -213,14 +213,13 @@ fn ml_reaches_the_crlb_on_the_least_determined_geometry() {
     let study = Study::new(sc).unwrap();
     let model = BiasModel::merged_for(2);
     let truth = model.true_state(study.truth());
-    let n = model.len();
     let crlb = |epochs: &[Epoch<'_>], targets: &[Ecef]| {
         let mut fisher = FisherInformation::new(&model, 2).unwrap();
         for (e, t) in epochs.iter().zip(targets) {
             fisher.add(e, &truth, t).unwrap();
         }
         let c = fisher.crlb().expect("the model is observable");
-        (0..n).map(|k| c[(k, k)]).collect::<Vec<f64>>()
+        c.diagonal().iter().copied().collect::<Vec<f64>>()
     };
     let ro2 = model
         .components()
