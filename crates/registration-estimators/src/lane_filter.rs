@@ -2,7 +2,9 @@
 //! per Monte Carlo run): the arithmetic of [`crate::KalmanFilter`] on [`F64x4`], lane for lane
 //! bit-identical to [`crate::BiasFilter`] fed the same observations (tested).
 
-use crate::lanes::{F64x4, Factors, LANES, Real, kalman_update, ldl_factors, nees_from_factors};
+use crate::lanes::{
+    F64x4, Factors, LANES, Real, commit, kalman_step, ldl_factors, nees_from_factors,
+};
 use crate::{BiasModel, FilterError, Observation, PriorSigmas};
 
 /// [`LANES`] Kalman filters of a constant state of dimension `N` with 3-D measurements, stored
@@ -10,10 +12,12 @@ use crate::{BiasModel, FilterError, Observation, PriorSigmas};
 #[derive(Debug, Clone)]
 pub struct KalmanLanes<const N: usize> {
     x: [F64x4; N],
-    p: [[F64x4; N]; N],
-    factors: Factors<F64x4, N>,
-    next: [[F64x4; N]; N],
-    scratch: Factors<F64x4, N>,
+    /// The covariance (`p[cur]`) and the working space of the next update (`p[1 − cur]`).
+    p: [[[F64x4; N]; N]; 2],
+    /// The factors of `p[cur]` (`factors[cur]`) and working space.
+    factors: [Factors<F64x4, N>; 2],
+    /// Which of the two buffers holds the state; an update that every lane commits flips it.
+    cur: usize,
     updates: [usize; LANES],
 }
 
@@ -32,10 +36,9 @@ impl<const N: usize> KalmanLanes<N> {
         }
         Ok(Self {
             x,
-            p,
-            factors,
-            next: [[F64x4::default(); N]; N],
-            scratch: Factors::zeros(),
+            p: [p, [[F64x4::default(); N]; N]],
+            factors: [factors, Factors::zeros()],
+            cur: 0,
             updates: [0; LANES],
         })
     }
@@ -51,17 +54,20 @@ impl<const N: usize> KalmanLanes<N> {
         r: &[[F64x4; 3]; 3],
         active: [bool; LANES],
     ) -> [Result<(), FilterError>; LANES] {
-        let m = kalman_update(
-            &mut self.x,
-            &mut self.p,
-            &mut self.factors,
-            &mut self.next,
-            &mut self.scratch,
-            z,
-            h,
-            r,
-            active,
-        );
+        let [p0, p1] = &mut self.p;
+        let [f0, f1] = &mut self.factors;
+        let (p, next, factors, scratch) = if self.cur == 0 {
+            (p0, p1, f0, f1)
+        } else {
+            (p1, p0, f1, f0)
+        };
+        let m = kalman_step(&mut self.x, p, next, scratch, z, h, r, active);
+        if m.committed == [true; LANES] {
+            // What the scalar filter copies, the lanes take by swapping the buffers' roles.
+            self.cur = 1 - self.cur;
+        } else {
+            commit(p, factors, next, scratch, m.committed);
+        }
         std::array::from_fn(|l| {
             if !active[l] {
                 return Ok(());
@@ -90,7 +96,7 @@ impl<const N: usize> KalmanLanes<N> {
     /// Every lane's NEES against the same true state.
     pub fn nees(&self, truth: &[f64; N]) -> [f64; LANES] {
         let e: [F64x4; N] = std::array::from_fn(|i| self.x[i] - F64x4::splat(truth[i]));
-        nees_from_factors(&self.factors, &e).0
+        nees_from_factors(&self.factors[self.cur], &e).0
     }
 }
 

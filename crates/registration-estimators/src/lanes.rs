@@ -293,12 +293,62 @@ fn all_finite<T: Real>(v: &[T]) -> T::Mask {
 /// [`crate::CovarianceUpdate::JosephExpanded`]), checked positive definite by `LDLᵀ` (whose
 /// factors are kept in `factors` for NEES). Only the lanes of `active` that pass every check are
 /// changed; `next_p` and `scratch` are working space (their contents on entry do not matter).
+///
+/// [`kalman_step`] and [`commit`]: the new covariance and factors are copied into `p` and
+/// `factors`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn kalman_update<T: Real, const N: usize>(
     x: &mut [T; N],
     p: &mut [[T; N]; N],
     factors: &mut Factors<T, N>,
+    next_p: &mut [[T; N]; N],
+    scratch: &mut Factors<T, N>,
+    z: &[T; 3],
+    h: &[[T; 3]; N],
+    r: &[[T; 3]; 3],
+    active: T::Mask,
+) -> UpdateMasks<T> {
+    let m = kalman_step(x, p, next_p, scratch, z, h, r, active);
+    if T::all(m.committed) {
+        // (A copy, not a swap, which would move three times as much.)
+        *p = *next_p;
+        *factors = *scratch;
+    } else {
+        commit(p, factors, next_p, scratch, m.committed);
+    }
+    m
+}
+
+/// Takes the lanes of `committed` from `next_p` and `scratch` into `p` and `factors` (the others
+/// keep theirs).
+#[inline(always)]
+pub fn commit<T: Real, const N: usize>(
+    p: &mut [[T; N]; N],
+    factors: &mut Factors<T, N>,
+    next_p: &[[T; N]; N],
+    scratch: &Factors<T, N>,
+    committed: T::Mask,
+) {
+    for i in 0..N {
+        factors.inv_d[i] = T::select(committed, scratch.inv_d[i], factors.inv_d[i]);
+        for j in 0..N {
+            p[j][i] = T::select(committed, next_p[j][i], p[j][i]);
+            factors.l[j][i] = T::select(committed, scratch.l[j][i], factors.l[j][i]);
+        }
+    }
+}
+
+/// The arithmetic of [`kalman_update`] without its last step: the state `x` of the committed
+/// lanes is updated, the new covariance and its factors are written into `next_p` and `scratch`
+/// for every lane, and the caller commits them (by [`commit`], or, where every lane committed,
+/// by taking `next_p` and `scratch` as the new covariance and factors: a study's lanes swap two
+/// buffers instead of copying one into the other).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn kalman_step<T: Real, const N: usize>(
+    x: &mut [T; N],
+    p: &[[T; N]; N],
     next_p: &mut [[T; N]; N],
     scratch: &mut Factors<T, N>,
     z: &[T; 3],
@@ -387,20 +437,6 @@ pub fn kalman_update<T: Real, const N: usize>(
             xi += k[c][i] * nu[c];
         }
         x[i] = T::select(committed, xi, x[i]);
-    }
-    if T::all(committed) {
-        // The common case: every lane takes the update.
-        *p = *next;
-        // (`scratch` is working space: a copy, not a swap, which would move three times as much.)
-        *factors = *scratch;
-    } else {
-        for i in 0..N {
-            factors.inv_d[i] = T::select(committed, scratch.inv_d[i], factors.inv_d[i]);
-            for j in 0..N {
-                p[j][i] = T::select(committed, next[j][i], p[j][i]);
-                factors.l[j][i] = T::select(committed, scratch.l[j][i], factors.l[j][i]);
-            }
-        }
     }
     UpdateMasks {
         finite_z,
