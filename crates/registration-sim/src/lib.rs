@@ -85,6 +85,7 @@ use registration_frames::{EnuFrame, FrameError, Geodetic};
 use registration_sensor::{Measurement, Radar, SensorError};
 use smallvec::SmallVec;
 use std::sync::Arc;
+use std::sync::atomic::Ordering;
 
 /// Runs per block: the unit of work and of summation order.
 pub const BLOCK_RUNS: usize = 8;
@@ -399,7 +400,8 @@ impl Study {
 
     /// Runs `runs` and keeps their per-scan sums exactly: blocks of [`BLOCK_RUNS`] runs from
     /// `runs.start`, each summed in `f64` in run order, the blocks' sums added exactly (in
-    /// block order), so that ranges cut at block boundaries merge into the same bits
+    /// any order and grouping: each thread adds its own blocks), so that ranges cut at block
+    /// boundaries merge into the same bits
     /// ([`Partial::merge`], [`shard`]).
     pub fn run_partial(
         &self,
@@ -413,28 +415,62 @@ impl Study {
             .step_by(BLOCK_RUNS)
             .map(|s| s..(s + BLOCK_RUNS).min(runs.end))
             .collect();
-        let done = std::sync::atomic::AtomicUsize::new(0);
+        let done_runs = std::sync::atomic::AtomicUsize::new(0);
+        let new = || Partial::new(self.metrics.clone(), scans);
+        // Each worker adds its blocks into its own exact sums and the workers' sums are merged:
+        // exact sums do not depend on the grouping, so neither do the bits. Of the blocks that
+        // fail, the first in run order decides the error.
+        type Folded = (Partial, Option<(usize, SimError)>);
+        let first = |a: Option<(usize, SimError)>, b: Option<(usize, SimError)>| match (a, b) {
+            (Some(a), Some(b)) => Some(if b.0 < a.0 { b } else { a }),
+            (a, b) => a.or(b),
+        };
         for batch in blocks.chunks(BATCH_BLOCKS) {
-            let sums: Vec<Result<Accumulator, SimError>> = batch
+            let (partial, failed): Folded = batch
                 .par_iter()
-                .map(|block| {
-                    let mut acc = Accumulator::new(self.metrics.clone(), scans);
-                    let block: Vec<usize> = block.clone().collect();
-                    self.simulate(&block, Mode::Accumulate, |_, r| {
-                        if !r.metrics.is_empty() {
-                            acc.push(r.scan, &r.metrics)
+                .enumerate()
+                // About one fold (one set of exact sums) per thread, not one per block.
+                .with_min_len(
+                    batch
+                        .len()
+                        .div_ceil(2 * rayon::current_num_threads())
+                        .max(1),
+                )
+                .fold(
+                    || (new(), None),
+                    |(mut partial, failed): Folded, (b, block)| {
+                        if failed.is_some() {
+                            return (partial, failed);
                         }
-                    })?;
-                    for _ in &block {
-                        acc.count_run();
-                        progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
-                    }
-                    Ok(acc)
-                })
-                .collect();
-            for s in sums {
-                total.add_block(&s?);
+                        let mut acc = Accumulator::new(self.metrics.clone(), scans);
+                        let block: Vec<usize> = block.clone().collect();
+                        let done = self.simulate(&block, Mode::Accumulate, |_, r| {
+                            if !r.metrics.is_empty() {
+                                acc.push(r.scan, &r.metrics)
+                            }
+                        });
+                        if let Err(e) = done {
+                            return (partial, Some((b, e)));
+                        }
+                        for _ in &block {
+                            acc.count_run();
+                            progress(done_runs.fetch_add(1, Ordering::Relaxed) + 1);
+                        }
+                        partial.add_block(&acc);
+                        (partial, None)
+                    },
+                )
+                .reduce(
+                    || (new(), None),
+                    |(mut a, fa), (b, fb)| {
+                        a.merge(&b).expect("partials of one study");
+                        (a, first(fa, fb))
+                    },
+                );
+            if let Some((_, e)) = failed {
+                return Err(e);
             }
+            total.merge(&partial).expect("partials of one study");
         }
         Ok(total)
     }

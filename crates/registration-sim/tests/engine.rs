@@ -341,3 +341,33 @@ fn redrawn_plots_keep_the_truth_and_differ_only_in_their_noise() {
         "mean squared difference {mean} (2 expected)"
     );
 }
+
+#[test]
+fn the_first_failing_run_decides_the_error_on_any_thread_count() {
+    // Range noise so large that some runs measure a negative range at some scan: each failing
+    // run fails on its own, and the study reports the first of them in run order, whichever
+    // block or thread met it first.
+    let mut s = with_runs(paper(), 40, 30);
+    for ship in &mut s.ships {
+        ship.radar.sigma_range_m = 2.0e4;
+    }
+    let study = Study::new(s).unwrap();
+    let alone: Vec<Option<String>> = (0..40)
+        .map(|k| {
+            study
+                .run_partial(k..k + 1, &|_| {})
+                .err()
+                .map(|e| e.to_string())
+        })
+        .collect();
+    let failing: Vec<usize> = (0..40).filter(|k| alone[*k].is_some()).collect();
+    assert!(
+        failing.len() >= 2 && failing[0] >= 8,
+        "the test needs failures in more than one run, the first beyond block 1: {failing:?}"
+    );
+    let first = alone[failing[0]].clone().unwrap();
+    for threads in [1, 2] {
+        let err = in_pool(threads, || study.run(&|_| {})).unwrap_err();
+        assert_eq!(err.to_string(), first, "{threads} threads");
+    }
+}
