@@ -43,6 +43,8 @@ pub trait Real:
     fn positive_finite(self) -> Self::Mask;
     /// Lanes finite.
     fn finite(self) -> Self::Mask;
+    /// Lane-wise `if o < self { o } else { self }` (the smaller where both are numbers).
+    fn min(self, o: Self) -> Self;
     /// Lane-wise and.
     fn and(a: Self::Mask, b: Self::Mask) -> Self::Mask;
     /// Lane-wise `if m { a } else { b }`.
@@ -70,6 +72,10 @@ impl Real for f64 {
     #[inline(always)]
     fn finite(self) -> bool {
         self.is_finite()
+    }
+    #[inline(always)]
+    fn min(self, o: f64) -> f64 {
+        if o < self { o } else { self }
     }
     #[inline(always)]
     fn and(a: bool, b: bool) -> bool {
@@ -152,6 +158,16 @@ impl Real for F64x4 {
         self.0.map(f64::is_finite)
     }
     #[inline(always)]
+    fn min(self, o: F64x4) -> F64x4 {
+        F64x4(std::array::from_fn(|l| {
+            if o.0[l] < self.0[l] {
+                o.0[l]
+            } else {
+                self.0[l]
+            }
+        }))
+    }
+    #[inline(always)]
     fn and(a: [bool; LANES], b: [bool; LANES]) -> [bool; LANES] {
         std::array::from_fn(|l| a[l] && b[l])
     }
@@ -195,13 +211,18 @@ impl<T: Real, const N: usize> Factors<T, N> {
 /// computing (its values are then meaningless).
 #[inline(always)]
 pub fn ldl_factors<T: Real, const N: usize>(p: &[[T; N]; N], f: &mut Factors<T, N>) -> T::Mask {
-    let mut ok = T::all_true();
+    // Every pivot finite and > 0 exactly where `Σ 0·D_k` is finite (see `all_finite`) and the
+    // smallest pivot is > 0: three vector operations a column instead of a mask each.
+    let zero = T::splat(0.0);
+    let mut non_finite = zero;
+    let mut smallest = T::splat(f64::INFINITY);
     for j in 0..N {
         let mut dj = p[j][j];
         for k in 0..j {
             dj -= f.l[j][k] * f.l[j][k] * f.inv_d[k];
         }
-        ok = T::and(ok, dj.positive_finite());
+        non_finite += dj * zero;
+        smallest = smallest.min(dj);
         f.inv_d[j] = T::splat(1.0) / dj;
         for i in (j + 1)..N {
             let mut v = p[j][i];
@@ -211,7 +232,7 @@ pub fn ldl_factors<T: Real, const N: usize>(p: &[[T; N]; N], f: &mut Factors<T, 
             f.l[i][j] = v;
         }
     }
-    ok
+    T::and(non_finite.finite(), smallest.positive())
 }
 
 /// `eᵀP⁻¹e` from the `LDLᵀ` factors of `P`: `L y = e`, `Σ y_k²/D_k`.
@@ -370,12 +391,15 @@ pub fn kalman_step<T: Real, const N: usize>(
     let zero = T::splat(0.0);
     let mut hp = [[zero; 3]; N];
     for j in 0..N {
+        // (Summed in registers, stored once.)
+        let mut col = [zero; 3];
         for k in 0..N {
             let pkj = p[j][k];
             for c in 0..3 {
-                hp[j][c] += h[k][c] * pkj;
+                col[c] += h[k][c] * pkj;
             }
         }
+        hp[j] = col;
     }
     // S = HPHᵀ + R (upper triangle, mirrored)
     let mut s = *r;

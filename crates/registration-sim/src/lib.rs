@@ -460,17 +460,19 @@ impl Study {
                         (partial, None)
                     },
                 )
-                .reduce(
-                    || (new(), None),
-                    |(mut a, fa), (b, fb)| {
-                        a.merge(&b).expect("partials of one study");
-                        (a, first(fa, fb))
-                    },
-                );
+                .reduce_with(|(mut a, fa), (b, fb)| {
+                    a.merge(&b).expect("partials of one study");
+                    (a, first(fa, fb))
+                })
+                .expect("a batch has blocks");
             if let Some((_, e)) = failed {
                 return Err(e);
             }
-            total.merge(&partial).expect("partials of one study");
+            if total.runs() == 0 {
+                total = partial;
+            } else {
+                total.merge(&partial).expect("partials of one study");
+            }
         }
         Ok(total)
     }
