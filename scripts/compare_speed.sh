@@ -2,11 +2,13 @@
 # The study's speed on one thread against a vectorised numpy implementation of the same work
 # (scripts/numpy_study.py), and a statistical check that both give the same RMSE curves.
 #
-# Usage: scripts/compare_speed.sh [RUNS]   (default 1000; run from anywhere in the repository)
+# Usage: [ROUNDS=5] scripts/compare_speed.sh [RUNS]   (default 1000; from anywhere in the repository)
 # Needs: cargo; python3 >= 3.11 with numpy (pip install numpy, or apt-get install python3-numpy).
-# Prints both times (best of 3 each), their ratio, and the check (exit 1 if it fails).
+# Prints both times (best of ROUNDS each, default 5; the two run alternately, so that a busy minute
+# of a shared machine slows both), their ratio, and the check (exit 1 if it fails).
 set -euo pipefail
 runs="${1:-1000}"
+rounds="${ROUNDS:-5}"
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
 python3 -c "import numpy" 2>/dev/null || {
@@ -21,9 +23,14 @@ bin="${CARGO_TARGET_DIR:-target}/release/examples/paper"
 best() { sort -n | head -1; }
 # One thread for both: rayon's pool, and any BLAS threads numpy might start.
 export RAYON_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
-ours=$(for _ in 1 2 3; do "$bin" "$tmp/scenario.toml" 2>&1 >"$tmp/ours.txt" | sed -n 's/^study: \([0-9.]*\) ms/\1/p'; done | best)
-theirs=$(for _ in 1 2 3; do python3 scripts/numpy_study.py "$tmp/scenario.toml" --se "$tmp/se.json" 2>&1 >"$tmp/numpy.txt" | sed -n 's/^study: \([0-9.]*\) ms/\1/p'; done | best)
-echo "paper-2013, $runs runs x 200 scans, one thread (best of 3):"
+for _ in $(seq "$rounds"); do
+    "$bin" "$tmp/scenario.toml" 2>&1 >"$tmp/ours.txt" | sed -n 's/^study: \([0-9.]*\) ms/\1/p' >>"$tmp/ours.ms"
+    python3 scripts/numpy_study.py "$tmp/scenario.toml" --se "$tmp/se.json" 2>&1 >"$tmp/numpy.txt" |
+        sed -n 's/^study: \([0-9.]*\) ms/\1/p' >>"$tmp/numpy.ms"
+done
+ours=$(best <"$tmp/ours.ms")
+theirs=$(best <"$tmp/numpy.ms")
+echo "paper-2013, $runs runs x 200 scans, one thread (best of $rounds, run alternately):"
 echo "  registration-sim: $ours ms"
 echo "  numpy:            $theirs ms"
 python3 - "$ours" "$theirs" <<PY
