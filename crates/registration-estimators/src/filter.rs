@@ -1,6 +1,6 @@
 //! The constant-state Kalman filter and its registration wrapper.
 
-use crate::lanes::{Factors, kalman_update, ldl_factors, nees_from_factors};
+use crate::lanes::{Factors, commit, kalman_step, ldl_factors, nees_from_factors};
 use crate::{BiasModel, Component, FilterError, PairBlocks, PriorSigmas, TrueBiases};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
@@ -126,16 +126,22 @@ impl<const N: usize> KalmanFilter<N> {
         let (innovation, nis) = match self.form {
             CovarianceUpdate::JosephExpanded => {
                 // The update shared with the lanes of a study (crate::lanes).
-                let m = kalman_update(
+                let m = kalman_step(
                     &mut self.x.data.0[0],
-                    &mut self.p.data.0,
-                    &mut self.factors,
+                    &self.p.data.0,
                     next,
                     scratch,
                     &z.data.0[0],
                     &h.data.0,
                     &r.data.0,
                     true,
+                );
+                commit(
+                    &mut self.p.data.0,
+                    &mut self.factors,
+                    next,
+                    scratch,
+                    m.committed,
                 );
                 for (ok, what) in [(m.finite_z, "z"), (m.finite_h, "H"), (m.finite_r, "R")] {
                     if !ok {

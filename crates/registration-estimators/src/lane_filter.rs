@@ -62,7 +62,7 @@ impl<const N: usize> KalmanLanes<N> {
             (p1, p0, f1, f0)
         };
         let m = kalman_step(&mut self.x, p, next, scratch, z, h, r, active);
-        if m.committed == [true; LANES] {
+        if F64x4::all(m.committed) {
             // What the scalar filter copies, the lanes take by swapping the buffers' roles.
             self.cur = 1 - self.cur;
         } else {

@@ -277,7 +277,7 @@ pub fn spd_inverse3<T: Real>(s: &[[T; 3]; 3]) -> ([[T; 3]; 3], T::Mask) {
     )
 }
 
-/// What [`kalman_update`] did, per lane.
+/// What [`kalman_step`] did, per lane.
 #[derive(Debug, Clone, Copy)]
 pub struct UpdateMasks<T: Real> {
     /// `z`, `H`, `R` were finite (in that order of checking).
@@ -309,40 +309,8 @@ fn all_finite<T: Real>(v: &[T]) -> T::Mask {
     acc.finite()
 }
 
-/// One measurement update `z = Hx + v`, `v ~ N(0, R)`, of the constant state `x`, `P` with the
-/// expanded Joseph form `P + KE + (KE)ᵀ`, `E = ½SKᵀ − HP` (see
-/// [`crate::CovarianceUpdate::JosephExpanded`]), checked positive definite by `LDLᵀ` (whose
-/// factors are kept in `factors` for NEES). Only the lanes of `active` that pass every check are
-/// changed; `next_p` and `scratch` are working space (their contents on entry do not matter).
-///
-/// [`kalman_step`] and [`commit`]: the new covariance and factors are copied into `p` and
-/// `factors`.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-pub fn kalman_update<T: Real, const N: usize>(
-    x: &mut [T; N],
-    p: &mut [[T; N]; N],
-    factors: &mut Factors<T, N>,
-    next_p: &mut [[T; N]; N],
-    scratch: &mut Factors<T, N>,
-    z: &[T; 3],
-    h: &[[T; 3]; N],
-    r: &[[T; 3]; 3],
-    active: T::Mask,
-) -> UpdateMasks<T> {
-    let m = kalman_step(x, p, next_p, scratch, z, h, r, active);
-    if T::all(m.committed) {
-        // (A copy, not a swap, which would move three times as much.)
-        *p = *next_p;
-        *factors = *scratch;
-    } else {
-        commit(p, factors, next_p, scratch, m.committed);
-    }
-    m
-}
-
 /// Takes the lanes of `committed` from `next_p` and `scratch` into `p` and `factors` (the others
-/// keep theirs).
+/// keep theirs): the last step of an update after [`kalman_step`].
 #[inline(always)]
 pub fn commit<T: Real, const N: usize>(
     p: &mut [[T; N]; N],
@@ -351,6 +319,12 @@ pub fn commit<T: Real, const N: usize>(
     scratch: &Factors<T, N>,
     committed: T::Mask,
 ) {
+    if T::all(committed) {
+        // (A copy, not a swap, which would move three times as much.)
+        *p = *next_p;
+        *factors = *scratch;
+        return;
+    }
     for i in 0..N {
         factors.inv_d[i] = T::select(committed, scratch.inv_d[i], factors.inv_d[i]);
         for j in 0..N {
@@ -360,11 +334,15 @@ pub fn commit<T: Real, const N: usize>(
     }
 }
 
-/// The arithmetic of [`kalman_update`] without its last step: the state `x` of the committed
-/// lanes is updated, the new covariance and its factors are written into `next_p` and `scratch`
-/// for every lane, and the caller commits them (by [`commit`], or, where every lane committed,
-/// by taking `next_p` and `scratch` as the new covariance and factors: a study's lanes swap two
-/// buffers instead of copying one into the other).
+/// One measurement update `z = Hx + v`, `v ~ N(0, R)`, of the constant state `x`, `P` with the
+/// expanded Joseph form `P + KE + (KE)ᵀ`, `E = ½SKᵀ − HP` (see
+/// [`crate::CovarianceUpdate::JosephExpanded`]), checked positive definite by `LDLᵀ` (whose
+/// factors are kept for NEES), up to its last step: the state `x` of the lanes of `active` that
+/// pass every check (the committed lanes) is updated, and the new covariance and its factors are
+/// written into `next_p` and `scratch` for every lane (their contents on entry do not matter).
+/// The caller commits them: by [`commit`] into `P` and its factors, or, where every lane
+/// committed, by taking `next_p` and `scratch` as the new ones (a study's lanes swap two buffers
+/// instead of copying one into the other).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn kalman_step<T: Real, const N: usize>(
