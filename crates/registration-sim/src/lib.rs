@@ -429,7 +429,7 @@ impl Study {
             let (partial, failed): Folded = batch
                 .par_iter()
                 .enumerate()
-                // About one fold (one set of exact sums) per thread, not one per block.
+                // A few folds (sets of exact sums) per thread, not one per block.
                 .with_min_len(
                     batch
                         .len()
