@@ -60,6 +60,22 @@ impl FisherInformation {
         Ok(())
     }
 
+    /// The information of `epochs`, each with its true target (`targets`, in order), about the
+    /// biases at their true values `true_state` ([`FisherInformation::add`] for each).
+    pub fn of_epochs(
+        model: &BiasModel,
+        radars: usize,
+        epochs: &[Epoch<'_>],
+        true_state: &[f64],
+        targets: &[Ecef],
+    ) -> Result<Self, FilterError> {
+        let mut fisher = Self::new(model, radars)?;
+        for (epoch, target) in epochs.iter().zip(targets) {
+            fisher.add(epoch, true_state, target)?;
+        }
+        Ok(fisher)
+    }
+
     /// Adds the information of a recorded `epoch` at the biases `state` (the model's order, m, 1,
     /// rad), its target where the epoch's plots put it at those biases (the profile
     /// likelihood's best position): the bound a recording's geometry gives when the truth is

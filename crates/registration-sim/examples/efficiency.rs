@@ -96,21 +96,18 @@ fn main() {
     let (mut used, mut failed) = (0usize, 0usize);
     let mut errors: Vec<Vec<f64>> = Vec::new();
     let solve = |epochs: &[Epoch<'_>], targets: &[Ecef]| {
-        let mut fisher = FisherInformation::new(&merged, radars)?;
-        for (epoch, target) in epochs.iter().zip(targets) {
-            fisher.add(epoch, &truth, target)?;
-        }
+        let fisher = FisherInformation::of_epochs(&merged, radars, epochs, &truth, targets)?;
         let batch = contender.batch(&prior, radars);
         let solution = batch.estimate(&mut EpochSlice(epochs), &mut |_| {});
         Ok::<_, FilterError>(fisher.crlb().zip(solution.ok()))
     };
-    let cases: Vec<(usize, Option<u64>)> = runs
+    let per_run: Vec<Option<u64>> = match draws {
+        None => vec![None],
+        Some(d) => (0..d).map(Some).collect(),
+    };
+    let cases = runs
         .clone()
-        .flat_map(|run| match draws {
-            None => vec![(run, None)],
-            Some(d) => (0..d).map(|draw| (run, Some(draw))).collect(),
-        })
-        .collect();
+        .flat_map(|run| per_run.iter().map(move |&draw| (run, draw)));
     for (run, draw) in cases {
         let solved = match draw {
             None => study.with_epochs(run, solve),

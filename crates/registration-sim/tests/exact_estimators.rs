@@ -214,10 +214,7 @@ fn ml_reaches_the_crlb_on_the_least_determined_geometry() {
     let model = BiasModel::merged_for(2);
     let truth = model.true_state(study.truth());
     let crlb = |epochs: &[Epoch<'_>], targets: &[Ecef]| {
-        let mut fisher = FisherInformation::new(&model, 2).unwrap();
-        for (e, t) in epochs.iter().zip(targets) {
-            fisher.add(e, &truth, t).unwrap();
-        }
+        let fisher = FisherInformation::of_epochs(&model, 2, epochs, &truth, targets).unwrap();
         let c = fisher.crlb().expect("the model is observable");
         c.diagonal().iter().copied().collect::<Vec<f64>>()
     };
