@@ -43,7 +43,7 @@ enum Command {
     ///
     /// Example: cargo xtask reproduce-paper --check
     ///
-    /// With --shard K/N, only the K-th of N parts of the runs (whole blocks of 8 runs) is run and
+    /// With --shard K/N, only the K-th of N parts of the runs (whole blocks of 16 runs) is run and
     /// its partial result (the exact per-scan sums, the scenario, its SHA-256, seed, runs and
     /// version) is written to DIR/shard-K-of-N.json; --merge then writes every usual output,
     /// bit for bit those of the unsharded run (timings aside).

@@ -88,7 +88,7 @@ use std::sync::Arc;
 use std::sync::atomic::Ordering;
 
 /// Runs per block: the unit of work and of summation order.
-pub const BLOCK_RUNS: usize = 8;
+pub const BLOCK_RUNS: usize = 16;
 /// Blocks per parallel batch (bounds memory).
 const BATCH_BLOCKS: usize = 64;
 

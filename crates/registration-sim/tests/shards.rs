@@ -120,12 +120,13 @@ fn shards_cover_the_runs_in_whole_blocks() {
             assert_eq!(next, runs);
         }
     }
-    // As even as whole blocks allow: 125 blocks of 8 runs in 4 shards (31, 31, 31, 32).
+    // As even as whole blocks allow: 63 blocks of 16 runs (the last of 8) in 4 shards (15, 16,
+    // 16, 16 blocks).
     let sizes: Vec<usize> = (1..=4)
         .map(|k| ShardSpec { index: k, count: 4 }.runs(1000).len())
         .collect();
-    assert_eq!(BLOCK_RUNS, 8);
-    assert_eq!(sizes, [248, 248, 248, 256]);
+    assert_eq!(BLOCK_RUNS, 16);
+    assert_eq!(sizes, [240, 256, 256, 248]);
     assert_eq!(
         "2/4".parse::<ShardSpec>().unwrap(),
         ShardSpec { index: 2, count: 4 }
