@@ -1,7 +1,8 @@
 //! Geodetic ↔ ECEF conversion speed.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use registration_frames::Geodetic;
+use registration_frames::lanes::LANES;
+use registration_frames::{Ecef, Geodetic};
 use std::hint::black_box;
 
 fn conversions(c: &mut Criterion) {
@@ -23,6 +24,17 @@ fn conversions(c: &mut Criterion) {
         b.iter(|| {
             i = (i + 1) & 63;
             black_box(black_box(&ecef[i]).to_geodetic())
+        })
+    });
+    // Four points a call: divide the time by four for a point's.
+    let quads: Vec<[Ecef; LANES]> = ecef
+        .chunks_exact(LANES)
+        .map(|q| std::array::from_fn(|l| q[l]))
+        .collect();
+    c.bench_function("ecef_to_geodetic_lanes_4_points", |b| {
+        b.iter(|| {
+            i = (i + 1) & (quads.len() - 1);
+            black_box(Ecef::to_geodetic_lanes(black_box(&quads[i])))
         })
     });
 }

@@ -38,7 +38,9 @@
 //! `atan2` at the end). Inside the
 //! evolute of the meridian ellipse (within about 43 km of the Earth's centre) the geodetic latitude
 //! is not unique; points closer than [`MIN_GEOCENTRIC_DISTANCE_M`] are refused with
-//! [`FrameError::NearEarthCentre`].
+//! [`FrameError::NearEarthCentre`]. The iteration is written once over [`lanes::Real`]:
+//! [`Ecef::to_geodetic_lanes`] converts four points at once in SIMD lanes, point for point the
+//! bits of [`Ecef::to_geodetic`] (a Monte Carlo study's ships, four runs at a time).
 //!
 //! # Example
 //!
@@ -65,6 +67,8 @@
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
+mod geodetic;
+pub mod lanes;
 mod polar;
 pub use polar::{Polar, hypot, polar_jacobian, polar_to_cartesian};
 
@@ -279,57 +283,6 @@ impl Ecef {
     /// The coordinates as a vector, metres.
     pub fn vector(&self) -> Vector3<f64> {
         self.0
-    }
-
-    /// Geodetic position (Bowring's iteration to convergence; see the crate docs).
-    ///
-    /// On the polar axis the longitude is set to 0. Points closer than
-    /// [`MIN_GEOCENTRIC_DISTANCE_M`] to the Earth's centre give [`FrameError::NearEarthCentre`].
-    pub fn to_geodetic(&self) -> Result<Geodetic, FrameError> {
-        use wgs84::{A_M, B_M, E2, EP2, F};
-        let [x, y, z] = [self.0.x, self.0.y, self.0.z];
-        for (field, v) in [("ECEF x", x), ("ECEF y", y), ("ECEF z", z)] {
-            finite(field, v)?;
-        }
-        let p = hypot(x, y);
-        let distance_m = hypot(p, z);
-        if distance_m < MIN_GEOCENTRIC_DISTANCE_M {
-            return Err(FrameError::NearEarthCentre { distance_m });
-        }
-        let mut lon = if p == 0.0 { 0.0 } else { y.atan2(x) };
-        if lon <= -PI {
-            lon = PI;
-        }
-        // Parametric latitude β (as sin, cos) guessed from the sphere, then Bowring's update.
-        // β follows from the latitude without trigonometry: tan β = (1 − f) tan L.
-        let (mut sb, mut cb) = {
-            let n = hypot(z, (1.0 - F) * p);
-            (z / n, (1.0 - F) * p / n)
-        };
-        let (mut num, mut den) = (f64::NAN, f64::NAN);
-        let (mut sl, mut cl) = (f64::NAN, f64::NAN);
-        for _ in 0..ECEF_TO_GEODETIC_MAX_ITERATIONS {
-            num = z + EP2 * B_M * sb * sb * sb;
-            den = p - E2 * A_M * cb * cb * cb;
-            let n = hypot(num, den);
-            let (s, c) = (num / n, den / n);
-            // The sine of the latitude's step. Convergence is at least linear with ratio < 1e-2
-            // (cubic near the surface): a step below 1e-14 rad leaves an error far below it.
-            let step = (s * cl - c * sl).abs();
-            (sl, cl) = (s, c);
-            if step <= 1e-14 {
-                break;
-            }
-            // A unit vector scaled by at most 1: no overflow or underflow.
-            let n = (cl * cl + (1.0 - F) * (1.0 - F) * sl * sl).sqrt();
-            (sb, cb) = ((1.0 - F) * sl / n, cl / n);
-        }
-        let height_m = p * cl + z * sl - A_M * (1.0 - E2 * sl * sl).sqrt();
-        Ok(Geodetic {
-            lat_rad: num.atan2(den),
-            lon_rad: lon,
-            height_m,
-        })
     }
 }
 

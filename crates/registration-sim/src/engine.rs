@@ -18,7 +18,7 @@ use registration_estimators::{
     BiasFilter, BiasFilterLanes, Epoch, Estimator, FilterError, Linearisation, Observation,
     RecursiveEstimator, TrueBiases,
 };
-use registration_frames::EnuFrame;
+use registration_frames::{Ecef, EnuFrame};
 use registration_sensor::{AttitudeBiases, SensorError, rectify_offsets};
 
 /// Constant-velocity state with piecewise-constant white acceleration noise.
@@ -201,8 +201,9 @@ impl Study {
             .map(|r| r.attitude.platform_to_enu())
             .collect();
         for scan in 0..sc.scans {
+            self.motion_and_sites(&mut lanes, scan);
             for lane in lanes.iter_mut().filter(|l| l.error.is_none()) {
-                if let Err(e) = self.truth_and_plots(lane, scan, &rotations) {
+                if let Err(e) = self.targets_and_plots(lane, scan, &rotations) {
                     lane.error = Some(e);
                 }
             }
@@ -230,35 +231,61 @@ impl Study {
         }
     }
 
-    /// One scan's motion, geodetic positions, frames and plots of one run, into its record.
-    fn truth_and_plots(
+    /// One scan's motion of every running lane, and its ships' geodetic positions (in SIMD
+    /// lanes: [`Ecef::to_geodetic_lanes`]) and ENU frames, into their records.
+    fn motion_and_sites(&self, lanes: &mut [Lane], scan: usize) {
+        let sc = &self.scenario;
+        for lane in lanes.iter_mut().filter(|l| l.error.is_none()) {
+            if scan > 0 {
+                for s in lane.ships.iter_mut() {
+                    s.step(sc.period_s, &mut lane.rng);
+                }
+                for t in lane.targets.iter_mut() {
+                    t.step(sc.period_s, &mut lane.rng);
+                }
+            }
+            lane.record.scan = scan;
+            lane.record.ships.clear();
+            lane.sites.clear();
+        }
+        for (s, frame) in self.ship_frames.iter().enumerate() {
+            // A lane without a running run computes the frame's origin (and drops it).
+            let points: [Ecef; LANES] = std::array::from_fn(|l| match lanes.get(l) {
+                Some(lane) if lane.error.is_none() => frame.point(lane.ships[s].p).to_ecef(),
+                _ => frame.origin_ecef(),
+            });
+            let positions = Ecef::to_geodetic_lanes(&points);
+            for (lane, g) in lanes.iter_mut().zip(positions) {
+                if lane.error.is_some() {
+                    continue;
+                }
+                match g {
+                    Ok(g) => {
+                        lane.record.ships.push(g);
+                        lane.sites.push(EnuFrame::at(g));
+                    }
+                    Err(source) => {
+                        lane.error = Some(SimError::Frame {
+                            run: lane.run,
+                            scan,
+                            source,
+                        })
+                    }
+                }
+            }
+        }
+    }
+
+    /// One scan's targets (in every radar's frame) and plots of one run, into its record (after
+    /// [`Study::motion_and_sites`]).
+    fn targets_and_plots(
         &self,
         lane: &mut Lane,
         scan: usize,
         rotations: &[Matrix3<f64>],
     ) -> Result<(), SimError> {
-        let sc = &self.scenario;
         let run = lane.run;
-        if scan > 0 {
-            for s in lane.ships.iter_mut() {
-                s.step(sc.period_s, &mut lane.rng);
-            }
-            for t in lane.targets.iter_mut() {
-                t.step(sc.period_s, &mut lane.rng);
-            }
-        }
         let rec = &mut lane.record;
-        rec.scan = scan;
-        rec.ships.clear();
-        lane.sites.clear();
-        for (frame, ship) in self.ship_frames.iter().zip(&lane.ships) {
-            let g = frame
-                .point(ship.p)
-                .to_geodetic()
-                .map_err(|source| SimError::Frame { run, scan, source })?;
-            rec.ships.push(g);
-            lane.sites.push(EnuFrame::at(g));
-        }
         let targets = lane.targets.len();
         rec.target_enu_m.resize_with(targets, Vec::new);
         rec.measurements.resize_with(targets, Vec::new);
