@@ -4,9 +4,9 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Vector3;
 use registration_estimators::{
-    BiasFilter, BiasModel, Epoch, Linearisation, PairBlocks, PriorSigmas, RadarObservation,
-    RecursiveEstimator, RegistrationFilter, Sighting, UnscentedFilter, UnscentedForm,
-    UnscentedOptions,
+    BiasFilter, BiasFilterLanes, BiasModel, Epoch, Linearisation, Observation, PairBlocks,
+    PriorSigmas, RadarObservation, RecursiveEstimator, RegistrationFilter, Sighting,
+    UnscentedFilter, UnscentedForm, UnscentedOptions,
 };
 use registration_frames::{EnuFrame, Geodetic};
 use registration_sensor::{AttitudeBiases, Measurement, MeasurementNoise, OffsetBiases, Radar};
@@ -158,11 +158,49 @@ fn bench_unscented(c: &mut Criterion) {
     group.finish();
 }
 
+/// [`BiasFilterLanes`]: one update of four runs' filters in SIMD lanes from already linearised
+/// observations (as the study does; divide by four for a run's update).
+fn bench_lanes(c: &mut Criterion, model: BiasModel) {
+    let (pairs, sites, noise) = inputs();
+    let obs: Vec<Observation> = pairs
+        .iter()
+        .map(|m| {
+            let s = [0, 1].map(|i| Sighting {
+                radar: i,
+                observation: RadarObservation {
+                    measurement: m[i],
+                    site: &sites[i],
+                    noise,
+                },
+            });
+            let epoch = Epoch {
+                track: 0,
+                time_s: 0.0,
+                sightings: &s,
+            };
+            Observation::linearise(&epoch, &Linearisation::Measured, &[]).unwrap()
+        })
+        .collect();
+    let mut f = BiasFilterLanes::new(&model, &PriorSigmas::default(), 2)
+        .unwrap()
+        .unwrap();
+    let mut k = 0usize;
+    c.bench_function(&format!("update_lanes_4_runs_{}", model.name()), |b| {
+        b.iter(|| {
+            k = (k + 4) & 63;
+            let o = std::array::from_fn(|l| Some(&obs[k + l]));
+            black_box(f.update_observations(black_box(o)))
+        })
+    });
+}
+
 fn updates(c: &mut Criterion) {
     blocks_only(c);
     bench_model::<8>(c, BiasModel::obem());
     bench_model::<12>(c, BiasModel::merged());
     bench_model::<14>(c, BiasModel::aam());
+    bench_lanes(c, BiasModel::obem());
+    bench_lanes(c, BiasModel::aam());
     for run_time_sized in [false, true] {
         bench_dynamic(c, BiasModel::obem(), run_time_sized);
         bench_dynamic(c, BiasModel::aam(), run_time_sized);
