@@ -240,19 +240,42 @@ impl Observation {
         lin: &Linearisation,
         current: &[TrueBiases],
     ) -> Result<Self, FilterError> {
+        let mut o = Self {
+            track: epoch.track,
+            time_s: epoch.time_s,
+            blocks: Vec::with_capacity(epoch.sightings.len()),
+        };
+        o.linearise_into(epoch, lin, current)?;
+        Ok(o)
+    }
+
+    /// [`Observation::linearise`] into `self`, reusing its blocks' storage (a study linearises
+    /// millions of epochs). On an error `self` is left with no blocks.
+    pub fn linearise_into(
+        &mut self,
+        epoch: &Epoch<'_>,
+        lin: &Linearisation,
+        current: &[TrueBiases],
+    ) -> Result<(), FilterError> {
+        self.blocks.clear();
         let s = epoch.sightings;
         check_sightings(s)?;
-        let blocks = match lin {
-            Linearisation::Measured => s
-                .iter()
-                .map(|x| first_order_block(&x.observation, x.radar, &x.observation.measurement))
-                .collect(),
+        self.track = epoch.track;
+        self.time_s = epoch.time_s;
+        let blocks = &mut self.blocks;
+        match lin {
+            Linearisation::Measured => {
+                blocks.extend(s.iter().map(|x| {
+                    first_order_block(&x.observation, x.radar, &x.observation.measurement)
+                }))
+            }
             Linearisation::Fused => {
                 let at = fused_points(s, current);
-                s.iter()
-                    .zip(&at)
-                    .map(|(x, a)| first_order_block(&x.observation, x.radar, a))
-                    .collect()
+                blocks.extend(
+                    s.iter()
+                        .zip(&at)
+                        .map(|(x, a)| first_order_block(&x.observation, x.radar, a)),
+                )
             }
             Linearisation::Iterated | Linearisation::At(_) => {
                 let b = match lin {
@@ -260,17 +283,14 @@ impl Observation {
                     _ => current,
                 };
                 let at = fused_points(s, b);
-                s.iter()
-                    .zip(&at)
-                    .map(|(x, a)| exact_block(&x.observation, x.radar, a, &bias_for(b, x.radar)))
-                    .collect()
+                blocks.extend(
+                    s.iter().zip(&at).map(|(x, a)| {
+                        exact_block(&x.observation, x.radar, a, &bias_for(b, x.radar))
+                    }),
+                )
             }
-        };
-        Ok(Self {
-            track: epoch.track,
-            time_s: epoch.time_s,
-            blocks,
-        })
+        }
+        Ok(())
     }
 
     /// Number of rows of `Z`: `3 (k − 1)`.

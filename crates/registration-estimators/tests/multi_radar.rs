@@ -233,6 +233,42 @@ fn two_targets_give_smaller_sigmas_than_either_alone() {
 }
 
 #[test]
+fn linearising_into_reused_storage_is_linearising_afresh() {
+    // One Observation reused over epochs of 3, 2 and 1 (refused) radars and every linearisation:
+    // each time the numbers of a fresh one, and no blocks left by a refused epoch.
+    let s = many(3, 4, 5, noise());
+    let plots = s.plots(Some(7));
+    let current = vec![registration_estimators::TrueBiases::default(); 3];
+    let mut reused = Observation {
+        track: 99,
+        time_s: -1.0,
+        blocks: Vec::new(),
+    };
+    for radars in [&[0, 1, 2][..], &[2, 0], &[1]] {
+        s.epochs(&plots, radars, |e| {
+            for lin in [
+                Linearisation::Measured,
+                Linearisation::Fused,
+                Linearisation::Iterated,
+            ] {
+                let fresh = Observation::linearise(e, &lin, &current);
+                let again = reused.linearise_into(e, &lin, &current);
+                match fresh {
+                    Ok(f) => {
+                        again.unwrap();
+                        assert_eq!(f, reused, "{lin:?}, radars {radars:?}");
+                    }
+                    Err(f) => {
+                        assert_eq!(Err(f), again);
+                        assert!(reused.blocks.is_empty());
+                    }
+                }
+            }
+        });
+    }
+}
+
+#[test]
 fn bad_epochs_and_models_are_refused() {
     let s = many(2, 3, 2, noise());
     let plots = s.plots(None);

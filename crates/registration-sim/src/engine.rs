@@ -92,6 +92,8 @@ struct Lane {
     nees: Vec<f64>,
     /// Working space of the metrics: an estimate's corrections, per radar.
     fixes: Vec<TrueBiases>,
+    /// This scan's epoch linearised at the measurements (its storage reused scan to scan).
+    observation: Observation,
     /// The run's first error; the lane then stops.
     error: Option<SimError>,
 }
@@ -181,6 +183,11 @@ impl Study {
                 states: vec![Vec::new(); self.estimators.len()],
                 nees: vec![0.0; self.estimators.len()],
                 fixes: Vec::with_capacity(n),
+                observation: Observation {
+                    track: 0,
+                    time_s: 0.0,
+                    blocks: Vec::with_capacity(n),
+                },
                 error: None,
             })
             .collect();
@@ -317,7 +324,8 @@ impl Study {
         let targets = sc.all_targets().len();
         for track in 0..targets {
             // Linearised at the measurements, an epoch is the same for every model: once per lane.
-            let mut measured: [Option<Observation>; LANES] = std::array::from_fn(|_| None);
+            // (Into each lane's own `Observation`, whose storage the scans reuse.)
+            let mut measured = [false; LANES];
             for (l, lane) in lanes.iter_mut().enumerate() {
                 if lane.error.is_some() {
                     continue;
@@ -338,17 +346,20 @@ impl Study {
                     let Filters::Each(each) = f else { continue };
                     let f = &mut each[l];
                     let done = if *f.linearisation() == Linearisation::Measured {
-                        if measured[l].is_none() {
-                            match Observation::linearise(&epoch, &Linearisation::Measured, &[]) {
-                                Ok(o) => measured[l] = Some(o),
+                        if !measured[l] {
+                            match lane.observation.linearise_into(
+                                &epoch,
+                                &Linearisation::Measured,
+                                &[],
+                            ) {
+                                Ok(()) => measured[l] = true,
                                 Err(e) => {
                                     failed = Some(ferr(e));
                                     break;
                                 }
                             }
                         }
-                        f.update_observation(measured[l].as_ref().expect("just set"))
-                            .map(|_| ())
+                        f.update_observation(&lane.observation).map(|_| ())
                     } else {
                         f.update(&epoch).map(|_| ())
                     };
@@ -358,27 +369,33 @@ impl Study {
                     }
                 }
                 if failed.is_none()
-                    && measured[l].is_none()
+                    && !measured[l]
                     && filters.iter().any(|f| matches!(f, Filters::Lanes(_)))
                 {
-                    match Observation::linearise(&epoch, &Linearisation::Measured, &[]) {
-                        Ok(o) => measured[l] = Some(o),
+                    match lane
+                        .observation
+                        .linearise_into(&epoch, &Linearisation::Measured, &[])
+                    {
+                        Ok(()) => measured[l] = true,
                         Err(e) => failed = Some(ferr(e)),
                     }
                 }
                 if let Some(e) = failed {
                     lane.error = Some(e);
-                    measured[l] = None;
+                    measured[l] = false;
                 }
             }
             for f in filters.iter_mut() {
                 let Filters::Lanes(f) = f else { continue };
                 let obs: [Option<&Observation>; LANES] =
-                    std::array::from_fn(|l| match (lanes.get(l), &measured[l]) {
-                        (Some(lane), Some(o)) if lane.error.is_none() => Some(o),
+                    std::array::from_fn(|l| match lanes.get(l) {
+                        Some(lane) if measured[l] && lane.error.is_none() => {
+                            Some(&lane.observation)
+                        }
                         _ => None,
                     });
-                for (l, done) in f.update_observations(obs).into_iter().enumerate() {
+                let done = f.update_observations(obs);
+                for (l, done) in done.into_iter().enumerate() {
                     if let Err(source) = done {
                         let lane = &mut lanes[l];
                         if lane.error.is_none() {
