@@ -3,7 +3,7 @@
 # `sbatch --array=1-N --wait scripts/slurm-shard.sbatch`, then `--merge`, then checks that the
 # merged outputs equal the unsharded run's bit for bit (scripts/same-outputs.py).
 #
-#   scripts/local-slurm.sh [SHARDS [RUNS]]      # default: 4 shards of a 40-run study
+#   scripts/local-slurm.sh [SHARDS [RUNS]]      # default: 4 shards of a 64-run study (4 blocks)
 #
 # Slurm and munge come from Debian's packages (slurm-wlm, munge; installed here when missing,
 # which needs root). Nothing system-wide is configured: munged, slurmctld and slurmd run by hand
@@ -13,7 +13,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 shards=${1:-4}
-runs=${2:-40}
+runs=${2:-64}
 t0=$SECONDS
 
 if ! command -v slurmctld >/dev/null || ! command -v slurmd >/dev/null || ! command -v munged >/dev/null; then

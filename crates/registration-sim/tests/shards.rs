@@ -42,12 +42,12 @@ fn shard(study: &Study, k: usize, n: usize) -> (String, ShardFile) {
 
 #[test]
 fn shards_merge_into_the_unsharded_bits() {
-    // 41 runs: ten blocks of four and one of a single run.
-    for runs in [40, 41] {
+    // Ten whole blocks, and ten and one of a single run.
+    for runs in [10 * BLOCK_RUNS, 10 * BLOCK_RUNS + 1] {
         let study = Study::new(paper(runs, 25)).unwrap();
         let whole = in_pool(2, || study.run(&|_| {}).unwrap());
         assert_eq!(whole, in_pool(1, || study.run(&|_| {}).unwrap()));
-        // Twelve shards of eleven blocks: one is empty.
+        // Twelve shards of ten or eleven blocks: some are empty.
         for n in [1, 2, 3, 4, 7, 12] {
             let mut files: Vec<(String, ShardFile)> = (1..=n)
                 .map(|k| in_pool(1 + k % 2, || shard(&study, k, n)))
