@@ -42,6 +42,28 @@ fn track(scans: usize) -> (Vec<[Measurement; 2]>, [EnuFrame; 2], MeasurementNois
     (pairs, sites, noise)
 }
 
+/// `f` of the epoch of the two radars' plots `m`.
+fn with_epoch<R>(
+    m: &[Measurement; 2],
+    sites: &[EnuFrame; 2],
+    noise: MeasurementNoise,
+    f: impl FnOnce(&Epoch<'_>) -> R,
+) -> R {
+    let sightings = [0, 1].map(|i| Sighting {
+        radar: i,
+        observation: RadarObservation {
+            measurement: m[i],
+            site: &sites[i],
+            noise,
+        },
+    });
+    f(&Epoch {
+        track: 0,
+        time_s: 0.0,
+        sightings: &sightings,
+    })
+}
+
 fn blocks(m: &[Measurement; 2], sites: &[EnuFrame; 2], noise: MeasurementNoise) -> PairBlocks {
     let o = [0, 1].map(|i| RadarObservation {
         measurement: m[i],
@@ -84,20 +106,7 @@ fn bench_dynamic(c: &mut Criterion, model: BiasModel, run_time_sized: bool) {
         b.iter(|| {
             k = (k + 1) & 63;
             let m = black_box(&pairs[k]);
-            let sightings = [0, 1].map(|i| Sighting {
-                radar: i,
-                observation: RadarObservation {
-                    measurement: m[i],
-                    site: &sites[i],
-                    noise,
-                },
-            });
-            let epoch = Epoch {
-                track: 0,
-                time_s: 0.0,
-                sightings: &sightings,
-            };
-            black_box(f.update(&epoch).unwrap())
+            black_box(with_epoch(m, &sites, noise, |e| f.update(e).unwrap()))
         })
     });
 }
@@ -136,20 +145,7 @@ fn bench_unscented(c: &mut Criterion) {
                 let mut f =
                     UnscentedFilter::new(&model, &PriorSigmas::default(), options, 2).unwrap();
                 for m in black_box(&pairs) {
-                    let sightings = [0, 1].map(|i| Sighting {
-                        radar: i,
-                        observation: RadarObservation {
-                            measurement: m[i],
-                            site: &sites[i],
-                            noise,
-                        },
-                    });
-                    let epoch = Epoch {
-                        track: 0,
-                        time_s: 0.0,
-                        sightings: &sightings,
-                    };
-                    f.update(&epoch).unwrap();
+                    with_epoch(m, &sites, noise, |e| f.update(e).unwrap());
                 }
                 black_box(f)
             })
@@ -165,20 +161,9 @@ fn bench_lanes(c: &mut Criterion, model: BiasModel) {
     let obs: Vec<Observation> = pairs
         .iter()
         .map(|m| {
-            let s = [0, 1].map(|i| Sighting {
-                radar: i,
-                observation: RadarObservation {
-                    measurement: m[i],
-                    site: &sites[i],
-                    noise,
-                },
-            });
-            let epoch = Epoch {
-                track: 0,
-                time_s: 0.0,
-                sightings: &s,
-            };
-            Observation::linearise(&epoch, &Linearisation::Measured, &[]).unwrap()
+            with_epoch(m, &sites, noise, |e| {
+                Observation::linearise(e, &Linearisation::Measured, &[]).unwrap()
+            })
         })
         .collect();
     let mut f = BiasFilterLanes::new(&model, &PriorSigmas::default(), 2)
