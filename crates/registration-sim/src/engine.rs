@@ -341,25 +341,21 @@ impl Study {
                 };
                 let run = lane.run;
                 let ferr = |source| SimError::Filter { run, scan, source };
+                // At most once per lane, on first need.
+                let linearise = |o: &mut Observation, done: &mut bool| {
+                    if !*done {
+                        o.linearise_into(&epoch, &Linearisation::Measured, &[])?;
+                        *done = true;
+                    }
+                    Ok(())
+                };
                 let mut failed = None;
                 for f in filters.iter_mut() {
                     let Filters::Each(each) = f else { continue };
                     let f = &mut each[l];
                     let done = if *f.linearisation() == Linearisation::Measured {
-                        if !measured[l] {
-                            match lane.observation.linearise_into(
-                                &epoch,
-                                &Linearisation::Measured,
-                                &[],
-                            ) {
-                                Ok(()) => measured[l] = true,
-                                Err(e) => {
-                                    failed = Some(ferr(e));
-                                    break;
-                                }
-                            }
-                        }
-                        f.update_observation(&lane.observation).map(|_| ())
+                        linearise(&mut lane.observation, &mut measured[l])
+                            .and_then(|()| f.update_observation(&lane.observation).map(|_| ()))
                     } else {
                         f.update(&epoch).map(|_| ())
                     };
@@ -368,21 +364,14 @@ impl Study {
                         break;
                     }
                 }
-                if failed.is_none()
-                    && !measured[l]
-                    && filters.iter().any(|f| matches!(f, Filters::Lanes(_)))
-                {
-                    match lane
-                        .observation
-                        .linearise_into(&epoch, &Linearisation::Measured, &[])
-                    {
-                        Ok(()) => measured[l] = true,
-                        Err(e) => failed = Some(ferr(e)),
-                    }
+                if failed.is_none() && filters.iter().any(|f| matches!(f, Filters::Lanes(_))) {
+                    failed = linearise(&mut lane.observation, &mut measured[l])
+                        .err()
+                        .map(ferr);
                 }
                 if let Some(e) = failed {
+                    // (A stopped lane's observation is not used: see the lanes below.)
                     lane.error = Some(e);
-                    measured[l] = false;
                 }
             }
             for f in filters.iter_mut() {

@@ -363,7 +363,7 @@ fn the_first_failing_run_decides_the_error_on_any_thread_count() {
     let failing: Vec<usize> = (0..40).filter(|k| alone[*k].is_some()).collect();
     assert!(
         failing.len() >= 2 && failing[0] >= 8,
-        "the test needs failures in more than one run, the first beyond block 1: {failing:?}"
+        "the test needs failures in more than one run, the first beyond run 7: {failing:?}"
     );
     let first = alone[failing[0]].clone().unwrap();
     for threads in [1, 2] {
