@@ -3,7 +3,7 @@
 //! bit-identical to [`crate::BiasFilter`] fed the same observations (tested).
 
 use crate::lanes::{
-    F64x4, Factors, LANES, Real, commit, kalman_step, ldl_factors, nees_from_factors,
+    F64x4, Factors, LANES, M64x4, Real, commit, kalman_step, ldl_factors, nees_from_factors,
 };
 use crate::{BiasModel, FilterError, Observation, PriorSigmas};
 
@@ -28,7 +28,7 @@ impl<const N: usize> KalmanLanes<N> {
         let x = x0.map(F64x4::splat);
         let p = p0.map(|c| c.map(F64x4::splat));
         let mut factors = Factors::zeros();
-        if !ldl_factors(&p, &mut factors).iter().all(|ok| *ok) {
+        if !F64x4::all(ldl_factors(&p, &mut factors)) {
             return Err(FilterError::NotPositiveDefinite {
                 which: "state",
                 update: 0,
@@ -61,7 +61,16 @@ impl<const N: usize> KalmanLanes<N> {
         } else {
             (p1, p0, f1, f0)
         };
-        let m = kalman_step(&mut self.x, p, next, scratch, z, h, r, active);
+        let m = kalman_step(
+            &mut self.x,
+            p,
+            next,
+            scratch,
+            z,
+            h,
+            r,
+            M64x4::from_bools(active),
+        );
         if F64x4::all(m.committed) {
             // What the scalar filter copies, the lanes take by swapping the buffers' roles.
             self.cur = 1 - self.cur;
@@ -74,12 +83,12 @@ impl<const N: usize> KalmanLanes<N> {
             }
             let update = self.updates[l];
             for (ok, what) in [(m.finite_z, "z"), (m.finite_h, "H"), (m.finite_r, "R")] {
-                if !ok[l] {
+                if !ok.lane(l) {
                     return Err(FilterError::NonFiniteInput { what, update });
                 }
             }
             for (ok, which) in [(m.innovation, "innovation"), (m.state, "state")] {
-                if !ok[l] {
+                if !ok.lane(l) {
                     return Err(FilterError::NotPositiveDefinite { which, update });
                 }
             }

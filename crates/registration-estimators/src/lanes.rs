@@ -17,7 +17,7 @@
 // Matrix code indexes by row and column, as the formulas do.
 #![allow(clippy::needless_range_loop)]
 
-pub use registration_frames::lanes::{F64x4, LANES, Real};
+pub use registration_frames::lanes::{F64x4, LANES, M64x4, Real};
 
 /// The `LDLᵀ` factors of a symmetric `N×N` matrix: `l[i][k] = L(i,k)·D(k)` below the diagonal,
 /// and `1/D(k)`.

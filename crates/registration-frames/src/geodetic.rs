@@ -64,9 +64,12 @@ fn bowring<T: Real>(p: T, z: T) -> Latitude<T> {
 }
 
 /// The longitude of `(x, y)` at distance `p` from the polar axis: 0 on the axis, in (−π, π\].
-fn longitude(x: f64, y: f64, p: f64) -> f64 {
-    let lon = if p == 0.0 { 0.0 } else { y.atan2(x) };
-    if lon <= -PI { PI } else { lon }
+#[inline(always)]
+fn longitude<T: Real>(x: T, y: T, p: T) -> T {
+    let zero = T::splat(0.0);
+    let lon = T::select(p.le(zero), zero, y.atan2(x));
+    let pi = T::splat(PI);
+    T::select(lon.le(-pi), pi, lon)
 }
 
 impl Ecef {
@@ -93,7 +96,7 @@ impl Ecef {
         let p = self.axis_distance()?;
         let lat = bowring(p, self.0.z);
         Ok(Geodetic {
-            lat_rad: lat.num.atan2(lat.den),
+            lat_rad: Real::atan2(lat.num, lat.den),
             lon_rad: longitude(self.0.x, self.0.y, p),
             height_m: lat.height_m,
         })
@@ -111,11 +114,14 @@ impl Ecef {
             })),
         );
         let lat = bowring(pv, zv);
+        let lat_rad = lat.num.atan2(lat.den);
+        let (xv, yv) = (F64x4(points.map(|e| e.0.x)), F64x4(points.map(|e| e.0.y)));
+        let lon_rad = longitude(xv, yv, pv);
         std::array::from_fn(|l| {
-            let p = p[l].clone()?;
+            p[l].clone()?;
             Ok(Geodetic {
-                lat_rad: lat.num.0[l].atan2(lat.den.0[l]),
-                lon_rad: longitude(points[l].0.x, points[l].0.y, p),
+                lat_rad: lat_rad.0[l],
+                lon_rad: lon_rad.0[l],
                 height_m: lat.height_m.0[l],
             })
         })

@@ -12,6 +12,7 @@
 //! The Kalman update (`registration_estimators::lanes`) and [`crate::Ecef::to_geodetic`] with
 //! [`crate::Ecef::to_geodetic_lanes`] are written this way.
 
+use crate::trig;
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 
 /// Number of lanes of [`F64x4`] (runs computed together).
@@ -60,6 +61,11 @@ pub trait Real:
     fn all_true() -> Self::Mask;
     /// Whether every lane is true.
     fn all(m: Self::Mask) -> bool;
+    /// Lane-wise `(sin x, cos x)`, the same bits for `f64` and each lane ([`crate::trig`]).
+    fn sin_cos(self) -> (Self, Self);
+    /// Lane-wise `atan2(self, x)` (`self` the ordinate), the same bits for `f64` and each lane
+    /// ([`crate::trig`]).
+    fn atan2(self, x: Self) -> Self;
 }
 
 impl Real for f64 {
@@ -124,6 +130,23 @@ impl Real for f64 {
     fn all(m: bool) -> bool {
         m
     }
+    #[inline(always)]
+    fn sin_cos(self) -> (f64, f64) {
+        if trig::sin_cos_in_domain(self) {
+            let (s, c, y) = trig::sin_cos_reduced(self);
+            trig::quadrant_f64(self, s, c, y)
+        } else {
+            f64::sin_cos(self)
+        }
+    }
+    #[inline(always)]
+    fn atan2(self, x: f64) -> f64 {
+        if trig::atan2_in_domain(self, x) {
+            trig::atan2_f64(self, x)
+        } else {
+            f64::atan2(self, x)
+        }
+    }
 }
 
 /// Four `f64`, one per lane, with lane-wise arithmetic (the compiler maps it to SIMD
@@ -170,23 +193,51 @@ impl Neg for F64x4 {
     }
 }
 
+/// Four lane booleans as [`F64x4`]'s comparisons give them: all bits set (true) or none
+/// (false) per lane, so that masks combine and select with bitwise vector operations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(C, align(32))]
+pub struct M64x4(pub [u64; LANES]);
+
+impl M64x4 {
+    #[inline(always)]
+    fn of(f: impl Fn(usize) -> bool) -> Self {
+        M64x4(std::array::from_fn(|l| if f(l) { u64::MAX } else { 0 }))
+    }
+    /// Lane `l`.
+    #[inline(always)]
+    pub fn lane(self, l: usize) -> bool {
+        self.0[l] != 0
+    }
+    /// From one boolean per lane.
+    #[inline(always)]
+    pub fn from_bools(b: [bool; LANES]) -> Self {
+        Self::of(|l| b[l])
+    }
+    /// One boolean per lane.
+    #[inline(always)]
+    pub fn to_bools(self) -> [bool; LANES] {
+        self.0.map(|v| v != 0)
+    }
+}
+
 impl Real for F64x4 {
-    type Mask = [bool; LANES];
+    type Mask = M64x4;
     #[inline(always)]
     fn splat(v: f64) -> Self {
         F64x4([v; LANES])
     }
     #[inline(always)]
-    fn positive(self) -> [bool; LANES] {
-        self.0.map(|v| v > 0.0)
+    fn positive(self) -> M64x4 {
+        M64x4::of(|l| self.0[l] > 0.0)
     }
     #[inline(always)]
-    fn positive_finite(self) -> [bool; LANES] {
-        self.0.map(|v| v > 0.0 && v.is_finite())
+    fn positive_finite(self) -> M64x4 {
+        M64x4::of(|l| self.0[l] > 0.0 && self.0[l].is_finite())
     }
     #[inline(always)]
-    fn finite(self) -> [bool; LANES] {
-        self.0.map(f64::is_finite)
+    fn finite(self) -> M64x4 {
+        M64x4::of(|l| self.0[l].is_finite())
     }
     #[inline(always)]
     fn min(self, o: F64x4) -> F64x4 {
@@ -218,31 +269,51 @@ impl Real for F64x4 {
         }
     }
     #[inline(always)]
-    fn le(self, o: F64x4) -> [bool; LANES] {
-        std::array::from_fn(|l| self.0[l] <= o.0[l])
+    fn le(self, o: F64x4) -> M64x4 {
+        M64x4::of(|l| self.0[l] <= o.0[l])
     }
     #[inline(always)]
-    fn or(a: [bool; LANES], b: [bool; LANES]) -> [bool; LANES] {
-        std::array::from_fn(|l| a[l] || b[l])
+    fn or(a: M64x4, b: M64x4) -> M64x4 {
+        M64x4(std::array::from_fn(|l| a.0[l] | b.0[l]))
     }
     #[inline(always)]
-    fn not(m: [bool; LANES]) -> [bool; LANES] {
-        m.map(|b| !b)
+    fn not(m: M64x4) -> M64x4 {
+        M64x4(m.0.map(|v| !v))
     }
     #[inline(always)]
-    fn and(a: [bool; LANES], b: [bool; LANES]) -> [bool; LANES] {
-        std::array::from_fn(|l| a[l] && b[l])
+    fn and(a: M64x4, b: M64x4) -> M64x4 {
+        M64x4(std::array::from_fn(|l| a.0[l] & b.0[l]))
     }
     #[inline(always)]
-    fn select(m: [bool; LANES], a: F64x4, b: F64x4) -> F64x4 {
-        F64x4(std::array::from_fn(|l| if m[l] { a.0[l] } else { b.0[l] }))
+    fn select(m: M64x4, a: F64x4, b: F64x4) -> F64x4 {
+        F64x4(std::array::from_fn(|l| {
+            f64::from_bits((m.0[l] & a.0[l].to_bits()) | (!m.0[l] & b.0[l].to_bits()))
+        }))
     }
     #[inline(always)]
-    fn all_true() -> [bool; LANES] {
-        [true; LANES]
+    fn all_true() -> M64x4 {
+        M64x4([u64::MAX; LANES])
     }
     #[inline(always)]
-    fn all(m: [bool; LANES]) -> bool {
-        m.iter().all(|b| *b)
+    fn all(m: M64x4) -> bool {
+        m.0.iter().all(|v| *v != 0)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (F64x4, F64x4) {
+        if Self::all(trig::sin_cos_in_domain(self)) {
+            let (s, c, y) = trig::sin_cos_reduced(self);
+            trig::quadrant_lanes(self, s, c, y)
+        } else {
+            let v: [(f64, f64); LANES] = self.0.map(Real::sin_cos);
+            (F64x4(v.map(|p| p.0)), F64x4(v.map(|p| p.1)))
+        }
+    }
+    #[inline(always)]
+    fn atan2(self, x: F64x4) -> F64x4 {
+        if Self::all(trig::atan2_in_domain(self, x)) {
+            trig::atan2_lanes(self, x)
+        } else {
+            F64x4(std::array::from_fn(|l| Real::atan2(self.0[l], x.0[l])))
+        }
     }
 }

@@ -42,6 +42,10 @@
 //! [`Ecef::to_geodetic_lanes`] converts four points at once in SIMD lanes, point for point the
 //! bits of [`Ecef::to_geodetic`] (a Monte Carlo study's ships, four runs at a time).
 //!
+//! Every sine, cosine and arctangent of these conversions is the crate's own ([`trig`], through
+//! [`lanes::Real::sin_cos`] and [`lanes::Real::atan2`]): within 2 ulp of the correctly rounded
+//! values, and the same bits for one value and for each of four lanes, on every platform.
+//!
 //! # Example
 //!
 //! ```
@@ -64,12 +68,14 @@
 //! # Ok::<(), registration_frames::FrameError>(())
 //! ```
 
+use lanes::Real;
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 mod geodetic;
 pub mod lanes;
 mod polar;
+pub mod trig;
 pub use polar::{Polar, hypot, polar_jacobian, polar_to_cartesian};
 
 /// WGS-84 ellipsoid constants.
@@ -237,26 +243,20 @@ impl Geodetic {
 
     /// ECEF position (closed form, paper eqs 12–13).
     pub fn to_ecef(&self) -> Ecef {
-        let (sl, cl) = self.lat_rad.sin_cos();
-        let (sr, cr) = self.lon_rad.sin_cos();
+        let (sl, cl) = Real::sin_cos(self.lat_rad);
+        let (sr, cr) = Real::sin_cos(self.lon_rad);
         Ecef(self.ecef_from_trig(sl, cl, sr, cr))
     }
 
     /// [`Geodetic::to_ecef`] from the sines and cosines of latitude and longitude.
     fn ecef_from_trig(&self, sl: f64, cl: f64, sr: f64, cr: f64) -> Vector3<f64> {
-        let n = wgs84::A_M / (1.0 - wgs84::E2 * sl * sl).sqrt();
-        let nh = n + self.height_m;
-        Vector3::new(
-            nh * cl * cr,
-            nh * cl * sr,
-            (n * (1.0 - wgs84::E2) + self.height_m) * sl,
-        )
+        ecef_from_trig(self.height_m, sl, cl, sr, cr).into()
     }
 
     /// The ENU → ECEF rotation `T` at this position (paper eq 19).
     pub fn enu_to_ecef_rotation(&self) -> Matrix3<f64> {
-        let (a, b) = self.lat_rad.sin_cos();
-        let (c, d) = self.lon_rad.sin_cos();
+        let (a, b) = Real::sin_cos(self.lat_rad);
+        let (c, d) = Real::sin_cos(self.lon_rad);
         enu_to_ecef(a, b, c, d)
     }
 }
@@ -288,6 +288,20 @@ impl Ecef {
 
 /// The ENU → ECEF rotation `T` of paper eq 19 from `a = sin L`, `b = cos L`, `c = sin R`,
 /// `d = cos R`.
+/// Paper eqs 12–13 from the height and the sines and cosines of latitude and longitude, over
+/// [`Real`] (the ENU frames of four points at once: [`EnuFrame::at_lanes`]).
+#[inline(always)]
+fn ecef_from_trig<T: Real>(height_m: T, sl: T, cl: T, sr: T, cr: T) -> [T; 3] {
+    let one = T::splat(1.0);
+    let n = T::splat(wgs84::A_M) / (one - T::splat(wgs84::E2) * sl * sl).sqrt();
+    let nh = n + height_m;
+    [
+        nh * cl * cr,
+        nh * cl * sr,
+        (n * T::splat(1.0 - wgs84::E2) + height_m) * sl,
+    ]
+}
+
 fn enu_to_ecef(a: f64, b: f64, c: f64, d: f64) -> Matrix3<f64> {
     Matrix3::new(-c, -a * d, b * d, d, -a * c, b * c, 0.0, b, a)
 }
@@ -306,13 +320,30 @@ pub struct EnuFrame {
 impl EnuFrame {
     /// The ENU frame at `origin`.
     pub fn at(origin: Geodetic) -> Self {
-        let (a, b) = origin.lat_rad.sin_cos();
-        let (c, d) = origin.lon_rad.sin_cos();
+        let (a, b) = Real::sin_cos(origin.lat_rad);
+        let (c, d) = Real::sin_cos(origin.lon_rad);
         Self {
             origin,
             origin_ecef: origin.ecef_from_trig(a, b, c, d),
             enu_to_ecef: enu_to_ecef(a, b, c, d),
         }
+    }
+
+    /// [`EnuFrame::at`] of [`LANES`](lanes::LANES) origins at once, their sines, cosines and
+    /// ECEF positions in SIMD lanes: frame for frame the same numbers.
+    pub fn at_lanes(origins: &[Geodetic; lanes::LANES]) -> [Self; lanes::LANES] {
+        use lanes::F64x4;
+        let lat = F64x4(origins.map(|g| g.lat_rad));
+        let lon = F64x4(origins.map(|g| g.lon_rad));
+        let (a, b) = lat.sin_cos();
+        let (c, d) = lon.sin_cos();
+        let h = F64x4(origins.map(|g| g.height_m));
+        let x = ecef_from_trig(h, a, b, c, d);
+        std::array::from_fn(|l| Self {
+            origin: origins[l],
+            origin_ecef: Vector3::new(x[0].0[l], x[1].0[l], x[2].0[l]),
+            enu_to_ecef: enu_to_ecef(a.0[l], b.0[l], c.0[l], d.0[l]),
+        })
     }
 
     /// The frame's origin.
@@ -453,101 +484,7 @@ impl EnuToEnu {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn wraps() {
-        assert_eq!(wrap_pi(PI), PI);
-        assert_eq!(wrap_pi(-PI), PI);
-        assert!((wrap_pi(3.0 * PI) - PI).abs() < 1e-15);
-        assert!((wrap_pi((359f64 - 1.0).to_radians()) - (-2f64).to_radians()).abs() < 1e-14);
-        assert_eq!(wrap_two_pi(-1e-300), 0.0);
-        assert!((wrap_two_pi(-FRAC_PI_2) - 1.5 * PI).abs() < 1e-15);
-    }
-
-    #[test]
-    fn longitude_normalised_and_kept() {
-        let g = Geodetic::from_degrees(10.0, -180.0, 0.0).unwrap();
-        assert_eq!(g.lon_deg(), 180.0);
-        let g = Geodetic::from_degrees(10.0, 540.0, 0.0).unwrap();
-        assert_eq!(g.lon_deg(), 180.0);
-        let g = Geodetic::from_degrees(10.0, 116.0, 0.0).unwrap();
-        assert_eq!(g.lon_rad(), 116f64.to_radians());
-        let g = Geodetic::from_degrees(10.0, 370.0, 0.0).unwrap();
-        assert!((g.lon_deg() - 10.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn bad_geodetic_refused() {
-        assert!(matches!(
-            Geodetic::from_degrees(95.0, 0.0, 0.0),
-            Err(FrameError::LatitudeOutOfRange { .. })
-        ));
-        assert!(matches!(
-            Geodetic::from_degrees(f64::NAN, 0.0, 0.0),
-            Err(FrameError::NonFinite {
-                field: "latitude",
-                ..
-            })
-        ));
-        assert!(matches!(
-            Geodetic::from_radians(0.0, 0.0, f64::INFINITY),
-            Err(FrameError::NonFinite {
-                field: "height",
-                ..
-            })
-        ));
-        assert!(matches!(
-            Ecef::new(1.0, 2.0, 3.0).unwrap().to_geodetic(),
-            Err(FrameError::NearEarthCentre { .. })
-        ));
-        assert!(Ecef::new(f64::NAN, 0.0, 0.0).is_err());
-    }
-
-    #[test]
-    fn pole_has_zero_longitude_and_exact_height() {
-        let g = Ecef::new(0.0, 0.0, wgs84::B_M + 1234.5)
-            .unwrap()
-            .to_geodetic()
-            .unwrap();
-        assert_eq!(g.lat_rad(), FRAC_PI_2);
-        assert_eq!(g.lon_rad(), 0.0);
-        assert!((g.height_m() - 1234.5).abs() < 1e-6);
-        let g = Ecef::new(0.0, 0.0, -wgs84::B_M)
-            .unwrap()
-            .to_geodetic()
-            .unwrap();
-        assert_eq!(g.lat_rad(), -FRAC_PI_2);
-        assert!(g.height_m().abs() < 1e-6);
-    }
-
-    #[test]
-    fn far_points_whose_squares_overflow_keep_their_latitude() {
-        for (x, z, lat_deg) in [
-            (1e200, 0.0, 0.0),
-            (1e200, 1e200, 45.0),
-            (0.0, -1e300, -90.0),
-        ] {
-            let g = Ecef::new(x, 0.0, z).unwrap().to_geodetic().unwrap();
-            assert!(
-                (g.lat_deg() - lat_deg).abs() < 1e-9,
-                "{x} {z}: {}",
-                g.lat_deg()
-            );
-            assert!(g.height_m().is_finite() && g.height_m() > 0.5 * x.hypot(z));
-        }
-    }
-
-    #[test]
-    fn negative_zero_y_gives_plus_180() {
-        let g = Ecef::new(-wgs84::A_M, -0.0, 0.0)
-            .unwrap()
-            .to_geodetic()
-            .unwrap();
-        assert_eq!(g.lon_deg(), 180.0);
-    }
-}
+mod tests;
 
 /// The README's example, compiled and run as a doctest.
 #[cfg(doctest)]

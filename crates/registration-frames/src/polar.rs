@@ -1,5 +1,6 @@
 //! Radar polar coordinates ↔ local Cartesian (East, North, Up).
 
+use crate::lanes::Real;
 use crate::{FrameError, finite, wrap_two_pi};
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::FRAC_PI_2;
@@ -60,12 +61,12 @@ impl Polar {
         let azimuth_rad = if horizontal == 0.0 {
             0.0
         } else {
-            wrap_two_pi(enu_m.x.atan2(enu_m.y))
+            wrap_two_pi(Real::atan2(enu_m.x, enu_m.y))
         };
         let elevation_rad = if horizontal == 0.0 && enu_m.z == 0.0 {
             0.0
         } else {
-            enu_m.z.atan2(horizontal)
+            Real::atan2(enu_m.z, horizontal)
         };
         Self {
             range_m: enu_m.norm(),
@@ -119,8 +120,8 @@ pub fn hypot(a: f64, b: f64) -> f64 {
 /// `x = r sinθ cosε`, `y = r cosθ cosε`, `z = r sinε` (no range checks: any real input).
 #[inline]
 pub fn polar_to_cartesian(range_m: f64, azimuth_rad: f64, elevation_rad: f64) -> Vector3<f64> {
-    let (st, ct) = azimuth_rad.sin_cos();
-    let (se, ce) = elevation_rad.sin_cos();
+    let (st, ct) = Real::sin_cos(azimuth_rad);
+    let (se, ce) = Real::sin_cos(elevation_rad);
     Vector3::new(range_m * st * ce, range_m * ct * ce, range_m * se)
 }
 
@@ -128,8 +129,8 @@ pub fn polar_to_cartesian(range_m: f64, azimuth_rad: f64, elevation_rad: f64) ->
 /// `[sinθ cosε, cosθ cosε, sinε]`, `[y, −x, 0]`, `[−r sinθ sinε, −r cosθ sinε, r cosε]`.
 #[inline]
 pub fn polar_jacobian(range_m: f64, azimuth_rad: f64, elevation_rad: f64) -> Matrix3<f64> {
-    let (st, ct) = azimuth_rad.sin_cos();
-    let (se, ce) = elevation_rad.sin_cos();
+    let (st, ct) = Real::sin_cos(azimuth_rad);
+    let (se, ce) = Real::sin_cos(elevation_rad);
     let r = range_m;
     Matrix3::new(
         st * ce,

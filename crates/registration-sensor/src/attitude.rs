@@ -23,6 +23,7 @@
 
 use super::{SensorError, finite};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use registration_frames::lanes::Real;
 
 /// Attitude biases of a stabilised platform, `a = [Δφ, Δη, Δψ]` (yaw, pitch, roll), in the
 /// paper's chart (eq 5) or in the merged model's (see the module docs and
@@ -109,9 +110,9 @@ impl AttitudeBiases {
 
     /// The single rotations `T_Δφ`, `T_Δη`, `T_Δψ` (eqs 2–4) and their derivatives.
     fn single_rotations(&self) -> ([Matrix3<f64>; 3], [Matrix3<f64>; 3]) {
-        let (sf, cf) = self.yaw_rad.sin_cos();
-        let (se, ce) = self.pitch_rad.sin_cos();
-        let (ss, cs) = self.roll_rad.sin_cos();
+        let (sf, cf) = Real::sin_cos(self.yaw_rad);
+        let (se, ce) = Real::sin_cos(self.pitch_rad);
+        let (ss, cs) = Real::sin_cos(self.roll_rad);
         (
             [
                 Matrix3::new(cf, sf, 0.0, -sf, cf, 0.0, 0.0, 0.0, 1.0),

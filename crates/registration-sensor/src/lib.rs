@@ -59,6 +59,7 @@
 use nalgebra::{Matrix3, Matrix3x4, Vector3};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
+use registration_frames::lanes::Real;
 use registration_frames::{
     Ecef, EnuFrame, FrameError, Polar, polar_jacobian, polar_to_cartesian, wrap_pi,
 };
@@ -461,7 +462,7 @@ impl Radar {
 #[inline]
 fn cartesian_to_polar(v: &Vector3<f64>) -> (f64, f64, f64) {
     let rho = registration_frames::hypot(v.x, v.y);
-    (v.norm(), v.x.atan2(v.y), v.z.atan2(rho))
+    (v.norm(), Real::atan2(v.x, v.y), Real::atan2(v.z, rho))
 }
 
 #[cfg(test)]

@@ -262,14 +262,19 @@ impl Study {
                 _ => frame.origin_ecef(),
             });
             let positions = Ecef::to_geodetic_lanes(&points);
-            for (lane, g) in lanes.iter_mut().zip(positions) {
+            // (A refused point's frame is the scenario frame's origin's, and dropped.)
+            let sites = EnuFrame::at_lanes(&std::array::from_fn(|l| match &positions[l] {
+                Ok(g) => *g,
+                Err(_) => frame.origin(),
+            }));
+            for ((lane, g), site) in lanes.iter_mut().zip(positions).zip(sites) {
                 if lane.error.is_some() {
                     continue;
                 }
                 match g {
                     Ok(g) => {
                         lane.record.ships.push(g);
-                        lane.sites.push(EnuFrame::at(g));
+                        lane.sites.push(site);
                     }
                     Err(source) => {
                         lane.error = Some(SimError::Frame {
