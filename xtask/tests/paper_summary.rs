@@ -90,10 +90,12 @@ fn check_reports_differences_with_exit_code_1() {
             .any(|l| l == "runs: committed 100, fresh 2 (relative difference 9.800e-1)"),
         "{out}"
     );
-    assert!(
-        out.lines()
-            .any(|l| l.starts_with("final_rmse.radar1.aam.pitch_deg: committed 2.98631810443447")),
-        "{out}"
-    );
+    // The committed value as the committed file holds it (regenerating the figures moves it
+    // in its last digits).
+    let committed = read_json(&Path::new(ROOT).join("docs/figures/paper-2013/summary.json"));
+    let pitch = &committed["final_rmse"]["radar1"]["aam"]["pitch_deg"];
+    assert!(pitch.is_number(), "{pitch}");
+    let want = format!("final_rmse.radar1.aam.pitch_deg: committed {pitch}, fresh ");
+    assert!(out.lines().any(|l| l.starts_with(&want)), "{want}\n{out}");
     assert!(!out.contains("matches"), "{out}");
 }
