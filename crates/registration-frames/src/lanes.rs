@@ -9,8 +9,10 @@
 //! become masks ([`Real::Mask`]): every lane computes both sides and [`Real::select`] keeps its
 //! own; a loop runs until every lane is done, a finished lane keeping its values.
 //!
-//! The Kalman update (`registration_estimators::lanes`) and [`crate::Ecef::to_geodetic`] with
-//! [`crate::Ecef::to_geodetic_lanes`] are written this way.
+//! The Kalman update (`registration_estimators::lanes`), [`crate::Ecef::to_geodetic`] with
+//! [`crate::Ecef::to_geodetic_lanes`], [`crate::EnuFrame::at`] with
+//! [`crate::EnuFrame::at_lanes`], and the sines, cosines and arctangents ([`crate::trig`]) are
+//! written this way.
 
 use crate::trig;
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
