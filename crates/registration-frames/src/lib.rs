@@ -286,8 +286,6 @@ impl Ecef {
     }
 }
 
-/// The ENU → ECEF rotation `T` of paper eq 19 from `a = sin L`, `b = cos L`, `c = sin R`,
-/// `d = cos R`.
 /// Paper eqs 12–13 from the height and the sines and cosines of latitude and longitude, over
 /// [`Real`] (the ENU frames of four points at once: [`EnuFrame::at_lanes`]).
 #[inline(always)]
@@ -302,6 +300,8 @@ fn ecef_from_trig<T: Real>(height_m: T, sl: T, cl: T, sr: T, cr: T) -> [T; 3] {
     ]
 }
 
+/// The ENU → ECEF rotation `T` of paper eq 19 from `a = sin L`, `b = cos L`, `c = sin R`,
+/// `d = cos R`.
 fn enu_to_ecef(a: f64, b: f64, c: f64, d: f64) -> Matrix3<f64> {
     Matrix3::new(-c, -a * d, b * d, d, -a * c, b * c, 0.0, b, a)
 }
