@@ -120,9 +120,16 @@ pub fn hypot(a: f64, b: f64) -> f64 {
 /// `x = r sinθ cosε`, `y = r cosθ cosε`, `z = r sinε` (no range checks: any real input).
 #[inline]
 pub fn polar_to_cartesian(range_m: f64, azimuth_rad: f64, elevation_rad: f64) -> Vector3<f64> {
-    let (st, ct) = Real::sin_cos(azimuth_rad);
-    let (se, ce) = Real::sin_cos(elevation_rad);
-    Vector3::new(range_m * st * ce, range_m * ct * ce, range_m * se)
+    polar_to_cartesian_lanes(range_m, azimuth_rad, elevation_rad).into()
+}
+
+/// [`polar_to_cartesian`] over [`Real`]: with [`crate::lanes::F64x4`], four plots at once, lane
+/// for lane the bits of [`polar_to_cartesian`] (which is this function for `f64`).
+#[inline(always)]
+pub fn polar_to_cartesian_lanes<T: Real>(range_m: T, azimuth_rad: T, elevation_rad: T) -> [T; 3] {
+    let (st, ct) = azimuth_rad.sin_cos();
+    let (se, ce) = elevation_rad.sin_cos();
+    [range_m * st * ce, range_m * ct * ce, range_m * se]
 }
 
 /// Jacobian of [`polar_to_cartesian`]; its columns are `∂/∂r`, `∂/∂θ`, `∂/∂ε`:

@@ -133,8 +133,8 @@ impl AttitudeBiases {
         match self.rotation_vector() {
             Some(w) => Rotation3::new(w).into_inner(),
             None => {
-                let ([yaw, pitch, roll], _) = self.single_rotations();
-                yaw * pitch * roll
+                let r = paper_rotation_lanes(self.yaw_rad, self.pitch_rad, self.roll_rad);
+                Matrix3::from_fn(|i, j| r[i][j])
             }
         }
     }
@@ -216,6 +216,41 @@ fn left_jacobian(w: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::identity() + k * b + k * k * c
 }
 
+/// A 3×3 matrix over [`Real`], by rows.
+pub type Rows3<T> = [[T; 3]; 3];
+
+/// `a·b` over [`Real`], each entry `a_i0·b_0j + a_i1·b_1j + a_i2·b_2j` summed from the left:
+/// the order of nalgebra's `Matrix3 * Matrix3`, so that for `f64` the bits are nalgebra's
+/// (tested), and with [`F64x4`](registration_frames::lanes::F64x4) each lane's.
+#[inline(always)]
+pub fn mat3_mul<T: Real>(a: &Rows3<T>, b: &Rows3<T>) -> Rows3<T> {
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j])
+    })
+}
+
+/// `a·x` over [`Real`], in the order of nalgebra's `Matrix3 * Vector3` (see [`mat3_mul`]).
+#[inline(always)]
+pub fn mat3_vec<T: Real>(a: &Rows3<T>, x: [T; 3]) -> [T; 3] {
+    std::array::from_fn(|i| a[i][0] * x[0] + a[i][1] * x[1] + a[i][2] * x[2])
+}
+
+/// The paper chart's platform → ENU rotation `T_Δφ·T_Δη·T_Δψ` (eqs 2–5) over [`Real`]:
+/// [`AttitudeBiases::platform_to_enu`] outside the merged chart (which calls this for `f64`),
+/// and with [`F64x4`](registration_frames::lanes::F64x4) four attitudes at once, lane for lane
+/// the same bits.
+#[inline(always)]
+pub fn paper_rotation_lanes<T: Real>(yaw_rad: T, pitch_rad: T, roll_rad: T) -> Rows3<T> {
+    let (sf, cf) = yaw_rad.sin_cos();
+    let (se, ce) = pitch_rad.sin_cos();
+    let (ss, cs) = roll_rad.sin_cos();
+    let (o, z) = (T::splat(1.0), T::splat(0.0));
+    let yaw = [[cf, sf, z], [-sf, cf, z], [z, z, o]];
+    let pitch = [[o, z, z], [z, ce, -se], [z, se, ce]];
+    let roll = [[cs, z, -ss], [z, o, z], [ss, z, cs]];
+    mat3_mul(&mat3_mul(&yaw, &pitch), &roll)
+}
+
 /// The rotation vector of a rotation matrix (angle below π), from its quaternion with `atan2`
 /// (an angle from `acos` of the trace loses half its digits near zero).
 pub(crate) fn rotation_vector_of(q: &Matrix3<f64>) -> Vector3<f64> {
@@ -235,6 +270,47 @@ pub(crate) fn rotation_vector_of(q: &Matrix3<f64>) -> Vector3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+    use registration_frames::lanes::F64x4;
+
+    fn bits3(m: &Matrix3<f64>) -> Vec<u64> {
+        m.iter().map(|v| v.to_bits()).collect()
+    }
+
+    proptest! {
+        /// The rotation over `Real` is nalgebra's product of the single rotations bit for bit
+        /// (signed zeros included), and four lanes are four rotations.
+        #[test]
+        fn the_paper_rotation_is_nalgebras_product_and_lanes_are_scalars(
+            angles in proptest::array::uniform4((
+                prop_oneof![Just(0.0), Just(-0.0), -0.2f64..0.2, -7.0f64..7.0],
+                prop_oneof![Just(0.0), -0.2f64..0.2, -7.0f64..7.0],
+                prop_oneof![Just(-0.0), -0.2f64..0.2, -7.0f64..7.0],
+            )),
+            x in proptest::array::uniform3(-1e5f64..1e5),
+        ) {
+            let lanes = paper_rotation_lanes(
+                F64x4(angles.map(|a| a.0)),
+                F64x4(angles.map(|a| a.1)),
+                F64x4(angles.map(|a| a.2)),
+            );
+            let xl = x.map(F64x4::splat);
+            let rotated = mat3_vec(&lanes, xl);
+            for (l, &(yaw, pitch, roll)) in angles.iter().enumerate() {
+                let a = AttitudeBiases::new(yaw, pitch, roll).unwrap();
+                let ([t_yaw, t_pitch, t_roll], _) = a.single_rotations();
+                let nalgebra = t_yaw * t_pitch * t_roll;
+                let ours = a.platform_to_enu();
+                prop_assert_eq!(bits3(&ours), bits3(&nalgebra));
+                let lane = Matrix3::from_fn(|i, j| lanes[i][j].0[l]);
+                prop_assert_eq!(bits3(&lane), bits3(&ours));
+                let v = nalgebra * Vector3::from(x);
+                for i in 0..3 {
+                    prop_assert_eq!(rotated[i].0[l].to_bits(), v[i].to_bits());
+                }
+            }
+        }
+    }
 
     fn merged(c: f64, e: f64, s: f64) -> AttitudeBiases {
         AttitudeBiases::merged(c, e, s).unwrap()

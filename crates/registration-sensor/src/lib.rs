@@ -61,7 +61,7 @@ use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use registration_frames::lanes::Real;
 use registration_frames::{
-    Ecef, EnuFrame, FrameError, Polar, polar_jacobian, polar_to_cartesian, wrap_pi,
+    Ecef, EnuFrame, FrameError, Polar, polar_jacobian, polar_to_cartesian_lanes, wrap_pi,
 };
 use std::f64::consts::FRAC_PI_2;
 
@@ -71,14 +71,14 @@ mod attitude;
 mod first_order;
 mod rectify;
 
-pub use attitude::AttitudeBiases;
+pub use attitude::{AttitudeBiases, Rows3, mat3_mul, mat3_vec, paper_rotation_lanes};
 pub use first_order::{
     FirstOrder, FirstOrderEcef, PolarError, attitude_induced_errors_exact, attitude_matrix,
     proposition2_first_order,
 };
 pub use rectify::{
     MergedAngles, RectifyJacobian, merged_equivalent, rectify, rectify_ecef, rectify_merged,
-    rectify_offsets, rectify_with_jacobian,
+    rectify_offsets, rectify_offsets_lanes, rectify_with_jacobian,
 };
 
 /// Errors of this crate.

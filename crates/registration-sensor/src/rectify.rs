@@ -160,9 +160,21 @@ pub fn rectify_ecef(
 }
 
 fn remove_offsets(m: &Measurement, o: &OffsetBiases) -> Vector3<f64> {
-    polar_to_cartesian(
-        (m.range_m() - o.range_m) / (1.0 + o.range_gain),
-        m.azimuth_rad() - o.azimuth_rad,
-        m.elevation_rad() - o.elevation_rad,
+    rectify_offsets_lanes(
+        [m.range_m(), m.azimuth_rad(), m.elevation_rad()],
+        [o.range_m, o.range_gain, o.azimuth_rad, o.elevation_rad],
+    )
+    .into()
+}
+
+/// [`rectify_offsets`] over [`Real`], from a plot's `[r, θ, ε]` (metres, radians) and the
+/// offsets `[Δr, k_r, Δθ, Δε]`: with [`F64x4`](registration_frames::lanes::F64x4), four plots at
+/// once, lane for lane the bits of [`rectify_offsets`] (which is this function for `f64`).
+#[inline(always)]
+pub fn rectify_offsets_lanes<T: Real>(plot: [T; 3], offset: [T; 4]) -> [T; 3] {
+    polar_to_cartesian_lanes(
+        (plot[0] - offset[0]) / (T::splat(1.0) + offset[1]),
+        plot[1] - offset[2],
+        plot[2] - offset[3],
     )
 }

@@ -1,6 +1,7 @@
 //! Unit tests of the sensor model.
 
 use super::*;
+use registration_frames::polar_to_cartesian;
 
 #[test]
 fn bad_inputs_are_typed_errors() {
@@ -169,4 +170,38 @@ fn north_crossing_azimuth_is_wrapped() {
     let m = radar.measure_exact(&target).unwrap();
     assert!((m.azimuth_deg() - 1.0).abs() < 1e-9);
     assert!((m.azimuth_residual_rad(359f64.to_radians()).to_degrees() - 2.0).abs() < 1e-9);
+}
+
+proptest::proptest! {
+    /// Four plots' offsets removed in lanes are, lane for lane, the bits of `rectify_offsets`.
+    #[test]
+    fn offsets_removed_in_lanes_are_the_scalar_ones(
+        plots in proptest::array::uniform4((1.0f64..4e5, 0.0f64..std::f64::consts::TAU, -0.2f64..1.5)),
+        offsets in proptest::array::uniform4((-500.0f64..500.0, -0.05f64..0.05, -0.1f64..0.1, -0.1f64..0.1)),
+    ) {
+        use registration_frames::lanes::F64x4;
+        let lanes = rectify_offsets_lanes(
+            [
+                F64x4(plots.map(|p| p.0)),
+                F64x4(plots.map(|p| p.1)),
+                F64x4(plots.map(|p| p.2)),
+            ],
+            [
+                F64x4(offsets.map(|o| o.0)),
+                F64x4(offsets.map(|o| o.1)),
+                F64x4(offsets.map(|o| o.2)),
+                F64x4(offsets.map(|o| o.3)),
+            ],
+        );
+        for l in 0..4 {
+            let (r, a, e) = plots[l];
+            let (dr, k, da, de) = offsets[l];
+            let m = Measurement::new(r, a, e).unwrap();
+            let o = OffsetBiases::new(dr, k, da, de).unwrap();
+            let x = rectify_offsets(&m, &o);
+            for i in 0..3 {
+                proptest::prop_assert_eq!(lanes[i].0[l].to_bits(), x[i].to_bits());
+            }
+        }
+    }
 }

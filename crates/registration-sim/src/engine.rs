@@ -13,13 +13,16 @@ use crate::{ScanRecord, SimError, Study};
 use nalgebra::{Matrix3, Vector3};
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
-use registration_estimators::lanes::LANES;
+use registration_estimators::lanes::{F64x4, LANES, M64x4, Real};
 use registration_estimators::{
     BiasFilter, BiasFilterLanes, Epoch, Estimator, FilterError, Linearisation, Observation,
     RecursiveEstimator, TrueBiases,
 };
-use registration_frames::{Ecef, EnuFrame};
-use registration_sensor::{AttitudeBiases, SensorError, rectify_offsets};
+use registration_frames::{Ecef, EnuFrame, polar_to_cartesian_lanes};
+use registration_sensor::{
+    AttitudeBiases, Measurement, SensorError, mat3_vec, paper_rotation_lanes, rectify_offsets,
+    rectify_offsets_lanes,
+};
 
 /// Constant-velocity state with piecewise-constant white acceleration noise.
 #[derive(Debug, Clone, Copy)]
@@ -216,15 +219,7 @@ impl Study {
             }
             if estimate {
                 self.update_filters(&mut lanes, &mut filters, scan);
-                for lane in lanes.iter_mut().filter(|l| l.error.is_none()) {
-                    if let Err(source) = self.lane_metrics(lane, mode) {
-                        lane.error = Some(SimError::Filter {
-                            run: lane.run,
-                            scan,
-                            source,
-                        });
-                    }
-                }
+                self.lanes_metrics(&mut lanes, mode, scan);
             }
             for (l, lane) in lanes.iter().enumerate() {
                 if lane.error.is_none() {
@@ -424,107 +419,268 @@ impl Study {
         }
     }
 
-    /// The estimates (replay) and metrics of one lane's scan, into its record.
-    fn lane_metrics(&self, lane: &mut Lane, mode: Mode) -> Result<(), FilterError> {
-        let rec = &mut lane.record;
-        if mode == Mode::Replay {
-            rec.estimates.clone_from(&lane.states);
+    /// The estimates (replay) and metrics of every running lane's scan, into their records
+    /// (a lane whose corrections fail stops with the error).
+    fn lanes_metrics(&self, lanes: &mut [Lane], mode: Mode, scan: usize) {
+        let mut active = [false; LANES];
+        let mut outs: [Vec<f64>; LANES] = Default::default();
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            if lane.error.is_some() {
+                continue;
+            }
+            let rec = &mut lane.record;
+            if mode == Mode::Replay {
+                rec.estimates.clone_from(&lane.states);
+            }
+            if rec.complete() {
+                rec.metrics.resize(self.metrics.len(), 0.0);
+                outs[l] = std::mem::take(&mut rec.metrics);
+                active[l] = true;
+            } else {
+                rec.metrics.clear();
+            }
         }
-        if rec.complete() {
-            rec.metrics.resize(self.metrics.len(), 0.0);
-            let mut out = std::mem::take(&mut rec.metrics);
-            let done = self.scan_metrics(&lane.states, &lane.nees, rec, &mut lane.fixes, &mut out);
-            rec.metrics = out;
-            done
-        } else {
-            rec.metrics.clear();
-            Ok(())
+        let taken = active;
+        if active.contains(&true) {
+            self.scan_metrics(lanes, &mut active, &mut outs, scan);
+        }
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            if taken[l] {
+                lane.record.metrics = std::mem::take(&mut outs[l]);
+            }
         }
     }
 
-    /// The metrics of one complete scan, in [`crate::MetricSet`] order, from every estimator's
-    /// state and NEES.
+    /// The metrics of one complete scan of each `active` lane into its `outs`, in
+    /// [`crate::MetricSet`] order, from every estimator's state and NEES. Each lane's numbers
+    /// are those of the run alone: the rectifications run four lanes at a time over [`Real`]
+    /// ([`rectify_offsets_lanes`], [`paper_rotation_lanes`], [`mat3_vec`]: lane for lane the
+    /// bits of `rectify_offsets`, `platform_to_enu` and nalgebra's products).
     fn scan_metrics(
         &self,
-        states: &[Vec<f64>],
-        nees: &[f64],
-        record: &ScanRecord,
-        fixes: &mut Vec<TrueBiases>,
-        out: &mut [f64],
-    ) -> Result<(), FilterError> {
+        lanes: &mut [Lane],
+        active: &mut [bool; LANES],
+        outs: &mut [Vec<f64>; LANES],
+        scan: usize,
+    ) {
         let n = self.radars.len();
-        let targets = record.measurements.len() as f64;
+        let first = active.iter().position(|a| *a).expect("an active lane");
+        let targets = lanes[first].record.measurements.len();
+        let count = targets as f64;
         let sq = |x: f64| x * x;
-        let plot = |t: usize, r: usize| record.measurements[t][r].expect("complete scan");
         let mut k = 0;
-        let put = |out: &mut [f64], k: &mut usize, v: f64| {
-            out[*k] = v;
-            *k += 1;
-        };
-        for ((e, x), nees) in self.estimators.iter().zip(states).zip(nees) {
-            for (_, read, truth) in &e.quantities {
-                put(out, &mut k, sq(read.value(x) - truth));
-            }
-            for (r, gross) in e.gross.iter().enumerate() {
-                if let Some((dr, kr)) = gross {
-                    let t = &self.truth[r];
-                    let mut s = 0.0;
-                    for (ti, enu) in record.target_enu_m.iter().enumerate() {
-                        let gross_true = t.offset.range_m() + t.offset.range_gain() * enu[r].norm();
-                        s += sq(x[*dr] + x[*kr] * plot(ti, r).range_m() - gross_true);
+        for (i, e) in self.estimators.iter().enumerate() {
+            // Per run: the bias quantities, the gross range biases, the corrections.
+            for (l, lane) in lanes.iter_mut().enumerate() {
+                if !active[l] {
+                    continue;
+                }
+                let (x, rec, out) = (&lane.states[i], &lane.record, &mut outs[l]);
+                let mut q = k;
+                for (_, read, truth) in &e.quantities {
+                    out[q] = sq(read.value(x) - truth);
+                    q += 1;
+                }
+                for (r, gross) in e.gross.iter().enumerate() {
+                    if let Some((dr, kr)) = gross {
+                        let t = &self.truth[r];
+                        let mut s = 0.0;
+                        for (ti, enu) in rec.target_enu_m.iter().enumerate() {
+                            let gross_true =
+                                t.offset.range_m() + t.offset.range_gain() * enu[r].norm();
+                            s += sq(x[*dr] + x[*kr] * plot(rec, ti, r).range_m() - gross_true);
+                        }
+                        out[q] = s / count;
+                        q += 1;
                     }
-                    put(out, &mut k, s / targets);
+                }
+                if let Err(source) = e.corrections.apply_into(x, &mut lane.fixes) {
+                    lane.error = Some(SimError::Filter {
+                        run: lane.run,
+                        scan,
+                        source,
+                    });
+                    active[l] = false;
                 }
             }
-            e.corrections.apply_into(x, fixes)?;
+            k += e.quantities.len() + e.gross.iter().flatten().count();
             // Rectified with the estimate, and (where it has them) without its pitch and roll
-            // (metrics in that order: variant, radar, axis): the offsets are removed once for
-            // both, and a zero attitude is the identity (exactly: the rotation of zero angles has
-            // entries 1 and ±0), so it is not applied.
+            // (metrics in that order: variant, radar, axis).
             let variants = if e.pitch_roll { 2 } else { 1 };
-            for (r, fix) in fixes.iter().enumerate() {
-                let rotation = (fix.attitude != AttitudeBiases::default())
-                    .then(|| fix.attitude.platform_to_enu());
-                // The merged chart carries the azimuth in the rotation: without pitch and roll
-                // the plot still turns by it about the vertical.
-                let azimuth_only = fix
-                    .attitude
-                    .merged_azimuth_rad()
-                    .and_then(|c| AttitudeBiases::merged(c, 0.0, 0.0).ok())
-                    .map(|a| a.platform_to_enu());
-                let mut s = [Vector3::zeros(); 2];
-                for (ti, enu) in record.target_enu_m.iter().enumerate() {
-                    let xp = rectify_offsets(&plot(ti, r), &fix.offset);
-                    let with = match &rotation {
-                        Some(t) => t * xp,
-                        None => xp,
-                    };
-                    let without = match &azimuth_only {
-                        Some(t) => t * xp,
-                        None => xp,
-                    };
-                    s[0] += (with - enu[r]).map(sq);
-                    s[1] += (without - enu[r]).map(sq);
-                }
-                for (v, sv) in s.iter().enumerate().take(variants) {
-                    for axis in 0..3 {
-                        out[k + (v * n + r) * 3 + axis] = sv[axis] / targets;
+            for r in 0..n {
+                let merged = (0..lanes.len()).any(|l| {
+                    active[l] && lanes[l].fixes[r].attitude.merged_azimuth_rad().is_some()
+                });
+                let s = if merged {
+                    rectified_errors_merged(lanes, active, r)
+                } else {
+                    pulp::Arch::new().dispatch(Rectify { lanes, active, r })
+                };
+                for (l, out) in outs.iter_mut().enumerate() {
+                    if !active[l] {
+                        continue;
+                    }
+                    for (v, sv) in s.iter().enumerate().take(variants) {
+                        for axis in 0..3 {
+                            out[k + (v * n + r) * 3 + axis] = sv[axis].0[l] / count;
+                        }
                     }
                 }
             }
             k += variants * n * 3;
-            put(out, &mut k, *nees);
+            for (l, out) in outs.iter_mut().enumerate() {
+                if active[l] {
+                    out[k] = lanes[l].nees[i];
+                }
+            }
+            k += 1;
         }
+        // The plots as measured, four lanes at a time.
         for r in 0..n {
-            let mut s = Vector3::zeros();
-            for (ti, enu) in record.target_enu_m.iter().enumerate() {
-                s += (plot(ti, r).cartesian() - enu[r]).map(sq);
+            let mut s = [F64x4::splat(0.0); 3];
+            for ti in 0..targets {
+                let (m, enu) = gather_plot(lanes, active, ti, r);
+                let x = polar_to_cartesian_lanes(m[0], m[1], m[2]);
+                for axis in 0..3 {
+                    let d = x[axis] - enu[axis];
+                    s[axis] += d * d;
+                }
             }
-            for axis in 0..3 {
-                put(out, &mut k, s[axis] / targets);
+            for (l, out) in outs.iter_mut().enumerate() {
+                if active[l] {
+                    for axis in 0..3 {
+                        out[k + axis] = s[axis].0[l] / count;
+                    }
+                }
             }
+            k += 3;
         }
         debug_assert_eq!(k, self.metrics.len());
-        Ok(())
     }
+}
+
+/// Plot `r` of target `t` of a complete scan.
+fn plot(record: &ScanRecord, t: usize, r: usize) -> Measurement {
+    record.measurements[t][r].expect("complete scan")
+}
+
+/// Radar `r`'s plot of target `t` (`[r, θ, ε]`) and the target's true ENU position, per lane; an
+/// inactive lane gets a harmless placeholder (range 1 m at the origin), its results unused.
+#[inline(always)]
+fn gather_plot(
+    lanes: &[Lane],
+    active: &[bool; LANES],
+    t: usize,
+    r: usize,
+) -> ([F64x4; 3], [F64x4; 3]) {
+    let mut m = [F64x4::splat(0.0); 3];
+    let mut enu = [F64x4::splat(0.0); 3];
+    m[0] = F64x4::splat(1.0);
+    for (l, lane) in lanes.iter().enumerate() {
+        if !active[l] {
+            continue;
+        }
+        let p = plot(&lane.record, t, r);
+        let x = lane.record.target_enu_m[t][r];
+        for (d, v) in [p.range_m(), p.azimuth_rad(), p.elevation_rad()]
+            .into_iter()
+            .enumerate()
+        {
+            m[d].0[l] = v;
+        }
+        for d in 0..3 {
+            enu[d].0[l] = x[d];
+        }
+    }
+    (m, enu)
+}
+
+/// [`rectified_errors`] as a [`pulp::WithSimd`] operation, compiled for each instruction set
+/// (everything it calls inlined).
+struct Rectify<'a> {
+    lanes: &'a [Lane],
+    active: &'a [bool; LANES],
+    r: usize,
+}
+
+impl pulp::WithSimd for Rectify<'_> {
+    type Output = [[F64x4; 3]; 2];
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+        rectified_errors(self.lanes, self.active, self.r)
+    }
+}
+
+/// Per lane the sums over targets of the squared errors of radar `r`'s plots rectified with
+/// the lane's corrections (`fixes[r]`, in the paper's chart), `[with, without pitch and roll]`;
+/// a zero attitude is the identity (exactly: its rotation's entries are 1 and ±0), so it is not
+/// applied, and without pitch and roll the paper chart leaves the offsets alone.
+#[inline(always)]
+fn rectified_errors(lanes: &[Lane], active: &[bool; LANES], r: usize) -> [[F64x4; 3]; 2] {
+    let fix = |l: usize| match lanes.get(l) {
+        Some(lane) if active[l] => lane.fixes[r],
+        _ => TrueBiases::default(),
+    };
+    let offsets: [[f64; 4]; LANES] = std::array::from_fn(|l| fix(l).offset.to_array());
+    let attitudes: [[f64; 3]; LANES] = std::array::from_fn(|l| fix(l).attitude.to_array());
+    let offset: [F64x4; 4] = std::array::from_fn(|d| F64x4(offsets.map(|o| o[d])));
+    let angle = |d: usize| F64x4(attitudes.map(|a| a[d]));
+    let rotate = M64x4::from_bools(std::array::from_fn(|l| {
+        fix(l).attitude != AttitudeBiases::default()
+    }));
+    // (Models without attitude, OBEM's, have no rotation to build.)
+    let t = (rotate != M64x4::from_bools([false; LANES]))
+        .then(|| paper_rotation_lanes(angle(0), angle(1), angle(2)));
+    let mut s = [[F64x4::splat(0.0); 3]; 2];
+    let targets = lanes
+        .iter()
+        .zip(active)
+        .find(|(_, a)| **a)
+        .map_or(0, |(lane, _)| lane.record.measurements.len());
+    for ti in 0..targets {
+        let (m, enu) = gather_plot(lanes, active, ti, r);
+        let xp = rectify_offsets_lanes(m, offset);
+        let tx = t.as_ref().map_or(xp, |t| mat3_vec(t, xp));
+        for axis in 0..3 {
+            let with = F64x4::select(rotate, tx[axis], xp[axis]) - enu[axis];
+            let without = xp[axis] - enu[axis];
+            s[0][axis] += with * with;
+            s[1][axis] += without * without;
+        }
+    }
+    s
+}
+
+/// [`rectified_errors`] for corrections in the merged chart, one lane at a time: its rotation
+/// is an exponential map, and without pitch and roll the plot still turns by the merged azimuth
+/// about the vertical.
+fn rectified_errors_merged(lanes: &[Lane], active: &[bool; LANES], r: usize) -> [[F64x4; 3]; 2] {
+    let mut s = [[F64x4::splat(0.0); 3]; 2];
+    for (l, lane) in lanes.iter().enumerate() {
+        if !active[l] {
+            continue;
+        }
+        let fix = &lane.fixes[r];
+        let rotation =
+            (fix.attitude != AttitudeBiases::default()).then(|| fix.attitude.platform_to_enu());
+        let azimuth_only = fix
+            .attitude
+            .merged_azimuth_rad()
+            .and_then(|c| AttitudeBiases::merged(c, 0.0, 0.0).ok())
+            .map(|a| a.platform_to_enu());
+        let mut sums = [Vector3::zeros(); 2];
+        for (ti, enu) in lane.record.target_enu_m.iter().enumerate() {
+            let xp = rectify_offsets(&plot(&lane.record, ti, r), &fix.offset);
+            let with = rotation.as_ref().map_or(xp, |t| t * xp);
+            let without = azimuth_only.as_ref().map_or(xp, |t| t * xp);
+            sums[0] += (with - enu[r]).map(|d| d * d);
+            sums[1] += (without - enu[r]).map(|d| d * d);
+        }
+        for (v, sv) in sums.iter().enumerate() {
+            for axis in 0..3 {
+                s[v][axis].0[l] = sv[axis];
+            }
+        }
+    }
+    s
 }
