@@ -72,15 +72,18 @@ pub fn ldl_factors<T: Real, const N: usize>(p: &[[T; N]; N], f: &mut Factors<T, 
 /// `eᵀP⁻¹e` from the `LDLᵀ` factors of `P`: `L y = e`, `Σ y_k²/D_k`.
 #[inline(always)]
 pub fn nees_from_factors<T: Real, const N: usize>(f: &Factors<T, N>, e: &[T; N]) -> T {
+    // `y[k]` holds `y_k/D_k`, which the stored `L(i,k)·D(k)` multiplies into `L(i,k)·y_k`: two
+    // operations per term instead of three.
     let mut y = [T::splat(0.0); N];
     let mut nees = T::splat(0.0);
     for i in 0..N {
         let mut v = e[i];
         for k in 0..i {
-            v -= f.l[i][k] * f.inv_d[k] * y[k];
+            v -= f.l[i][k] * y[k];
         }
-        y[i] = v;
-        nees += v * v * f.inv_d[i];
+        let scaled = v * f.inv_d[i];
+        y[i] = scaled;
+        nees += v * scaled;
     }
     nees
 }
@@ -283,5 +286,45 @@ pub fn kalman_step<T: Real, const N: usize>(
         committed,
         innovation_m: nu,
         nis,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{SMatrix, SVector};
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The factors reproduce `P` (`L D Lᵀ`), and NEES from them is `eᵀP⁻¹e` by nalgebra's
+        /// Cholesky solve, for covariances whose eigenvalues span up to twelve decades.
+        #[test]
+        fn factors_rebuild_p_and_give_nalgebras_nees(
+            a in proptest::collection::vec(-1.0f64..1.0, 14 * 14),
+            e in proptest::collection::vec(-10.0f64..10.0, 14),
+            decades in 0.0f64..12.0,
+        ) {
+            const N: usize = 14;
+            let a = SMatrix::<f64, N, N>::from_column_slice(&a);
+            let scale = SMatrix::<f64, N, N>::from_diagonal(&SVector::from_fn(|i, _| {
+                10f64.powf(-decades * i as f64 / (N - 1) as f64 / 2.0)
+            }));
+            let p = scale * (a * a.transpose() + SMatrix::identity() * 0.1) * scale;
+            let mut f = Factors::<f64, N>::zeros();
+            prop_assert!(ldl_factors(&p.data.0, &mut f));
+            for i in 0..N {
+                for j in 0..=i {
+                    // P(i,j) = Σ_k L(i,k) D(k) L(j,k), with L(k,k) = 1.
+                    let l = |r: usize, k: usize| if r == k { 1.0 } else { f.l[r][k] * f.inv_d[k] };
+                    let v: f64 = (0..=j).map(|k| l(i, k) * l(j, k) / f.inv_d[k]).sum();
+                    let tol = 1e-12 * (p[(i, i)] * p[(j, j)]).sqrt();
+                    prop_assert!((v - p[(i, j)]).abs() <= tol, "P({i},{j}) {v} against {}", p[(i, j)]);
+                }
+            }
+            let e = SVector::<f64, N>::from_column_slice(&e);
+            let expected = e.dot(&p.cholesky().unwrap().solve(&e));
+            let got = nees_from_factors(&f, &e.data.0[0]);
+            prop_assert!((got - expected).abs() <= 1e-9 * expected, "{got} against {expected}");
+        }
     }
 }
