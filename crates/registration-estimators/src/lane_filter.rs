@@ -5,7 +5,9 @@
 use crate::lanes::{
     F64x4, Factors, LANES, M64x4, Real, commit, kalman_step, ldl_factors, nees_from_factors,
 };
-use crate::{BiasModel, FilterError, Observation, PriorSigmas};
+use crate::observation::{BlockLanes, check_radar_known, check_sightings, measured_block_lanes};
+use crate::{BiasModel, FilterError, Observation, PriorSigmas, Sighting};
+use registration_sensor::Rows3;
 
 /// [`LANES`] Kalman filters of a constant state of dimension `N` with 3-D measurements, stored
 /// as a structure of arrays (every number is an [`F64x4`], one lane per filter).
@@ -128,7 +130,7 @@ pub struct BiasFilterLanes {
 }
 
 #[inline(always)]
-fn gather<const N: usize>(
+fn gather_observations<const N: usize>(
     obs: &[Option<&Observation>; LANES],
     model: &BiasModel,
 ) -> ([F64x4; 3], [[F64x4; 3]; N], [[F64x4; 3]; 3]) {
@@ -156,12 +158,222 @@ fn gather<const N: usize>(
     (z, h, r)
 }
 
+/// [`gather_observations`] from the lanes' blocks of a two-radar epoch: the same `z`, `H`, `R`
+/// (`Z = (X_1s − X_0s) + (offset_1 − offset_0)`, `R = Σ_0 + Σ_1`, `H = [G_0, −G_1]` in the
+/// model's columns; [`Observation::z_into`], [`Observation::r_into`],
+/// [`Observation::h_entries`]) with the same operations, lane for lane.
+#[inline(always)]
+fn gather_pair<const N: usize>(
+    pair: &LinearisedPair,
+    model: &BiasModel,
+) -> ([F64x4; 3], [[F64x4; 3]; N], [[F64x4; 3]; 3]) {
+    let on = M64x4::from_bools(pair.active);
+    let (zero, one) = (F64x4::splat(0.0), F64x4::splat(1.0));
+    let keep = |v: F64x4, otherwise: F64x4| F64x4::select(on, v, otherwise);
+    let [b0, b1] = &pair.blocks;
+    let z = std::array::from_fn(|c| {
+        keep(
+            (b1.site[c] - b0.site[c]) + (b1.offset[c] - b0.offset[c]),
+            zero,
+        )
+    });
+    let r = std::array::from_fn(|d| {
+        std::array::from_fn(|c| {
+            keep(
+                b0.sigma[d][c] + b1.sigma[d][c],
+                if c == d { one } else { zero },
+            )
+        })
+    });
+    let mut h = [[zero; 3]; N];
+    for (col, c) in model.components().iter().enumerate() {
+        let slot = c.spec().column as usize;
+        if c.radar == pair.radars[0] {
+            h[col] = b0.g[slot].map(|v| keep(v, zero));
+        } else if c.radar == pair.radars[1] {
+            h[col] = b1.g[slot].map(|v| keep(-v, zero));
+        }
+    }
+    (z, h, r)
+}
+
+/// Where an update's data come from.
+#[derive(Clone, Copy)]
+enum Source<'a> {
+    /// One linearised observation per lane.
+    Observations(&'a [Option<&'a Observation>; LANES]),
+    /// A two-radar epoch per lane, linearised in lanes.
+    Pair(&'a LinearisedPair),
+}
+
+#[inline(always)]
+fn gather<const N: usize>(
+    source: Source<'_>,
+    model: &BiasModel,
+) -> ([F64x4; 3], [[F64x4; 3]; N], [[F64x4; 3]; 3]) {
+    match source {
+        Source::Observations(obs) => gather_observations(obs, model),
+        Source::Pair(pair) => gather_pair(pair, model),
+    }
+}
+
+/// The plots of a two-radar epoch in up to [`LANES`] runs (one per lane), gathered to be
+/// linearised four at a time ([`PairLanes::linearise`]).
+#[derive(Debug, Clone)]
+pub struct PairLanes {
+    /// The two radars (the first the reference), fixed by the first lane set.
+    radars: Option<[usize; 2]>,
+    active: [bool; LANES],
+    inputs: PairInputs,
+    linearised: LinearisedPair,
+    arch: pulp::Arch,
+}
+
+/// Per radar of a [`PairLanes`]: the plot (range m, azimuth rad, elevation rad), the ENU → ECEF
+/// rotation (by rows), the site (ECEF, m) and the 1σ noise.
+#[derive(Debug, Clone, Default)]
+struct PairInputs {
+    measurement: [[F64x4; 3]; 2],
+    rotation: [Rows3<F64x4>; 2],
+    site: [[F64x4; 3]; 2],
+    sigmas: [[F64x4; 3]; 2],
+}
+
+impl Default for PairLanes {
+    fn default() -> Self {
+        let zero = [F64x4::default(); 3];
+        let block = BlockLanes {
+            site: zero,
+            offset: zero,
+            g: [zero; 7],
+            sigma: [zero; 3],
+        };
+        Self {
+            radars: None,
+            active: [false; LANES],
+            inputs: PairInputs::default(),
+            linearised: LinearisedPair {
+                radars: [0, 1],
+                active: [false; LANES],
+                blocks: [block; 2],
+            },
+            arch: pulp::Arch::new(),
+        }
+    }
+}
+
+impl PairLanes {
+    /// No lane set.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Every lane unset (the storage is kept).
+    pub fn clear(&mut self) {
+        self.radars = None;
+        self.active = [false; LANES];
+    }
+
+    /// Which lanes are set.
+    pub fn active(&self) -> [bool; LANES] {
+        self.active
+    }
+
+    /// Sets lane `lane` (< [`LANES`]) to an epoch of exactly two sightings, of the same two
+    /// radars, in the same order, as every other lane set; refuses anything else (the lane is
+    /// then left unset).
+    pub fn set(&mut self, lane: usize, sightings: &[Sighting<'_>]) -> Result<(), FilterError> {
+        check_sightings(sightings)?;
+        let [s0, s1] = sightings else {
+            return Err(FilterError::InvalidObservation(format!(
+                "the lane filters take observations of two radars (3 rows), got {}",
+                3 * (sightings.len() - 1)
+            )));
+        };
+        let radars = [s0.radar, s1.radar];
+        if *self.radars.get_or_insert(radars) != radars {
+            return Err(FilterError::InvalidObservation(format!(
+                "the lanes of one update take one pair of radars; radars {} and {} here",
+                radars[0] + 1,
+                radars[1] + 1
+            )));
+        }
+        for (k, s) in [s0, s1].into_iter().enumerate() {
+            let o = &s.observation;
+            let m = &o.measurement;
+            let t = o.site.enu_to_ecef_rotation();
+            let site = o.site.origin_ecef().vector();
+            let sig = crate::observation::noise_sigmas(&o.noise);
+            let p = &mut self.inputs;
+            for (i, v) in [m.range_m(), m.azimuth_rad(), m.elevation_rad()]
+                .into_iter()
+                .enumerate()
+            {
+                p.measurement[k][i].0[lane] = v;
+                p.site[k][i].0[lane] = site[i];
+                p.sigmas[k][i].0[lane] = sig[i];
+                for j in 0..3 {
+                    p.rotation[k][i][j].0[lane] = t[(i, j)];
+                }
+            }
+        }
+        self.active[lane] = true;
+        Ok(())
+    }
+
+    /// The set lanes' blocks linearised at their plots ([`crate::Linearisation::Measured`]), four
+    /// epochs at a time: lane for lane the blocks of [`Observation::linearise`]. `None` when no
+    /// lane is set. (Into storage of its own, which the next call reuses.)
+    pub fn linearise(&mut self) -> Option<&LinearisedPair> {
+        let radars = self.radars?;
+        let arch = self.arch;
+        let (inputs, out) = (&self.inputs, &mut self.linearised);
+        out.radars = radars;
+        out.active = self.active;
+        arch.dispatch(LineariseOp {
+            inputs,
+            out: &mut out.blocks,
+        });
+        Some(&self.linearised)
+    }
+}
+
+/// [`PairLanes::linearise`] as a [`pulp::WithSimd`] operation (compiled for the CPU's best
+/// instruction set; the same numbers on every path).
+struct LineariseOp<'a> {
+    inputs: &'a PairInputs,
+    out: &'a mut [BlockLanes<F64x4>; 2],
+}
+
+impl pulp::WithSimd for LineariseOp<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) {
+        let p = self.inputs;
+        for (k, out) in self.out.iter_mut().enumerate() {
+            *out = measured_block_lanes(p.measurement[k], &p.rotation[k], p.site[k], p.sigmas[k]);
+        }
+    }
+}
+
+/// A two-radar epoch of up to [`LANES`] runs linearised in lanes ([`PairLanes::linearise`]), for
+/// [`BiasFilterLanes::update_pair`].
+#[derive(Debug, Clone)]
+pub struct LinearisedPair {
+    /// The two radars, the first the reference.
+    pub radars: [usize; 2],
+    /// The lanes with an epoch.
+    pub active: [bool; LANES],
+    /// The two radars' blocks (lanes not active hold meaningless numbers).
+    pub blocks: [BlockLanes<F64x4>; 2],
+}
+
 /// One update of the lanes, as a [`pulp::WithSimd`] operation: its `with_simd` and everything
 /// it calls are inlined into the function that `pulp` compiles for each instruction set.
 struct UpdateOp<'a> {
     filters: &'a mut Sized,
     model: &'a BiasModel,
-    obs: &'a [Option<&'a Observation>; LANES],
+    source: Source<'a>,
     active: [bool; LANES],
 }
 
@@ -169,7 +381,7 @@ impl pulp::WithSimd for UpdateOp<'_> {
     type Output = [Result<(), FilterError>; LANES];
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
-        let (obs, model, active) = (self.obs, self.model, self.active);
+        let (obs, model, active) = (self.source, self.model, self.active);
         match self.filters {
             Sized::S8(f) => {
                 let (z, h, r) = gather::<8>(obs, model);
@@ -258,7 +470,7 @@ impl BiasFilterLanes {
         let done = self.arch.dispatch(UpdateOp {
             filters,
             model,
-            obs: &usable,
+            source: Source::Observations(&usable),
             active,
         });
         for (o, d) in out.iter_mut().zip(done) {
@@ -267,6 +479,32 @@ impl BiasFilterLanes {
             }
         }
         out
+    }
+
+    /// One update of every lane of `pair` that has an epoch; per lane, what
+    /// [`BiasFilterLanes::update_observations`] would return for the epoch's [`Observation`]
+    /// (`Ok` for a lane without one), with the same numbers bit for bit.
+    pub fn update_pair(&mut self, pair: &LinearisedPair) -> [Result<(), FilterError>; LANES] {
+        let known = pair
+            .radars
+            .iter()
+            .try_for_each(|r| check_radar_known(*r, self.radars));
+        if let Err(e) = known {
+            return std::array::from_fn(|l| {
+                if pair.active[l] {
+                    Err(e.clone())
+                } else {
+                    Ok(())
+                }
+            });
+        }
+        let (filters, model) = (&mut self.filters, &self.model);
+        self.arch.dispatch(UpdateOp {
+            filters,
+            model,
+            source: Source::Pair(pair),
+            active: pair.active,
+        })
     }
 
     /// Writes lane `lane`'s state (m, 1, rad; the model's order) into `out`.

@@ -178,14 +178,17 @@ pub use joint::{
     JointFilter, JointForm, JointSettings, JointSmoother, JointSolution, JointUpdate, PlotSource,
     Progress, TimedPlot, TrackFits, TrackSizes,
 };
-pub use lane_filter::{BiasFilterLanes, KalmanLanes};
+pub use lane_filter::{BiasFilterLanes, KalmanLanes, LinearisedPair, PairLanes};
 pub use method::{AnyBatch, Method};
 pub use ml::{GaussNewton, MaximumLikelihood, WarmStart};
 pub use model::{BiasModel, PriorSigmas};
 pub use observability::{
     Gramian, NULL_COEFFICIENT_TOLERANCE, NullDirection, ObservabilityReport, RANK_TOLERANCE,
 };
-pub use observation::{Epoch, Linearisation, Observation, RadarBlock, Sighting, fused_points};
+pub use observation::{
+    BlockLanes, Epoch, Linearisation, Observation, RadarBlock, Sighting, fused_points,
+    measured_block_lanes,
+};
 pub use registration::{FULL_COLUMNS, PairBlocks, RadarObservation};
 pub use unscented::{
     Kappa, NoiseCentre, PlotModel, SigmaScaling, UnscentedBatch, UnscentedFilter, UnscentedForm,

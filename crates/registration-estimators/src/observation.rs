@@ -19,8 +19,12 @@
 use crate::{BiasModel, FilterError, PHYSICAL_PER_RADAR, RadarObservation, TrueBiases};
 use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, Vector3};
 use registration_frames::Ecef;
+use registration_frames::lanes::Real;
+#[cfg(doc)]
+use registration_frames::lanes::{F64x4, LANES};
 use registration_sensor::{
-    FirstOrder, Measurement, MeasurementNoise, Radar, rectify, rectify_with_jacobian,
+    FirstOrder, Measurement, MeasurementNoise, Radar, Rows3, first_order_ecef_lanes, rectify,
+    rectify_with_jacobian,
 };
 
 /// One radar's plot in an epoch: which radar (0-based) and its observation.
@@ -94,31 +98,86 @@ pub struct Observation {
 
 /// `(TC) Σ (TC)ᵀ` for diagonal `Σ`.
 pub(crate) fn weighted_gram(tc: &Matrix3<f64>, noise: &MeasurementNoise) -> Matrix3<f64> {
-    let s = [noise.range_m(), noise.azimuth_rad(), noise.elevation_rad()];
-    let mut scaled = *tc;
-    for (j, sj) in s.iter().enumerate() {
-        scaled.column_mut(j).scale_mut(*sj);
+    let cols = std::array::from_fn(|k| [tc[(0, k)], tc[(1, k)], tc[(2, k)]]);
+    let g = weighted_gram_lanes(&cols, noise_sigmas(noise));
+    Matrix3::from_fn(|i, k| g[k][i])
+}
+
+/// A radar's 1σ noise `[range m, azimuth rad, elevation rad]`.
+pub(crate) fn noise_sigmas(noise: &MeasurementNoise) -> [f64; 3] {
+    [noise.range_m(), noise.azimuth_rad(), noise.elevation_rad()]
+}
+
+/// [`weighted_gram`] over [`Real`] with `TC` by columns and the 1σ `s`: `TC` with column `j`
+/// scaled by `s_j`, times its transpose, in the order of nalgebra's product (for `f64` the bits
+/// of [`weighted_gram`], which calls this). Symmetric bit for bit.
+#[inline(always)]
+fn weighted_gram_lanes<T: Real>(tc: &[[T; 3]; 3], s: [T; 3]) -> [[T; 3]; 3] {
+    let sc: [[T; 3]; 3] = std::array::from_fn(|j| tc[j].map(|v| v * s[j]));
+    std::array::from_fn(|j| {
+        std::array::from_fn(|i| sc[0][i] * sc[0][j] + sc[1][i] * sc[1][j] + sc[2][i] * sc[2][j])
+    })
+}
+
+/// A [`RadarBlock`]'s numbers over [`Real`], matrices by columns as nalgebra stores them
+/// (`g[k][i]` is row `i`, column `k`): with [`F64x4`], one radar's blocks of [`LANES`] epochs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BlockLanes<T> {
+    /// `X_is`, metres.
+    pub site: [T; 3],
+    /// `q_i − X_is`, metres.
+    pub offset: [T; 3],
+    /// `G_i` by columns (`[Δr, k, Δθ, Δε, Δφ, Δη, Δψ]`).
+    pub g: [[T; 3]; PHYSICAL_PER_RADAR],
+    /// `Σ_i`, m² (symmetric).
+    pub sigma: [[T; 3]; 3],
+}
+
+/// The block of [`Linearisation::Measured`] over [`Real`]: linearised at the plot
+/// `measurement = [range m, azimuth rad, elevation rad]` of a radar at `site` (ECEF, metres)
+/// whose ENU → ECEF rotation is `t` (by rows) and whose 1σ noise is `sigmas`. For `f64` the
+/// block of [`Observation::linearise`] (which calls this); with [`F64x4`], four epochs at once,
+/// lane for lane the same bits.
+#[inline(always)]
+pub fn measured_block_lanes<T: Real>(
+    measurement: [T; 3],
+    t: &Rows3<T>,
+    site: [T; 3],
+    sigmas: [T; 3],
+) -> BlockLanes<T> {
+    let b = first_order_ecef_lanes(measurement[0], measurement[1], measurement[2], t);
+    BlockLanes {
+        site,
+        // Linearised at the plot itself, `T_i X_i` is the plot in ECEF: no second sin/cos.
+        offset: b.tx,
+        g: [b.ta[0], b.ta[1], b.ta[2], b.ta[3], b.d[0], b.d[1], b.d[2]],
+        sigma: weighted_gram_lanes(&b.tc, sigmas),
     }
-    scaled * scaled.transpose()
+}
+
+/// An ENU → ECEF rotation by rows.
+fn rows(t: &Matrix3<f64>) -> Rows3<f64> {
+    std::array::from_fn(|i| std::array::from_fn(|k| t[(i, k)]))
 }
 
 fn first_order_block(o: &RadarObservation<'_>, radar: usize, at: &Measurement) -> RadarBlock {
     let t = o.site.enu_to_ecef_rotation();
-    let b = FirstOrder::at(at).in_ecef(&t);
-    let mut g = SMatrix::<f64, 3, PHYSICAL_PER_RADAR>::zeros();
-    g.fixed_view_mut::<3, 4>(0, 0).copy_from(&b.ta);
-    g.fixed_view_mut::<3, 3>(0, 4).copy_from(&b.d);
+    let b = measured_block_lanes(
+        [at.range_m(), at.azimuth_rad(), at.elevation_rad()],
+        &rows(&t),
+        o.site.origin_ecef().vector().into(),
+        noise_sigmas(&o.noise),
+    );
     RadarBlock {
         radar,
-        site: o.site.origin_ecef().vector(),
-        // Linearised at the plot itself, `T_i X_i` is the plot in ECEF: no second sin/cos.
+        site: b.site.into(),
         offset: if *at == o.measurement {
-            b.tx
+            b.offset.into()
         } else {
             t * o.measurement.cartesian()
         },
-        g,
-        sigma: weighted_gram(&b.tc, &o.noise),
+        g: SMatrix::from_fn(|i, k| b.g[k][i]),
+        sigma: Matrix3::from_fn(|i, k| b.sigma[k][i]),
     }
 }
 

@@ -337,3 +337,168 @@ fn dynamic_filter_refuses_non_finite_input_and_keeps_its_state() {
     ));
     assert_eq!(f.state(), before.state());
 }
+
+/// The first-order blocks the way `FirstOrder` and nalgebra form them (`T·A`, `T·M`, `T·X`,
+/// `(TC)Σ(TC)ᵀ`), against which the linearisation over `Real` is checked bit for bit.
+fn nalgebra_block(o: &registration_estimators::RadarObservation<'_>) -> [Vec<u64>; 3] {
+    use registration_sensor::FirstOrder;
+    let t = o.site.enu_to_ecef_rotation();
+    let b = FirstOrder::at(&o.measurement).in_ecef(&t);
+    let mut g = nalgebra::SMatrix::<f64, 3, 7>::zeros();
+    g.fixed_view_mut::<3, 4>(0, 0).copy_from(&b.ta);
+    g.fixed_view_mut::<3, 3>(0, 4).copy_from(&b.d);
+    let mut scaled = b.tc;
+    let n = o.noise;
+    for (j, s) in [n.range_m(), n.azimuth_rad(), n.elevation_rad()]
+        .iter()
+        .enumerate()
+    {
+        scaled.column_mut(j).scale_mut(*s);
+    }
+    let sigma = scaled * scaled.transpose();
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    [
+        bits(b.tx.as_slice()),
+        bits(g.as_slice()),
+        bits(sigma.as_slice()),
+    ]
+}
+
+#[test]
+fn measured_blocks_are_nalgebras_first_order_blocks_bit_for_bit() {
+    let (o, a) = paper_biases();
+    for seed in 0..4 {
+        let scene = random_scene(seed, 30, o, a, noise());
+        scene.epochs(&scene.plots(Some(seed + 7)), |e| {
+            let obs = Observation::linearise(e, &Linearisation::Measured, &[]).unwrap();
+            for (b, s) in obs.blocks.iter().zip(e.sightings) {
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                let got = [
+                    bits(b.offset.as_slice()),
+                    bits(b.g.as_slice()),
+                    bits(b.sigma.as_slice()),
+                ];
+                assert_eq!(got, nalgebra_block(&s.observation), "seed {seed}");
+            }
+        });
+    }
+}
+
+#[test]
+// Steps and lanes index several tables at once.
+#[allow(clippy::needless_range_loop)]
+fn epochs_linearised_in_lanes_update_the_lane_filters_as_observations_do() {
+    use registration_estimators::{BiasFilterLanes, PairLanes, lanes::LANES};
+    let (o, a) = paper_biases();
+    // One scene per lane; lane 2 has no epoch at every third step.
+    let scenes: Vec<_> = (0..LANES as u64)
+        .map(|l| random_scene(40 + l, 25, o, a, noise()))
+        .collect();
+    let plots: Vec<_> = scenes
+        .iter()
+        .enumerate()
+        .map(|(l, s)| s.plots(Some(l as u64)))
+        .collect();
+    for model in [BiasModel::aam(), BiasModel::obem()] {
+        let prior = PriorSigmas::default();
+        let mut by_pair = BiasFilterLanes::new(&model, &prior, 2).unwrap().unwrap();
+        let mut by_obs = by_pair.clone();
+        let mut pairs = PairLanes::new();
+        for k in 0..25 {
+            pairs.clear();
+            let sites: Vec<_> = scenes.iter().map(|s| s.sites_at(k)).collect();
+            let sightings: Vec<Vec<_>> = (0..LANES)
+                .map(|l| {
+                    (0..2)
+                        .map(|i| registration_estimators::Sighting {
+                            radar: i,
+                            observation: registration_estimators::RadarObservation {
+                                measurement: plots[l][k][i],
+                                site: &sites[l][i],
+                                noise: scenes[l].radars[i].noise,
+                            },
+                        })
+                        .collect()
+                })
+                .collect();
+            let mut obs = Vec::new();
+            for (l, s) in sightings.iter().enumerate() {
+                let e = Epoch {
+                    track: 0,
+                    time_s: k as f64,
+                    sightings: s,
+                };
+                obs.push(if l == 2 && k % 3 == 0 {
+                    None
+                } else {
+                    pairs.set(l, s).unwrap();
+                    Some(Observation::linearise(&e, &Linearisation::Measured, &[]).unwrap())
+                });
+            }
+            let pair = pairs.linearise().unwrap();
+            assert_eq!(pair.active, [true, true, k % 3 != 0, true]);
+            // The blocks in lanes are the observation's, lane for lane.
+            for (l, ob) in obs.iter().enumerate() {
+                let Some(ob) = ob else { continue };
+                for (b, lb) in ob.blocks.iter().zip(&pair.blocks) {
+                    for i in 0..3 {
+                        assert_eq!(b.offset[i].to_bits(), lb.offset[i].0[l].to_bits());
+                        assert_eq!(b.site[i].to_bits(), lb.site[i].0[l].to_bits());
+                        for c in 0..7 {
+                            assert_eq!(b.g[(i, c)].to_bits(), lb.g[c][i].0[l].to_bits());
+                        }
+                        for c in 0..3 {
+                            assert_eq!(b.sigma[(i, c)].to_bits(), lb.sigma[c][i].0[l].to_bits());
+                        }
+                    }
+                }
+            }
+            let refs: [Option<&Observation>; LANES] = std::array::from_fn(|l| obs[l].as_ref());
+            assert_eq!(by_pair.update_pair(pair), by_obs.update_observations(refs));
+            for l in 0..LANES {
+                let (mut x, mut y) = (Vec::new(), Vec::new());
+                by_pair.state_into(l, &mut x);
+                by_obs.state_into(l, &mut y);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&x), bits(&y), "step {k}, lane {l}");
+            }
+            let t = vec![0.001; model.len()];
+            let (n1, n2) = (by_pair.nees(&t), by_obs.nees(&t));
+            assert_eq!(n1.map(f64::to_bits), n2.map(f64::to_bits));
+        }
+        // Anything but one pair of known radars is refused, for its lane.
+        pairs.clear();
+        let sites = scenes[0].sites_at(0);
+        let s = |radar: usize, i: usize| registration_estimators::Sighting {
+            radar,
+            observation: registration_estimators::RadarObservation {
+                measurement: plots[0][0][i],
+                site: &sites[i],
+                noise: scenes[0].radars[i].noise,
+            },
+        };
+        assert!(matches!(
+            pairs.set(0, &[s(0, 0)]),
+            Err(FilterError::InvalidObservation(_))
+        ));
+        assert!(matches!(
+            pairs.set(0, &[s(0, 0), s(0, 1)]),
+            Err(FilterError::InvalidObservation(_))
+        ));
+        assert!(matches!(
+            pairs.set(0, &[s(0, 0), s(1, 1), s(2, 1)]),
+            Err(FilterError::InvalidObservation(m)) if m.contains("two radars")
+        ));
+        pairs.set(0, &[s(0, 0), s(2, 1)]).unwrap();
+        assert!(
+            matches!(pairs.set(1, &[s(0, 0), s(1, 1)]), Err(FilterError::InvalidObservation(m)) if m.contains("one pair"))
+        );
+        assert_eq!(pairs.active(), [true, false, false, false]);
+        let done = by_pair.update_pair(pairs.linearise().unwrap());
+        assert!(
+            matches!(done[0], Err(FilterError::UnknownRadar { .. })),
+            "{done:?}"
+        );
+        assert!(done[1..].iter().all(|d| d.is_ok()));
+    }
+}

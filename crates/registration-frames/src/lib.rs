@@ -76,7 +76,10 @@ mod geodetic;
 pub mod lanes;
 mod polar;
 pub mod trig;
-pub use polar::{Polar, hypot, polar_jacobian, polar_to_cartesian, polar_to_cartesian_lanes};
+pub use polar::{
+    Polar, hypot, polar_jacobian, polar_jacobian_lanes, polar_to_cartesian,
+    polar_to_cartesian_lanes,
+};
 
 /// WGS-84 ellipsoid constants.
 pub mod wgs84 {

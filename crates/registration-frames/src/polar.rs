@@ -136,20 +136,23 @@ pub fn polar_to_cartesian_lanes<T: Real>(range_m: T, azimuth_rad: T, elevation_r
 /// `[sinθ cosε, cosθ cosε, sinε]`, `[y, −x, 0]`, `[−r sinθ sinε, −r cosθ sinε, r cosε]`.
 #[inline]
 pub fn polar_jacobian(range_m: f64, azimuth_rad: f64, elevation_rad: f64) -> Matrix3<f64> {
-    let (st, ct) = Real::sin_cos(azimuth_rad);
-    let (se, ce) = Real::sin_cos(elevation_rad);
+    let j = polar_jacobian_lanes(range_m, azimuth_rad, elevation_rad);
+    Matrix3::from_fn(|i, k| j[i][k])
+}
+
+/// [`polar_jacobian`] over [`Real`], by rows (`j[i][k]` is row `i`, column `k`): with
+/// [`crate::lanes::F64x4`], four plots at once, lane for lane the bits of [`polar_jacobian`]
+/// (which is this function for `f64`).
+#[inline(always)]
+pub fn polar_jacobian_lanes<T: Real>(range_m: T, azimuth_rad: T, elevation_rad: T) -> [[T; 3]; 3] {
+    let (st, ct) = azimuth_rad.sin_cos();
+    let (se, ce) = elevation_rad.sin_cos();
     let r = range_m;
-    Matrix3::new(
-        st * ce,
-        r * ct * ce,
-        -r * st * se,
-        ct * ce,
-        -r * st * ce,
-        -r * ct * se,
-        se,
-        0.0,
-        r * ce,
-    )
+    [
+        [st * ce, r * ct * ce, -r * st * se],
+        [ct * ce, -r * st * ce, -r * ct * se],
+        [se, T::splat(0.0), r * ce],
+    ]
 }
 
 #[cfg(test)]

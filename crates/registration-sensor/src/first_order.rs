@@ -5,7 +5,62 @@ use super::*;
 /// `M(X) = [[y, 0, −z], [−x, −z, 0], [0, y, x]]`, so that `Δ X = M(X) a` with `a = [Δφ, Δη, Δψ]`.
 #[inline]
 pub fn attitude_matrix(x: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(x.y, 0.0, -x.z, -x.x, -x.z, 0.0, 0.0, x.y, x.x)
+    let m = attitude_matrix_lanes([x.x, x.y, x.z]);
+    Matrix3::from_fn(|i, k| m[i][k])
+}
+
+/// [`attitude_matrix`] over [`Real`], by rows.
+#[inline(always)]
+pub fn attitude_matrix_lanes<T: Real>(x: [T; 3]) -> Rows3<T> {
+    let z = T::splat(0.0);
+    [[x[1], z, -x[2]], [-x[0], -x[2], z], [z, x[1], x[0]]]
+}
+
+/// `T·B` over [`Real`] for `T` by rows and `B` (3 × `K`) by columns, each entry summed in the
+/// order of nalgebra's product ([`mat3_vec`] per column): for `f64` the bits of `T * B`.
+#[inline(always)]
+pub fn mul_columns<T: Real, const K: usize>(t: &Rows3<T>, b: &[[T; 3]; K]) -> [[T; 3]; K] {
+    b.map(|c| mat3_vec(t, c))
+}
+
+/// [`FirstOrderEcef`] over [`Real`], matrices by columns (`ta[k][i]` is row `i`, column `k`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FirstOrderEcefLanes<T> {
+    /// `T_i X_i`.
+    pub tx: [T; 3],
+    /// `T_i A_i`, columns for `[Δr, k_r, Δθ, Δε]`.
+    pub ta: [[T; 3]; 4],
+    /// `T_i C_i`, columns for range, azimuth, elevation.
+    pub tc: [[T; 3]; 3],
+    /// `D_i = T_i M(X_i)`, columns for `[Δφ, Δη, Δψ]`.
+    pub d: [[T; 3]; 3],
+}
+
+/// `FirstOrder::at(m).in_ecef(t)` over [`Real`] for the plot `(range_m, azimuth_rad,
+/// elevation_rad)` and the ENU → ECEF rotation `t` (by rows): with
+/// [`F64x4`](registration_frames::lanes::F64x4) four plots at once, lane for lane the bits of
+/// [`FirstOrder::at`] and [`FirstOrder::in_ecef`] (tested).
+#[inline(always)]
+pub fn first_order_ecef_lanes<T: Real>(
+    range_m: T,
+    azimuth_rad: T,
+    elevation_rad: T,
+    t: &Rows3<T>,
+) -> FirstOrderEcefLanes<T> {
+    let j = polar_jacobian_lanes(range_m, azimuth_rad, elevation_rad);
+    let col = |k: usize| [j[0][k], j[1][k], j[2][k]];
+    let (j0, j1, j2) = (col(0), col(1), col(2));
+    // As in `FirstOrder::at`: the range column times r is X_i.
+    let x = j0.map(|v| v * range_m);
+    let neg = |v: [T; 3]| v.map(|e| -e);
+    let m = attitude_matrix_lanes(x);
+    let m_cols = std::array::from_fn(|k| [m[0][k], m[1][k], m[2][k]]);
+    FirstOrderEcefLanes {
+        tx: mat3_vec(t, x),
+        ta: mul_columns(t, &[neg(j0), neg(x), neg(j1), neg(j2)]),
+        tc: mul_columns(t, &[j0, j1, j2]),
+        d: mul_columns(t, &m_cols),
+    }
 }
 
 /// The first-order blocks of one measurement in its radar's local frame (eqs 10, 15–19).

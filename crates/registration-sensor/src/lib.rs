@@ -61,7 +61,8 @@ use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use registration_frames::lanes::Real;
 use registration_frames::{
-    Ecef, EnuFrame, FrameError, Polar, polar_jacobian, polar_to_cartesian_lanes, wrap_pi,
+    Ecef, EnuFrame, FrameError, Polar, polar_jacobian, polar_jacobian_lanes,
+    polar_to_cartesian_lanes, wrap_pi,
 };
 use std::f64::consts::FRAC_PI_2;
 
@@ -73,7 +74,8 @@ mod rectify;
 
 pub use attitude::{AttitudeBiases, Rows3, mat3_mul, mat3_vec, paper_rotation_lanes};
 pub use first_order::{
-    FirstOrder, FirstOrderEcef, PolarError, attitude_induced_errors_exact, attitude_matrix,
+    FirstOrder, FirstOrderEcef, FirstOrderEcefLanes, PolarError, attitude_induced_errors_exact,
+    attitude_matrix, attitude_matrix_lanes, first_order_ecef_lanes, mul_columns,
     proposition2_first_order,
 };
 pub use rectify::{

@@ -205,3 +205,53 @@ proptest::proptest! {
         }
     }
 }
+
+proptest::proptest! {
+    /// Four plots' first-order blocks in ECEF in lanes are, lane for lane, the bits of
+    /// `FirstOrder::at(m).in_ecef(t)` (signed zeros included), and so is the `f64` form.
+    #[test]
+    fn first_order_blocks_in_lanes_are_the_scalar_ones(
+        plots in proptest::array::uniform4((
+            proptest::prop_oneof![proptest::strategy::Just(0.0), 1.0f64..4e5],
+            proptest::prop_oneof![proptest::strategy::Just(0.0), 0.0f64..std::f64::consts::TAU],
+            proptest::prop_oneof![proptest::strategy::Just(0.0), -1.5f64..1.5],
+        )),
+        sites in proptest::array::uniform4((-1.5f64..1.5, -3.2f64..3.2)),
+    ) {
+        use registration_frames::lanes::F64x4;
+        use registration_frames::{EnuFrame, Geodetic};
+        let frames = sites.map(|(lat, lon)| {
+            EnuFrame::at(Geodetic::from_radians(lat, lon, 10.0).unwrap()).enu_to_ecef_rotation()
+        });
+        let t: Rows3<F64x4> =
+            std::array::from_fn(|i| std::array::from_fn(|k| F64x4(frames.map(|f| f[(i, k)]))));
+        let lanes = first_order_ecef_lanes(
+            F64x4(plots.map(|p| p.0)),
+            F64x4(plots.map(|p| p.1)),
+            F64x4(plots.map(|p| p.2)),
+            &t,
+        );
+        for l in 0..4 {
+            let (r, a, e) = plots[l];
+            let m = Measurement::new(r, a, e).unwrap();
+            let want = FirstOrder::at(&m).in_ecef(&frames[l]);
+            let tl: Rows3<f64> = std::array::from_fn(|i| std::array::from_fn(|k| frames[l][(i, k)]));
+            let one = first_order_ecef_lanes(m.range_m(), m.azimuth_rad(), m.elevation_rad(), &tl);
+            let bits = |v: f64| v.to_bits();
+            for i in 0..3 {
+                proptest::prop_assert_eq!(bits(lanes.tx[i].0[l]), bits(want.tx[i]));
+                proptest::prop_assert_eq!(bits(one.tx[i]), bits(want.tx[i]));
+                for k in 0..4 {
+                    proptest::prop_assert_eq!(bits(lanes.ta[k][i].0[l]), bits(want.ta[(i, k)]));
+                    proptest::prop_assert_eq!(bits(one.ta[k][i]), bits(want.ta[(i, k)]));
+                }
+                for k in 0..3 {
+                    proptest::prop_assert_eq!(bits(lanes.tc[k][i].0[l]), bits(want.tc[(i, k)]));
+                    proptest::prop_assert_eq!(bits(lanes.d[k][i].0[l]), bits(want.d[(i, k)]));
+                    proptest::prop_assert_eq!(bits(one.tc[k][i]), bits(want.tc[(i, k)]));
+                    proptest::prop_assert_eq!(bits(one.d[k][i]), bits(want.d[(i, k)]));
+                }
+            }
+        }
+    }
+}

@@ -1,12 +1,13 @@
 //! The simulation of runs: truth, plots, the estimators and the metrics of every scan.
 //!
 //! Runs are simulated [`LANES`] at a time in lockstep, scan by scan. Each run keeps its own
-//! random stream, truth and plots (the per-run work: ship and target motion, the ships' geodetic
-//! positions and ENU frames, the radars' measurements, the linearisation, the metrics), while the
-//! filters of the paper's models (8, 12 or 14 components, linearised at the measurements, two
-//! radars) are [`BiasFilterLanes`]: one Kalman update serves the runs of all lanes in SIMD
-//! registers, with lane for lane the numbers of the run's own [`BiasFilter`]. Any other
-//! estimator runs as a [`BiasFilter`] per run. A run's numbers do not depend on which runs share
+//! random stream, truth and plots (the per-run work: ship and target motion, the radars'
+//! measurements), while the ships' geodetic positions and ENU frames, the metrics'
+//! rectifications and the filters of the paper's models (8, 12 or 14 components, linearised at
+//! the measurements, two radars) run four runs at a time in SIMD registers: each epoch is
+//! linearised once for every lane ([`PairLanes`]) and one Kalman update of a
+//! [`BiasFilterLanes`] serves the runs of all lanes, with lane for lane the numbers of the run's
+//! own [`BiasFilter`]. Any other estimator runs as a [`BiasFilter`] per run. A run's numbers do not depend on which runs share
 //! its lanes, nor on the thread count.
 
 use crate::{ScanRecord, SimError, Study};
@@ -16,7 +17,7 @@ use rand_pcg::Pcg64;
 use registration_estimators::lanes::{F64x4, LANES, M64x4, Real};
 use registration_estimators::{
     BiasFilter, BiasFilterLanes, Epoch, Estimator, FilterError, Linearisation, Observation,
-    RecursiveEstimator, TrueBiases,
+    PairLanes, RecursiveEstimator, TrueBiases,
 };
 use registration_frames::{Ecef, EnuFrame, polar_to_cartesian_lanes};
 use registration_sensor::{
@@ -210,6 +211,7 @@ impl Study {
             .iter()
             .map(|r| r.attitude.platform_to_enu())
             .collect();
+        let mut pairs = PairLanes::new();
         for scan in 0..sc.scans {
             self.motion_and_sites(&mut lanes, scan);
             for lane in lanes.iter_mut().filter(|l| l.error.is_none()) {
@@ -218,7 +220,7 @@ impl Study {
                 }
             }
             if estimate {
-                self.update_filters(&mut lanes, &mut filters, scan);
+                self.update_filters(&mut lanes, &mut filters, &mut pairs, scan);
                 self.lanes_metrics(&mut lanes, mode, scan);
             }
             for (l, lane) in lanes.iter().enumerate() {
@@ -318,14 +320,20 @@ impl Study {
         Ok(())
     }
 
-    /// Every target's epoch of every lane into every estimator.
-    fn update_filters(&self, lanes: &mut [Lane], filters: &mut [Filters], scan: usize) {
+    /// Every target's epoch of every lane into every estimator: the lane filters' epochs
+    /// linearised four runs at a time ([`PairLanes`]), the others' per run.
+    fn update_filters(
+        &self,
+        lanes: &mut [Lane],
+        filters: &mut [Filters],
+        pairs: &mut PairLanes,
+        scan: usize,
+    ) {
         let sc = &self.scenario;
         let targets = sc.all_targets().len();
+        let laned = filters.iter().any(|f| matches!(f, Filters::Lanes(_)));
         for track in 0..targets {
-            // Linearised at the measurements, an epoch is the same for every model: once per lane.
-            // (Into each lane's own `Observation`, whose storage the scans reuse.)
-            let mut measured = [false; LANES];
+            pairs.clear();
             for (l, lane) in lanes.iter_mut().enumerate() {
                 if lane.error.is_some() {
                     continue;
@@ -341,21 +349,25 @@ impl Study {
                 };
                 let run = lane.run;
                 let ferr = |source| SimError::Filter { run, scan, source };
-                // At most once per lane, on first need.
-                let linearise = |o: &mut Observation, done: &mut bool| {
-                    if !*done {
-                        o.linearise_into(&epoch, &Linearisation::Measured, &[])?;
-                        *done = true;
-                    }
-                    Ok(())
-                };
+                // Linearised at the measurements, an epoch is the same for every model: once
+                // per lane, on first need (into the lane's own `Observation`, whose storage the
+                // scans reuse).
+                let mut measured = false;
                 let mut failed = None;
                 for f in filters.iter_mut() {
                     let Filters::Each(each) = f else { continue };
                     let f = &mut each[l];
                     let done = if *f.linearisation() == Linearisation::Measured {
-                        linearise(&mut lane.observation, &mut measured[l])
-                            .and_then(|()| f.update_observation(&lane.observation).map(|_| ()))
+                        let o = &mut lane.observation;
+                        (if measured {
+                            Ok(())
+                        } else {
+                            o.linearise_into(&epoch, &Linearisation::Measured, &[])
+                        })
+                        .and_then(|()| {
+                            measured = true;
+                            f.update_observation(o).map(|_| ())
+                        })
                     } else {
                         f.update(&epoch).map(|_| ())
                     };
@@ -364,26 +376,20 @@ impl Study {
                         break;
                     }
                 }
-                if failed.is_none() && filters.iter().any(|f| matches!(f, Filters::Lanes(_))) {
-                    failed = linearise(&mut lane.observation, &mut measured[l])
-                        .err()
-                        .map(ferr);
+                if failed.is_none() && laned {
+                    failed = pairs.set(l, &sightings).err().map(ferr);
                 }
                 if let Some(e) = failed {
-                    // (A stopped lane's observation is not used: see the lanes below.)
+                    // (A stopped lane's epoch is not used: see the lanes below.)
                     lane.error = Some(e);
                 }
             }
+            let Some(pair) = pairs.linearise() else {
+                continue;
+            };
             for f in filters.iter_mut() {
                 let Filters::Lanes(f) = f else { continue };
-                let obs: [Option<&Observation>; LANES] =
-                    std::array::from_fn(|l| match lanes.get(l) {
-                        Some(lane) if measured[l] && lane.error.is_none() => {
-                            Some(&lane.observation)
-                        }
-                        _ => None,
-                    });
-                let done = f.update_observations(obs);
+                let done = f.update_pair(pair);
                 for (l, done) in done.into_iter().enumerate() {
                     if let Err(source) = done {
                         let lane = &mut lanes[l];
