@@ -104,6 +104,11 @@ impl<const N: usize> KalmanLanes<N> {
         self.x.map(|v| v.0[lane])
     }
 
+    /// Appends the state of lane `lane` to `out`.
+    pub fn extend_with_state(&self, lane: usize, out: &mut Vec<f64>) {
+        out.extend(self.x.iter().map(|v| v.0[lane]));
+    }
+
     /// Every lane's NEES against the same true state.
     pub fn nees(&self, truth: &[f64; N]) -> [f64; LANES] {
         let e: [F64x4; N] = std::array::from_fn(|i| self.x[i] - F64x4::splat(truth[i]));
@@ -511,9 +516,9 @@ impl BiasFilterLanes {
     pub fn state_into(&self, lane: usize, out: &mut Vec<f64>) {
         out.clear();
         match &self.filters {
-            Sized::S8(f) => out.extend(f.state(lane)),
-            Sized::S12(f) => out.extend(f.state(lane)),
-            Sized::S14(f) => out.extend(f.state(lane)),
+            Sized::S8(f) => f.extend_with_state(lane, out),
+            Sized::S12(f) => f.extend_with_state(lane, out),
+            Sized::S14(f) => f.extend_with_state(lane, out),
         }
     }
 

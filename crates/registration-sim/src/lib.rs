@@ -264,20 +264,21 @@ impl ScanRecord {
         sites: &'a [EnuFrame],
         radars: &[Radar],
     ) -> Sightings<'a> {
-        self.measurements[track]
-            .iter()
-            .enumerate()
-            .filter_map(|(i, m)| {
-                m.map(|measurement| Sighting {
+        // (Pushed one by one: `SmallVec`'s `collect` of a filtered iterator costs more.)
+        let mut out = Sightings::new();
+        for (i, m) in self.measurements[track].iter().enumerate() {
+            if let Some(measurement) = *m {
+                out.push(Sighting {
                     radar: i,
                     observation: RadarObservation {
                         measurement,
                         site: &sites[i],
                         noise: radars[i].noise,
                     },
-                })
-            })
-            .collect()
+                });
+            }
+        }
+        out
     }
 
     /// Whether every radar reported every target.
