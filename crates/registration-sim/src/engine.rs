@@ -481,14 +481,15 @@ impl Study {
                 if !active[l] {
                     continue;
                 }
-                let (x, rec, out) = (&lane.states[i], &lane.record, &mut outs[l]);
-                let mut q = k;
-                for (_, read, truth) in &e.quantities {
-                    out[q] = sq(read.value(x) - truth);
-                    q += 1;
+                let (x, rec) = (lane.states[i].as_slice(), &lane.record);
+                // (Slices, so that the stores need no reloads of the vectors.)
+                let (quantities, gross) = outs[l][k..].split_at_mut(e.quantities.len());
+                for (o, (_, read, truth)) in quantities.iter_mut().zip(&e.quantities) {
+                    *o = sq(read.value(x) - truth);
                 }
-                for (r, gross) in e.gross.iter().enumerate() {
-                    if let Some((dr, kr)) = gross {
+                let mut q = 0;
+                for (r, g) in e.gross.iter().enumerate() {
+                    if let Some((dr, kr)) = g {
                         let t = &self.truth[r];
                         let mut s = 0.0;
                         for (ti, enu) in rec.target_enu_m.iter().enumerate() {
@@ -496,7 +497,7 @@ impl Study {
                                 t.offset.range_m() + t.offset.range_gain() * enu[r].norm();
                             s += sq(x[*dr] + x[*kr] * plot(rec, ti, r).range_m() - gross_true);
                         }
-                        out[q] = s / count;
+                        gross[q] = s / count;
                         q += 1;
                     }
                 }
