@@ -168,7 +168,14 @@ pub fn wrap_two_pi(angle_rad: f64) -> f64 {
     if (0.0..TAU).contains(&angle_rad) {
         return angle_rad;
     }
-    let w = angle_rad.rem_euclid(TAU);
+    // One turn below (a west azimuth from `atan2`): `angle % TAU` is the angle itself, so
+    // `rem_euclid` is `angle + TAU`, without its `fmod` call. (At −TAU exactly `rem_euclid`
+    // gives −0.)
+    let w = if angle_rad > -TAU && angle_rad < 0.0 {
+        angle_rad + TAU
+    } else {
+        angle_rad.rem_euclid(TAU)
+    };
     // rem_euclid can round up to exactly TAU for tiny negative inputs.
     if w >= TAU { 0.0 } else { w }
 }

@@ -33,6 +33,40 @@ fn wraps() {
     assert!((wrap_pi((359f64 - 1.0).to_radians()) - (-2f64).to_radians()).abs() < 1e-14);
     assert_eq!(wrap_two_pi(-1e-300), 0.0);
     assert!((wrap_two_pi(-FRAC_PI_2) - 1.5 * PI).abs() < 1e-15);
+    assert_eq!(wrap_two_pi(-TAU).to_bits(), (-0.0f64).to_bits());
+}
+
+/// `wrap_two_pi` as defined: `rem_euclid`, and 0 where that rounds up to `TAU`.
+fn wrap_two_pi_by_definition(a: f64) -> f64 {
+    let w = a.rem_euclid(TAU);
+    if w >= TAU { 0.0 } else { w }
+}
+
+proptest::proptest! {
+    /// The fast paths are `rem_euclid` bit for bit, within a turn of zero and beyond.
+    #[test]
+    fn wrap_two_pi_is_rem_euclid_bit_for_bit(
+        a in proptest::prop_oneof![
+            -TAU..TAU,
+            -1e-300f64..1e-300,
+            (-TAU - 1e-12)..(-TAU + 1e-12),
+            -1e4f64..1e4,
+        ],
+    ) {
+        proptest::prop_assert_eq!(wrap_two_pi(a).to_bits(), wrap_two_pi_by_definition(a).to_bits());
+    }
+}
+
+#[test]
+fn wrap_two_pi_at_the_edges_is_rem_euclid() {
+    let next_up = |x: f64| f64::from_bits(if x >= 0.0 { x.to_bits() + 1 } else { x.to_bits() - 1 });
+    let next_down = |x: f64| f64::from_bits(if x > 0.0 { x.to_bits() - 1 } else { x.to_bits() + 1 });
+    for a in [
+        -TAU, next_up(-TAU), next_down(-TAU), -PI, -f64::MIN_POSITIVE, -5e-324, -0.0, 0.0,
+        next_down(TAU), TAU, 2.0 * TAU, -2.0 * TAU, -1e300, 1e300,
+    ] {
+        assert_eq!(wrap_two_pi(a).to_bits(), wrap_two_pi_by_definition(a).to_bits(), "{a:e}");
+    }
 }
 
 #[test]
