@@ -4,6 +4,7 @@
 //! bias values it stands for in the exact model and how its estimate corrects a plot — is in one
 //! table, [`KindSpec::of`]. Everything else (keys, columns, truth, corrections, parsing) reads it.
 
+use crate::lanes::Real;
 use crate::{FilterError, PriorSigmas};
 use registration_sensor::{AttitudeBiases, OffsetBiases};
 
@@ -532,6 +533,42 @@ impl Corrections {
     }
 }
 
+impl Corrections {
+    /// Whether no radar's corrections are in the merged chart: then they are linear in the state,
+    /// and [`Corrections::values_lanes`] gives them.
+    pub fn is_linear(&self) -> bool {
+        !self.merged.contains(&true)
+    }
+
+    /// Each radar's corrections at the state `values` as the physical values `[Δr, k_r, Δθ, Δε,
+    /// Δφ, Δη, Δψ]` over [`Real`] (with [`crate::lanes::F64x4`], four states at once), into `out`
+    /// (cleared first). Where the corrections are linear ([`Corrections::is_linear`]) and valid
+    /// ([`physical_valid_lanes`]), lane for lane the numbers of the biases
+    /// [`Corrections::apply_into`] gives (tested).
+    pub fn values_lanes<T: Real>(&self, values: &[T], out: &mut Vec<[T; PHYSICAL_PER_RADAR]>) {
+        out.clear();
+        for terms in &self.terms {
+            let mut b = [T::splat(0.0); PHYSICAL_PER_RADAR];
+            for &(p, k, i) in terms {
+                if let Some(x) = values.get(i) {
+                    b[p] += T::splat(k) * *x;
+                }
+            }
+            out.push(b);
+        }
+    }
+}
+
+/// The lanes where [`TrueBiases::from_array`] accepts `v` (`[Δr, k_r, Δθ, Δε, Δφ, Δη, Δψ]`): every
+/// value finite and the range gain above −1 (tested against it).
+pub fn physical_valid_lanes<T: Real>(v: &[T; PHYSICAL_PER_RADAR]) -> T::Mask {
+    let mut ok = T::not(v[1].le(T::splat(-1.0)));
+    for x in v {
+        ok = T::and(ok, x.finite());
+    }
+    ok
+}
+
 /// The key of a physical bias of radar `radar` (0-based), e.g. `azimuth_1_deg`, `yaw_2_deg`.
 pub fn physical_key(radar: usize, p: Physical) -> String {
     let kind = match p {
@@ -549,6 +586,54 @@ pub fn physical_key(radar: usize, p: Physical) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    proptest::proptest! {
+        /// The physical values in lanes are `apply_into`'s biases, and the lanes' validity is
+        /// `from_array`'s, lane for lane, for AAM's and OBEM's corrections.
+        #[test]
+        fn corrections_in_lanes_are_apply_intos(
+            states in proptest::array::uniform4(proptest::collection::vec(
+                proptest::prop_oneof![
+                    -2.0f64..2.0,
+                    proptest::strategy::Just(-1.0),
+                    proptest::strategy::Just(-1.0 - f64::EPSILON),
+                    proptest::strategy::Just(-1.0 + f64::EPSILON / 2.0),
+                    proptest::strategy::Just(-0.0),
+                    proptest::strategy::Just(f64::NAN),
+                    proptest::strategy::Just(f64::INFINITY),
+                ],
+                14,
+            )),
+        ) {
+            use crate::lanes::F64x4;
+            use crate::BiasModel;
+            for model in [BiasModel::aam(), BiasModel::obem()] {
+                let c = Corrections::new(model.components(), 2);
+                proptest::prop_assert!(c.is_linear());
+                let n = model.len();
+                let x: Vec<F64x4> = (0..n).map(|i| F64x4(states.clone().map(|s| s[i]))).collect();
+                let mut lanes = Vec::new();
+                c.values_lanes(&x, &mut lanes);
+                for (l, state) in states.iter().enumerate() {
+                    let mut fixes = Vec::new();
+                    let scalar = c.apply_into(&state[..n], &mut fixes);
+                    let valid = lanes.iter().all(|v| physical_valid_lanes(v).lane(l));
+                    proptest::prop_assert_eq!(valid, scalar.is_ok(), "lane {}", l);
+                    for (r, f) in fixes.iter().enumerate() {
+                        let want = f.to_array();
+                        for p in 0..PHYSICAL_PER_RADAR {
+                            proptest::prop_assert_eq!(lanes[r][p].0[l].to_bits(), want[p].to_bits());
+                        }
+                        let one: [f64; PHYSICAL_PER_RADAR] = std::array::from_fn(|p| lanes[r][p].0[l]);
+                        proptest::prop_assert_eq!(
+                            physical_valid_lanes(&one),
+                            TrueBiases::from_array(one, r).is_ok()
+                        );
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn the_kind_table_is_in_declaration_order() {

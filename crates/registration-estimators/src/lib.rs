@@ -161,7 +161,7 @@ mod unscented;
 pub use bound::FisherInformation;
 pub use component::{
     Component, ComponentKind, Corrections, KindSpec, PHYSICAL_PER_RADAR, Physical, TrueBiases,
-    Unit, biases_of, corrections_of, merged_chart, physical_key,
+    Unit, biases_of, corrections_of, merged_chart, physical_key, physical_valid_lanes,
 };
 pub use correct::Correction;
 pub use dynamic::{BiasFilter, DynKalmanFilter, Update, nees};

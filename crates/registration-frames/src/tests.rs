@@ -59,13 +59,41 @@ proptest::proptest! {
 
 #[test]
 fn wrap_two_pi_at_the_edges_is_rem_euclid() {
-    let next_up = |x: f64| f64::from_bits(if x >= 0.0 { x.to_bits() + 1 } else { x.to_bits() - 1 });
-    let next_down = |x: f64| f64::from_bits(if x > 0.0 { x.to_bits() - 1 } else { x.to_bits() + 1 });
+    let next_up = |x: f64| {
+        f64::from_bits(if x >= 0.0 {
+            x.to_bits() + 1
+        } else {
+            x.to_bits() - 1
+        })
+    };
+    let next_down = |x: f64| {
+        f64::from_bits(if x > 0.0 {
+            x.to_bits() - 1
+        } else {
+            x.to_bits() + 1
+        })
+    };
     for a in [
-        -TAU, next_up(-TAU), next_down(-TAU), -PI, -f64::MIN_POSITIVE, -5e-324, -0.0, 0.0,
-        next_down(TAU), TAU, 2.0 * TAU, -2.0 * TAU, -1e300, 1e300,
+        -TAU,
+        next_up(-TAU),
+        next_down(-TAU),
+        -PI,
+        -f64::MIN_POSITIVE,
+        -5e-324,
+        -0.0,
+        0.0,
+        next_down(TAU),
+        TAU,
+        2.0 * TAU,
+        -2.0 * TAU,
+        -1e300,
+        1e300,
     ] {
-        assert_eq!(wrap_two_pi(a).to_bits(), wrap_two_pi_by_definition(a).to_bits(), "{a:e}");
+        assert_eq!(
+            wrap_two_pi(a).to_bits(),
+            wrap_two_pi_by_definition(a).to_bits(),
+            "{a:e}"
+        );
     }
 }
 

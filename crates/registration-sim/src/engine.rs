@@ -3,12 +3,12 @@
 //! Runs are simulated [`LANES`] at a time in lockstep, scan by scan. Each run keeps its own
 //! random stream, truth and plots (the per-run work: ship and target motion, the radars'
 //! measurements), while the ships' geodetic positions and ENU frames, the metrics'
-//! rectifications and the filters of the paper's models (8, 12 or 14 components, linearised at
-//! the measurements, two radars) run four runs at a time in SIMD registers: each epoch is
-//! linearised once for every lane ([`PairLanes`]) and one Kalman update of a
-//! [`BiasFilterLanes`] serves the runs of all lanes, with lane for lane the numbers of the run's
-//! own [`BiasFilter`]. Any other estimator runs as a [`BiasFilter`] per run. A run's numbers do not depend on which runs share
-//! its lanes, nor on the thread count.
+//! corrections and rectifications and the filters of the paper's models (8, 12 or 14
+//! components, linearised at the measurements, two radars) run four runs at a time in SIMD
+//! registers: each epoch is linearised once for every lane ([`PairLanes`]) and one Kalman
+//! update of a [`BiasFilterLanes`] serves the runs of all lanes, with lane for lane the numbers
+//! of the run's own [`BiasFilter`]. Any other estimator runs as a [`BiasFilter`] per run. A
+//! run's numbers do not depend on which runs share its lanes, nor on the thread count.
 
 use crate::{ScanRecord, SimError, Study};
 use nalgebra::{Matrix3, Vector3};
@@ -17,7 +17,7 @@ use rand_pcg::Pcg64;
 use registration_estimators::lanes::{F64x4, LANES, M64x4, Real};
 use registration_estimators::{
     BiasFilter, BiasFilterLanes, Epoch, Estimator, FilterError, Linearisation, Observation,
-    PairLanes, RecursiveEstimator, TrueBiases,
+    PHYSICAL_PER_RADAR, PairLanes, RecursiveEstimator, TrueBiases, physical_valid_lanes,
 };
 use registration_frames::{Ecef, EnuFrame, polar_to_cartesian_lanes};
 use registration_sensor::{
@@ -212,6 +212,7 @@ impl Study {
             .map(|r| r.attitude.platform_to_enu())
             .collect();
         let mut pairs = PairLanes::new();
+        let mut fixes = Vec::with_capacity(n);
         for scan in 0..sc.scans {
             self.motion_and_sites(&mut lanes, scan);
             for lane in lanes.iter_mut().filter(|l| l.error.is_none()) {
@@ -221,7 +222,7 @@ impl Study {
             }
             if estimate {
                 self.update_filters(&mut lanes, &mut filters, &mut pairs, scan);
-                self.lanes_metrics(&mut lanes, mode, scan);
+                self.lanes_metrics(&mut lanes, mode, &mut fixes, scan);
             }
             for (l, lane) in lanes.iter().enumerate() {
                 if lane.error.is_none() {
@@ -427,7 +428,13 @@ impl Study {
 
     /// The estimates (replay) and metrics of every running lane's scan, into their records
     /// (a lane whose corrections fail stops with the error).
-    fn lanes_metrics(&self, lanes: &mut [Lane], mode: Mode, scan: usize) {
+    fn lanes_metrics(
+        &self,
+        lanes: &mut [Lane],
+        mode: Mode,
+        fixes: &mut Vec<[F64x4; PHYSICAL_PER_RADAR]>,
+        scan: usize,
+    ) {
         let mut active = [false; LANES];
         let mut outs: [Vec<f64>; LANES] = Default::default();
         for (l, lane) in lanes.iter_mut().enumerate() {
@@ -448,12 +455,66 @@ impl Study {
         }
         let taken = active;
         if active.contains(&true) {
-            self.scan_metrics(lanes, &mut active, &mut outs, scan);
+            self.scan_metrics(lanes, &mut active, &mut outs, fixes, scan);
         }
         for (l, lane) in lanes.iter_mut().enumerate() {
             if taken[l] {
                 lane.record.metrics = std::mem::take(&mut outs[l]);
             }
+        }
+    }
+
+    /// Estimator `i`'s linear corrections of every `active` lane, four at a time from the lanes'
+    /// states, into `fixes` (per radar, [`registration_estimators::Corrections::values_lanes`]);
+    /// a lane whose corrections are refused stops with `apply_into`'s error.
+    fn corrections_lanes(
+        &self,
+        lanes: &mut [Lane],
+        active: &mut [bool; LANES],
+        i: usize,
+        scan: usize,
+        fixes: &mut Vec<[F64x4; PHYSICAL_PER_RADAR]>,
+    ) {
+        let e = &self.estimators[i];
+        let states = e.model.len();
+        // (On the stack for the paper's models; `SmallVec`'s `collect` costs more.)
+        let (mut stack, mut heap) = ([F64x4::default(); 16], Vec::new());
+        let x = if states <= stack.len() {
+            &mut stack[..states]
+        } else {
+            heap.resize(states, F64x4::default());
+            &mut heap[..]
+        };
+        for (l, lane) in lanes.iter().enumerate() {
+            if active[l] {
+                for (v, s) in x.iter_mut().zip(&lane.states[i]) {
+                    v.0[l] = *s;
+                }
+            }
+        }
+        e.corrections.values_lanes(x, fixes);
+        let valid = fixes
+            .iter()
+            .fold(M64x4::from_bools([true; LANES]), |ok, v| {
+                F64x4::and(ok, physical_valid_lanes(v))
+            });
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            if !active[l] || valid.lane(l) {
+                continue;
+            }
+            // The error as the per-run path gives it.
+            let source = match e.corrections.apply_into(&lane.states[i], &mut lane.fixes) {
+                Err(source) => source,
+                Ok(()) => FilterError::InvalidObservation(
+                    "the corrections in lanes and per run disagree".into(),
+                ),
+            };
+            lane.error = Some(SimError::Filter {
+                run: lane.run,
+                scan,
+                source,
+            });
+            active[l] = false;
         }
     }
 
@@ -467,6 +528,7 @@ impl Study {
         lanes: &mut [Lane],
         active: &mut [bool; LANES],
         outs: &mut [Vec<f64>; LANES],
+        fixes: &mut Vec<[F64x4; PHYSICAL_PER_RADAR]>,
         scan: usize,
     ) {
         let n = self.radars.len();
@@ -476,6 +538,9 @@ impl Study {
         let sq = |x: f64| x * x;
         let mut k = 0;
         for (i, e) in self.estimators.iter().enumerate() {
+            // Linear corrections are formed four runs at a time from the states (unless the study
+            // runs every run on its own, which the tests compare with this).
+            let in_lanes = self.lanes && e.corrections.is_linear();
             // Per run: the bias quantities, the gross range biases, the corrections.
             for (l, lane) in lanes.iter_mut().enumerate() {
                 if !active[l] {
@@ -501,7 +566,7 @@ impl Study {
                         q += 1;
                     }
                 }
-                if let Err(source) = e.corrections.apply_into(x, &mut lane.fixes) {
+                if !in_lanes && let Err(source) = e.corrections.apply_into(x, &mut lane.fixes) {
                     lane.error = Some(SimError::Filter {
                         run: lane.run,
                         scan,
@@ -510,18 +575,34 @@ impl Study {
                     active[l] = false;
                 }
             }
+            if in_lanes {
+                self.corrections_lanes(lanes, active, i, scan, fixes);
+            }
             k += e.quantities.len() + e.gross.iter().flatten().count();
             // Rectified with the estimate, and (where it has them) without its pitch and roll
             // (metrics in that order: variant, radar, axis).
             let variants = if e.pitch_roll { 2 } else { 1 };
             for r in 0..n {
-                let merged = (0..lanes.len()).any(|l| {
-                    active[l] && lanes[l].fixes[r].attitude.merged_azimuth_rad().is_some()
-                });
-                let s = if merged {
+                let s = if in_lanes {
+                    let fix = fixes_of_values(&fixes[r], active);
+                    pulp::Arch::new().dispatch(Rectify {
+                        lanes,
+                        active,
+                        r,
+                        fix,
+                    })
+                } else if (0..lanes.len())
+                    .any(|l| active[l] && lanes[l].fixes[r].attitude.merged_azimuth_rad().is_some())
+                {
                     rectified_errors_merged(lanes, active, r)
                 } else {
-                    pulp::Arch::new().dispatch(Rectify { lanes, active, r })
+                    let fix = fixes_of_lanes(lanes, active, r);
+                    pulp::Arch::new().dispatch(Rectify {
+                        lanes,
+                        active,
+                        r,
+                        fix,
+                    })
                 };
                 for (l, out) in outs.iter_mut().enumerate() {
                     if !active[l] {
@@ -608,13 +689,60 @@ struct Rectify<'a> {
     lanes: &'a [Lane],
     active: &'a [bool; LANES],
     r: usize,
+    fix: FixLanes,
 }
 
 impl pulp::WithSimd for Rectify<'_> {
     type Output = [[F64x4; 3]; 2];
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
-        rectified_errors(self.lanes, self.active, self.r)
+        rectified_errors(self.lanes, self.active, self.r, &self.fix)
+    }
+}
+
+/// One radar's corrections (in the paper's chart) of every lane: the offsets, the attitude, and
+/// the lanes whose attitude is not zero (zero for lanes not active).
+struct FixLanes {
+    offset: [F64x4; 4],
+    attitude: [F64x4; 3],
+    rotate: M64x4,
+}
+
+/// [`FixLanes`] of radar `r` from the lanes' `fixes`.
+fn fixes_of_lanes(lanes: &[Lane], active: &[bool; LANES], r: usize) -> FixLanes {
+    let fix = |l: usize| match lanes.get(l) {
+        Some(lane) if active[l] => lane.fixes[r],
+        _ => TrueBiases::default(),
+    };
+    let offsets: [[f64; 4]; LANES] = std::array::from_fn(|l| fix(l).offset.to_array());
+    let attitudes: [[f64; 3]; LANES] = std::array::from_fn(|l| fix(l).attitude.to_array());
+    FixLanes {
+        offset: std::array::from_fn(|d| F64x4(offsets.map(|o| o[d]))),
+        attitude: std::array::from_fn(|d| F64x4(attitudes.map(|a| a[d]))),
+        rotate: M64x4::from_bools(std::array::from_fn(|l| {
+            fix(l).attitude != AttitudeBiases::default()
+        })),
+    }
+}
+
+/// [`FixLanes`] from physical values in lanes
+/// ([`registration_estimators::Corrections::values_lanes`]): the numbers of [`fixes_of_lanes`]
+/// for the biases `apply_into` would give.
+fn fixes_of_values(v: &[F64x4; PHYSICAL_PER_RADAR], active: &[bool; LANES]) -> FixLanes {
+    let on = M64x4::from_bools(*active);
+    let zero = F64x4::splat(0.0);
+    let keep = |x: F64x4| F64x4::select(on, x, zero);
+    let attitude = [keep(v[4]), keep(v[5]), keep(v[6])];
+    // `AttitudeBiases`' equality with the default: every angle == 0 (either sign).
+    let zero_angle = |a: F64x4| a.abs().le(zero);
+    let still = F64x4::and(
+        zero_angle(attitude[0]),
+        F64x4::and(zero_angle(attitude[1]), zero_angle(attitude[2])),
+    );
+    FixLanes {
+        offset: [keep(v[0]), keep(v[1]), keep(v[2]), keep(v[3])],
+        attitude,
+        rotate: F64x4::and(on, F64x4::not(still)),
     }
 }
 
@@ -623,21 +751,16 @@ impl pulp::WithSimd for Rectify<'_> {
 /// a zero attitude is the identity (exactly: its rotation's entries are 1 and ±0), so it is not
 /// applied, and without pitch and roll the paper chart leaves the offsets alone.
 #[inline(always)]
-fn rectified_errors(lanes: &[Lane], active: &[bool; LANES], r: usize) -> [[F64x4; 3]; 2] {
-    let fix = |l: usize| match lanes.get(l) {
-        Some(lane) if active[l] => lane.fixes[r],
-        _ => TrueBiases::default(),
-    };
-    let offsets: [[f64; 4]; LANES] = std::array::from_fn(|l| fix(l).offset.to_array());
-    let attitudes: [[f64; 3]; LANES] = std::array::from_fn(|l| fix(l).attitude.to_array());
-    let offset: [F64x4; 4] = std::array::from_fn(|d| F64x4(offsets.map(|o| o[d])));
-    let angle = |d: usize| F64x4(attitudes.map(|a| a[d]));
-    let rotate = M64x4::from_bools(std::array::from_fn(|l| {
-        fix(l).attitude != AttitudeBiases::default()
-    }));
+fn rectified_errors(
+    lanes: &[Lane],
+    active: &[bool; LANES],
+    r: usize,
+    fix: &FixLanes,
+) -> [[F64x4; 3]; 2] {
+    let (offset, angle, rotate) = (fix.offset, fix.attitude, fix.rotate);
     // (Models without attitude, OBEM's, have no rotation to build.)
     let t = (rotate != M64x4::from_bools([false; LANES]))
-        .then(|| paper_rotation_lanes(angle(0), angle(1), angle(2)));
+        .then(|| paper_rotation_lanes(angle[0], angle[1], angle[2]));
     let mut s = [[F64x4::splat(0.0); 3]; 2];
     let targets = lanes
         .iter()

@@ -354,9 +354,9 @@ impl Study {
     }
 
     /// Whether the filters of the paper's models (8, 12 or 14 components, linearised at the
-    /// measurements, two radars) update several runs at a time in SIMD lanes (the default), or
-    /// every run on its own filter. The numbers are the same bit for bit; off is slower, for
-    /// tests and profiles.
+    /// measurements, two radars) update several runs at a time in SIMD lanes, and linear
+    /// corrections are formed so (the default), or every run has its own filter and corrections.
+    /// The numbers are the same bit for bit; off is slower, for tests and profiles.
     pub fn with_lanes(mut self, lanes: bool) -> Self {
         self.lanes = lanes;
         self
