@@ -24,7 +24,7 @@ use registration_frames::lanes::Real;
 use registration_frames::lanes::{F64x4, LANES};
 use registration_sensor::{
     FirstOrder, Measurement, MeasurementNoise, Radar, Rows3, first_order_ecef_lanes, rectify,
-    rectify_with_jacobian,
+    rectify_with_jacobian, rows_of,
 };
 
 /// One radar's plot in an epoch: which radar (0-based) and its observation.
@@ -155,16 +155,11 @@ pub fn measured_block_lanes<T: Real>(
     }
 }
 
-/// An ENU → ECEF rotation by rows.
-fn rows(t: &Matrix3<f64>) -> Rows3<f64> {
-    std::array::from_fn(|i| std::array::from_fn(|k| t[(i, k)]))
-}
-
 fn first_order_block(o: &RadarObservation<'_>, radar: usize, at: &Measurement) -> RadarBlock {
     let t = o.site.enu_to_ecef_rotation();
     let b = measured_block_lanes(
         [at.range_m(), at.azimuth_rad(), at.elevation_rad()],
-        &rows(&t),
+        &rows_of(&t),
         o.site.origin_ecef().vector().into(),
         noise_sigmas(&o.noise),
     );

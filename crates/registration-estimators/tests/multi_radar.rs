@@ -343,7 +343,13 @@ fn dynamic_filter_refuses_non_finite_input_and_keeps_its_state() {
 fn nalgebra_block(o: &registration_estimators::RadarObservation<'_>) -> [Vec<u64>; 3] {
     use registration_sensor::FirstOrder;
     let t = o.site.enu_to_ecef_rotation();
-    let b = FirstOrder::at(&o.measurement).in_ecef(&t);
+    let f = FirstOrder::at(&o.measurement);
+    let b = registration_sensor::FirstOrderEcef {
+        tx: t * f.x,
+        ta: t * f.a,
+        tc: t * f.c,
+        d: t * f.m,
+    };
     let mut g = nalgebra::SMatrix::<f64, 3, 7>::zeros();
     g.fixed_view_mut::<3, 4>(0, 0).copy_from(&b.ta);
     g.fixed_view_mut::<3, 3>(0, 4).copy_from(&b.d);

@@ -219,6 +219,11 @@ fn left_jacobian(w: &Vector3<f64>) -> Matrix3<f64> {
 /// A 3×3 matrix over [`Real`], by rows.
 pub type Rows3<T> = [[T; 3]; 3];
 
+/// The rows of an nalgebra 3×3 matrix.
+pub fn rows_of(m: &Matrix3<f64>) -> Rows3<f64> {
+    std::array::from_fn(|i| std::array::from_fn(|k| m[(i, k)]))
+}
+
 /// `a·b` over [`Real`], each entry `a_i0·b_0j + a_i1·b_1j + a_i2·b_2j` summed from the left:
 /// the order of nalgebra's `Matrix3 * Matrix3`, so that for `f64` the bits are nalgebra's
 /// (tested), and with [`F64x4`](registration_frames::lanes::F64x4) each lane's.

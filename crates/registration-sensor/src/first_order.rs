@@ -23,6 +23,19 @@ pub fn mul_columns<T: Real, const K: usize>(t: &Rows3<T>, b: &[[T; 3]; K]) -> [[
     b.map(|c| mat3_vec(t, c))
 }
 
+/// [`FirstOrder`] over [`Real`], matrices by columns (`a[k][i]` is row `i`, column `k`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FirstOrderLanes<T> {
+    /// `X_i`, metres.
+    pub x: [T; 3],
+    /// `A_i`, columns for `[Δr, k_r, Δθ, Δε]`.
+    pub a: [[T; 3]; 4],
+    /// `C_i`, columns for range, azimuth, elevation.
+    pub c: [[T; 3]; 3],
+    /// `M(X_i)`, columns for `[Δφ, Δη, Δψ]`.
+    pub m: [[T; 3]; 3],
+}
+
 /// [`FirstOrderEcef`] over [`Real`], matrices by columns (`ta[k][i]` is row `i`, column `k`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FirstOrderEcefLanes<T> {
@@ -36,6 +49,43 @@ pub struct FirstOrderEcefLanes<T> {
     pub d: [[T; 3]; 3],
 }
 
+/// The columns of a row-major 3×3 matrix.
+#[inline(always)]
+fn columns<T: Real>(m: &Rows3<T>) -> [[T; 3]; 3] {
+    std::array::from_fn(|k| [m[0][k], m[1][k], m[2][k]])
+}
+
+impl<T: Real> FirstOrderLanes<T> {
+    /// The blocks at the plot `(range_m, azimuth_rad, elevation_rad)`: [`FirstOrder::at`] (which
+    /// is this for `f64`), and with [`F64x4`](registration_frames::lanes::F64x4) four plots at
+    /// once, lane for lane the same bits.
+    #[inline(always)]
+    pub fn at(range_m: T, azimuth_rad: T, elevation_rad: T) -> Self {
+        let [j0, j1, j2] = columns(&polar_jacobian_lanes(range_m, azimuth_rad, elevation_rad));
+        // The range column of j times r is X_i itself: reuse it rather than a second sin/cos.
+        let x = j0.map(|v| v * range_m);
+        let neg = |v: [T; 3]| v.map(|e| -e);
+        Self {
+            x,
+            a: [neg(j0), neg(x), neg(j1), neg(j2)],
+            c: [j0, j1, j2],
+            m: columns(&attitude_matrix_lanes(x)),
+        }
+    }
+
+    /// The blocks rotated into ECEF by the ENU → ECEF rotation `t` (by rows):
+    /// [`FirstOrder::in_ecef`] (which is this for `f64`), lane for lane.
+    #[inline(always)]
+    pub fn in_ecef(&self, t: &Rows3<T>) -> FirstOrderEcefLanes<T> {
+        FirstOrderEcefLanes {
+            tx: mat3_vec(t, self.x),
+            ta: mul_columns(t, &self.a),
+            tc: mul_columns(t, &self.c),
+            d: mul_columns(t, &self.m),
+        }
+    }
+}
+
 /// `FirstOrder::at(m).in_ecef(t)` over [`Real`] for the plot `(range_m, azimuth_rad,
 /// elevation_rad)` and the ENU → ECEF rotation `t` (by rows): with
 /// [`F64x4`](registration_frames::lanes::F64x4) four plots at once, lane for lane the bits of
@@ -47,20 +97,7 @@ pub fn first_order_ecef_lanes<T: Real>(
     elevation_rad: T,
     t: &Rows3<T>,
 ) -> FirstOrderEcefLanes<T> {
-    let j = polar_jacobian_lanes(range_m, azimuth_rad, elevation_rad);
-    let col = |k: usize| [j[0][k], j[1][k], j[2][k]];
-    let (j0, j1, j2) = (col(0), col(1), col(2));
-    // As in `FirstOrder::at`: the range column times r is X_i.
-    let x = j0.map(|v| v * range_m);
-    let neg = |v: [T; 3]| v.map(|e| -e);
-    let m = attitude_matrix_lanes(x);
-    let m_cols = std::array::from_fn(|k| [m[0][k], m[1][k], m[2][k]]);
-    FirstOrderEcefLanes {
-        tx: mat3_vec(t, x),
-        ta: mul_columns(t, &[neg(j0), neg(x), neg(j1), neg(j2)]),
-        tc: mul_columns(t, &[j0, j1, j2]),
-        d: mul_columns(t, &m_cols),
-    }
+    FirstOrderLanes::at(range_m, azimuth_rad, elevation_rad).in_ecef(t)
 }
 
 /// The first-order blocks of one measurement in its radar's local frame (eqs 10, 15–19).
@@ -76,32 +113,43 @@ pub struct FirstOrder {
     pub m: Matrix3<f64>,
 }
 
+/// A 3 × `K` matrix from its columns.
+fn from_columns<const K: usize>(c: &[[f64; 3]; K]) -> nalgebra::SMatrix<f64, 3, K> {
+    nalgebra::SMatrix::from_fn(|i, k| c[k][i])
+}
+
+/// The columns of a 3 × `K` matrix.
+fn to_columns<const K: usize>(m: &nalgebra::SMatrix<f64, 3, K>) -> [[f64; 3]; K] {
+    std::array::from_fn(|k| [m[(0, k)], m[(1, k)], m[(2, k)]])
+}
+
 impl FirstOrder {
-    /// The blocks at measurement `meas`.
+    /// The blocks at measurement `meas` ([`FirstOrderLanes::at`] for `f64`).
     pub fn at(meas: &Measurement) -> Self {
-        let j = polar_jacobian(meas.range_m(), meas.azimuth_rad(), meas.elevation_rad());
-        // The range column of j times r is X_i itself: reuse it rather than a second sin/cos.
-        let x = j.column(0) * meas.range_m();
-        let mut a = Matrix3x4::zeros();
-        a.set_column(0, &-j.column(0));
-        a.set_column(1, &-x);
-        a.set_column(2, &-j.column(1));
-        a.set_column(3, &-j.column(2));
+        let b = FirstOrderLanes::at(meas.range_m(), meas.azimuth_rad(), meas.elevation_rad());
         Self {
-            x,
-            a,
-            c: j,
-            m: attitude_matrix(&x),
+            x: b.x.into(),
+            a: from_columns(&b.a),
+            c: from_columns(&b.c),
+            m: from_columns(&b.m),
         }
     }
 
-    /// The blocks rotated into ECEF by the radar's ENU → ECEF rotation `T`.
+    /// The blocks rotated into ECEF by the radar's ENU → ECEF rotation `T`
+    /// ([`FirstOrderLanes::in_ecef`] for `f64`).
     pub fn in_ecef(&self, t: &Matrix3<f64>) -> FirstOrderEcef {
+        let lanes = FirstOrderLanes {
+            x: self.x.into(),
+            a: to_columns(&self.a),
+            c: to_columns(&self.c),
+            m: to_columns(&self.m),
+        };
+        let b = lanes.in_ecef(&rows_of(t));
         FirstOrderEcef {
-            tx: t * self.x,
-            ta: t * self.a,
-            tc: t * self.c,
-            d: t * self.m,
+            tx: b.tx.into(),
+            ta: from_columns(&b.ta),
+            tc: from_columns(&b.tc),
+            d: from_columns(&b.d),
         }
     }
 }

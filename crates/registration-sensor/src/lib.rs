@@ -72,11 +72,11 @@ mod attitude;
 mod first_order;
 mod rectify;
 
-pub use attitude::{AttitudeBiases, Rows3, mat3_mul, mat3_vec, paper_rotation_lanes};
+pub use attitude::{AttitudeBiases, Rows3, mat3_mul, mat3_vec, paper_rotation_lanes, rows_of};
 pub use first_order::{
-    FirstOrder, FirstOrderEcef, FirstOrderEcefLanes, PolarError, attitude_induced_errors_exact,
-    attitude_matrix, attitude_matrix_lanes, first_order_ecef_lanes, mul_columns,
-    proposition2_first_order,
+    FirstOrder, FirstOrderEcef, FirstOrderEcefLanes, FirstOrderLanes, PolarError,
+    attitude_induced_errors_exact, attitude_matrix, attitude_matrix_lanes, first_order_ecef_lanes,
+    mul_columns, proposition2_first_order,
 };
 pub use rectify::{
     MergedAngles, RectifyJacobian, merged_equivalent, rectify, rectify_ecef, rectify_merged,

@@ -208,7 +208,8 @@ proptest::proptest! {
 
 proptest::proptest! {
     /// Four plots' first-order blocks in ECEF in lanes are, lane for lane, the bits of
-    /// `FirstOrder::at(m).in_ecef(t)` (signed zeros included), and so is the `f64` form.
+    /// `FirstOrder::at(m)` rotated by nalgebra's products (signed zeros included), and so is
+    /// the `f64` form.
     #[test]
     fn first_order_blocks_in_lanes_are_the_scalar_ones(
         plots in proptest::array::uniform4((
@@ -234,8 +235,10 @@ proptest::proptest! {
         for l in 0..4 {
             let (r, a, e) = plots[l];
             let m = Measurement::new(r, a, e).unwrap();
-            let want = FirstOrder::at(&m).in_ecef(&frames[l]);
-            let tl: Rows3<f64> = std::array::from_fn(|i| std::array::from_fn(|k| frames[l][(i, k)]));
+            // nalgebra's products of the local blocks, as `in_ecef` had them.
+            let (f, t) = (FirstOrder::at(&m), frames[l]);
+            let want = FirstOrderEcef { tx: t * f.x, ta: t * f.a, tc: t * f.c, d: t * f.m };
+            let tl = rows_of(&frames[l]);
             let one = first_order_ecef_lanes(m.range_m(), m.azimuth_rad(), m.elevation_rad(), &tl);
             let bits = |v: f64| v.to_bits();
             for i in 0..3 {

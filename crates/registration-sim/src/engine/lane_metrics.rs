@@ -1,0 +1,402 @@
+//! The metrics of every lane's scan ([`Study::lanes_metrics`]): the bias quantities, the gross
+//! range biases, the corrections, the rectified plots' errors four runs at a time, NEES and the
+//! plots as measured.
+
+use super::{Lane, Mode};
+use crate::{ScanRecord, SimError, Study};
+use nalgebra::Vector3;
+use registration_estimators::lanes::{F64x4, LANES, M64x4, Real};
+use registration_estimators::{FilterError, PHYSICAL_PER_RADAR, TrueBiases, physical_valid_lanes};
+use registration_frames::polar_to_cartesian_lanes;
+use registration_sensor::{
+    AttitudeBiases, Measurement, mat3_vec, paper_rotation_lanes, rectify_offsets,
+    rectify_offsets_lanes,
+};
+
+impl Study {
+    /// The estimates (replay) and metrics of every running lane's scan, into their records
+    /// (a lane whose corrections fail stops with the error).
+    pub(super) fn lanes_metrics(
+        &self,
+        lanes: &mut [Lane],
+        mode: Mode,
+        fixes: &mut Vec<[F64x4; PHYSICAL_PER_RADAR]>,
+        scan: usize,
+    ) {
+        let mut active = [false; LANES];
+        let mut outs: [Vec<f64>; LANES] = Default::default();
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            if lane.error.is_some() {
+                continue;
+            }
+            let rec = &mut lane.record;
+            if mode == Mode::Replay {
+                rec.estimates.clone_from(&lane.states);
+            }
+            if rec.complete() {
+                rec.metrics.resize(self.metrics.len(), 0.0);
+                outs[l] = std::mem::take(&mut rec.metrics);
+                active[l] = true;
+            } else {
+                rec.metrics.clear();
+            }
+        }
+        let taken = active;
+        if active.contains(&true) {
+            self.scan_metrics(lanes, &mut active, &mut outs, fixes, scan);
+        }
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            if taken[l] {
+                lane.record.metrics = std::mem::take(&mut outs[l]);
+            }
+        }
+    }
+
+    /// Estimator `i`'s linear corrections of every `active` lane, four at a time from the lanes'
+    /// states, into `fixes` (per radar, [`registration_estimators::Corrections::values_lanes`]);
+    /// a lane whose corrections are refused stops with `apply_into`'s error.
+    fn corrections_lanes(
+        &self,
+        lanes: &mut [Lane],
+        active: &mut [bool; LANES],
+        i: usize,
+        scan: usize,
+        fixes: &mut Vec<[F64x4; PHYSICAL_PER_RADAR]>,
+    ) {
+        let e = &self.estimators[i];
+        let states = e.model.len();
+        // (On the stack for the paper's models; `SmallVec`'s `collect` costs more.)
+        let (mut stack, mut heap) = ([F64x4::default(); 16], Vec::new());
+        let x = if states <= stack.len() {
+            &mut stack[..states]
+        } else {
+            heap.resize(states, F64x4::default());
+            &mut heap[..]
+        };
+        for (l, lane) in lanes.iter().enumerate() {
+            if active[l] {
+                for (v, s) in x.iter_mut().zip(&lane.states[i]) {
+                    v.0[l] = *s;
+                }
+            }
+        }
+        e.corrections.values_lanes(x, fixes);
+        let valid = fixes
+            .iter()
+            .fold(M64x4::from_bools([true; LANES]), |ok, v| {
+                F64x4::and(ok, physical_valid_lanes(v))
+            });
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            if !active[l] || valid.lane(l) {
+                continue;
+            }
+            // The error as the per-run path gives it.
+            let source = match e.corrections.apply_into(&lane.states[i], &mut lane.fixes) {
+                Err(source) => source,
+                Ok(()) => FilterError::InvalidObservation(
+                    "the corrections in lanes and per run disagree".into(),
+                ),
+            };
+            lane.error = Some(SimError::Filter {
+                run: lane.run,
+                scan,
+                source,
+            });
+            active[l] = false;
+        }
+    }
+
+    /// The metrics of one complete scan of each `active` lane into its `outs`, in
+    /// [`crate::MetricSet`] order, from every estimator's state and NEES. Each lane's numbers
+    /// are those of the run alone: the rectifications run four lanes at a time over [`Real`]
+    /// ([`rectify_offsets_lanes`], [`paper_rotation_lanes`], [`mat3_vec`]: lane for lane the
+    /// bits of `rectify_offsets`, `platform_to_enu` and nalgebra's products).
+    fn scan_metrics(
+        &self,
+        lanes: &mut [Lane],
+        active: &mut [bool; LANES],
+        outs: &mut [Vec<f64>; LANES],
+        fixes: &mut Vec<[F64x4; PHYSICAL_PER_RADAR]>,
+        scan: usize,
+    ) {
+        let n = self.radars.len();
+        let first = active.iter().position(|a| *a).expect("an active lane");
+        let targets = lanes[first].record.measurements.len();
+        let count = targets as f64;
+        let sq = |x: f64| x * x;
+        let mut k = 0;
+        for (i, e) in self.estimators.iter().enumerate() {
+            // Linear corrections are formed four runs at a time from the states (unless the study
+            // runs every run on its own, which the tests compare with this).
+            let in_lanes = self.lanes && e.corrections.is_linear();
+            // Per run: the bias quantities, the gross range biases, the corrections.
+            for (l, lane) in lanes.iter_mut().enumerate() {
+                if !active[l] {
+                    continue;
+                }
+                let (x, rec) = (lane.states[i].as_slice(), &lane.record);
+                // (Slices, so that the stores need no reloads of the vectors.)
+                let (quantities, gross) = outs[l][k..].split_at_mut(e.quantities.len());
+                for (o, (_, read, truth)) in quantities.iter_mut().zip(&e.quantities) {
+                    *o = sq(read.value(x) - truth);
+                }
+                let mut q = 0;
+                for (r, g) in e.gross.iter().enumerate() {
+                    if let Some((dr, kr)) = g {
+                        let t = &self.truth[r];
+                        let mut s = 0.0;
+                        for (ti, enu) in rec.target_enu_m.iter().enumerate() {
+                            let gross_true =
+                                t.offset.range_m() + t.offset.range_gain() * enu[r].norm();
+                            s += sq(x[*dr] + x[*kr] * plot(rec, ti, r).range_m() - gross_true);
+                        }
+                        gross[q] = s / count;
+                        q += 1;
+                    }
+                }
+                if !in_lanes && let Err(source) = e.corrections.apply_into(x, &mut lane.fixes) {
+                    lane.error = Some(SimError::Filter {
+                        run: lane.run,
+                        scan,
+                        source,
+                    });
+                    active[l] = false;
+                }
+            }
+            if in_lanes {
+                self.corrections_lanes(lanes, active, i, scan, fixes);
+            }
+            k += e.quantities.len() + e.gross.iter().flatten().count();
+            // Rectified with the estimate, and (where it has them) without its pitch and roll
+            // (metrics in that order: variant, radar, axis).
+            let variants = if e.pitch_roll { 2 } else { 1 };
+            for r in 0..n {
+                let merged = || {
+                    (0..lanes.len()).any(|l| {
+                        active[l] && lanes[l].fixes[r].attitude.merged_azimuth_rad().is_some()
+                    })
+                };
+                let fix = if in_lanes {
+                    Some(fixes_of_values(&fixes[r], active))
+                } else if merged() {
+                    None
+                } else {
+                    Some(fixes_of_lanes(lanes, active, r))
+                };
+                let s = match fix {
+                    Some(fix) => pulp::Arch::new().dispatch(Rectify {
+                        lanes,
+                        active,
+                        targets,
+                        r,
+                        fix,
+                    }),
+                    None => rectified_errors_merged(lanes, active, r),
+                };
+                for (l, out) in outs.iter_mut().enumerate() {
+                    if !active[l] {
+                        continue;
+                    }
+                    for (v, sv) in s.iter().enumerate().take(variants) {
+                        for axis in 0..3 {
+                            out[k + (v * n + r) * 3 + axis] = sv[axis].0[l] / count;
+                        }
+                    }
+                }
+            }
+            k += variants * n * 3;
+            for (l, out) in outs.iter_mut().enumerate() {
+                if active[l] {
+                    out[k] = lanes[l].nees[i];
+                }
+            }
+            k += 1;
+        }
+        // The plots as measured, four lanes at a time.
+        for r in 0..n {
+            let mut s = [F64x4::splat(0.0); 3];
+            for ti in 0..targets {
+                let (m, enu) = gather_plot(lanes, active, ti, r);
+                let x = polar_to_cartesian_lanes(m[0], m[1], m[2]);
+                for axis in 0..3 {
+                    let d = x[axis] - enu[axis];
+                    s[axis] += d * d;
+                }
+            }
+            for (l, out) in outs.iter_mut().enumerate() {
+                if active[l] {
+                    for axis in 0..3 {
+                        out[k + axis] = s[axis].0[l] / count;
+                    }
+                }
+            }
+            k += 3;
+        }
+        debug_assert_eq!(k, self.metrics.len());
+    }
+}
+
+/// Plot `r` of target `t` of a complete scan.
+fn plot(record: &ScanRecord, t: usize, r: usize) -> Measurement {
+    record.measurements[t][r].expect("complete scan")
+}
+
+/// Radar `r`'s plot of target `t` (`[r, θ, ε]`) and the target's true ENU position, per lane; an
+/// inactive lane gets a harmless placeholder (range 1 m at the origin), its results unused.
+#[inline(always)]
+fn gather_plot(
+    lanes: &[Lane],
+    active: &[bool; LANES],
+    t: usize,
+    r: usize,
+) -> ([F64x4; 3], [F64x4; 3]) {
+    let mut m = [F64x4::splat(0.0); 3];
+    let mut enu = [F64x4::splat(0.0); 3];
+    m[0] = F64x4::splat(1.0);
+    for (l, lane) in lanes.iter().enumerate() {
+        if !active[l] {
+            continue;
+        }
+        let p = plot(&lane.record, t, r);
+        let x = lane.record.target_enu_m[t][r];
+        for (d, v) in [p.range_m(), p.azimuth_rad(), p.elevation_rad()]
+            .into_iter()
+            .enumerate()
+        {
+            m[d].0[l] = v;
+        }
+        for d in 0..3 {
+            enu[d].0[l] = x[d];
+        }
+    }
+    (m, enu)
+}
+
+/// [`rectified_errors`] as a [`pulp::WithSimd`] operation, compiled for each instruction set
+/// (everything it calls inlined).
+struct Rectify<'a> {
+    lanes: &'a [Lane],
+    active: &'a [bool; LANES],
+    targets: usize,
+    r: usize,
+    fix: FixLanes,
+}
+
+impl pulp::WithSimd for Rectify<'_> {
+    type Output = [[F64x4; 3]; 2];
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+        rectified_errors(self.lanes, self.active, self.targets, self.r, &self.fix)
+    }
+}
+
+/// One radar's corrections (in the paper's chart) of every lane: the offsets, the attitude, and
+/// the lanes whose attitude is not zero (zero for lanes not active).
+struct FixLanes {
+    offset: [F64x4; 4],
+    attitude: [F64x4; 3],
+    rotate: M64x4,
+}
+
+/// [`FixLanes`] of radar `r` from the lanes' `fixes`.
+fn fixes_of_lanes(lanes: &[Lane], active: &[bool; LANES], r: usize) -> FixLanes {
+    let fix = |l: usize| match lanes.get(l) {
+        Some(lane) if active[l] => lane.fixes[r],
+        _ => TrueBiases::default(),
+    };
+    let offsets: [[f64; 4]; LANES] = std::array::from_fn(|l| fix(l).offset.to_array());
+    let attitudes: [[f64; 3]; LANES] = std::array::from_fn(|l| fix(l).attitude.to_array());
+    FixLanes {
+        offset: std::array::from_fn(|d| F64x4(offsets.map(|o| o[d]))),
+        attitude: std::array::from_fn(|d| F64x4(attitudes.map(|a| a[d]))),
+        rotate: M64x4::from_bools(std::array::from_fn(|l| {
+            fix(l).attitude != AttitudeBiases::default()
+        })),
+    }
+}
+
+/// [`FixLanes`] from physical values in lanes
+/// ([`registration_estimators::Corrections::values_lanes`]): the numbers of [`fixes_of_lanes`]
+/// for the biases `apply_into` would give.
+fn fixes_of_values(v: &[F64x4; PHYSICAL_PER_RADAR], active: &[bool; LANES]) -> FixLanes {
+    let on = M64x4::from_bools(*active);
+    let zero = F64x4::splat(0.0);
+    let keep = |x: F64x4| F64x4::select(on, x, zero);
+    let attitude = [keep(v[4]), keep(v[5]), keep(v[6])];
+    // `AttitudeBiases`' equality with the default: every angle == 0 (either sign).
+    let zero_angle = |a: F64x4| a.abs().le(zero);
+    let still = F64x4::and(
+        zero_angle(attitude[0]),
+        F64x4::and(zero_angle(attitude[1]), zero_angle(attitude[2])),
+    );
+    FixLanes {
+        offset: [keep(v[0]), keep(v[1]), keep(v[2]), keep(v[3])],
+        attitude,
+        rotate: F64x4::and(on, F64x4::not(still)),
+    }
+}
+
+/// Per lane the sums over the `targets` of the squared errors of radar `r`'s plots rectified
+/// with the lanes' corrections `fix` (in the paper's chart), `[with, without pitch and roll]`; a
+/// zero attitude is the identity (exactly: its rotation's entries are 1 and ±0), so it is not
+/// applied, and without pitch and roll the paper chart leaves the offsets alone.
+#[inline(always)]
+fn rectified_errors(
+    lanes: &[Lane],
+    active: &[bool; LANES],
+    targets: usize,
+    r: usize,
+    fix: &FixLanes,
+) -> [[F64x4; 3]; 2] {
+    let (offset, angle, rotate) = (fix.offset, fix.attitude, fix.rotate);
+    // (Models without attitude, OBEM's, have no rotation to build.)
+    let t = (rotate != M64x4::from_bools([false; LANES]))
+        .then(|| paper_rotation_lanes(angle[0], angle[1], angle[2]));
+    let mut s = [[F64x4::splat(0.0); 3]; 2];
+    for ti in 0..targets {
+        let (m, enu) = gather_plot(lanes, active, ti, r);
+        let xp = rectify_offsets_lanes(m, offset);
+        let tx = t.as_ref().map_or(xp, |t| mat3_vec(t, xp));
+        for axis in 0..3 {
+            let with = F64x4::select(rotate, tx[axis], xp[axis]) - enu[axis];
+            let without = xp[axis] - enu[axis];
+            s[0][axis] += with * with;
+            s[1][axis] += without * without;
+        }
+    }
+    s
+}
+
+/// [`rectified_errors`] for corrections in the merged chart, one lane at a time: its rotation
+/// is an exponential map, and without pitch and roll the plot still turns by the merged azimuth
+/// about the vertical.
+fn rectified_errors_merged(lanes: &[Lane], active: &[bool; LANES], r: usize) -> [[F64x4; 3]; 2] {
+    let mut s = [[F64x4::splat(0.0); 3]; 2];
+    for (l, lane) in lanes.iter().enumerate() {
+        if !active[l] {
+            continue;
+        }
+        let fix = &lane.fixes[r];
+        let rotation =
+            (fix.attitude != AttitudeBiases::default()).then(|| fix.attitude.platform_to_enu());
+        let azimuth_only = fix
+            .attitude
+            .merged_azimuth_rad()
+            .and_then(|c| AttitudeBiases::merged(c, 0.0, 0.0).ok())
+            .map(|a| a.platform_to_enu());
+        let mut sums = [Vector3::zeros(); 2];
+        for (ti, enu) in lane.record.target_enu_m.iter().enumerate() {
+            let xp = rectify_offsets(&plot(&lane.record, ti, r), &fix.offset);
+            let with = rotation.as_ref().map_or(xp, |t| t * xp);
+            let without = azimuth_only.as_ref().map_or(xp, |t| t * xp);
+            sums[0] += (with - enu[r]).map(|d| d * d);
+            sums[1] += (without - enu[r]).map(|d| d * d);
+        }
+        for (v, sv) in sums.iter().enumerate() {
+            for axis in 0..3 {
+                s[v][axis].0[l] = sv[axis];
+            }
+        }
+    }
+    s
+}
