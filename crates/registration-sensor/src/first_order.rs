@@ -193,8 +193,8 @@ pub fn proposition2_first_order(x: &Vector3<f64>, a: &AttitudeBiases) -> PolarEr
 /// `x`: polar coordinates of `T_p2ENUᵀ x` minus those of `x`, azimuth wrapped.
 pub fn attitude_induced_errors_exact(x: &Vector3<f64>, a: &AttitudeBiases) -> PolarError {
     let xp = a.platform_to_enu().tr_mul(x);
-    let (r0, t0, e0) = cartesian_to_polar(x);
-    let (r1, t1, e1) = cartesian_to_polar(&xp);
+    let (r0, t0, e0) = cartesian_to_polar([x.x, x.y, x.z]);
+    let (r1, t1, e1) = cartesian_to_polar([xp.x, xp.y, xp.z]);
     PolarError {
         range_m: r1 - r0,
         azimuth_rad: wrap_pi(t1 - t0),

@@ -59,7 +59,7 @@
 use nalgebra::{Matrix3, Matrix3x4, Vector3};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
-use registration_frames::lanes::Real;
+use registration_frames::lanes::{F64x4, LANES, Real};
 use registration_frames::{
     Ecef, EnuFrame, FrameError, Polar, polar_jacobian, polar_jacobian_lanes,
     polar_to_cartesian_lanes, wrap_pi,
@@ -391,21 +391,49 @@ impl Radar {
         target_enu_m: &Vector3<f64>,
         rng: &mut R,
     ) -> Result<Measurement, SensorError> {
+        let errors = self.draw_errors(rng);
+        self.measure_in_platform(&platform_to_enu.tr_mul(target_enu_m), errors)
+    }
+
+    /// The random errors `[δr, δθ, δε]` of one plot, as [`Radar::measure`] draws them (three
+    /// standard normals from `rng`, in the order range, azimuth, elevation, times their σ).
+    pub fn draw_errors<R: Rng + ?Sized>(&self, rng: &mut R) -> [f64; 3] {
         let d: [f64; 3] = [
             StandardNormal.sample(rng),
             StandardNormal.sample(rng),
             StandardNormal.sample(rng),
         ];
-        self.measure_in_platform(
-            &platform_to_enu.tr_mul(target_enu_m),
-            [
-                d[0] * self.noise.range_m,
-                d[1] * self.noise.azimuth_rad,
-                d[2] * self.noise.elevation_rad,
-            ],
-        )
+        [
+            d[0] * self.noise.range_m,
+            d[1] * self.noise.azimuth_rad,
+            d[2] * self.noise.elevation_rad,
+        ]
     }
 
+    /// [`Radar::measure_rotated`] of [`LANES`] targets with their random errors given
+    /// ([`Radar::draw_errors`]), the forward model's arithmetic four plots at a time in SIMD
+    /// lanes: lane for lane the same plots and errors (tested).
+    pub fn measure_rotated_lanes(
+        &self,
+        platform_to_enu: &Matrix3<f64>,
+        targets_enu_m: &[Vector3<f64>; LANES],
+        errors: &[[f64; 3]; LANES],
+    ) -> [Result<Measurement, SensorError>; LANES] {
+        let (mut xp, mut e) = ([F64x4::default(); 3], [F64x4::default(); 3]);
+        for (l, t) in targets_enu_m.iter().enumerate() {
+            let x = platform_to_enu.tr_mul(t);
+            for d in 0..3 {
+                xp[d].0[l] = x[d];
+                e[d].0[l] = errors[l][d];
+            }
+        }
+        let v = pulp::Arch::new().dispatch(Forward {
+            offset: &self.offset,
+            xp,
+            errors: e,
+        });
+        std::array::from_fn(|l| checked(v.map(|x| x.0[l])))
+    }
     /// A noisy measurement of a target given in ECEF, the radar's site given as its ENU frame.
     pub fn measure_ecef<R: Rng + ?Sized>(
         &self,
@@ -440,31 +468,65 @@ impl Radar {
         xp: &Vector3<f64>,
         errors: [f64; 3],
     ) -> Result<Measurement, SensorError> {
-        let (rt, tt, et) = cartesian_to_polar(xp);
-        let o = &self.offset;
-        let elevation = et + o.elevation_rad + errors[2];
-        if elevation.abs() > FRAC_PI_2 {
-            return Err(SensorError::ElevationOutOfRange {
-                elevation_deg: elevation.to_degrees(),
-            });
-        }
-        let range_m = (1.0 + o.range_gain) * rt + o.range_m + errors[0];
-        if range_m < 0.0 {
-            return Err(SensorError::NegativeMeasuredRange {
-                range_m,
-                true_range_m: rt,
-            });
-        }
-        Measurement::new(range_m, tt + o.azimuth_rad + errors[1], elevation)
+        checked(forward(&self.offset, [xp.x, xp.y, xp.z], errors))
     }
 }
 
+/// The forward model's numbers from the target's position `xp` in the platform frame, over
+/// [`Real`] (one plot, or four in lanes): `[r_t, (1 + k_r) r_t + Δr + δr, θ_t + Δθ + δθ,
+/// ε_t + Δε + δε]` (the azimuth not wrapped), before [`checked`]'s checks.
+#[inline(always)]
+fn forward<T: Real>(o: &OffsetBiases, xp: [T; 3], errors: [T; 3]) -> [T; 4] {
+    let (rt, tt, et) = cartesian_to_polar(xp);
+    let elevation = et + T::splat(o.elevation_rad) + errors[2];
+    let range_m = T::splat(1.0 + o.range_gain) * rt + T::splat(o.range_m) + errors[0];
+    [
+        rt,
+        range_m,
+        tt + T::splat(o.azimuth_rad) + errors[1],
+        elevation,
+    ]
+}
+
+/// [`forward`] in lanes as a [`pulp::WithSimd`] operation, compiled for each instruction set.
+struct Forward<'a> {
+    offset: &'a OffsetBiases,
+    xp: [F64x4; 3],
+    errors: [F64x4; 3],
+}
+
+impl pulp::WithSimd for Forward<'_> {
+    type Output = [F64x4; 4];
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> [F64x4; 4] {
+        forward(self.offset, self.xp, self.errors)
+    }
+}
+
+/// The plot of [`forward`]'s `[r_t, range, azimuth, elevation]`, or why there is none.
+fn checked([rt, range_m, azimuth_rad, elevation]: [f64; 4]) -> Result<Measurement, SensorError> {
+    if elevation.abs() > FRAC_PI_2 {
+        return Err(SensorError::ElevationOutOfRange {
+            elevation_deg: elevation.to_degrees(),
+        });
+    }
+    if range_m < 0.0 {
+        return Err(SensorError::NegativeMeasuredRange {
+            range_m,
+            true_range_m: rt,
+        });
+    }
+    Measurement::new(range_m, azimuth_rad, elevation)
+}
+
 /// `(r, θ, ε)` of a Cartesian ENU vector, without the zenith special case of
-/// [`registration_frames::Polar`] (the azimuth is not wrapped).
-#[inline]
-fn cartesian_to_polar(v: &Vector3<f64>) -> (f64, f64, f64) {
-    let rho = registration_frames::hypot(v.x, v.y);
-    (v.norm(), Real::atan2(v.x, v.y), Real::atan2(v.z, rho))
+/// [`registration_frames::Polar`] (the azimuth is not wrapped); `r` in the order of nalgebra's
+/// `norm`.
+#[inline(always)]
+fn cartesian_to_polar<T: Real>(v: [T; 3]) -> (T, T, T) {
+    let rho = v[0].hypot(v[1]);
+    let r = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    (r, v[0].atan2(v[1]), v[2].atan2(rho))
 }
 
 #[cfg(test)]

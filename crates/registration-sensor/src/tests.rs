@@ -258,3 +258,58 @@ proptest::proptest! {
         }
     }
 }
+
+proptest::proptest! {
+    /// Four plots measured in lanes are, lane for lane, the plots (or errors) of the scalar
+    /// forward model, and that model is the formula of the module docs with nalgebra's norm:
+    /// beyond the zenith and negative ranges included.
+    #[test]
+    fn plots_measured_in_lanes_are_the_scalar_ones(
+        targets in proptest::array::uniform4((-2e5f64..2e5, -2e5f64..2e5, -1e3f64..3e4)),
+        errors in proptest::array::uniform4((-150.0f64..150.0, -0.02f64..0.02, -0.02f64..0.02)),
+        bias in (-500.0f64..500.0, -0.05f64..0.05, -0.1f64..0.1, -0.1f64..1.6),
+        attitude in (-0.05f64..0.05, -0.05f64..0.05, -0.05f64..0.05),
+        near in proptest::array::uniform4(proptest::bool::ANY),
+    ) {
+        let radar = Radar {
+            offset: OffsetBiases::new(bias.0, bias.1, bias.2, bias.3).unwrap(),
+            attitude: AttitudeBiases::new(attitude.0, attitude.1, attitude.2).unwrap(),
+            ..Radar::default()
+        };
+        // Some targets within a range offset of the radar (negative measured ranges).
+        let at: [Vector3<f64>; 4] = std::array::from_fn(|l| {
+            let (x, y, z) = targets[l];
+            let v = Vector3::new(x, y, z);
+            if near[l] { v * (100.0 / v.norm()) } else { v }
+        });
+        let e: [[f64; 3]; 4] = errors.map(|(a, b, c)| [a, b, c]);
+        let rot = radar.attitude.platform_to_enu();
+        let lanes = radar.measure_rotated_lanes(&rot, &at, &e);
+        for l in 0..4 {
+            let xp = rot.tr_mul(&at[l]);
+            proptest::prop_assert_eq!(&lanes[l], &radar.measure_in_platform(&xp, e[l]));
+            // The formula, with nalgebra's norm and the frames' hypot and atan2.
+            let o = &radar.offset;
+            let rt = xp.norm();
+            let el = Real::atan2(xp.z, registration_frames::hypot(xp.x, xp.y)) + o.elevation_rad + e[l][2];
+            let range = (1.0 + o.range_gain) * rt + o.range_m + e[l][0];
+            let az = Real::atan2(xp.x, xp.y) + o.azimuth_rad + e[l][1];
+            match &lanes[l] {
+                Ok(m) => {
+                    let want = Measurement::new(range, az, el).unwrap();
+                    proptest::prop_assert_eq!(m.range_m().to_bits(), want.range_m().to_bits());
+                    proptest::prop_assert_eq!(m.azimuth_rad().to_bits(), want.azimuth_rad().to_bits());
+                    proptest::prop_assert_eq!(m.elevation_rad().to_bits(), want.elevation_rad().to_bits());
+                }
+                Err(SensorError::ElevationOutOfRange { .. }) => {
+                    proptest::prop_assert!(el.abs() > std::f64::consts::FRAC_PI_2)
+                }
+                Err(SensorError::NegativeMeasuredRange { range_m, .. }) => {
+                    proptest::prop_assert_eq!(range_m.to_bits(), range.to_bits());
+                    proptest::prop_assert!(range < 0.0);
+                }
+                Err(other) => proptest::prop_assert!(false, "{other:?}"),
+            }
+        }
+    }
+}

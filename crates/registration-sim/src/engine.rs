@@ -95,6 +95,8 @@ struct Lane {
     nees: Vec<f64>,
     /// Working space of the metrics: an estimate's corrections, per radar.
     fixes: Vec<TrueBiases>,
+    /// This scan's random errors of every plot, per target then radar.
+    errors: Vec<[f64; 3]>,
     /// This scan's epoch linearised at the measurements (its storage reused scan to scan).
     observation: Observation,
     /// The run's first error; the lane then stops.
@@ -186,6 +188,7 @@ impl Study {
                 states: vec![Vec::new(); self.estimators.len()],
                 nees: vec![0.0; self.estimators.len()],
                 fixes: Vec::with_capacity(n),
+                errors: Vec::new(),
                 observation: Observation {
                     track: 0,
                     time_s: 0.0,
@@ -211,17 +214,13 @@ impl Study {
             .map(|r| r.attitude.platform_to_enu())
             .collect();
         let mut pairs = PairLanes::new();
-        let mut fixes = Vec::with_capacity(n);
+        let mut scratch = lane_metrics::Scratch::default();
         for scan in 0..sc.scans {
             self.motion_and_sites(&mut lanes, scan);
-            for lane in lanes.iter_mut().filter(|l| l.error.is_none()) {
-                if let Err(e) = self.targets_and_plots(lane, scan, &rotations) {
-                    lane.error = Some(e);
-                }
-            }
+            self.targets_and_plots(&mut lanes, scan, &rotations);
             if estimate {
                 self.update_filters(&mut lanes, &mut filters, &mut pairs, scan);
-                self.lanes_metrics(&mut lanes, mode, &mut fixes, scan);
+                self.lanes_metrics(&mut lanes, mode, &mut scratch, scan);
             }
             for (l, lane) in lanes.iter().enumerate() {
                 if lane.error.is_none() {
@@ -285,39 +284,66 @@ impl Study {
         }
     }
 
-    /// One scan's targets (in every radar's frame) and plots of one run, into its record (after
-    /// [`Study::motion_and_sites`]).
-    fn targets_and_plots(
-        &self,
-        lane: &mut Lane,
-        scan: usize,
-        rotations: &[Matrix3<f64>],
-    ) -> Result<(), SimError> {
-        let run = lane.run;
-        let rec = &mut lane.record;
-        let targets = lane.targets.len();
-        rec.target_enu_m.resize_with(targets, Vec::new);
-        rec.measurements.resize_with(targets, Vec::new);
-        for (t, target) in lane.targets.iter().enumerate() {
-            let ecef = self.centre.point(target.p).to_ecef();
-            let enu = &mut rec.target_enu_m[t];
-            enu.clear();
-            enu.extend(lane.sites.iter().map(|s| s.point_from_ecef(&ecef).xyz()));
-            // Every radar always draws its noise, so that the random stream does not depend on
-            // whether a plot could be formed.
-            let row = &mut rec.measurements[t];
-            row.clear();
-            for ((radar, x), rot) in self.radars.iter().zip(enu.iter()).zip(rotations) {
-                match radar.measure_rotated(rot, x, &mut lane.rng) {
-                    Ok(m) => row.push(Some(m)),
-                    // Beyond the zenith (the biased elevation passes 90°) no radar reports the
-                    // plot.
-                    Err(SensorError::ElevationOutOfRange { .. }) => row.push(None),
-                    Err(source) => return Err(SimError::Sensor { run, scan, source }),
+    /// One scan's targets (in every radar's frame) and plots of every running lane, into their
+    /// records (after [`Study::motion_and_sites`]): each run's targets and random errors from
+    /// its own stream, the plots four runs at a time ([`Radar::measure_rotated_lanes`]).
+    fn targets_and_plots(&self, lanes: &mut [Lane], scan: usize, rotations: &[Matrix3<f64>]) {
+        let n = self.radars.len();
+        let targets = self.scenario.all_targets().len();
+        for lane in lanes.iter_mut().filter(|l| l.error.is_none()) {
+            let rec = &mut lane.record;
+            rec.target_enu_m.resize_with(targets, Vec::new);
+            rec.measurements.resize_with(targets, Vec::new);
+            lane.errors.clear();
+            for (t, target) in lane.targets.iter().enumerate() {
+                let ecef = self.centre.point(target.p).to_ecef();
+                let enu = &mut rec.target_enu_m[t];
+                enu.clear();
+                enu.extend(lane.sites.iter().map(|s| s.point_from_ecef(&ecef).xyz()));
+                // Every radar always draws its noise, so that the random stream does not
+                // depend on whether a plot could be formed.
+                for radar in &self.radars {
+                    lane.errors.push(radar.draw_errors(&mut lane.rng));
+                }
+                rec.measurements[t].clear();
+            }
+        }
+        let running: [bool; LANES] =
+            std::array::from_fn(|l| lanes.get(l).is_some_and(|lane| lane.error.is_none()));
+        for t in 0..targets {
+            for (r, (radar, rot)) in self.radars.iter().zip(rotations).enumerate() {
+                // A lane without a running run measures a harmless placeholder (dropped).
+                let at: [Vector3<f64>; LANES] = std::array::from_fn(|l| match running[l] {
+                    true => lanes[l].record.target_enu_m[t][r],
+                    false => Vector3::new(0.0, 1.0, 0.0),
+                });
+                let errors = std::array::from_fn(|l| match running[l] {
+                    true => lanes[l].errors[t * n + r],
+                    false => [0.0; 3],
+                });
+                let plots = radar.measure_rotated_lanes(rot, &at, &errors);
+                for ((lane, plot), run) in lanes.iter_mut().zip(plots).zip(running) {
+                    if !run || lane.error.is_some() {
+                        continue;
+                    }
+                    match plot {
+                        Ok(m) => lane.record.measurements[t].push(Some(m)),
+                        // Beyond the zenith (the biased elevation passes 90°) no radar reports
+                        // the plot.
+                        Err(SensorError::ElevationOutOfRange { .. }) => {
+                            lane.record.measurements[t].push(None)
+                        }
+                        Err(source) => {
+                            lane.error = Some(SimError::Sensor {
+                                run: lane.run,
+                                scan,
+                                source,
+                            })
+                        }
+                    }
                 }
             }
         }
-        Ok(())
     }
 
     /// Every target's epoch of every lane into every estimator: the lane filters' epochs

@@ -208,7 +208,10 @@ enum Read {
 }
 
 impl Read {
-    fn value(self, x: &[f64]) -> f64 {
+    /// The quantity from a state (one run's, or [`LANES`](registration_estimators::lanes::LANES)
+    /// runs' in lanes).
+    #[inline(always)]
+    fn value<T: registration_estimators::lanes::Real>(self, x: &[T]) -> T {
         match self {
             Read::At(i) => x[i],
             Read::Difference(i, j) => x[i] - x[j],

@@ -20,7 +20,7 @@ impl Study {
         &self,
         lanes: &mut [Lane],
         mode: Mode,
-        fixes: &mut Vec<[F64x4; PHYSICAL_PER_RADAR]>,
+        scratch: &mut Scratch,
         scan: usize,
     ) {
         let mut active = [false; LANES];
@@ -43,7 +43,7 @@ impl Study {
         }
         let taken = active;
         if active.contains(&true) {
-            self.scan_metrics(lanes, &mut active, &mut outs, fixes, scan);
+            self.scan_metrics(lanes, &mut active, &mut outs, scratch, scan);
         }
         for (l, lane) in lanes.iter_mut().enumerate() {
             if taken[l] {
@@ -53,33 +53,18 @@ impl Study {
     }
 
     /// Estimator `i`'s linear corrections of every `active` lane, four at a time from the lanes'
-    /// states, into `fixes` (per radar, [`registration_estimators::Corrections::values_lanes`]);
+    /// states `x`, into `fixes` (per radar, [`registration_estimators::Corrections::values_lanes`]);
     /// a lane whose corrections are refused stops with `apply_into`'s error.
+    #[inline(always)]
     fn corrections_lanes(
         &self,
         lanes: &mut [Lane],
         active: &mut [bool; LANES],
-        i: usize,
-        scan: usize,
+        (i, scan): (usize, usize),
+        x: &[F64x4],
         fixes: &mut Vec<[F64x4; PHYSICAL_PER_RADAR]>,
     ) {
         let e = &self.estimators[i];
-        let states = e.model.len();
-        // (On the stack for the paper's models; `SmallVec`'s `collect` costs more.)
-        let (mut stack, mut heap) = ([F64x4::default(); 16], Vec::new());
-        let x = if states <= stack.len() {
-            &mut stack[..states]
-        } else {
-            heap.resize(states, F64x4::default());
-            &mut heap[..]
-        };
-        for (l, lane) in lanes.iter().enumerate() {
-            if active[l] {
-                for (v, s) in x.iter_mut().zip(&lane.states[i]) {
-                    v.0[l] = *s;
-                }
-            }
-        }
         e.corrections.values_lanes(x, fixes);
         let valid = fixes
             .iter()
@@ -108,63 +93,124 @@ impl Study {
 
     /// The metrics of one complete scan of each `active` lane into its `outs`, in
     /// [`crate::MetricSet`] order, from every estimator's state and NEES. Each lane's numbers
-    /// are those of the run alone: the rectifications run four lanes at a time over [`Real`]
-    /// ([`rectify_offsets_lanes`], [`paper_rotation_lanes`], [`mat3_vec`]: lane for lane the
-    /// bits of `rectify_offsets`, `platform_to_enu` and nalgebra's products).
+    /// are those of the run alone: the metrics are computed four lanes at a time over [`Real`]
+    /// ([`gross_term`], [`rectify_offsets_lanes`], [`paper_rotation_lanes`], [`mat3_vec`]:
+    /// lane for lane the bits of the per-run functions), compiled for the machine's instruction
+    /// set ([`ScanMetrics`]).
     fn scan_metrics(
         &self,
         lanes: &mut [Lane],
         active: &mut [bool; LANES],
         outs: &mut [Vec<f64>; LANES],
-        fixes: &mut Vec<[F64x4; PHYSICAL_PER_RADAR]>,
+        scratch: &mut Scratch,
+        scan: usize,
+    ) {
+        pulp::Arch::new().dispatch(ScanMetrics {
+            study: self,
+            lanes,
+            active,
+            outs,
+            scratch,
+            scan,
+        });
+    }
+
+    /// [`Study::scan_metrics`]' work.
+    #[inline(always)]
+    fn scan_metrics_in_lanes(
+        &self,
+        lanes: &mut [Lane],
+        active: &mut [bool; LANES],
+        outs: &mut [Vec<f64>; LANES],
+        scratch: &mut Scratch,
         scan: usize,
     ) {
         let n = self.radars.len();
         let first = active.iter().position(|a| *a).expect("an active lane");
         let targets = lanes[first].record.measurements.len();
         let count = targets as f64;
-        let sq = |x: f64| x * x;
+        let count_lanes = F64x4::splat(count);
+        let Scratch {
+            fixes,
+            plots,
+            values,
+            states,
+        } = scratch;
+        // Every plot once, per target then radar.
+        plots.clear();
+        for t in 0..targets {
+            for r in 0..n {
+                plots.push(gather_plot(lanes, active, t, r));
+            }
+        }
+        values.clear();
+        values.resize(self.metrics.len(), F64x4::splat(0.0));
         let mut k = 0;
         for (i, e) in self.estimators.iter().enumerate() {
             // Linear corrections are formed four runs at a time from the states (unless the study
             // runs every run on its own, which the tests compare with this).
             let in_lanes = self.lanes && e.corrections.is_linear();
-            // Per run: the bias quantities, the gross range biases, the corrections.
-            for (l, lane) in lanes.iter_mut().enumerate() {
-                if !active[l] {
-                    continue;
+            let (quantities, rest) = values[k..].split_at_mut(e.quantities.len());
+            if in_lanes {
+                states.clear();
+                states.resize(e.model.len(), F64x4::splat(0.0));
+                for (l, lane) in lanes.iter().enumerate() {
+                    if active[l] {
+                        for (v, s) in states.iter_mut().zip(&lane.states[i]) {
+                            v.0[l] = *s;
+                        }
+                    }
                 }
-                let (x, rec) = (lane.states[i].as_slice(), &lane.record);
-                // (Slices, so that the stores need no reloads of the vectors.)
-                let (quantities, gross) = outs[l][k..].split_at_mut(e.quantities.len());
+                let x = states.as_slice();
                 for (o, (_, read, truth)) in quantities.iter_mut().zip(&e.quantities) {
-                    *o = sq(read.value(x) - truth);
+                    let d = read.value(x) - F64x4::splat(*truth);
+                    *o = d * d;
                 }
                 let mut q = 0;
                 for (r, g) in e.gross.iter().enumerate() {
                     if let Some((dr, kr)) = g {
-                        let t = &self.truth[r];
-                        let mut s = 0.0;
-                        for (ti, enu) in rec.target_enu_m.iter().enumerate() {
-                            let gross_true =
-                                t.offset.range_m() + t.offset.range_gain() * enu[r].norm();
-                            s += sq(x[*dr] + x[*kr] * plot(rec, ti, r).range_m() - gross_true);
+                        let mut s = F64x4::splat(0.0);
+                        for ti in 0..targets {
+                            let (m, enu) = &plots[ti * n + r];
+                            s += gross_term(&self.truth[r], x[*dr], x[*kr], m[0], *enu);
                         }
-                        gross[q] = s / count;
+                        rest[q] = s / count_lanes;
                         q += 1;
                     }
                 }
-                if !in_lanes && let Err(source) = e.corrections.apply_into(x, &mut lane.fixes) {
-                    lane.error = Some(SimError::Filter {
-                        run: lane.run,
-                        scan,
-                        source,
-                    });
-                    active[l] = false;
+                self.corrections_lanes(lanes, active, (i, scan), x, fixes);
+            } else {
+                for (l, lane) in lanes.iter_mut().enumerate() {
+                    if !active[l] {
+                        continue;
+                    }
+                    let (x, rec) = (lane.states[i].as_slice(), &lane.record);
+                    for (o, (_, read, truth)) in quantities.iter_mut().zip(&e.quantities) {
+                        let d = read.value(x) - truth;
+                        o.0[l] = d * d;
+                    }
+                    let mut q = 0;
+                    for (r, g) in e.gross.iter().enumerate() {
+                        if let Some((dr, kr)) = g {
+                            let mut s = 0.0;
+                            for (ti, enu) in rec.target_enu_m.iter().enumerate() {
+                                let p = plot(rec, ti, r).range_m();
+                                let enu = [enu[r].x, enu[r].y, enu[r].z];
+                                s += gross_term(&self.truth[r], x[*dr], x[*kr], p, enu);
+                            }
+                            rest[q].0[l] = s / count;
+                            q += 1;
+                        }
+                    }
+                    if let Err(source) = e.corrections.apply_into(x, &mut lane.fixes) {
+                        lane.error = Some(SimError::Filter {
+                            run: lane.run,
+                            scan,
+                            source,
+                        });
+                        active[l] = false;
+                    }
                 }
-            }
-            if in_lanes {
-                self.corrections_lanes(lanes, active, i, scan, fixes);
             }
             k += e.quantities.len() + e.gross.iter().flatten().count();
             // Rectified with the estimate, and (where it has them) without its pitch and roll
@@ -184,56 +230,98 @@ impl Study {
                     Some(fixes_of_lanes(lanes, active, r))
                 };
                 let s = match fix {
-                    Some(fix) => pulp::Arch::new().dispatch(Rectify {
-                        lanes,
-                        active,
-                        targets,
-                        r,
-                        fix,
-                    }),
+                    Some(fix) => rectified_errors(&plots[r..], n, targets, &fix),
                     None => rectified_errors_merged(lanes, active, r),
                 };
-                for (l, out) in outs.iter_mut().enumerate() {
-                    if !active[l] {
-                        continue;
-                    }
-                    for (v, sv) in s.iter().enumerate().take(variants) {
-                        for axis in 0..3 {
-                            out[k + (v * n + r) * 3 + axis] = sv[axis].0[l] / count;
-                        }
+                for (v, sv) in s.iter().enumerate().take(variants) {
+                    for axis in 0..3 {
+                        values[k + (v * n + r) * 3 + axis] = sv[axis] / count_lanes;
                     }
                 }
             }
             k += variants * n * 3;
-            for (l, out) in outs.iter_mut().enumerate() {
+            for (l, lane) in lanes.iter().enumerate() {
                 if active[l] {
-                    out[k] = lanes[l].nees[i];
+                    values[k].0[l] = lane.nees[i];
                 }
             }
             k += 1;
         }
-        // The plots as measured, four lanes at a time.
+        // The plots as measured.
         for r in 0..n {
             let mut s = [F64x4::splat(0.0); 3];
             for ti in 0..targets {
-                let (m, enu) = gather_plot(lanes, active, ti, r);
+                let (m, enu) = &plots[ti * n + r];
                 let x = polar_to_cartesian_lanes(m[0], m[1], m[2]);
                 for axis in 0..3 {
                     let d = x[axis] - enu[axis];
                     s[axis] += d * d;
                 }
             }
-            for (l, out) in outs.iter_mut().enumerate() {
-                if active[l] {
-                    for axis in 0..3 {
-                        out[k + axis] = s[axis].0[l] / count;
-                    }
-                }
+            for axis in 0..3 {
+                values[k + axis] = s[axis] / count_lanes;
             }
             k += 3;
         }
         debug_assert_eq!(k, self.metrics.len());
+        for (l, out) in outs.iter_mut().enumerate() {
+            if active[l] {
+                for (o, v) in out.iter_mut().zip(values.iter()) {
+                    *o = v.0[l];
+                }
+            }
+        }
     }
+}
+
+/// The working space of the metrics, reused scan to scan.
+#[derive(Debug, Default)]
+pub(super) struct Scratch {
+    /// An estimator's corrections in lanes, per radar.
+    fixes: Vec<[F64x4; PHYSICAL_PER_RADAR]>,
+    /// Every plot in lanes, per target then radar: `([r, θ, ε], true ENU)`.
+    plots: Vec<([F64x4; 3], [F64x4; 3])>,
+    /// The metrics in lanes, in [`crate::MetricSet`] order.
+    values: Vec<F64x4>,
+    /// An estimator's states in lanes.
+    states: Vec<F64x4>,
+}
+
+/// [`Study::scan_metrics`] as a [`pulp::WithSimd`] operation, compiled for each instruction
+/// set (what it calls inlined).
+struct ScanMetrics<'a> {
+    study: &'a Study,
+    lanes: &'a mut [Lane],
+    active: &'a mut [bool; LANES],
+    outs: &'a mut [Vec<f64>; LANES],
+    scratch: &'a mut Scratch,
+    scan: usize,
+}
+
+impl pulp::WithSimd for ScanMetrics<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) {
+        self.study.scan_metrics_in_lanes(
+            self.lanes,
+            self.active,
+            self.outs,
+            self.scratch,
+            self.scan,
+        )
+    }
+}
+
+/// One target's squared error of a gross range bias `Δr + k_r·r` (from the estimate's offset
+/// `dr`, gain `kr` and the plot's range) against the truth's at the target's true range
+/// `|enu|`: per run or four runs at a time, the same operations.
+#[inline(always)]
+fn gross_term<T: Real>(truth: &TrueBiases, dr: T, kr: T, range_m: T, enu: [T; 3]) -> T {
+    // (`|enu|` in the order of nalgebra's `norm`.)
+    let norm = (enu[0] * enu[0] + enu[1] * enu[1] + enu[2] * enu[2]).sqrt();
+    let gross_true = T::splat(truth.offset.range_m()) + T::splat(truth.offset.range_gain()) * norm;
+    let d = dr + kr * range_m - gross_true;
+    d * d
 }
 
 /// Plot `r` of target `t` of a complete scan.
@@ -270,24 +358,6 @@ fn gather_plot(
         }
     }
     (m, enu)
-}
-
-/// [`rectified_errors`] as a [`pulp::WithSimd`] operation, compiled for each instruction set
-/// (everything it calls inlined).
-struct Rectify<'a> {
-    lanes: &'a [Lane],
-    active: &'a [bool; LANES],
-    targets: usize,
-    r: usize,
-    fix: FixLanes,
-}
-
-impl pulp::WithSimd for Rectify<'_> {
-    type Output = [[F64x4; 3]; 2];
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
-        rectified_errors(self.lanes, self.active, self.targets, self.r, &self.fix)
-    }
 }
 
 /// One radar's corrections (in the paper's chart) of every lane: the offsets, the attitude, and
@@ -336,16 +406,16 @@ fn fixes_of_values(v: &[F64x4; PHYSICAL_PER_RADAR], active: &[bool; LANES]) -> F
     }
 }
 
-/// Per lane the sums over the `targets` of the squared errors of radar `r`'s plots rectified
-/// with the lanes' corrections `fix` (in the paper's chart), `[with, without pitch and roll]`; a
-/// zero attitude is the identity (exactly: its rotation's entries are 1 and ±0), so it is not
-/// applied, and without pitch and roll the paper chart leaves the offsets alone.
+/// Per lane the sums over the `targets` of the squared errors of one radar's plots
+/// (`plots[t·radars]`, [`Scratch::plots`] from the radar's own) rectified with the lanes'
+/// corrections `fix` (in the paper's chart), `[with, without pitch and roll]`; a zero attitude
+/// is the identity (exactly: its rotation's entries are 1 and ±0), so it is not applied, and
+/// without pitch and roll the paper chart leaves the offsets alone.
 #[inline(always)]
 fn rectified_errors(
-    lanes: &[Lane],
-    active: &[bool; LANES],
+    plots: &[([F64x4; 3], [F64x4; 3])],
+    radars: usize,
     targets: usize,
-    r: usize,
     fix: &FixLanes,
 ) -> [[F64x4; 3]; 2] {
     let (offset, angle, rotate) = (fix.offset, fix.attitude, fix.rotate);
@@ -354,8 +424,8 @@ fn rectified_errors(
         .then(|| paper_rotation_lanes(angle[0], angle[1], angle[2]));
     let mut s = [[F64x4::splat(0.0); 3]; 2];
     for ti in 0..targets {
-        let (m, enu) = gather_plot(lanes, active, ti, r);
-        let xp = rectify_offsets_lanes(m, offset);
+        let (m, enu) = &plots[ti * radars];
+        let xp = rectify_offsets_lanes(*m, offset);
         let tx = t.as_ref().map_or(xp, |t| mat3_vec(t, xp));
         for axis in 0..3 {
             let with = F64x4::select(rotate, tx[axis], xp[axis]) - enu[axis];
