@@ -110,6 +110,7 @@ impl<const N: usize> KalmanLanes<N> {
     }
 
     /// Every lane's NEES against the same true state.
+    #[inline(always)]
     pub fn nees(&self, truth: &[f64; N]) -> [f64; LANES] {
         let e: [F64x4; N] = std::array::from_fn(|i| self.x[i] - F64x4::splat(truth[i]));
         nees_from_factors(&self.factors[self.cur], &e).0
@@ -524,16 +525,35 @@ impl BiasFilterLanes {
 
     /// Every lane's NEES against the true state `truth` (m, 1, rad; the model's order).
     pub fn nees(&self, truth: &[f64]) -> [f64; LANES] {
+        self.arch.dispatch(NeesOp {
+            filters: &self.filters,
+            truth,
+        })
+    }
+}
+
+/// [`BiasFilterLanes::nees`] as a [`pulp::WithSimd`] operation, compiled for each instruction
+/// set.
+struct NeesOp<'a> {
+    filters: &'a Sized,
+    truth: &'a [f64],
+}
+
+impl pulp::WithSimd for NeesOp<'_> {
+    type Output = [f64; LANES];
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> [f64; LANES] {
+        #[inline(always)]
         fn of<const N: usize>(f: &KalmanLanes<N>, t: &[f64]) -> [f64; LANES] {
             match <&[f64; N]>::try_from(t) {
                 Ok(t) => f.nees(t),
                 Err(_) => [f64::INFINITY; LANES],
             }
         }
-        match &self.filters {
-            Sized::S8(f) => of(f, truth),
-            Sized::S12(f) => of(f, truth),
-            Sized::S14(f) => of(f, truth),
+        match self.filters {
+            Sized::S8(f) => of(f, self.truth),
+            Sized::S12(f) => of(f, self.truth),
+            Sized::S14(f) => of(f, self.truth),
         }
     }
 }

@@ -113,18 +113,44 @@ impl Ecef {
                 if p[l].is_ok() { points[l].0.z } else { 0.0 }
             })),
         );
-        let lat = bowring(pv, zv);
-        let lat_rad = lat.num.atan2(lat.den);
         let (xv, yv) = (F64x4(points.map(|e| e.0.x)), F64x4(points.map(|e| e.0.y)));
-        let lon_rad = longitude(xv, yv, pv);
+        let (lat_rad, lon_rad, height_m) = pulp::Arch::new().dispatch(GeodeticLanes {
+            p: pv,
+            z: zv,
+            x: xv,
+            y: yv,
+        });
         std::array::from_fn(|l| {
             p[l].clone()?;
             Ok(Geodetic {
                 lat_rad: lat_rad.0[l],
                 lon_rad: lon_rad.0[l],
-                height_m: lat.height_m.0[l],
+                height_m: height_m.0[l],
             })
         })
+    }
+}
+
+/// The lanes' part of [`Ecef::to_geodetic_lanes`] (latitude, longitude, height from the axis
+/// distances `p` and the coordinates) as a [`pulp::WithSimd`] operation, compiled for each
+/// instruction set.
+struct GeodeticLanes {
+    p: F64x4,
+    z: F64x4,
+    x: F64x4,
+    y: F64x4,
+}
+
+impl pulp::WithSimd for GeodeticLanes {
+    type Output = (F64x4, F64x4, F64x4);
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+        let lat = bowring(self.p, self.z);
+        (
+            lat.num.atan2(lat.den),
+            longitude(self.x, self.y, self.p),
+            lat.height_m,
+        )
     }
 }
 

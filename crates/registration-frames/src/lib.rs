@@ -310,6 +310,31 @@ fn ecef_from_trig<T: Real>(height_m: T, sl: T, cl: T, sr: T, cr: T) -> [T; 3] {
     ]
 }
 
+/// The lanes' part of [`EnuFrame::at_lanes`] (the sines and cosines of the latitudes and
+/// longitudes, the origins in ECEF) as a [`pulp::WithSimd`] operation, compiled for each
+/// instruction set.
+struct FramesLanes {
+    lat: lanes::F64x4,
+    lon: lanes::F64x4,
+    height: lanes::F64x4,
+}
+
+impl pulp::WithSimd for FramesLanes {
+    type Output = (
+        lanes::F64x4,
+        lanes::F64x4,
+        lanes::F64x4,
+        lanes::F64x4,
+        [lanes::F64x4; 3],
+    );
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+        let (a, b) = self.lat.sin_cos();
+        let (c, d) = self.lon.sin_cos();
+        (a, b, c, d, ecef_from_trig(self.height, a, b, c, d))
+    }
+}
+
 /// The ENU → ECEF rotation `T` of paper eq 19 from `a = sin L`, `b = cos L`, `c = sin R`,
 /// `d = cos R`.
 fn enu_to_ecef(a: f64, b: f64, c: f64, d: f64) -> Matrix3<f64> {
@@ -343,12 +368,11 @@ impl EnuFrame {
     /// ECEF positions in SIMD lanes: frame for frame the same numbers.
     pub fn at_lanes(origins: &[Geodetic; lanes::LANES]) -> [Self; lanes::LANES] {
         use lanes::F64x4;
-        let lat = F64x4(origins.map(|g| g.lat_rad));
-        let lon = F64x4(origins.map(|g| g.lon_rad));
-        let (a, b) = lat.sin_cos();
-        let (c, d) = lon.sin_cos();
-        let h = F64x4(origins.map(|g| g.height_m));
-        let x = ecef_from_trig(h, a, b, c, d);
+        let (a, b, c, d, x) = pulp::Arch::new().dispatch(FramesLanes {
+            lat: F64x4(origins.map(|g| g.lat_rad)),
+            lon: F64x4(origins.map(|g| g.lon_rad)),
+            height: F64x4(origins.map(|g| g.height_m)),
+        });
         std::array::from_fn(|l| Self {
             origin: origins[l],
             origin_ecef: Vector3::new(x[0].0[l], x[1].0[l], x[2].0[l]),

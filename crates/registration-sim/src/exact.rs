@@ -59,14 +59,16 @@ impl ExactSum {
         let partials = self.partials.as_mut_slice();
         for j in 0..partials.len() {
             let (hi, lo) = two_sum(carry, partials[j]);
-            if !hi.is_finite() {
-                // Beyond f64's range: the sum is ±∞ whatever comes later.
-                self.special += hi;
-                return;
-            }
             partials[kept] = lo;
             kept += usize::from(lo != 0.0);
             carry = hi;
+        }
+        if !carry.is_finite() {
+            // A sum beyond f64's range (once ±∞, every later sum is that ∞): the sum is ±∞
+            // whatever comes later, and the partials no longer matter.
+            self.partials.clear();
+            self.special += carry;
+            return;
         }
         self.partials.truncate(kept);
         if carry != 0.0 {
