@@ -7,6 +7,7 @@ use crate::lanes::{
 };
 use crate::observation::{BlockLanes, check_radar_known, check_sightings, measured_block_lanes};
 use crate::{BiasModel, FilterError, Observation, PriorSigmas, Sighting};
+use registration_frames::lanes::each3;
 use registration_sensor::Rows3;
 
 /// [`LANES`] Kalman filters of a constant state of dimension `N` with 3-D measurements, stored
@@ -177,14 +178,14 @@ fn gather_pair<const N: usize>(
     let (zero, one) = (F64x4::splat(0.0), F64x4::splat(1.0));
     let keep = |v: F64x4, otherwise: F64x4| F64x4::select(on, v, otherwise);
     let [b0, b1] = &pair.blocks;
-    let z = std::array::from_fn(|c| {
+    let z = each3(|c| {
         keep(
             (b1.site[c] - b0.site[c]) + (b1.offset[c] - b0.offset[c]),
             zero,
         )
     });
-    let r = std::array::from_fn(|d| {
-        std::array::from_fn(|c| {
+    let r = each3(|d| {
+        each3(|c| {
             keep(
                 b0.sigma[d][c] + b1.sigma[d][c],
                 if c == d { one } else { zero },
@@ -195,9 +196,9 @@ fn gather_pair<const N: usize>(
     for (col, c) in model.components().iter().enumerate() {
         let slot = c.spec().column as usize;
         if c.radar == pair.radars[0] {
-            h[col] = b0.g[slot].map(|v| keep(v, zero));
+            h[col] = each3(|i| keep(b0.g[slot][i], zero));
         } else if c.radar == pair.radars[1] {
-            h[col] = b1.g[slot].map(|v| keep(-v, zero));
+            h[col] = each3(|i| keep(-b1.g[slot][i], zero));
         }
     }
     (z, h, r)

@@ -113,10 +113,20 @@ pub(crate) fn noise_sigmas(noise: &MeasurementNoise) -> [f64; 3] {
 /// of [`weighted_gram`], which calls this). Symmetric bit for bit.
 #[inline(always)]
 fn weighted_gram_lanes<T: Real>(tc: &[[T; 3]; 3], s: [T; 3]) -> [[T; 3]; 3] {
-    let sc: [[T; 3]; 3] = std::array::from_fn(|j| tc[j].map(|v| v * s[j]));
-    std::array::from_fn(|j| {
-        std::array::from_fn(|i| sc[0][i] * sc[0][j] + sc[1][i] * sc[1][j] + sc[2][i] * sc[2][j])
-    })
+    // (Loops: closures here were left as calls.)
+    let mut sc = [[T::splat(0.0); 3]; 3];
+    for j in 0..3 {
+        for i in 0..3 {
+            sc[j][i] = tc[j][i] * s[j];
+        }
+    }
+    let mut g = [[T::splat(0.0); 3]; 3];
+    for j in 0..3 {
+        for i in 0..3 {
+            g[j][i] = sc[0][i] * sc[0][j] + sc[1][i] * sc[1][j] + sc[2][i] * sc[2][j];
+        }
+    }
+    g
 }
 
 /// A [`RadarBlock`]'s numbers over [`Real`], matrices by columns as nalgebra stores them

@@ -151,6 +151,20 @@ impl Real for f64 {
     }
 }
 
+/// `[f(0), f(1), f(2), f(3)]`, written out: the lane-wise operations stay straight-line code
+/// that the compiler maps to vector instructions (`array::from_fn` and `map` were left as calls,
+/// compiled without the dispatched instruction set, in the study's hot loops).
+#[inline(always)]
+pub fn each<T>(mut f: impl FnMut(usize) -> T) -> [T; LANES] {
+    [f(0), f(1), f(2), f(3)]
+}
+
+/// `[f(0), f(1), f(2)]`, written out (see [`each`]): for 3-vectors and 3×3 matrices.
+#[inline(always)]
+pub fn each3<T>(mut f: impl FnMut(usize) -> T) -> [T; 3] {
+    [f(0), f(1), f(2)]
+}
+
 /// Four `f64`, one per lane, with lane-wise arithmetic (the compiler maps it to SIMD
 /// registers: two SSE2 or one AVX operation per arithmetic operation).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -191,7 +205,7 @@ impl Neg for F64x4 {
     type Output = F64x4;
     #[inline(always)]
     fn neg(self) -> F64x4 {
-        F64x4(self.0.map(|v| -v))
+        F64x4(each(|l| -self.0[l]))
     }
 }
 
@@ -204,7 +218,7 @@ pub struct M64x4(pub [u64; LANES]);
 impl M64x4 {
     #[inline(always)]
     fn of(f: impl Fn(usize) -> bool) -> Self {
-        M64x4(std::array::from_fn(|l| if f(l) { u64::MAX } else { 0 }))
+        M64x4(each(|l| if f(l) { u64::MAX } else { 0 }))
     }
     /// Lane `l`.
     #[inline(always)]
@@ -219,7 +233,7 @@ impl M64x4 {
     /// One boolean per lane.
     #[inline(always)]
     pub fn to_bools(self) -> [bool; LANES] {
-        self.0.map(|v| v != 0)
+        each(|l| self.0[l] != 0)
     }
 }
 
@@ -243,7 +257,7 @@ impl Real for F64x4 {
     }
     #[inline(always)]
     fn min(self, o: F64x4) -> F64x4 {
-        F64x4(std::array::from_fn(|l| {
+        F64x4(each(|l| {
             if o.0[l] < self.0[l] {
                 o.0[l]
             } else {
@@ -253,11 +267,11 @@ impl Real for F64x4 {
     }
     #[inline(always)]
     fn sqrt(self) -> F64x4 {
-        F64x4(self.0.map(f64::sqrt))
+        F64x4(each(|l| self.0[l].sqrt()))
     }
     #[inline(always)]
     fn abs(self) -> F64x4 {
-        F64x4(self.0.map(f64::abs))
+        F64x4(each(|l| self.0[l].abs()))
     }
     #[inline(always)]
     fn hypot(self, o: F64x4) -> F64x4 {
@@ -276,19 +290,19 @@ impl Real for F64x4 {
     }
     #[inline(always)]
     fn or(a: M64x4, b: M64x4) -> M64x4 {
-        M64x4(std::array::from_fn(|l| a.0[l] | b.0[l]))
+        M64x4(each(|l| a.0[l] | b.0[l]))
     }
     #[inline(always)]
     fn not(m: M64x4) -> M64x4 {
-        M64x4(m.0.map(|v| !v))
+        M64x4(each(|l| !m.0[l]))
     }
     #[inline(always)]
     fn and(a: M64x4, b: M64x4) -> M64x4 {
-        M64x4(std::array::from_fn(|l| a.0[l] & b.0[l]))
+        M64x4(each(|l| a.0[l] & b.0[l]))
     }
     #[inline(always)]
     fn select(m: M64x4, a: F64x4, b: F64x4) -> F64x4 {
-        F64x4(std::array::from_fn(|l| {
+        F64x4(each(|l| {
             f64::from_bits((m.0[l] & a.0[l].to_bits()) | (!m.0[l] & b.0[l].to_bits()))
         }))
     }

@@ -23,7 +23,7 @@
 
 use super::{SensorError, finite};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
-use registration_frames::lanes::Real;
+use registration_frames::lanes::{Real, each3};
 
 /// Attitude biases of a stabilised platform, `a = [Δφ, Δη, Δψ]` (yaw, pitch, roll), in the
 /// paper's chart (eq 5) or in the merged model's (see the module docs and
@@ -229,15 +229,13 @@ pub fn rows_of(m: &Matrix3<f64>) -> Rows3<f64> {
 /// (tested), and with [`F64x4`](registration_frames::lanes::F64x4) each lane's.
 #[inline(always)]
 pub fn mat3_mul<T: Real>(a: &Rows3<T>, b: &Rows3<T>) -> Rows3<T> {
-    std::array::from_fn(|i| {
-        std::array::from_fn(|j| a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j])
-    })
+    each3(|i| each3(|j| a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j]))
 }
 
 /// `a·x` over [`Real`], in the order of nalgebra's `Matrix3 * Vector3` (see [`mat3_mul`]).
 #[inline(always)]
 pub fn mat3_vec<T: Real>(a: &Rows3<T>, x: [T; 3]) -> [T; 3] {
-    std::array::from_fn(|i| a[i][0] * x[0] + a[i][1] * x[1] + a[i][2] * x[2])
+    each3(|i| a[i][0] * x[0] + a[i][1] * x[1] + a[i][2] * x[2])
 }
 
 /// The paper chart's platform → ENU rotation `T_Δφ·T_Δη·T_Δψ` (eqs 2–5) over [`Real`]:

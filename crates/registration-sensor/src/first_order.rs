@@ -20,7 +20,12 @@ pub fn attitude_matrix_lanes<T: Real>(x: [T; 3]) -> Rows3<T> {
 /// order of nalgebra's product ([`mat3_vec`] per column): for `f64` the bits of `T * B`.
 #[inline(always)]
 pub fn mul_columns<T: Real, const K: usize>(t: &Rows3<T>, b: &[[T; 3]; K]) -> [[T; 3]; K] {
-    b.map(|c| mat3_vec(t, c))
+    // (A loop: a closure here was left as a call.)
+    let mut out = [[T::splat(0.0); 3]; K];
+    for k in 0..K {
+        out[k] = mat3_vec(t, b[k]);
+    }
+    out
 }
 
 /// [`FirstOrder`] over [`Real`], matrices by columns (`a[k][i]` is row `i`, column `k`).
@@ -52,7 +57,7 @@ pub struct FirstOrderEcefLanes<T> {
 /// The columns of a row-major 3×3 matrix.
 #[inline(always)]
 fn columns<T: Real>(m: &Rows3<T>) -> [[T; 3]; 3] {
-    std::array::from_fn(|k| [m[0][k], m[1][k], m[2][k]])
+    each3(|k| [m[0][k], m[1][k], m[2][k]])
 }
 
 impl<T: Real> FirstOrderLanes<T> {
@@ -63,8 +68,8 @@ impl<T: Real> FirstOrderLanes<T> {
     pub fn at(range_m: T, azimuth_rad: T, elevation_rad: T) -> Self {
         let [j0, j1, j2] = columns(&polar_jacobian_lanes(range_m, azimuth_rad, elevation_rad));
         // The range column of j times r is X_i itself: reuse it rather than a second sin/cos.
-        let x = j0.map(|v| v * range_m);
-        let neg = |v: [T; 3]| v.map(|e| -e);
+        let x = each3(|i| j0[i] * range_m);
+        let neg = |v: [T; 3]| each3(|i| -v[i]);
         Self {
             x,
             a: [neg(j0), neg(x), neg(j1), neg(j2)],

@@ -59,7 +59,7 @@
 use nalgebra::{Matrix3, Matrix3x4, Vector3};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
-use registration_frames::lanes::{F64x4, LANES, Real};
+use registration_frames::lanes::{F64x4, LANES, Real, each3};
 use registration_frames::{
     Ecef, EnuFrame, FrameError, Polar, polar_jacobian, polar_jacobian_lanes,
     polar_to_cartesian_lanes, wrap_pi,
