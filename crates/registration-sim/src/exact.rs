@@ -1,8 +1,6 @@
 //! Exact sums of `f64` values, whose rounded result does not depend on the order of the
 //! additions nor on how they are grouped (so a study split into shards sums to the same bits).
 
-use smallvec::SmallVec;
-
 /// Partials kept without a heap allocation.
 const INLINE_PARTIALS: usize = 6;
 
@@ -16,9 +14,16 @@ const INLINE_PARTIALS: usize = 6;
 /// value is `±∞` or NaN, as a plain sum would give.
 #[derive(Debug, Clone, Default)]
 pub struct ExactSum {
-    /// The partials, smallest first. A study's sums need 2–4 (6 at most seen, 200 runs of
-    /// paper-2013): kept inline, so that adding a block's sums follows no pointers.
-    partials: SmallVec<[f64; INLINE_PARTIALS]>,
+    /// The partials, smallest first, while there are at most [`INLINE_PARTIALS`] (`len` of
+    /// them): a study's sums need 2–4 (6 at most seen), so adding a block's sums follows no
+    /// pointers.
+    inline: [f64; INLINE_PARTIALS],
+    /// How many of `inline` are partials; unused once `spilled`.
+    len: usize,
+    /// Every partial, smallest first, once more than [`INLINE_PARTIALS`] were needed.
+    // (Boxed: one pointer, not a vector's three words, in each of a study's many sums.)
+    #[allow(clippy::box_collection)]
+    spilled: Option<Box<Vec<f64>>>,
     /// 0, or the `f64` sum of the non-finite values added (and of any overflow).
     special: f64,
 }
@@ -38,6 +43,25 @@ fn two_sum(a: f64, b: f64) -> (f64, f64) {
     (hi, (a - a_virtual) + (b - b_virtual))
 }
 
+/// Adds `x` to the partials `p` in place (Shewchuk's grow-expansion with zero elimination):
+/// returns how many partials are kept at the front of `p` and the new largest one (the carry;
+/// ±∞ once a sum passed `f64`'s range, every later sum being that ∞).
+#[inline(always)]
+fn grow(p: &mut [f64], x: f64) -> (usize, f64) {
+    // Add x to every partial from the smallest up, keeping the nonzero rounding errors as the
+    // new partials; what is carried up is the new largest one. Knuth's two-sum needs no
+    // ordering of its operands (no branch) and gives the same sum and error as Dekker's.
+    let mut carry = x;
+    let mut kept = 0;
+    for j in 0..p.len() {
+        let (hi, lo) = two_sum(carry, p[j]);
+        p[kept] = lo;
+        kept += usize::from(lo != 0.0);
+        carry = hi;
+    }
+    (kept, carry)
+}
+
 impl ExactSum {
     /// The empty sum (zero).
     pub fn new() -> Self {
@@ -51,34 +75,45 @@ impl ExactSum {
             self.special += x;
             return;
         }
-        // Add x to every partial from the smallest up, keeping the nonzero rounding errors as
-        // the new partials; what is carried up is the new largest one. Knuth's two-sum needs no
-        // ordering of its operands (no branch) and gives the same sum and error as Dekker's.
-        let mut carry = x;
-        let mut kept = 0;
-        let partials = self.partials.as_mut_slice();
-        for j in 0..partials.len() {
-            let (hi, lo) = two_sum(carry, partials[j]);
-            partials[kept] = lo;
-            kept += usize::from(lo != 0.0);
-            carry = hi;
-        }
-        if !carry.is_finite() {
-            // A sum beyond f64's range (once ±∞, every later sum is that ∞): the sum is ±∞
-            // whatever comes later, and the partials no longer matter.
-            self.partials.clear();
-            self.special += carry;
+        if let Some(p) = &mut self.spilled {
+            let (kept, carry) = grow(p, x);
+            p.truncate(kept);
+            if self.keep_finite(carry) && carry != 0.0 {
+                self.spilled.as_mut().expect("spilled").push(carry);
+            }
             return;
         }
-        self.partials.truncate(kept);
-        if carry != 0.0 {
-            self.partials.push(carry);
+        let (kept, carry) = grow(&mut self.inline[..self.len], x);
+        self.len = kept;
+        if !self.keep_finite(carry) || carry == 0.0 {
+            return;
         }
+        if kept < INLINE_PARTIALS {
+            self.inline[kept] = carry;
+            self.len += 1;
+        } else {
+            let mut p = self.inline.to_vec();
+            p.push(carry);
+            self.spilled = Some(Box::new(p));
+        }
+    }
+
+    /// Whether the carry of an addition is finite; else (a sum beyond `f64`'s range) the sum
+    /// is ±∞ whatever comes later: kept in `special`, and the partials no longer matter.
+    #[inline(always)]
+    fn keep_finite(&mut self, carry: f64) -> bool {
+        if carry.is_finite() {
+            return true;
+        }
+        self.len = 0;
+        self.spilled = None;
+        self.special += carry;
+        false
     }
 
     /// Adds another exact sum exactly.
     pub fn add_sum(&mut self, other: &ExactSum) {
-        for &p in &other.partials {
+        for &p in other.partials() {
             self.add(p);
         }
         if other.special != 0.0 || other.special.is_nan() {
@@ -91,7 +126,7 @@ impl ExactSum {
         if self.special != 0.0 || self.special.is_nan() {
             return self.special;
         }
-        let p = &self.partials;
+        let p = self.partials();
         let Some(mut n) = p.len().checked_sub(1) else {
             return 0.0;
         };
@@ -122,7 +157,10 @@ impl ExactSum {
     /// The partials (finite, nonzero, strictly increasing in magnitude): with
     /// [`ExactSum::special`], everything needed to rebuild the sum ([`ExactSum::from_parts`]).
     pub fn partials(&self) -> &[f64] {
-        &self.partials
+        match &self.spilled {
+            Some(p) => p,
+            None => &self.inline[..self.len],
+        }
     }
 
     /// `0.0`, or the non-finite part (`±∞` or NaN) that decides [`ExactSum::value`].
@@ -233,6 +271,50 @@ mod tests {
         let p = s.partials();
         assert!(p.iter().all(|x| *x != 0.0));
         assert!(p.windows(2).all(|w| w[0].abs() < w[1].abs()), "{p:?}");
+    }
+
+    #[test]
+    fn many_partials_move_to_the_heap_and_stay_exact() {
+        // Powers of two 2^(60k) do not overlap: one partial each, more than fit inline.
+        let powers: Vec<f64> = (-8..=8).map(|k| 2f64.powi(60 * k)).collect();
+        let mut s = ExactSum::new();
+        for p in &powers {
+            s.add(*p);
+        }
+        assert_eq!(s.partials().len(), powers.len());
+        assert!(s.partials().len() > INLINE_PARTIALS);
+        assert_eq!(s.value(), 2f64.powi(480));
+        // Half an ulp of 2^480 and a little more rounds up (ties to even needs the rest).
+        let half_ulp = 2f64.powi(480 - 53);
+        let mut up = s.clone();
+        up.add(half_ulp);
+        assert_eq!(up.value(), 2f64.powi(480) + 2.0 * half_ulp);
+        // Removed in another order, the sum is exactly what is left.
+        for p in powers.iter().rev().skip(1) {
+            s.add(-*p);
+        }
+        assert_eq!(s.value(), 2f64.powi(480));
+        s.add(-2f64.powi(480));
+        s.add(0.75);
+        assert_eq!(s.value(), 0.75);
+        assert_eq!(s.partials(), &[0.75]);
+        let mut merged = ExactSum::new();
+        merged.add_sum(&up);
+        merged.add(-2f64.powi(480));
+        // 2^480 + (2^-480 + … + 2^420) + half an ulp − 2^480, correctly rounded.
+        let mut rest = ExactSum::new();
+        for p in powers.iter().take(powers.len() - 1) {
+            rest.add(*p);
+        }
+        rest.add(half_ulp);
+        assert_eq!(merged.value().to_bits(), rest.value().to_bits());
+        assert_eq!(rest.value(), 2f64.powi(420) + half_ulp);
+        // Overflow past f64's range is ±∞ whatever comes later.
+        let mut big = s.clone();
+        big.add(f64::MAX);
+        big.add(f64::MAX);
+        assert_eq!(big.value(), f64::INFINITY);
+        assert!(big.partials().is_empty());
     }
 
     #[test]
