@@ -524,6 +524,15 @@ impl BiasFilterLanes {
         }
     }
 
+    /// Every lane's state (m, 1, rad; the model's order), one [`F64x4`] per component.
+    pub fn states_lanes(&self) -> &[F64x4] {
+        match &self.filters {
+            Sized::S8(f) => &f.x,
+            Sized::S12(f) => &f.x,
+            Sized::S14(f) => &f.x,
+        }
+    }
+
     /// Every lane's NEES against the true state `truth` (m, 1, rad; the model's order).
     pub fn nees(&self, truth: &[f64]) -> [f64; LANES] {
         self.arch.dispatch(NeesOp {

@@ -129,12 +129,20 @@ impl Study {
         let first = active.iter().position(|a| *a).expect("an active lane");
         let targets = lanes[first].record.measurements.len();
         let count = targets as f64;
-        let count_lanes = F64x4::splat(count);
+        // Means over the targets (`x / 1` is `x`: with one target, no divisions).
+        let mean = |s: F64x4| {
+            if targets == 1 {
+                s
+            } else {
+                s / F64x4::splat(count)
+            }
+        };
         let Scratch {
             fixes,
             plots,
             values,
             states,
+            lane_states,
         } = scratch;
         // Every plot once, per target then radar.
         plots.clear();
@@ -152,16 +160,22 @@ impl Study {
             let in_lanes = self.lanes && e.corrections.is_linear();
             let (quantities, rest) = values[k..].split_at_mut(e.quantities.len());
             if in_lanes {
-                states.clear();
-                states.resize(e.model.len(), F64x4::splat(0.0));
-                for (l, lane) in lanes.iter().enumerate() {
-                    if active[l] {
-                        for (v, s) in states.iter_mut().zip(&lane.states[i]) {
-                            v.0[l] = *s;
+                // The lane filter's own states, or each lane's gathered.
+                let x = match &lane_states[i] {
+                    Some(x) => x.as_slice(),
+                    None => {
+                        states.clear();
+                        states.resize(e.model.len(), F64x4::splat(0.0));
+                        for (l, lane) in lanes.iter().enumerate() {
+                            if active[l] {
+                                for (v, s) in states.iter_mut().zip(&lane.states[i]) {
+                                    v.0[l] = *s;
+                                }
+                            }
                         }
+                        states.as_slice()
                     }
-                }
-                let x = states.as_slice();
+                };
                 for (o, (_, read, truth)) in quantities.iter_mut().zip(&e.quantities) {
                     let d = read.value(x) - F64x4::splat(*truth);
                     *o = d * d;
@@ -174,7 +188,7 @@ impl Study {
                             let (m, enu) = &plots[ti * n + r];
                             s += gross_term(&self.truth[r], x[*dr], x[*kr], m[0], *enu);
                         }
-                        rest[q] = s / count_lanes;
+                        rest[q] = mean(s);
                         q += 1;
                     }
                 }
@@ -235,7 +249,7 @@ impl Study {
                 };
                 for (v, sv) in s.iter().enumerate().take(variants) {
                     for axis in 0..3 {
-                        values[k + (v * n + r) * 3 + axis] = sv[axis] / count_lanes;
+                        values[k + (v * n + r) * 3 + axis] = mean(sv[axis]);
                     }
                 }
             }
@@ -259,7 +273,7 @@ impl Study {
                 }
             }
             for axis in 0..3 {
-                values[k + axis] = s[axis] / count_lanes;
+                values[k + axis] = mean(s[axis]);
             }
             k += 3;
         }
@@ -285,6 +299,9 @@ pub(super) struct Scratch {
     values: Vec<F64x4>,
     /// An estimator's states in lanes.
     states: Vec<F64x4>,
+    /// Per estimator, the states of its lane filter this scan (lane for lane the runs' states;
+    /// lanes without a running run hold a state that is not read), if it has one.
+    pub(super) lane_states: Vec<Option<Vec<F64x4>>>,
 }
 
 /// [`Study::scan_metrics`] as a [`pulp::WithSimd`] operation, compiled for each instruction
