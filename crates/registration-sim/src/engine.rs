@@ -1,9 +1,9 @@
 //! The simulation of runs: truth, plots, the estimators and the metrics of every scan.
 //!
 //! Runs are simulated [`LANES`] at a time in lockstep, scan by scan. Each run keeps its own
-//! random stream, truth and plots (the per-run work: ship and target motion, the radars'
-//! measurements), while the ships' geodetic positions and ENU frames, the metrics'
-//! corrections and rectifications and the filters of the paper's models (8, 12 or 14
+//! random stream, truth and plots (the per-run work: ship and target motion, the targets in each
+//! radar's frame, the plots' random errors), while the ships' geodetic positions and ENU frames,
+//! the plots' forward model, the metrics and the filters of the paper's models (8, 12 or 14
 //! components, linearised at the measurements, two radars) run four runs at a time in SIMD
 //! registers: each epoch is linearised once for every lane ([`PairLanes`]) and one Kalman
 //! update of a [`BiasFilterLanes`] serves the runs of all lanes, with lane for lane the numbers
