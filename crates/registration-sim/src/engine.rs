@@ -320,10 +320,11 @@ impl Study {
             std::array::from_fn(|l| lanes.get(l).is_some_and(|lane| lane.error.is_none()));
         for t in 0..targets {
             for (r, (radar, rot)) in self.radars.iter().zip(rotations).enumerate() {
-                // A lane without a running run measures a harmless placeholder (dropped).
+                // A lane without a running run measures a harmless placeholder (dropped; off the
+                // axes, so that the lanes keep the fast `atan2`).
                 let at: [Vector3<f64>; LANES] = std::array::from_fn(|l| match running[l] {
                     true => lanes[l].record.target_enu_m[t][r],
-                    false => Vector3::new(0.0, 1.0, 0.0),
+                    false => Vector3::new(1.0, 1.0, 1.0),
                 });
                 let errors = std::array::from_fn(|l| match running[l] {
                     true => lanes[l].errors[t * n + r],
