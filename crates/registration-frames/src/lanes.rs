@@ -165,6 +165,13 @@ pub fn each3<T>(mut f: impl FnMut(usize) -> T) -> [T; 3] {
     [f(0), f(1), f(2)]
 }
 
+/// `|v|` summed as nalgebra's `norm` sums it, `√((x² + y²) + z²)`, over [`Real`]: for `f64`
+/// the bits of `Vector3::norm`.
+#[inline(always)]
+pub fn norm3<T: Real>(v: [T; 3]) -> T {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
 /// Four `f64`, one per lane, with lane-wise arithmetic (the compiler maps it to SIMD
 /// registers: two SSE2 or one AVX operation per arithmetic operation).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

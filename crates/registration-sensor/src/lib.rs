@@ -59,7 +59,7 @@
 use nalgebra::{Matrix3, Matrix3x4, Vector3};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
-use registration_frames::lanes::{F64x4, LANES, Real, each3};
+use registration_frames::lanes::{F64x4, LANES, Real, each3, norm3};
 use registration_frames::{
     Ecef, EnuFrame, FrameError, Polar, polar_jacobian, polar_jacobian_lanes,
     polar_to_cartesian_lanes, wrap_pi,
@@ -520,13 +520,11 @@ fn checked([rt, range_m, azimuth_rad, elevation]: [f64; 4]) -> Result<Measuremen
 }
 
 /// `(r, θ, ε)` of a Cartesian ENU vector, without the zenith special case of
-/// [`registration_frames::Polar`] (the azimuth is not wrapped); `r` in the order of nalgebra's
-/// `norm`.
+/// [`registration_frames::Polar`] (the azimuth is not wrapped).
 #[inline(always)]
 fn cartesian_to_polar<T: Real>(v: [T; 3]) -> (T, T, T) {
     let rho = v[0].hypot(v[1]);
-    let r = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    (r, v[0].atan2(v[1]), v[2].atan2(rho))
+    (norm3(v), v[0].atan2(v[1]), v[2].atan2(rho))
 }
 
 #[cfg(test)]

@@ -220,15 +220,7 @@ impl Study {
             self.targets_and_plots(&mut lanes, scan, &rotations);
             if estimate {
                 self.update_filters(&mut lanes, &mut filters, &mut pairs, scan);
-                scratch.lane_states.resize(filters.len(), None);
-                for (f, x) in filters.iter().zip(&mut scratch.lane_states) {
-                    if let Filters::Lanes(f) = f {
-                        let x = x.get_or_insert_with(Vec::new);
-                        x.clear();
-                        x.extend_from_slice(f.states_lanes());
-                    }
-                }
-                self.lanes_metrics(&mut lanes, mode, &mut scratch, scan);
+                self.lanes_metrics(&mut lanes, &filters, mode, &mut scratch, scan);
             }
             for (l, lane) in lanes.iter().enumerate() {
                 if lane.error.is_none() {

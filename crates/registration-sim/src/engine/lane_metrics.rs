@@ -2,11 +2,12 @@
 //! range biases, the corrections, the rectified plots' errors four runs at a time, NEES and the
 //! plots as measured.
 
-use super::{Lane, Mode};
+use super::{Filters, Lane, Mode};
 use crate::{ScanRecord, SimError, Study};
 use nalgebra::Vector3;
 use registration_estimators::lanes::{F64x4, LANES, M64x4, Real};
 use registration_estimators::{FilterError, PHYSICAL_PER_RADAR, TrueBiases, physical_valid_lanes};
+use registration_frames::lanes::norm3;
 use registration_frames::polar_to_cartesian_lanes;
 use registration_sensor::{
     AttitudeBiases, Measurement, mat3_vec, paper_rotation_lanes, rectify_offsets,
@@ -19,6 +20,7 @@ impl Study {
     pub(super) fn lanes_metrics(
         &self,
         lanes: &mut [Lane],
+        filters: &[Filters],
         mode: Mode,
         scratch: &mut Scratch,
         scan: usize,
@@ -43,7 +45,15 @@ impl Study {
         }
         let taken = active;
         if active.contains(&true) {
-            self.scan_metrics(lanes, &mut active, &mut outs, scratch, scan);
+            pulp::Arch::new().dispatch(ScanMetrics {
+                study: self,
+                lanes,
+                filters,
+                active: &mut active,
+                outs: &mut outs,
+                scratch,
+                scan,
+            });
         }
         for (l, lane) in lanes.iter_mut().enumerate() {
             if taken[l] {
@@ -90,42 +100,60 @@ impl Study {
             active[l] = false;
         }
     }
+}
 
+/// The working space of the metrics, reused scan to scan.
+#[derive(Debug, Default)]
+pub(super) struct Scratch {
+    /// An estimator's corrections in lanes, per radar.
+    fixes: Vec<[F64x4; PHYSICAL_PER_RADAR]>,
+    /// Every plot in lanes, per target then radar: `([r, θ, ε], true ENU)`.
+    plots: Vec<([F64x4; 3], [F64x4; 3])>,
+    /// The metrics in lanes, in [`crate::MetricSet`] order.
+    values: Vec<F64x4>,
+    /// An estimator's states gathered into lanes (when it has no lane filter).
+    states: Vec<F64x4>,
+}
+
+/// The metrics of one complete scan of each `active` lane of `lanes` into its `outs`, as a
+/// [`pulp::WithSimd`] operation compiled for each instruction set (what it calls inlined).
+struct ScanMetrics<'a> {
+    study: &'a Study,
+    lanes: &'a mut [Lane],
+    /// The study's filters, per estimator.
+    filters: &'a [Filters],
+    active: &'a mut [bool; LANES],
+    outs: &'a mut [Vec<f64>; LANES],
+    scratch: &'a mut Scratch,
+    scan: usize,
+}
+
+impl pulp::WithSimd for ScanMetrics<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) {
+        self.run()
+    }
+}
+
+impl ScanMetrics<'_> {
     /// The metrics of one complete scan of each `active` lane into its `outs`, in
     /// [`crate::MetricSet`] order, from every estimator's state and NEES. Each lane's numbers
     /// are those of the run alone: the metrics are computed four lanes at a time over [`Real`]
     /// ([`gross_term`], [`rectify_offsets_lanes`], [`paper_rotation_lanes`], [`mat3_vec`]:
-    /// lane for lane the bits of the per-run functions), compiled for the machine's instruction
-    /// set ([`ScanMetrics`]).
-    fn scan_metrics(
-        &self,
-        lanes: &mut [Lane],
-        active: &mut [bool; LANES],
-        outs: &mut [Vec<f64>; LANES],
-        scratch: &mut Scratch,
-        scan: usize,
-    ) {
-        pulp::Arch::new().dispatch(ScanMetrics {
-            study: self,
+    /// lane for lane the bits of the per-run functions).
+    #[inline(always)]
+    fn run(self) {
+        let ScanMetrics {
+            study,
             lanes,
+            filters,
             active,
             outs,
             scratch,
             scan,
-        });
-    }
-
-    /// [`Study::scan_metrics`]' work.
-    #[inline(always)]
-    fn scan_metrics_in_lanes(
-        &self,
-        lanes: &mut [Lane],
-        active: &mut [bool; LANES],
-        outs: &mut [Vec<f64>; LANES],
-        scratch: &mut Scratch,
-        scan: usize,
-    ) {
-        let n = self.radars.len();
+        } = self;
+        let n = study.radars.len();
         let first = active.iter().position(|a| *a).expect("an active lane");
         let targets = lanes[first].record.measurements.len();
         let count = targets as f64;
@@ -142,7 +170,6 @@ impl Study {
             plots,
             values,
             states,
-            lane_states,
         } = scratch;
         // Every plot once, per target then radar.
         plots.clear();
@@ -152,18 +179,18 @@ impl Study {
             }
         }
         values.clear();
-        values.resize(self.metrics.len(), F64x4::splat(0.0));
+        values.resize(study.metrics.len(), F64x4::splat(0.0));
         let mut k = 0;
-        for (i, e) in self.estimators.iter().enumerate() {
+        for (i, e) in study.estimators.iter().enumerate() {
             // Linear corrections are formed four runs at a time from the states (unless the study
             // runs every run on its own, which the tests compare with this).
-            let in_lanes = self.lanes && e.corrections.is_linear();
+            let in_lanes = study.lanes && e.corrections.is_linear();
             let (quantities, rest) = values[k..].split_at_mut(e.quantities.len());
             if in_lanes {
                 // The lane filter's own states, or each lane's gathered.
-                let x = match &lane_states[i] {
-                    Some(x) => x.as_slice(),
-                    None => {
+                let x = match &filters[i] {
+                    Filters::Lanes(f) => f.states_lanes(),
+                    Filters::Each(_) => {
                         states.clear();
                         states.resize(e.model.len(), F64x4::splat(0.0));
                         for (l, lane) in lanes.iter().enumerate() {
@@ -186,13 +213,13 @@ impl Study {
                         let mut s = F64x4::splat(0.0);
                         for ti in 0..targets {
                             let (m, enu) = &plots[ti * n + r];
-                            s += gross_term(&self.truth[r], x[*dr], x[*kr], m[0], *enu);
+                            s += gross_term(&study.truth[r], x[*dr], x[*kr], m[0], *enu);
                         }
                         rest[q] = mean(s);
                         q += 1;
                     }
                 }
-                self.corrections_lanes(lanes, active, (i, scan), x, fixes);
+                study.corrections_lanes(lanes, active, (i, scan), x, fixes);
             } else {
                 for (l, lane) in lanes.iter_mut().enumerate() {
                     if !active[l] {
@@ -210,7 +237,7 @@ impl Study {
                             for (ti, enu) in rec.target_enu_m.iter().enumerate() {
                                 let p = plot(rec, ti, r).range_m();
                                 let enu = [enu[r].x, enu[r].y, enu[r].z];
-                                s += gross_term(&self.truth[r], x[*dr], x[*kr], p, enu);
+                                s += gross_term(&study.truth[r], x[*dr], x[*kr], p, enu);
                             }
                             rest[q].0[l] = s / count;
                             q += 1;
@@ -277,7 +304,7 @@ impl Study {
             }
             k += 3;
         }
-        debug_assert_eq!(k, self.metrics.len());
+        debug_assert_eq!(k, study.metrics.len());
         for (l, out) in outs.iter_mut().enumerate() {
             if active[l] {
                 for (o, v) in out.iter_mut().zip(values.iter()) {
@@ -288,55 +315,13 @@ impl Study {
     }
 }
 
-/// The working space of the metrics, reused scan to scan.
-#[derive(Debug, Default)]
-pub(super) struct Scratch {
-    /// An estimator's corrections in lanes, per radar.
-    fixes: Vec<[F64x4; PHYSICAL_PER_RADAR]>,
-    /// Every plot in lanes, per target then radar: `([r, θ, ε], true ENU)`.
-    plots: Vec<([F64x4; 3], [F64x4; 3])>,
-    /// The metrics in lanes, in [`crate::MetricSet`] order.
-    values: Vec<F64x4>,
-    /// An estimator's states in lanes.
-    states: Vec<F64x4>,
-    /// Per estimator, the states of its lane filter this scan (lane for lane the runs' states;
-    /// lanes without a running run hold a state that is not read), if it has one.
-    pub(super) lane_states: Vec<Option<Vec<F64x4>>>,
-}
-
-/// [`Study::scan_metrics`] as a [`pulp::WithSimd`] operation, compiled for each instruction
-/// set (what it calls inlined).
-struct ScanMetrics<'a> {
-    study: &'a Study,
-    lanes: &'a mut [Lane],
-    active: &'a mut [bool; LANES],
-    outs: &'a mut [Vec<f64>; LANES],
-    scratch: &'a mut Scratch,
-    scan: usize,
-}
-
-impl pulp::WithSimd for ScanMetrics<'_> {
-    type Output = ();
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _: S) {
-        self.study.scan_metrics_in_lanes(
-            self.lanes,
-            self.active,
-            self.outs,
-            self.scratch,
-            self.scan,
-        )
-    }
-}
-
 /// One target's squared error of a gross range bias `Δr + k_r·r` (from the estimate's offset
 /// `dr`, gain `kr` and the plot's range) against the truth's at the target's true range
 /// `|enu|`: per run or four runs at a time, the same operations.
 #[inline(always)]
 fn gross_term<T: Real>(truth: &TrueBiases, dr: T, kr: T, range_m: T, enu: [T; 3]) -> T {
-    // (`|enu|` in the order of nalgebra's `norm`.)
-    let norm = (enu[0] * enu[0] + enu[1] * enu[1] + enu[2] * enu[2]).sqrt();
-    let gross_true = T::splat(truth.offset.range_m()) + T::splat(truth.offset.range_gain()) * norm;
+    let gross_true =
+        T::splat(truth.offset.range_m()) + T::splat(truth.offset.range_gain()) * norm3(enu);
     let d = dr + kr * range_m - gross_true;
     d * d
 }
