@@ -2,9 +2,10 @@
 //! Run `radar-registration --help`.
 
 use clap::{Parser, Subcommand};
-use registration_cli::error::Error;
-use registration_cli::ui::Ui;
-use registration_cli::{estimate, init, observe, simulate};
+mod ui;
+
+use registration_app::error::Error;
+use registration_app::{estimate, init, observe, simulate};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -176,7 +177,7 @@ enum Command {
         #[arg(long, value_name = "S")]
         seed: Option<u64>,
         /// Model written into the generated estimate.toml.
-        #[arg(long, value_name = "NAME", default_value = registration_cli::config::DEFAULT_MODEL,
+        #[arg(long, value_name = "NAME", default_value = registration_app::config::DEFAULT_MODEL,
               value_parser = ["obem", "aam", "merged"])]
         model: String,
     },
@@ -241,7 +242,7 @@ fn out_text(text: &str) {
 }
 
 fn run(cli: Cli) -> Result<ExitCode, Error> {
-    let ui = Ui::detect();
+    let ui = ui::Terminal::detect();
     match cli.command {
         Command::Simulate {
             scenario,
@@ -249,7 +250,7 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             seed,
             model,
         } => {
-            let s = simulate::run(&scenario, &out, seed, &model)?;
+            let s = simulate::run(&scenario, &out, seed, &model, &ui)?;
             eprintln!(
                 "simulated {} (seed {}): {} scans; wrote {}",
                 s.scenario.name,
@@ -283,16 +284,16 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
             compare,
         } => {
             let (o, comparison) = estimate::run(&config, &out, &ui, compare)?;
-            out_text(&registration_cli::results::summary(&o));
+            out_text(&registration_app::results::summary(&o));
             if let Some(c) = &comparison {
-                out_text(&registration_cli::compare::text(c));
+                out_text(&registration_app::compare::text(c));
             }
             for cause in o.fit.causes() {
                 eprintln!("warning: the data do not fit the model: {cause}");
             }
             eprintln!("wrote {}", out.display());
             if strict && !o.fit.good() {
-                return Ok(ExitCode::from(registration_cli::error::EXIT_POOR_FIT));
+                return Ok(ExitCode::from(registration_app::error::EXIT_POOR_FIT));
             }
         }
         Command::Observability { config } => {
@@ -305,7 +306,13 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    registration_cli::output::clean_up_on_interrupt();
+    // Ctrl-C and SIGTERM: nothing half-written is left behind, exit status 130.
+    let _ = ctrlc::set_handler(|| {
+        registration_app::output::abandon_staged(|| {
+            eprintln!("interrupted; nothing written");
+            std::process::exit(130);
+        })
+    });
     match run(cli) {
         Ok(code) => code,
         Err(e) => {

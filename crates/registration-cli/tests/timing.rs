@@ -4,7 +4,7 @@
 mod common;
 
 use common::{estimate, ok, paper_scenario, rows, simulate, toml_file, write};
-use registration_cli::simulate::{RecordingRows, recording_rows};
+use registration_app::simulate::{RecordingRows, recording_rows};
 use registration_sim::{Scenario, Study};
 use std::path::{Path, PathBuf};
 

@@ -2,12 +2,12 @@
 //!
 //! Each plot array is checked row by row with the rules every reader uses
 //! (`registration_recording::rows`); the options become the same configuration keys as
-//! `estimate.toml`'s and are validated by the same code ([`EstimateConfig::from_toml_str`]),
+//! `estimate.toml`'s and are validated by the same code ([`Config::from_toml_str`]),
 //! so a bad option gets the message a bad key gets.
 
 use numpy::PyReadonlyArray2;
 use numpy::ndarray::ArrayView2;
-use registration_cli::config::EstimateConfig;
+use registration_app::config::Config;
 use registration_frames::Geodetic;
 use registration_recording::csvio::{NAV_COLUMNS, PLOT_COLUMNS};
 use registration_recording::rows::{self, PlotRules, RowPlace, TimeOrder};
@@ -180,7 +180,7 @@ fn toml_float(x: f64) -> toml::Value {
 pub fn recording(
     radars: &[RadarArrays<'_>],
     options: toml::Table,
-) -> Result<(EstimateConfig, Vec<RadarRecording>), BadArgument> {
+) -> Result<(Config, Vec<RadarRecording>), BadArgument> {
     if radars.len() < 2 {
         return Err(BadArgument(format!(
             "registration needs two or more radars: plots has {} array(s)",
@@ -266,7 +266,7 @@ pub fn recording(
     table.insert("radars".into(), toml::Value::Array(entries));
     let text = toml::to_string(&table)
         .map_err(|e| BadArgument(format!("the options cannot be written as TOML: {e}")))?;
-    let cfg = EstimateConfig::from_toml_str(&text, OPTIONS, Path::new("")).map_err(|mut e| {
+    let cfg = Config::from_toml_str(&text, OPTIONS, Path::new("")).map_err(|mut e| {
         // Lines of the generated text mean nothing to the caller.
         (e.line, e.col) = (None, None);
         BadArgument::from(e)

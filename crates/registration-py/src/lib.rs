@@ -1,6 +1,6 @@
 //! `radar_registration._core`: the native part of the Python package `radar_registration`.
 //!
-//! Thin bindings over `registration-cli`'s library: the same configuration, validation, survey,
+//! Thin bindings over `registration-app`: the same configuration, validation, survey,
 //! estimators, outlier gate, results and messages as `radar-registration estimate`; arrays are
 //! read in place (numpy views, no copy) and every row is checked with the rules the CSV readers
 //! use. The Python layer (`python/radar_registration/__init__.py`) turns the dictionaries
@@ -18,10 +18,10 @@ use numpy::PyReadonlyArray2;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString, PyTuple};
-use registration_cli::config::EstimateConfig;
-use registration_cli::recording::{self, Survey};
-use registration_cli::ui::Ui;
-use registration_cli::{Error, InputError};
+use registration_app::Collect;
+use registration_app::config::Config;
+use registration_app::recording::{self, Survey};
+use registration_app::{Error, InputError};
 use std::path::Path;
 
 pyo3::create_exception!(
@@ -50,7 +50,7 @@ fn raise(e: Error) -> PyErr {
 /// Raises the warnings `ui` kept as Python `RuntimeWarning`s (whether or not `result` is an
 /// error: a warning such as a suspected unit mistake often explains the error), then returns
 /// `result`.
-fn warned<T>(py: Python<'_>, ui: &Ui, result: PyResult<T>) -> PyResult<T> {
+fn warned<T>(py: Python<'_>, ui: &Collect, result: PyResult<T>) -> PyResult<T> {
     let category = py.get_type::<pyo3::exceptions::PyRuntimeWarning>();
     for m in ui.messages().into_iter().filter(|m| m.warning) {
         let text = std::ffi::CString::new(inputs::rows_named(&m.text).replace('\0', " "))
@@ -164,16 +164,16 @@ fn radar_arrays<'py>(
 /// operation below starts from.
 #[pyclass(frozen, module = "radar_registration._core")]
 struct Surveyed {
-    cfg: EstimateConfig,
+    cfg: Config,
     survey: Survey,
 }
 
-/// Runs `f` with a collecting [`Ui`] and the GIL released, then raises its warnings.
+/// Runs `f` with a collecting [`Collect`] and the GIL released, then raises its warnings.
 fn with_ui<'py, T: Send>(
     py: Python<'py>,
-    f: impl FnOnce(&Ui) -> Result<T, PyErr> + Send,
+    f: impl FnOnce(&Collect) -> Result<T, PyErr> + Send,
 ) -> PyResult<T> {
-    let ui = Ui::collecting();
+    let ui = Collect::new();
     let result = py.detach(|| f(&ui));
     warned(py, &ui, result)
 }
@@ -182,7 +182,7 @@ fn with_ui<'py, T: Send>(
 #[pyfunction]
 fn survey_config(py: Python<'_>, config: &str) -> PyResult<Surveyed> {
     with_ui(py, |ui| {
-        let cfg = EstimateConfig::load(Path::new(config)).map_err(input_error)?;
+        let cfg = Config::from_file(Path::new(config)).map_err(input_error)?;
         let survey = recording::survey(&cfg, ui).map_err(input_error)?;
         Ok(Surveyed { cfg, survey })
     })
@@ -220,12 +220,12 @@ fn estimate<'py>(
     rectify: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let Surveyed { cfg, survey } = surveyed;
-    let ui = Ui::collecting();
+    let ui = Collect::new();
     let result = py
         .detach(|| -> Result<_, Error> {
-            let o = registration_cli::estimate::estimate(cfg, survey, &ui)?;
+            let o = registration_app::estimate::estimate(cfg, survey, &ui)?;
             let c = if compare {
-                Some(registration_cli::compare::compare(cfg, survey, &ui, &o)?)
+                Some(registration_app::compare::compare(cfg, survey, &ui, &o)?)
             } else {
                 None
             };
@@ -247,12 +247,12 @@ fn estimate_into<'py>(
     compare: bool,
     rectify: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let ui = Ui::collecting();
+    let ui = Collect::new();
     let result = py
         .detach(|| -> Result<_, Error> {
             let (o, c) =
-                registration_cli::estimate::run(Path::new(config), Path::new(out), &ui, compare)?;
-            Ok((EstimateConfig::load(Path::new(config))?, o, c))
+                registration_app::estimate::run(Path::new(config), Path::new(out), &ui, compare)?;
+            Ok((Config::from_file(Path::new(config))?, o, c))
         })
         .map_err(raise)
         .and_then(|(cfg, o, c)| outputs::estimate_result(py, &cfg, &o, c.as_ref(), rectify, &ui));
@@ -263,9 +263,9 @@ fn estimate_into<'py>(
 #[pyfunction]
 fn observability<'py>(py: Python<'py>, surveyed: &Surveyed) -> PyResult<Bound<'py, PyDict>> {
     let Surveyed { cfg, survey } = surveyed;
-    let ui = Ui::collecting();
+    let ui = Collect::new();
     let result = py
-        .detach(|| registration_cli::observe::observe(cfg, survey.clone(), &ui))
+        .detach(|| registration_app::observe::observe(cfg, survey.clone(), &ui))
         .map_err(raise)
         .and_then(|o| outputs::observability_result(py, cfg, &o, &ui));
     warned(py, &ui, result)
@@ -279,7 +279,7 @@ fn crlb<'py>(
     surveyed: &Surveyed,
     at: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let ui = Ui::collecting();
+    let ui = Collect::new();
     let result = outputs::crlb_result(py, &surveyed.cfg, &surveyed.survey, at, &ui);
     warned(py, &ui, result)
 }

@@ -6,13 +6,13 @@ use crate::{EstimationError, RegistrationInputError, input_error, raise};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use registration_cli::compare::Comparison;
-use registration_cli::config::EstimateConfig;
-use registration_cli::estimate::{self, Outcome, RECTIFIED_HEADER, RECTIFIED_VALUES};
-use registration_cli::observe::Observability;
-use registration_cli::recording::{self, Survey};
-use registration_cli::ui::Ui;
-use registration_cli::{Error, results, simulate as sim};
+use registration_app::Collect;
+use registration_app::compare::Comparison;
+use registration_app::config::Config;
+use registration_app::estimate::{self, Outcome, RECTIFIED_HEADER, RECTIFIED_VALUES};
+use registration_app::observe::Observability;
+use registration_app::recording::{self, Survey};
+use registration_app::{Error, results, simulate as sim};
 use registration_estimators::{BiasModel, FisherInformation, TrueBiases};
 use registration_recording::Event;
 use registration_sim::Scenario;
@@ -26,7 +26,7 @@ fn matrix<'py>(py: Python<'py>, data: Vec<f64>, cols: usize) -> PyResult<Bound<'
         .into_any())
 }
 
-fn messages<'py>(py: Python<'py>, ui: &Ui) -> PyResult<Bound<'py, PyAny>> {
+fn messages<'py>(py: Python<'py>, ui: &Collect) -> PyResult<Bound<'py, PyAny>> {
     let list: Vec<(bool, String)> = ui
         .messages()
         .into_iter()
@@ -38,11 +38,11 @@ fn messages<'py>(py: Python<'py>, ui: &Ui) -> PyResult<Bound<'py, PyAny>> {
 /// The dictionary of an estimate (`rectify`: with every plot rectified).
 pub fn estimate_result<'py>(
     py: Python<'py>,
-    cfg: &EstimateConfig,
+    cfg: &Config,
     o: &Outcome,
     comparison: Option<&Comparison>,
     rectify: bool,
-    ui: &Ui,
+    ui: &Collect,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("biases_json", results::biases_json(cfg, o))?;
@@ -96,7 +96,7 @@ pub fn estimate_result<'py>(
         Some(own) => py
             .detach(|| -> Result<Vec<f64>, Error> {
                 let mut v = Vec::new();
-                registration_cli::own_time::for_each_fit(cfg, o, ui, own, |_, _, nis| {
+                registration_app::own_time::for_each_fit(cfg, o, ui, own, |_, _, nis| {
                     v.push(nis.unwrap_or(f64::NAN));
                     Ok(())
                 })?;
@@ -129,8 +129,8 @@ pub fn estimate_result<'py>(
     rejected.set_item("threshold", threshold)?;
     d.set_item("rejected", rejected)?;
     if let Some(c) = comparison {
-        d.set_item("models_csv", registration_cli::compare::csv(c))?;
-        d.set_item("models_text", registration_cli::compare::text(c))?;
+        d.set_item("models_csv", registration_app::compare::csv(c))?;
+        d.set_item("models_text", registration_app::compare::text(c))?;
     }
     d.set_item("summary", results::summary(o))?;
     d.set_item("messages", messages(py, ui)?)?;
@@ -140,9 +140,9 @@ pub fn estimate_result<'py>(
 /// The dictionary of an observability report.
 pub fn observability_result<'py>(
     py: Python<'py>,
-    cfg: &EstimateConfig,
+    cfg: &Config,
     o: &Observability,
-    ui: &Ui,
+    ui: &Collect,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let r = &o.report;
@@ -178,7 +178,7 @@ pub fn observability_result<'py>(
     d.set_item("weakest", o.weakest.clone())?;
     let n = keys.len();
     d.set_item("gramian", matrix(py, o.gramian.clone(), n)?)?;
-    d.set_item("text", registration_cli::observe::text(cfg, o))?;
+    d.set_item("text", registration_app::observe::text(cfg, o))?;
     d.set_item("messages", messages(py, ui)?)?;
     Ok(d)
 }
@@ -215,10 +215,10 @@ fn state_at(model: &BiasModel, at: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<f
 /// The dictionary of the Cramér–Rao bound of `cfg`'s model over a recording, at `at`.
 pub fn crlb_result<'py>(
     py: Python<'py>,
-    cfg: &EstimateConfig,
+    cfg: &Config,
     survey: &Survey,
     at: Option<&Bound<'py, PyDict>>,
-    ui: &Ui,
+    ui: &Collect,
 ) -> PyResult<Bound<'py, PyDict>> {
     let state = state_at(&cfg.model, at)?;
     let radars = cfg.radars.len();
@@ -284,7 +284,7 @@ pub fn simulate_result<'py>(
     let rows = py
         .detach(|| -> Result<_, Error> {
             if let Some(dir) = out {
-                sim::run(path, Path::new(dir), seed, "obem")?;
+                sim::run(path, Path::new(dir), seed, "obem", &registration_app::Quiet)?;
             }
             sim::recording_rows(&sc, scenario)
         })

@@ -185,7 +185,7 @@ pub use timing::{DEFAULT_PRIOR_CLOCK_OFFSET_S, OwnTiming, Timing};
 
 /// A validated configuration.
 #[derive(Debug, Clone, PartialEq)]
-pub struct EstimateConfig {
+pub struct Config {
     /// The configuration file's name in messages.
     pub file: String,
     /// The bias model to estimate.
@@ -221,9 +221,9 @@ fn at(
     e
 }
 
-impl EstimateConfig {
+impl Config {
     /// Reads and validates a configuration file.
-    pub fn load(path: &Path) -> Result<Self, InputError> {
+    pub fn from_file(path: &Path) -> Result<Self, InputError> {
         let file = path.display().to_string();
         let text = registration_recording::read_text_file(path).map_err(|e| {
             let mut err = InputError::file(&file, e.message);

@@ -10,9 +10,9 @@
 //! the one read from the files (the frame is rebuilt from its origin by the same function).
 
 use super::{PROGRESS_EVERY, Survey, for_each_plot, total_bytes};
-use crate::config::EstimateConfig;
+use crate::config::Config;
 use crate::error::Error;
-use crate::ui::{PROGRESS_MIN_BYTES, Ui};
+use crate::reporter::{PROGRESS_MIN_BYTES, Reporter, Unit};
 use nalgebra::Vector3;
 use registration_frames::{EnuFrame, Geodetic};
 use registration_recording::{Located, Plot};
@@ -111,9 +111,9 @@ impl CachedPlots {
     /// the later ones, in the same order with the same values.
     pub fn for_each_plot(
         &mut self,
-        cfg: &EstimateConfig,
+        cfg: &Config,
         survey: &Survey,
-        ui: &Ui,
+        ui: &dyn Reporter,
         what: &str,
         mut f: impl FnMut(usize, &Located, Vector3<f64>) -> Result<(), Error>,
     ) -> Result<(), Error> {
@@ -139,9 +139,9 @@ impl CachedPlots {
     /// writing one).
     pub fn replay(
         &self,
-        cfg: &EstimateConfig,
+        cfg: &Config,
         survey: &Survey,
-        ui: &Ui,
+        ui: &dyn Reporter,
         what: &str,
         mut f: impl FnMut(usize, &Located, Vector3<f64>) -> Result<(), Error>,
     ) -> Result<(), Error> {
@@ -154,7 +154,12 @@ impl CachedPlots {
             .map_err(|e| failure("reading", e))?;
         let mut input = BufReader::with_capacity(BUFFER_BYTES, handle);
         let total: u64 = survey.plots.iter().sum();
-        let bar = ui.bar(total, what, "plots", total_bytes(cfg) >= PROGRESS_MIN_BYTES);
+        let bar = ui.progress(
+            total,
+            what,
+            Unit::Plots,
+            total_bytes(cfg) >= PROGRESS_MIN_BYTES,
+        );
         let mut record = [0u8; RECORD_BYTES];
         for k in 1..=total {
             input
@@ -166,7 +171,7 @@ impl CachedPlots {
                 bar.set_position(k);
             }
         }
-        bar.finish_and_clear();
+        bar.finish();
         Ok(())
     }
 }

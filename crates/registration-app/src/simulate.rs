@@ -3,6 +3,7 @@
 
 use crate::error::{Error, InputError};
 use crate::output;
+use crate::reporter::Reporter;
 use crate::text::toml_float;
 use registration_sim::{RadarSpec, RadarTiming, Scenario, ScenarioError, SimError};
 use std::fmt::Write as _;
@@ -57,6 +58,7 @@ pub fn run(
     out: &Path,
     seed: Option<u64>,
     model: &str,
+    ui: &dyn Reporter,
 ) -> Result<Simulated, Error> {
     let file = scenario.display().to_string();
     let mut sc = Scenario::load(scenario).map_err(scenario_error)?;
@@ -66,7 +68,7 @@ pub fn run(
     let n = sc.ships.len();
     let files = output_files(n);
     let names: Vec<&str> = files.iter().map(String::as_str).collect();
-    let staged = output::stage(out, &names)?;
+    let staged = output::stage(out, &names, ui)?;
     let rows = recording_rows(&sc, &file)?;
     staged.write(|dir| {
         for i in 0..n {

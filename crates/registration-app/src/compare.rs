@@ -1,12 +1,12 @@
 //! `estimate --compare`: every candidate model (`registration_recording::advice`) estimated on
 //! the recording with the configured estimator and gate, scored, and a recommendation.
 
-use crate::config::{DEFAULT_PRIOR_CLOCK_OFFSET_S, EstimateConfig, OwnTiming, Timing};
+use crate::config::{Config, DEFAULT_PRIOR_CLOCK_OFFSET_S, OwnTiming, Timing};
 use crate::error::Error;
 use crate::estimate::{self, Outcome};
 use crate::recording::{self, Survey};
+use crate::reporter::Reporter;
 use crate::text::toml_float;
-use crate::ui::Ui;
 use registration_estimators::{Gramian, Linearisation, MisfitModel, Observation};
 use registration_recording::{Event, ModelScore, candidate_models, recommend};
 use std::fmt::Write as _;
@@ -26,9 +26,9 @@ pub struct Comparison {
 /// misfits and the Gramians of all of them at once); `configured` is the estimate of the
 /// configured model, reused where that model is a candidate.
 pub fn compare(
-    cfg: &EstimateConfig,
+    cfg: &Config,
     survey: &Survey,
-    ui: &Ui,
+    ui: &dyn Reporter,
     configured: &Outcome,
 ) -> Result<Comparison, Error> {
     if let Timing::Own(own) = &cfg.timing {
@@ -44,7 +44,9 @@ pub fn compare(
         }
         let mut c = cfg.clone();
         c.model = m.clone();
-        outcomes.push(estimate::estimate(&c, survey, &Ui::quiet()).map_err(|e| e.to_string()));
+        outcomes.push(
+            estimate::estimate(&c, survey, &crate::reporter::Quiet).map_err(|e| e.to_string()),
+        );
     }
     let at: Vec<Option<MisfitModel>> = models
         .iter()
@@ -125,7 +127,7 @@ pub const WITH_CLOCKS: &str = "+clocks";
 /// its plots add to the prior (`P_b⁻¹ − P₀⁻¹`), and a clock offset the data cannot tell from
 /// the biases ([`crate::own_time::ClockOffset::inseparable`]) counts as not separable.
 fn compare_own(
-    cfg: &EstimateConfig,
+    cfg: &Config,
     survey: &Survey,
     own: &OwnTiming,
     configured: &Outcome,
@@ -150,7 +152,7 @@ fn compare_own(
                 let mut c = cfg.clone();
                 c.model = m.clone();
                 c.timing = Timing::Own(variant);
-                estimate::estimate(&c, survey, &Ui::quiet())
+                estimate::estimate(&c, survey, &crate::reporter::Quiet)
             };
             let o = match outcome {
                 Ok(o) => o,

@@ -1,6 +1,6 @@
 //! What `estimate` writes and prints: `biases.toml`, `rejected.csv`, the summary.
 
-use crate::config::{EstimateConfig, SiteInput};
+use crate::config::{Config, SiteInput};
 use crate::estimate::{Outcome, RejectedPair};
 use crate::text::toml_float;
 use registration_estimators::{GaussNewton, Method};
@@ -16,7 +16,7 @@ fn clock_offsets(o: &Outcome) -> &[crate::own_time::ClockOffset] {
 }
 
 /// The text of `biases.toml`.
-pub fn biases_toml(cfg: &EstimateConfig, o: &Outcome) -> String {
+pub fn biases_toml(cfg: &Config, o: &Outcome) -> String {
     let mut s = String::new();
     let comps = o.model.components();
     let _ = writeln!(
@@ -181,7 +181,7 @@ pub fn biases_toml(cfg: &EstimateConfig, o: &Outcome) -> String {
 }
 
 /// The `[settings]` of `biases.toml`: everything the estimate used, to rerun it.
-fn settings(s: &mut String, cfg: &EstimateConfig, o: &Outcome) {
+fn settings(s: &mut String, cfg: &Config, o: &Outcome) {
     let _ = writeln!(
         s,
         "\n[settings]  # what the estimate used\nversion = \"radar-registration {}\"",
@@ -308,7 +308,7 @@ pub fn history_csv(o: &Outcome) -> String {
 
 /// The text of `biases.json`: the estimates, and the covariance both in the units of the keys
 /// (m, 1, deg) and in internal units (m, 1, rad).
-pub fn biases_json(cfg: &EstimateConfig, o: &Outcome) -> String {
+pub fn biases_json(cfg: &Config, o: &Outcome) -> String {
     let comps = o.model.components();
     let scale: Vec<f64> = comps.iter().map(|c| c.unit().display(1.0)).collect();
     let internal = &o.covariance;
@@ -377,7 +377,7 @@ pub fn biases_json(cfg: &EstimateConfig, o: &Outcome) -> String {
 }
 
 /// The text of `rejected.csv`: one row per plot of each rejected pair.
-pub fn rejected_csv(cfg: &EstimateConfig, rejected: &[RejectedPair]) -> String {
+pub fn rejected_csv(cfg: &Config, rejected: &[RejectedPair]) -> String {
     let mut s = String::from("pair,time_s,track,radar,file,line,misfit,dof,threshold,scale\n");
     for (k, p) in rejected.iter().enumerate() {
         let r = &p.rejection;

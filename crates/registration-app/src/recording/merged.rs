@@ -2,9 +2,9 @@
 //! what `timing = "own"` reads.
 
 use super::{PROGRESS_EVERY, Survey, located_plots, total_bytes};
-use crate::config::EstimateConfig;
+use crate::config::Config;
 use crate::error::{Error, InputError};
-use crate::ui::{PROGRESS_MIN_BYTES, Ui};
+use crate::reporter::{PROGRESS_MIN_BYTES, Reporter, Unit};
 use nalgebra::Vector3;
 use registration_recording::{Located, Source, stream};
 
@@ -56,9 +56,9 @@ impl<S: Source<Item = Located, Error = InputError>> Ahead<S> {
 /// plot (m/s, from the frames of its neighbouring plots); each radar's file is read on its own
 /// thread, with a progress bar of every plot labelled `what`.
 pub fn for_each_plot(
-    cfg: &EstimateConfig,
+    cfg: &Config,
     survey: &Survey,
-    ui: &Ui,
+    ui: &dyn Reporter,
     what: &str,
     mut f: impl FnMut(usize, &Located, Vector3<f64>) -> Result<(), Error>,
 ) -> Result<(), Error> {
@@ -67,7 +67,12 @@ pub fn for_each_plot(
         producers.push(located_plots(survey, i)?);
     }
     let total: u64 = survey.plots.iter().sum();
-    let bar = ui.bar(total, what, "plots", total_bytes(cfg) >= PROGRESS_MIN_BYTES);
+    let bar = ui.progress(
+        total,
+        what,
+        Unit::Plots,
+        total_bytes(cfg) >= PROGRESS_MIN_BYTES,
+    );
     let result = std::thread::scope(|s| -> Result<(), Error> {
         let mut radars = producers
             .into_iter()
@@ -96,6 +101,6 @@ pub fn for_each_plot(
             }
         }
     });
-    bar.finish_and_clear();
+    bar.finish();
     result
 }

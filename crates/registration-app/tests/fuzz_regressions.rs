@@ -2,7 +2,7 @@
 //! `fuzz/seeds/TARGET/` and the inputs that found bugs in `fuzz/regressions/TARGET/` go through
 //! what each target runs, and must end in a value or an error, never a panic.
 
-use registration_cli::config::EstimateConfig;
+use registration_app::config::Config;
 use registration_recording::csvio::{NavReader, PlotReader, decoded};
 use registration_recording::{NavTrack, text::utf8_text};
 use registration_sim::Scenario;
@@ -101,8 +101,7 @@ fn navigation_inputs() {
 fn configuration_inputs() {
     for (path, data, expect) in inputs("config") {
         let r = utf8_text(data).map_err(|e| e.message).and_then(|text| {
-            EstimateConfig::from_toml_str(&text, "c.toml", Path::new("."))
-                .map_err(|e| e.to_string())
+            Config::from_toml_str(&text, "c.toml", Path::new(".")).map_err(|e| e.to_string())
         });
         check(&path, expect, r);
     }

@@ -6,10 +6,10 @@
 //! weakest observable directions by name, and each component's expected 1σ after all pairs
 //! (`(P₀⁻¹ + Σ HᵀR⁻¹H)⁻¹`, the first-order covariance the filter will reach), next to its prior 1σ.
 
-use crate::config::{EstimateConfig, OwnTiming, Timing};
+use crate::config::{Config, OwnTiming, Timing};
 use crate::error::Error;
 use crate::recording::{self, Survey};
-use crate::ui::Ui;
+use crate::reporter::Reporter;
 use nalgebra::{DMatrix, SymmetricEigen};
 use registration_estimators::{
     Component, Gramian, Linearisation, ObservabilityReport, Observation, Unit,
@@ -45,15 +45,15 @@ pub struct Observability {
 }
 
 /// Runs `observability --config CONFIG`.
-pub fn run(config: &Path, ui: &Ui) -> Result<(EstimateConfig, Observability), Error> {
-    let cfg = EstimateConfig::load(config)?;
+pub fn run(config: &Path, ui: &dyn Reporter) -> Result<(Config, Observability), Error> {
+    let cfg = Config::from_file(config)?;
     let survey = recording::survey(&cfg, ui)?;
     let o = observe(&cfg, survey, ui)?;
     Ok((cfg, o))
 }
 
 /// The observability of `cfg`'s model over a surveyed recording.
-pub fn observe(cfg: &EstimateConfig, survey: Survey, ui: &Ui) -> Result<Observability, Error> {
+pub fn observe(cfg: &Config, survey: Survey, ui: &dyn Reporter) -> Result<Observability, Error> {
     if let Timing::Own(own) = &cfg.timing {
         return observe_own(cfg, &survey, own);
     }
@@ -104,7 +104,7 @@ pub fn observe(cfg: &EstimateConfig, survey: Survey, ui: &Ui) -> Result<Observab
 /// The [`Observability`] of a Gramian (`gramian`, internal units, row-major) and its report:
 /// with the prior's 1σ and the weakest directions.
 fn assembled(
-    cfg: &EstimateConfig,
+    cfg: &Config,
     survey: Survey,
     report: ObservabilityReport,
     first_full_rank_at: Option<usize>,
@@ -137,13 +137,9 @@ fn assembled(
 /// information is that of the joint smoother's estimate, `P_b⁻¹ − P₀⁻¹` linearised at its
 /// solution (the clock offsets marginalised when estimated), and the expected 1σ are the
 /// estimate's.
-fn observe_own(
-    cfg: &EstimateConfig,
-    survey: &Survey,
-    own: &OwnTiming,
-) -> Result<Observability, Error> {
+fn observe_own(cfg: &Config, survey: &Survey, own: &OwnTiming) -> Result<Observability, Error> {
     let fail = |e: registration_estimators::FilterError| Error::Failure(format!("Gramian: {e}"));
-    let o = crate::own_time::estimate(cfg, survey, &Ui::quiet(), own)?;
+    let o = crate::own_time::estimate(cfg, survey, &crate::reporter::Quiet, own)?;
     let t = o
         .own_time
         .as_ref()
@@ -237,7 +233,7 @@ fn unit(c: &Component) -> &'static str {
 }
 
 /// The report as readable text.
-pub fn text(cfg: &EstimateConfig, o: &Observability) -> String {
+pub fn text(cfg: &Config, o: &Observability) -> String {
     let r = &o.report;
     let n = r.components.len();
     let mut s = String::new();

@@ -10,12 +10,12 @@
 //!    place.
 
 use crate::compare::Comparison;
-use crate::config::{EstimateConfig, SiteInput};
+use crate::config::{Config, SiteInput};
 use crate::error::Error;
 use crate::figure;
 use crate::output;
 use crate::recording::{self, Survey};
-use crate::ui::Ui;
+use crate::reporter::{Reporter, Unit};
 use registration_estimators::{
     BiasModel, Correction, Epoch, EpochSource, Estimate, Estimator, FilterError, Linearisation,
     Method, OutlierGate, TrueBiases, estimate_gated,
@@ -115,16 +115,16 @@ impl Outcome {
 pub fn run(
     config: &Path,
     out: &Path,
-    ui: &Ui,
+    ui: &dyn Reporter,
     compare: bool,
 ) -> Result<(Outcome, Option<Comparison>), Error> {
-    let cfg = EstimateConfig::load(config)?;
+    let cfg = Config::from_file(config)?;
     let files = output_files(cfg.radars.len());
     let mut names: Vec<&str> = files.iter().map(String::as_str).collect();
     if compare {
         names.push("models.csv");
     }
-    let staged = output::stage(out, &names)?;
+    let staged = output::stage(out, &names, ui)?;
     let survey = recording::survey(&cfg, ui)?;
     let outcome = estimate(&cfg, &survey, ui)?;
     let comparison = if compare {
@@ -154,8 +154,12 @@ pub fn run(
             std::fs::write(&path, crate::compare::csv(c)).map_err(|e| Error::write(&path, e))?;
         }
         let plots: u64 = outcome.survey.plots.iter().sum();
-        let bar = ui.bar(plots, "rectifying", "plots", plots >= PROGRESS_MIN_PLOTS);
-        let bar = &bar;
+        let bar = &*ui.progress(
+            plots,
+            "rectifying",
+            Unit::Plots,
+            plots >= PROGRESS_MIN_PLOTS,
+        );
         let written = std::thread::scope(|s| -> Result<(), Error> {
             let jobs: Vec<_> = (0..cfg.radars.len())
                 .map(|i| {
@@ -223,7 +227,7 @@ pub fn run(
             }
             fig
         });
-        bar.finish_and_clear();
+        bar.finish();
         written
     })?;
     Ok((outcome, comparison))
@@ -232,9 +236,9 @@ pub fn run(
 /// The recording's files as an [`EpochSource`]: each replay streams every file again, with a
 /// progress bar per pass.
 struct Files<'a> {
-    cfg: &'a EstimateConfig,
+    cfg: &'a Config,
     survey: &'a Survey,
-    ui: &'a Ui,
+    ui: &'a dyn Reporter,
     pass: usize,
     passes: Option<usize>,
 }
@@ -292,7 +296,7 @@ struct Round {
 /// Pass 2: the configured estimator over every epoch (as many passes as it needs), gated
 /// (`registration_estimators::estimate_gated`): rounds without the pairs that do not fit the
 /// estimate until the rejected set settles.
-pub fn estimate(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Outcome, Error> {
+pub fn estimate(cfg: &Config, survey: &Survey, ui: &dyn Reporter) -> Result<Outcome, Error> {
     if let crate::config::Timing::Own(own) = &cfg.timing {
         return crate::own_time::estimate(cfg, survey, ui, own);
     }
@@ -415,7 +419,7 @@ pub fn estimate(cfg: &EstimateConfig, survey: &Survey, ui: &Ui) -> Result<Outcom
 
 /// The fusion centre: radar 1's site at its first navigation fix (or its fixed site), the ENU
 /// frame every radar's rectified plots are also given in.
-pub fn fusion_centre(cfg: &EstimateConfig, survey: &Survey) -> Result<EnuFrame, Error> {
+pub fn fusion_centre(cfg: &Config, survey: &Survey) -> Result<EnuFrame, Error> {
     let g = match (&cfg.radars[0].site, &survey.navigation[0]) {
         (SiteInput::Fixed(g), _) => *g,
         (_, Some(nav)) => {

@@ -4,12 +4,11 @@
 //! `estimate` reads the recording with it (its validation pass), and writes it atomically.
 
 use crate::config::{
-    DEFAULT_MODEL, DEFAULT_PRIOR_ANGLE_DEG, DEFAULT_PRIOR_RANGE_GAIN, DEFAULT_PRIOR_RANGE_M,
-    EstimateConfig,
+    Config, DEFAULT_MODEL, DEFAULT_PRIOR_ANGLE_DEG, DEFAULT_PRIOR_RANGE_GAIN, DEFAULT_PRIOR_RANGE_M,
 };
 use crate::error::{Error, InputError};
+use crate::reporter::Reporter;
 use crate::text::toml_float;
-use crate::ui::Ui;
 use registration_frames::Geodetic;
 use registration_recording::csvio::infer::{self, InferredNavigation, SAMPLE_ROWS};
 use registration_recording::csvio::open_source;
@@ -118,7 +117,7 @@ fn relative_to(path: &Path, base: &Path) -> PathBuf {
 
 /// Runs `init`: looks at the files, writes the configuration (atomically; an existing one only
 /// with `force`), and says what it inferred. Warnings go to stderr through `ui`.
-pub fn run(args: &InitArgs, ui: &Ui) -> Result<Initialised, Error> {
+pub fn run(args: &InitArgs, ui: &dyn Reporter) -> Result<Initialised, Error> {
     let n = args.plots.len();
     if n < 2 {
         return Err(InputError::file(
@@ -423,7 +422,7 @@ pub fn run(args: &InitArgs, ui: &Ui) -> Result<Initialised, Error> {
             );
         }
     }
-    let cfg = EstimateConfig::from_toml_str(&s, &out_name, &dir).map_err(|e| {
+    let cfg = Config::from_toml_str(&s, &out_name, &dir).map_err(|e| {
         Error::Failure(format!(
             "init wrote a configuration that estimate refuses (a bug; please report it): {e}"
         ))

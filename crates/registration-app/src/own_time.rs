@@ -12,12 +12,12 @@
 //! does not apply. With `clock_offsets = true` the clock offsets of radars 2.. are estimated too
 //! (radar 1's clock is the reference, the navigation's time).
 
-use crate::config::{EstimateConfig, OwnTiming};
+use crate::config::{Config, OwnTiming};
 use crate::error::Error;
 use crate::estimate::Outcome;
 use crate::recording::{self, Survey};
+use crate::reporter::Reporter;
 use crate::text::toml_float;
-use crate::ui::Ui;
 use nalgebra::Vector3;
 use registration_estimators::{
     Estimate, FilterError, JointSettings, JointSmoother, Method, OutlierGate, PlotSource, Progress,
@@ -169,9 +169,9 @@ impl ClockOffset {
 /// The plots of a recording for the joint smoother: the first pass streams the files, the
 /// later ones their binary copy ([`recording::CachedPlots`]).
 struct Plots<'a> {
-    cfg: &'a EstimateConfig,
+    cfg: &'a Config,
     survey: &'a Survey,
-    ui: &'a Ui,
+    ui: &'a dyn Reporter,
     pass: usize,
     cached: recording::CachedPlots,
 }
@@ -193,12 +193,7 @@ impl PlotSource for Plots<'_> {
 }
 
 /// A located plot of radar `radar` as the joint smoother's.
-fn timed<'l>(
-    cfg: &EstimateConfig,
-    radar: usize,
-    l: &'l Located,
-    velocity: Vector3<f64>,
-) -> TimedPlot<'l> {
+fn timed<'l>(cfg: &Config, radar: usize, l: &'l Located, velocity: Vector3<f64>) -> TimedPlot<'l> {
     TimedPlot {
         radar,
         time_s: l.plot.time_s,
@@ -209,11 +204,7 @@ fn timed<'l>(
 }
 
 /// The joint smoother of `cfg`'s model with `own`'s settings.
-fn smoother(
-    cfg: &EstimateConfig,
-    survey: &Survey,
-    own: &OwnTiming,
-) -> Result<JointSmoother, Error> {
+fn smoother(cfg: &Config, survey: &Survey, own: &OwnTiming) -> Result<JointSmoother, Error> {
     let centre = crate::estimate::fusion_centre(cfg, survey)?;
     Ok(JointSmoother {
         settings: JointSettings {
@@ -228,9 +219,9 @@ fn smoother(
 
 /// The estimate of `cfg`'s model from every plot of `survey` at its own time.
 pub fn estimate(
-    cfg: &EstimateConfig,
+    cfg: &Config,
     survey: &Survey,
-    ui: &Ui,
+    ui: &dyn Reporter,
     own: &OwnTiming,
 ) -> Result<Outcome, Error> {
     let radars = cfg.radars.len();
@@ -396,9 +387,9 @@ pub const OWN_RESIDUALS_HEADER: &str = "plot,radar,line,time_s,track,nis,dof\n";
 /// known (the per-track filters of [`registration_estimators::TrackFits`], the terms of the
 /// smoother's misfit); `None` for a track's first plot, which starts it.
 pub fn for_each_fit(
-    cfg: &EstimateConfig,
+    cfg: &Config,
     o: &Outcome,
-    ui: &Ui,
+    ui: &dyn Reporter,
     own: &OwnTimeResult,
     mut f: impl FnMut(usize, &Located, Option<f64>) -> Result<(), Error>,
 ) -> Result<(), Error> {
@@ -420,9 +411,9 @@ pub fn for_each_fit(
 /// degrees of freedom (empty and 0 for a track's first plot); the NIS also go into `blocks` for
 /// the figure.
 pub fn write_residuals(
-    cfg: &EstimateConfig,
+    cfg: &Config,
     o: &Outcome,
-    ui: &Ui,
+    ui: &dyn Reporter,
     path: &Path,
     blocks: &mut NisBlocks,
 ) -> Result<(), Error> {

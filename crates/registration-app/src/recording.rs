@@ -11,10 +11,10 @@
 //!
 //! Each radar's file is parsed on its own thread (see [`crate::stream`]); the main thread pairs.
 
-use crate::config::{EstimateConfig, SiteInput};
+use crate::config::{Config, SiteInput};
 use crate::error::{Error, InputError};
-use crate::ui::{PROGRESS_MIN_BYTES, Ui};
-use indicatif::ProgressBar;
+use crate::reporter::{PROGRESS_MIN_BYTES, Progress, Reporter, Unit};
+
 use registration_estimators::TrackSizes;
 use registration_frames::EnuFrame;
 use registration_recording::csvio::PLOT_COLUMNS;
@@ -89,7 +89,7 @@ fn file_size(path: &std::path::Path) -> u64 {
     std::fs::metadata(path).map_or(0, |m| m.len())
 }
 
-fn total_bytes(cfg: &EstimateConfig) -> u64 {
+fn total_bytes(cfg: &Config) -> u64 {
     cfg.radars
         .iter()
         .map(|r| {
@@ -102,7 +102,7 @@ fn total_bytes(cfg: &EstimateConfig) -> u64 {
         .sum()
 }
 
-fn note_extra(ui: &Ui, file: &str, extra: &[String]) {
+fn note_extra(ui: &dyn Reporter, file: &str, extra: &[String]) {
     if !extra.is_empty() {
         let list: Vec<String> = extra.iter().map(|c| format!("`{c}`")).collect();
         ui.note(&format!(
@@ -115,8 +115,8 @@ fn note_extra(ui: &Ui, file: &str, extra: &[String]) {
 fn survey_navigation(
     inputs: &Inputs,
     input: &Input,
-    ui: &Ui,
-    bar: &ProgressBar,
+    ui: &dyn Reporter,
+    bar: &dyn Progress,
 ) -> Result<NavExtent, InputError> {
     let file = input.name();
     let mut r = inputs.nav_reader(input)?;
@@ -154,7 +154,7 @@ fn survey_navigation(
 struct CheckedPlots<'a> {
     reader: PlotReader,
     nav: Option<&'a NavExtent>,
-    bar: &'a ProgressBar,
+    bar: &'a dyn Progress,
     reported: u64,
 }
 
@@ -186,7 +186,7 @@ impl CheckedPlots<'_> {
 /// Groups the validated plots of every radar (`sources`, in radar order) by time and track and
 /// counts what the survey reports.
 fn count<S: Source<Item = Plot, Error = InputError>>(
-    cfg: &EstimateConfig,
+    cfg: &Config,
     sources: Vec<S>,
     navigation: &[Option<NavExtent>],
     extents: &[NavExtent],
@@ -300,9 +300,9 @@ fn covered(nav: &NavExtent, p: &Plot, file: &str, header: &str) -> Result<(), In
 
 /// Pass 1: validates the whole recording and pairs it by time (see the module docs). Notices
 /// (extra columns, unpaired plots) go to stderr.
-pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
+pub fn survey(cfg: &Config, ui: &dyn Reporter) -> Result<Survey, InputError> {
     let bytes = total_bytes(cfg);
-    let bar = ui.bar(bytes, "checking", "bytes", bytes >= PROGRESS_MIN_BYTES);
+    let bar = &*ui.progress(bytes, "checking", Unit::Bytes, bytes >= PROGRESS_MIN_BYTES);
     let inputs = Arc::new(Inputs::new(cfg)?);
     // Navigation first (every file at once, each once), so that plot times can be checked
     // against it.
@@ -318,7 +318,6 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
         let jobs: Vec<_> = distinct
             .iter()
             .map(|input| {
-                let bar = &bar;
                 let inputs = &inputs;
                 s.spawn(move || survey_navigation(inputs, input, ui, bar))
             })
@@ -354,7 +353,7 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
                 let mut c = CheckedPlots {
                     reader,
                     nav: nav.as_ref(),
-                    bar: &bar,
+                    bar,
                     reported: 0,
                 };
                 stream::spawn(s, move || c.next())
@@ -369,7 +368,7 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
             utc_times,
         )
     });
-    bar.finish_and_clear();
+    bar.finish();
     reported(cfg, result?, ui)
 }
 
@@ -378,9 +377,9 @@ pub fn survey(cfg: &EstimateConfig, ui: &Ui) -> Result<Survey, InputError> {
 /// `registration_recording::rows`); here every plot time is checked against its navigation,
 /// and the plots are grouped and counted as [`survey`] does for files.
 pub fn survey_memory(
-    cfg: &EstimateConfig,
+    cfg: &Config,
     radars: Vec<RadarRecording>,
-    ui: &Ui,
+    ui: &dyn Reporter,
 ) -> Result<Survey, InputError> {
     let mut extents = Vec::new();
     let mut navigation = Vec::with_capacity(radars.len());
@@ -434,7 +433,7 @@ pub fn survey_memory(
 }
 
 /// A counted survey, refused if it has no pairs; its findings and unpaired plots said.
-fn reported(cfg: &EstimateConfig, survey: Survey, ui: &Ui) -> Result<Survey, InputError> {
+fn reported(cfg: &Config, survey: Survey, ui: &dyn Reporter) -> Result<Survey, InputError> {
     if cfg.timing != crate::config::Timing::Paired {
         for f in &survey.findings {
             ui.warn(f);
@@ -534,9 +533,9 @@ pub fn located_plots(survey: &Survey, radar: usize) -> Result<LocatedPlots, Inpu
 /// Pass 2: calls `f(epoch index, event)` for every epoch (and unpaired plot) in time order,
 /// with a progress bar of `survey.pairs` epochs labelled `what`.
 pub fn for_each_epoch(
-    cfg: &EstimateConfig,
+    cfg: &Config,
     survey: &Survey,
-    ui: &Ui,
+    ui: &dyn Reporter,
     what: &str,
     mut f: impl FnMut(u64, Event<'_>) -> Result<(), Error>,
 ) -> Result<(), Error> {
@@ -545,10 +544,10 @@ pub fn for_each_epoch(
         producers.push(located_plots(survey, i)?);
     }
     let noise: Vec<MeasurementNoise> = cfg.radars.iter().map(|r| r.noise).collect();
-    let bar = ui.bar(
+    let bar = &*ui.progress(
         survey.pairs,
         what,
-        "pairs",
+        Unit::Pairs,
         total_bytes(cfg) >= PROGRESS_MIN_BYTES,
     );
     let result = std::thread::scope(|s| -> Result<(), Error> {
@@ -571,6 +570,6 @@ pub fn for_each_epoch(
             },
         )
     });
-    bar.finish_and_clear();
+    bar.finish();
     result
 }

@@ -1,11 +1,11 @@
 //! `residuals.csv` (every pair's NIS and misfit) and the pairs the outlier gate rejected.
 
 use super::Outcome;
-use crate::config::EstimateConfig;
+use crate::config::Config;
 use crate::error::Error;
 use crate::recording::{self, Survey};
+use crate::reporter::Reporter;
 use crate::text::toml_float;
-use crate::ui::Ui;
 use registration_estimators::Rejection;
 use registration_recording::{Event, NisBlocks};
 use std::fmt::Write as _;
@@ -21,9 +21,9 @@ pub const RESIDUALS_HEADER: &str = "pair,time_s,track,nis,misfit,dof,rejected\n"
 /// Writes `residuals.csv`, and returns the last pass's NIS in blocks for the figure (at most
 /// [`NIS_FIGURE_POINTS`] blocks, rejected pairs left out).
 pub(super) fn write_residuals(
-    cfg: &EstimateConfig,
+    cfg: &Config,
     o: &Outcome,
-    ui: &Ui,
+    ui: &dyn Reporter,
     path: &Path,
 ) -> Result<NisBlocks, Error> {
     let mut blocks = NisBlocks::new(o.history.nis.len() as u64, NIS_FIGURE_POINTS);
@@ -95,9 +95,9 @@ pub struct RejectedPair {
 
 /// The rejected pairs with their plots' lines (one more grouping pass, only if there are any).
 pub(super) fn rejected_pairs(
-    cfg: &EstimateConfig,
+    cfg: &Config,
     survey: &Survey,
-    ui: &Ui,
+    ui: &dyn Reporter,
     rejected: &[Rejection],
 ) -> Result<Vec<RejectedPair>, Error> {
     let mut out = Vec::with_capacity(rejected.len());

@@ -21,8 +21,8 @@ sigma_azimuth_deg = 0.5
 sigma_elevation_deg = 0.5
 "#;
 
-fn parse(text: &str) -> Result<EstimateConfig, InputError> {
-    EstimateConfig::from_toml_str(text, "rec/estimate.toml", Path::new("rec"))
+fn parse(text: &str) -> Result<Config, InputError> {
+    Config::from_toml_str(text, "rec/estimate.toml", Path::new("rec"))
 }
 
 #[test]

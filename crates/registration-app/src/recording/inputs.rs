@@ -1,7 +1,7 @@
 //! The recording's inputs: each file once, which radar reads which, and how its columns are
 //! written.
 
-use crate::config::{EstimateConfig, SiteInput};
+use crate::config::{Config, SiteInput};
 use crate::error::InputError;
 use registration_frames::Geodetic;
 use registration_recording::csvio::{Input, NavReader, PlotReader, STDIN, TableFormat};
@@ -54,7 +54,7 @@ fn identity(path: &Path) -> PathBuf {
 impl Inputs {
     /// The inputs of `cfg`. Two radars reading one plot file are refused (a plot belongs to one
     /// radar).
-    pub fn new(cfg: &EstimateConfig) -> Result<Self, InputError> {
+    pub fn new(cfg: &Config) -> Result<Self, InputError> {
         let mut files: Vec<Input> = Vec::new();
         let mut ids: Vec<PathBuf> = Vec::new();
         let mut formats: Vec<TableFormat> = Vec::new();

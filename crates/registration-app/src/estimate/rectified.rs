@@ -115,7 +115,7 @@ pub fn rectify_file(
     noise: &MeasurementNoise,
     centre: &EnuFrame,
     path: &Path,
-    bar: &indicatif::ProgressBar,
+    bar: &dyn crate::reporter::Progress,
 ) -> Result<u64, Error> {
     let file = std::fs::File::create(path).map_err(|e| Error::write(path, e))?;
     let mut w = std::io::BufWriter::with_capacity(1 << 17, file);

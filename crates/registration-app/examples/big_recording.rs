@@ -1,7 +1,7 @@
 //! Writes a large synthetic recording for timing `estimate`:
 //!
 //! ```sh
-//! cargo run --release -p registration-cli --example big_recording -- target/big 1000000 [own]
+//! cargo run --release -p registration-app --example big_recording -- target/big 1000000 [own]
 //! /usr/bin/time -v target/release/radar-registration estimate --config target/big/estimate.toml --out target/big-result
 //! ```
 //!

@@ -1,7 +1,7 @@
 //! Atomic output folders. Before any work, [`stage`] checks `--out` and creates a temporary folder
 //! `.NAME.partial-PID-XXXX` next to it (so that an unwritable place is found at once); the command
-//! writes into it, and [`Staged::write`] renames it into place. On error, and on Ctrl-C, the
-//! temporary folder is removed and the target is left as it was (absent, or the previous result).
+//! writes into it, and [`Staged::write`] renames it into place. On error, and on Ctrl-C (the
+//! caller's handler calls [`abandon_staged`]), the temporary folder is removed and the target is left as it was (absent, or the previous result).
 //!
 //! Concurrent runs into one `--out` take turns for the rename (a lock on `.NAME.lock`, removed
 //! after), so each succeeds and the last one's result stays. A run that died (killed, power cut)
@@ -9,6 +9,7 @@
 //! run into the same `--out` removes it.
 
 use crate::error::{Error, InputError};
+use crate::reporter::Reporter;
 use std::fs::{File, OpenOptions, TryLockError};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -24,16 +25,15 @@ fn staged_list() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
     STAGED.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// Makes Ctrl-C (and SIGTERM) remove this process's temporary folders before it exits with
-/// status 130.
-pub fn clean_up_on_interrupt() {
-    let _ = ctrlc::set_handler(|| {
-        for p in staged_list().iter() {
-            let _ = std::fs::remove_dir_all(p);
-        }
-        eprintln!("interrupted; nothing written");
-        std::process::exit(130);
-    });
+/// Removes this process's temporary output folders, then runs `then` (which may exit the process)
+/// while still holding their list, so that no folder is renamed into place after: what a Ctrl-C
+/// handler calls. A folder being renamed when the interrupt comes is whole before this runs.
+pub fn abandon_staged(then: impl FnOnce()) {
+    let list = staged_list();
+    for p in list.iter() {
+        let _ = std::fs::remove_dir_all(p);
+    }
+    then();
 }
 
 fn name_of(out: &Path) -> String {
@@ -63,7 +63,7 @@ fn same_file(_: &File, _: &Path) -> bool {
 }
 
 impl NameLock {
-    fn acquire(parent: &Path, out: &Path) -> std::io::Result<Self> {
+    fn acquire(parent: &Path, out: &Path, ui: &dyn Reporter) -> std::io::Result<Self> {
         let path = parent.join(format!(".{}.lock", name_of(out)));
         loop {
             let file = OpenOptions::new()
@@ -74,10 +74,10 @@ impl NameLock {
             match file.try_lock() {
                 Ok(()) => {}
                 Err(TryLockError::WouldBlock) => {
-                    eprintln!(
-                        "note: another run is writing {}; waiting for it",
+                    ui.note(&format!(
+                        "another run is writing {}; waiting for it",
                         out.display()
-                    );
+                    ));
                     file.lock()?;
                 }
                 Err(TryLockError::Error(e)) => return Err(e),
@@ -110,7 +110,7 @@ fn parent_of(out: &Path) -> PathBuf {
 /// longer locked, and a previous result renamed aside (`.NAME.old-PID`, put back when `out` is
 /// missing). The caller holds the name lock, which every rename into `out` and every creation of
 /// a temporary folder holds.
-fn remove_leftovers(parent: &Path, out: &Path) -> std::io::Result<()> {
+fn remove_leftovers(parent: &Path, out: &Path, ui: &dyn Reporter) -> std::io::Result<()> {
     let name = name_of(out);
     let (partial, old) = (format!(".{name}.partial-"), format!(".{name}.old-"));
     for entry in std::fs::read_dir(parent)?.flatten() {
@@ -124,18 +124,18 @@ fn remove_leftovers(parent: &Path, out: &Path) -> std::io::Result<()> {
             if owner.try_lock().is_ok() {
                 drop(owner);
                 std::fs::remove_dir_all(&path)?;
-                eprintln!(
-                    "note: removed {}, left by a run that did not finish",
+                ui.note(&format!(
+                    "removed {}, left by a run that did not finish",
                     path.display()
-                );
+                ));
             }
         } else if file_name.starts_with(&old) {
             if std::fs::symlink_metadata(out).is_err() {
                 std::fs::rename(&path, out)?;
-                eprintln!(
-                    "note: put back {}, moved aside by a run that did not finish",
+                ui.note(&format!(
+                    "put back {}, moved aside by a run that did not finish",
                     out.display()
-                );
+                ));
             } else {
                 std::fs::remove_dir_all(&path)?;
             }
@@ -146,8 +146,8 @@ fn remove_leftovers(parent: &Path, out: &Path) -> std::io::Result<()> {
 
 /// A temporary output folder next to its target, removed unless [`Staged::write`] renames it
 /// into place.
-#[derive(Debug)]
-pub struct Staged {
+pub struct Staged<'a> {
+    ui: &'a dyn Reporter,
     out: PathBuf,
     ours: Vec<String>,
     dir: PathBuf,
@@ -158,7 +158,7 @@ pub struct Staged {
 /// Before any work: checks that `out` can receive the output ([`check_target`]), removes what
 /// dead runs left, and creates the temporary folder (and `out`'s missing parents). An unwritable
 /// place is bad usage (exit code 2), named by `out`.
-pub fn stage(out: &Path, ours: &[&str]) -> Result<Staged, Error> {
+pub fn stage<'a>(out: &Path, ours: &[&str], ui: &'a dyn Reporter) -> Result<Staged<'a>, Error> {
     check_target(out, ours)?;
     let shown = out.display().to_string();
     let refuse = |what: &str, e: std::io::Error| -> Error {
@@ -179,6 +179,7 @@ pub fn stage(out: &Path, ours: &[&str]) -> Result<Staged, Error> {
         }
     }
     let mut staged = Staged {
+        ui,
         out: out.to_path_buf(),
         ours: ours.iter().map(|s| s.to_string()).collect(),
         dir: PathBuf::new(),
@@ -190,8 +191,8 @@ pub fn stage(out: &Path, ours: &[&str]) -> Result<Staged, Error> {
     let write_here = format!("write into the folder {}", parent.display());
     // Under the name lock: another run's clean-up must not find our folder before its `.owner`
     // is locked.
-    let _lock = NameLock::acquire(&parent, out).map_err(|e| refuse(&write_here, e))?;
-    remove_leftovers(&parent, out).map_err(|e| refuse(&write_here, e))?;
+    let _lock = NameLock::acquire(&parent, out, ui).map_err(|e| refuse(&write_here, e))?;
+    remove_leftovers(&parent, out, ui).map_err(|e| refuse(&write_here, e))?;
     let tmp = tempfile::Builder::new()
         .prefix(&format!(
             ".{}.partial-{}-",
@@ -208,7 +209,16 @@ pub fn stage(out: &Path, ours: &[&str]) -> Result<Staged, Error> {
     Ok(staged)
 }
 
-impl Staged {
+impl std::fmt::Debug for Staged<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Staged")
+            .field("out", &self.out)
+            .field("dir", &self.dir)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Staged<'_> {
     /// The temporary folder to write into.
     pub fn dir(&self) -> &Path {
         &self.dir
@@ -221,7 +231,7 @@ impl Staged {
         let ours: Vec<&str> = self.ours.iter().map(String::as_str).collect();
         let out = self.out.clone();
         let parent = parent_of(&out);
-        let _lock = NameLock::acquire(&parent, &out).map_err(|e| Error::write(&out, e))?;
+        let _lock = NameLock::acquire(&parent, &out, self.ui).map_err(|e| Error::write(&out, e))?;
         check_target(&out, &ours)?;
         let _ = std::fs::remove_file(self.dir.join(OWNER));
         self.owner = None;
@@ -249,7 +259,7 @@ impl Staged {
     }
 }
 
-impl Drop for Staged {
+impl Drop for Staged<'_> {
     fn drop(&mut self) {
         if self.dir.as_os_str().is_empty() {
             return;
@@ -313,9 +323,10 @@ pub fn check_target(out: &Path, ours: &[&str]) -> Result<(), Error> {
 pub fn write_atomically(
     out: &Path,
     ours: &[&str],
+    ui: &dyn Reporter,
     write: impl FnOnce(&Path) -> Result<(), Error>,
 ) -> Result<(), Error> {
-    stage(out, ours)?.write(write)
+    stage(out, ours, ui)?.write(write)
 }
 
 #[cfg(test)]
@@ -326,18 +337,18 @@ mod tests {
     fn writes_replaces_and_refuses_foreign_folders() {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("result");
-        write_atomically(&out, &["a.txt"], |t| {
+        write_atomically(&out, &["a.txt"], &crate::Quiet, |t| {
             std::fs::write(t.join("a.txt"), "1").map_err(|e| Error::write(t, e))
         })
         .unwrap();
         assert_eq!(std::fs::read_to_string(out.join("a.txt")).unwrap(), "1");
-        write_atomically(&out, &["a.txt"], |t| {
+        write_atomically(&out, &["a.txt"], &crate::Quiet, |t| {
             std::fs::write(t.join("a.txt"), "2").map_err(|e| Error::write(t, e))
         })
         .unwrap();
         assert_eq!(std::fs::read_to_string(out.join("a.txt")).unwrap(), "2");
         // A failing write leaves the previous result and no temporary folder.
-        let r = write_atomically(&out, &["a.txt"], |t| {
+        let r = write_atomically(&out, &["a.txt"], &crate::Quiet, |t| {
             std::fs::write(t.join("a.txt"), "3").unwrap();
             Err(Error::Failure("boom".into()))
         });
