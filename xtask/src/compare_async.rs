@@ -23,7 +23,7 @@ fn write(sc: &Scenario, c: &AsyncComparison, seconds: f64, dir: &Path) -> Res<()
     let fin = c.times_s.len() - 1;
     let show = |k: usize, x: f64| c.components[k].unit().display(x);
     let clock_keys: Vec<String> = (0..c.contenders[0].clock_rmse[fin].len())
-        .map(|i| format!("time_offset_{}_s", i + 2))
+        .map(|i| registration_estimators::clock_offset_key(i + 1))
         .collect();
     let mut estimators = serde_json::Map::new();
     for e in &c.contenders {
@@ -135,10 +135,11 @@ fn figure(c: &AsyncComparison, dir: &Path) -> Res<String> {
                 let comp = &c.components[k];
                 format!("{} ({})", comp.symbol(), comp.key())
             } else {
+                let radar = k - c.components.len() + 1;
                 format!(
-                    "δt{} (time_offset_{}_s)",
-                    k - c.components.len() + 2,
-                    k - c.components.len() + 2
+                    "δt{} ({})",
+                    radar + 1,
+                    registration_estimators::clock_offset_key(radar)
                 )
             },
             y_label: "RMSE / bound".into(),

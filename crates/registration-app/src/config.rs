@@ -25,7 +25,8 @@
 //! units = { time = "iso8601", range = "km", angles = "deg" }           # "s", "unix_s", "iso8601";
 //!                                                                      # "m", "km", "nmi"; "deg", "rad"
 //! filter = { quality = "OK" }    # keep only the rows whose column holds this value
-//! time_offset_s = 1.7            # added to every plot time (a known clock offset)
+//! clock_offset_s = 1.7           # a known clock offset: the radar's clock minus true time,
+//!                                # subtracted from every plot time
 //! navigation_columns = { lat = "latitude" }  # the same for the navigation file (time, lat,
 //! navigation_units = { height = "ft" }       # lon, height; "m" or "ft")
 //!
@@ -118,6 +119,8 @@ struct RawRadar {
     columns: Option<Spanned<TextMap>>,
     units: Option<Spanned<TextMap>>,
     filter: Option<Spanned<TextMap>>,
+    clock_offset_s: Option<Spanned<f64>>,
+    /// The old name of `clock_offset_s`, with the opposite sign: refused with the new key's value.
     time_offset_s: Option<Spanned<f64>>,
     navigation_columns: Option<Spanned<TextMap>>,
     navigation_units: Option<Spanned<TextMap>>,
@@ -175,7 +178,7 @@ pub struct RadarInput {
     /// The measurement noise σ.
     pub noise: MeasurementNoise,
     /// How the plot file's columns are written (`columns`, `units`, `filter`,
-    /// `time_offset_s`).
+    /// `clock_offset_s`).
     pub plot_format: TableFormat,
     /// How the navigation file's columns are written (`navigation_columns`, ...).
     pub nav_format: TableFormat,
@@ -460,17 +463,29 @@ impl Config {
                     .collect::<Vec<_>>(),
             )?;
             if let Some(t) = &r.time_offset_s {
+                return Err(bad(
+                    t.span(),
+                    &format!("{name}.time_offset_s"),
+                    format!(
+                        "time_offset_s (a correction added to the plot times) is now \
+                         clock_offset_s, the radar's clock minus true time, with the opposite \
+                         sign (the sign of every bias): write clock_offset_s = {}",
+                        crate::text::toml_float(-t.get_ref())
+                    ),
+                ));
+            }
+            if let Some(t) = &r.clock_offset_s {
                 if !t.get_ref().is_finite() {
                     return Err(bad(
                         t.span(),
-                        &format!("{name}.time_offset_s"),
+                        &format!("{name}.clock_offset_s"),
                         format!(
                             "a clock offset must be a finite number of seconds, got {}",
                             t.get_ref()
                         ),
                     ));
                 }
-                plot_format.time_offset_s = *t.get_ref();
+                plot_format.clock_offset_s = *t.get_ref();
             }
             let nav_format = table(
                 &r.navigation_columns,

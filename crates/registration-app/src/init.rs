@@ -33,8 +33,9 @@ pub struct InitArgs {
     pub plots: Vec<PathBuf>,
     /// Each radar's navigation file or `site:LAT,LON,H`, in the same order.
     pub navigation: Vec<String>,
-    /// Known clock offsets per radar, seconds (empty: none given).
-    pub time_offsets_s: Vec<f64>,
+    /// Known clock offsets per radar, seconds: each radar's clock minus true time (empty: none
+    /// given).
+    pub clock_offsets_s: Vec<f64>,
     /// The configuration to write.
     pub out: PathBuf,
     /// Whether an existing `out` may be replaced.
@@ -140,20 +141,20 @@ pub fn run(args: &InitArgs, ui: &dyn Reporter) -> Result<Initialised, Error> {
         )
         .into());
     }
-    if !(args.time_offsets_s.is_empty() || args.time_offsets_s.len() == n) {
+    if !(args.clock_offsets_s.is_empty() || args.clock_offsets_s.len() == n) {
         return Err(InputError::file(
-            "--time-offset-s",
+            "--clock-offset-s",
             format!(
-                "{n} --plots but {} --time-offset-s: give none, or one per radar in order (0 for \
+                "{n} --plots but {} --clock-offset-s: give none, or one per radar in order (0 for \
                  a radar whose clock is right)",
-                args.time_offsets_s.len()
+                args.clock_offsets_s.len()
             ),
         )
         .into());
     }
-    if let Some(t) = args.time_offsets_s.iter().find(|t| !t.is_finite()) {
+    if let Some(t) = args.clock_offsets_s.iter().find(|t| !t.is_finite()) {
         return Err(InputError::file(
-            "--time-offset-s",
+            "--clock-offset-s",
             format!("a clock offset must be a finite number of seconds, got {t}"),
         )
         .into());
@@ -258,8 +259,8 @@ pub fn run(args: &InitArgs, ui: &dyn Reporter) -> Result<Initialised, Error> {
     // the median over the plots looked at, known clock offsets applied): every plot at its
     // own time. `Some(the mismatch)` then.
     let shifted = |i: usize| -> Vec<f64> {
-        let dt = args.time_offsets_s.get(i).copied().unwrap_or(0.0);
-        plots[i].times_s.iter().map(|t| t + dt).collect()
+        let clock_s = args.clock_offsets_s.get(i).copied().unwrap_or(0.0);
+        plots[i].times_s.iter().map(|t| t - clock_s).collect()
     };
     let reference = shifted(0);
     let own = (1..n)
@@ -324,19 +325,21 @@ pub fn run(args: &InitArgs, ui: &dyn Reporter) -> Result<Initialised, Error> {
             toml_path(&relative_to(&args.plots[i], &dir))?
         );
         table_keys(&mut s, &plots[i], "");
-        match args.time_offsets_s.get(i) {
+        match args.clock_offsets_s.get(i) {
             Some(t) => {
                 let _ = writeln!(
                     s,
-                    "time_offset_s = {}  # from --time-offset-s: added to every plot time",
+                    "clock_offset_s = {}  # from --clock-offset-s: the radar's clock minus true \
+                     time, subtracted from every plot time",
                     toml_float(*t)
                 );
             }
             None => {
                 let _ = writeln!(
                     s,
-                    "# time_offset_s = 0.0  # a known clock offset, seconds, added to every plot \
-                     time (a clock 1.7 s late: 1.7)"
+                    "# clock_offset_s = 0.0  # a known clock offset, seconds: the radar's clock \
+                     minus true time (plots stamped 1.7 s after the truth: 1.7), subtracted from \
+                     every plot time"
                 );
             }
         }

@@ -160,9 +160,9 @@ impl ClockOffset {
         self.sigma_s > INSEPARABLE_RATIO * self.sigma_alone_s
     }
 
-    /// Its key, `time_offset_N_s`.
+    /// Its key, `time_offset_N_s` ([`registration_estimators::clock_offset_key`]).
     pub fn key(&self) -> String {
-        format!("time_offset_{}_s", self.radar + 1)
+        registration_estimators::clock_offset_key(self.radar)
     }
 }
 

@@ -259,14 +259,14 @@ fn settings(s: &mut String, cfg: &Config, o: &Outcome) {
         };
         let _ = writeln!(
             s,
-            "radar{} = {{ name = {}, plots = {}, {nav}, sigma_range_m = {}, sigma_azimuth_deg = {}, sigma_elevation_deg = {}, time_offset_s = {} }}",
+            "radar{} = {{ name = {}, plots = {}, {nav}, sigma_range_m = {}, sigma_azimuth_deg = {}, sigma_elevation_deg = {}, clock_offset_s = {} }}",
             i + 1,
             toml_string(&r.name),
             toml_string(&r.plots_file),
             toml_float(r.noise.range_m()),
             toml_float(degrees(r.noise.azimuth_rad())),
             toml_float(degrees(r.noise.elevation_rad())),
-            toml_float(r.plot_format.time_offset_s)
+            toml_float(r.plot_format.clock_offset_s)
         );
     }
 }

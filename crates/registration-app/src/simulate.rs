@@ -5,7 +5,8 @@ use crate::error::{Error, InputError};
 use crate::output;
 use crate::reporter::Reporter;
 use crate::text::toml_float;
-use registration_sim::{RadarSpec, RadarTiming, Scenario, ScenarioError, SimError};
+use registration_estimators::{Component, ComponentKind, KindSpec, clock_offset_key};
+use registration_sim::{Scenario, ScenarioError, SimError};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -268,65 +269,49 @@ pub fn estimate_toml(sc: &Scenario, model: &str) -> String {
             let _ = writeln!(
                 s,
                 "# This radar's clock is {} s off true time (truth.toml); to correct it:\n\
-                 # time_offset_s = {}",
+                 # clock_offset_s = {}",
                 toml_float(offset),
-                toml_float(-offset)
+                toml_float(offset)
             );
         }
     }
     s
 }
 
-fn truth_section(s: &mut String, name: &str, r: &RadarSpec, timing: &RadarTiming) {
-    let _ = writeln!(s, "\n[{name}]");
-    let merged = ("azimuth_minus_yaw_deg", r.azimuth_offset_deg - r.yaw_deg);
-    for (k, v) in r.bias_fields().into_iter().chain([merged]) {
-        let _ = writeln!(s, "{k} = {}", toml_float(v));
+/// Radar `i`'s true biases keyed as `biases.toml`'s `[estimates]` (same key, unit and sign): every
+/// component kind of the table, each a combination of the scenario's values in their display
+/// units (`Δθ − Δφ` to first order), and for radars 2.. the clock offset relative to radar 1's.
+fn truth_biases(s: &mut String, i: usize, sc: &Scenario, clocks_s: &[f64]) {
+    let fields = sc.ships[i].radar.bias_fields();
+    let _ = writeln!(s, "\n[radar{}]  # {}", i + 1, one_line(&sc.ships[i].name));
+    for spec in KindSpec::all() {
+        let value: f64 = spec
+            .truth
+            .iter()
+            .map(|(p, c)| c * fields[*p as usize].1)
+            .sum();
+        let c = Component::new(spec.kind, i);
+        let _ = writeln!(s, "{} = {}  # {}", c.key(), toml_float(value), c.symbol());
     }
-    let _ = writeln!(
-        s,
-        "time_offset_s = {}  # the clock's bias: plot time = true time + time_offset_s \
-         (estimate's key of that name is the correction, its negative)",
-        toml_float(timing.clock_offset_s)
-    );
-    let _ = writeln!(
-        s,
-        "# Timing: scans at true times first_scan_s + k period_s, each plot reported with \
-         detection_probability, in the radar's clock (true time + clock_offset_s)."
-    );
-    for (k, v) in [
-        ("period_s", timing.period_s),
-        ("first_scan_s", timing.first_scan_s),
-        ("detection_probability", timing.detection_probability),
-        ("clock_offset_s", timing.clock_offset_s),
-    ] {
-        let _ = writeln!(s, "{k} = {}", toml_float(v));
-    }
-    // Validated scenarios always give a sensor model; an invalid one has no exact equivalent.
-    if let Ok(radar) = r.radar() {
-        let m = registration_sensor::merged_equivalent(radar.offset.azimuth_rad(), &radar.attitude);
+    if i > 0 {
         let _ = writeln!(
             s,
-            "\n# The merged model's exact equivalent (the rotation vector of the platform's rotation):\n\
-             # what a model with azimuth_minus_yaw, pitch and roll estimates (first order: the above).\n\
-             [{name}.merged]"
+            "{} = {}  # its clock minus radar 1's (what clock_offsets = true estimates)",
+            clock_offset_key(i),
+            toml_float(clocks_s[i] - clocks_s[0])
         );
-        for (k, v) in [
-            ("azimuth_minus_yaw_deg", m.azimuth_minus_yaw_rad),
-            ("pitch_deg", m.pitch_rad),
-            ("roll_deg", m.roll_rad),
-        ] {
-            let _ = writeln!(s, "{k} = {}", toml_float(v.to_degrees()));
-        }
     }
 }
 
-/// The `truth.toml` of a simulated recording: each radar's true biases, units in the key names.
+/// The `truth.toml` of a simulated recording: each radar's true biases under the keys of
+/// `biases.toml` (`[radarN]`), the merged model's exact equivalent (`[merged.radarN]`) and
+/// each radar's timing (`[timing.radarN]`).
 pub fn truth_toml(sc: &Scenario) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "# The true biases of the simulated recording (measured = true + bias)."
+        "# The true biases of the simulated recording (measured = true + bias), under the keys,\n\
+         # units and signs of biases.toml's [estimates]."
     );
     let _ = writeln!(s, "scenario = {}", toml_string(&sc.name));
     if i64::try_from(sc.seed).is_ok() {
@@ -337,8 +322,57 @@ pub fn truth_toml(sc: &Scenario) -> String {
     let _ = writeln!(s, "run = 0");
     let _ = writeln!(s, "scans = {}", sc.scans);
     let _ = writeln!(s, "period_s = {}", toml_float(sc.period_s));
-    for ((i, ship), timing) in sc.ships.iter().enumerate().zip(sc.timings()) {
-        truth_section(&mut s, &format!("radar{}", i + 1), &ship.radar, &timing);
+    let timings = sc.timings();
+    let clocks_s: Vec<f64> = timings.iter().map(|t| t.clock_offset_s).collect();
+    for i in 0..sc.ships.len() {
+        truth_biases(&mut s, i, sc, &clocks_s);
+    }
+    for (i, ship) in sc.ships.iter().enumerate() {
+        // Validated scenarios always give a sensor model; an invalid one has no exact equivalent.
+        let Ok(radar) = ship.radar.radar() else {
+            continue;
+        };
+        let m = registration_sensor::merged_equivalent(radar.offset.azimuth_rad(), &radar.attitude);
+        let _ = writeln!(
+            s,
+            "\n# Radar {}: the merged model's exact equivalent (the rotation vector of the platform's\n\
+             # rotation), what a model with azimuth_minus_yaw, pitch and roll together estimates\n\
+             # (first order: the values in [radar{}]).\n\
+             [merged.radar{}]",
+            i + 1,
+            i + 1,
+            i + 1
+        );
+        for (kind, v) in [
+            (ComponentKind::AzimuthMinusYaw, m.azimuth_minus_yaw_rad),
+            (ComponentKind::Pitch, m.pitch_rad),
+            (ComponentKind::Roll, m.roll_rad),
+        ] {
+            let _ = writeln!(
+                s,
+                "{} = {}",
+                Component::new(kind, i).key(),
+                toml_float(v.to_degrees())
+            );
+        }
+    }
+    for (i, t) in timings.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "\n# Radar {}: scans at true times first_scan_s + k period_s, each plot reported with\n\
+             # detection_probability, in the radar's clock (true time + clock_offset_s).\n\
+             [timing.radar{}]",
+            i + 1,
+            i + 1
+        );
+        for (k, v) in [
+            ("period_s", t.period_s),
+            ("first_scan_s", t.first_scan_s),
+            ("detection_probability", t.detection_probability),
+            ("clock_offset_s", t.clock_offset_s),
+        ] {
+            let _ = writeln!(s, "{k} = {}", toml_float(v));
+        }
     }
     s
 }

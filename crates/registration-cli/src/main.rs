@@ -70,7 +70,8 @@ The configuration (TOML; unknown keys are refused; paths relative to it):
   units = { time = \"iso8601\", range = \"km\", angles = \"rad\" }  # time: s, unix_s, iso8601;
                               # range: m, km, nmi; angles (azimuth, elevation): deg, rad
   filter = { quality = \"OK\" } # keep only rows whose column holds this value
-  time_offset_s = 1.7         # added to every plot time (a known clock offset)
+  clock_offset_s = 1.7        # a known clock offset: the radar's clock minus true time
+                              # (plots stamped 1.7 s late), subtracted from every plot time
   navigation_columns = { lat = \"latitude\" }  # the same for the navigation file
   navigation_units = { height = \"ft\" }       # (time, lat, lon, height: m, ft)
   [radar2]                    # the same keys
@@ -130,9 +131,9 @@ filter, since which value marks the good rows is not guessed; a navigation file 
 log (lines starting with `$`, checksums checked; height = GGA altitude + geoid separation,
 ellipsoidal) or a table (lat, lon, height). Not inferred: the noise sigmas (placeholders 50 m,
 0.5 deg, 0.5 deg are written, with a warning: set them from the radars' specifications), clock
-offsets (give --time-offset-s), which flag value is good, km against nautical miles without a
+offsets (give --clock-offset-s), which flag value is good, km against nautical miles without a
 suffix. Timing: radars whose plots are a median more than a tenth of the pairing tolerance from
-radar 1's nearest plot time (the rows looked at, --time-offset-s applied) do not scan together;
+radar 1's nearest plot time (the rows looked at, --clock-offset-s applied) do not scan together;
 then timing = \"own\" is written (every plot at its own time) instead of pairing_tolerance_s.
 The recording is then checked as `estimate` checks it; its unit warnings are printed.
 
@@ -142,7 +143,7 @@ written through a temporary and renamed; an existing --out is replaced only with
 
 Example:
   radar-registration init --plots r1.csv --plots r2.csv --navigation ship1.nmea \\
-      --navigation ship2.nmea --time-offset-s 0 --time-offset-s 1.7 --out estimate.toml
+      --navigation ship2.nmea --clock-offset-s 0 --clock-offset-s 1.7 --out estimate.toml
   radar-registration estimate --config estimate.toml --out result --compare";
 
 const OBSERVABILITY_HELP: &str = "\
@@ -195,13 +196,14 @@ enum Command {
             required = true
         )]
         navigation: Vec<String>,
-        /// A known clock offset per radar, seconds, added to its plot times (one per --plots).
+        /// A known clock offset per radar, seconds: its clock minus true time (plots stamped
+        /// late: positive), subtracted from its plot times (one per --plots).
         #[arg(
-            long = "time-offset-s",
+            long = "clock-offset-s",
             value_name = "S",
             allow_negative_numbers = true
         )]
-        time_offset_s: Vec<f64>,
+        clock_offset_s: Vec<f64>,
         /// The configuration file to write.
         #[arg(long, value_name = "FILE", default_value = "estimate.toml")]
         out: PathBuf,
@@ -262,14 +264,14 @@ fn run(cli: Cli) -> Result<ExitCode, Error> {
         Command::Init {
             plots,
             navigation,
-            time_offset_s,
+            clock_offset_s,
             out,
             force,
         } => {
             let args = init::InitArgs {
                 plots,
                 navigation,
-                time_offsets_s: time_offset_s,
+                clock_offsets_s: clock_offset_s,
                 out: out.clone(),
                 force,
             };

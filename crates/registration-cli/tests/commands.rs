@@ -155,18 +155,23 @@ fn simulate_writes_a_recording_ready_for_estimate() {
     );
     let truth = toml_file(&rec.join("truth.toml"));
     assert_eq!(truth["seed"].as_integer(), Some(9));
-    for r in ["radar1", "radar2"] {
+    for n in [1, 2] {
         for (k, v) in [
-            ("range_offset_m", 300.0),
-            ("range_gain", 0.01),
-            ("azimuth_offset_deg", 2.0),
-            ("elevation_offset_deg", 2.0),
-            ("yaw_deg", 2.0),
-            ("pitch_deg", 1.0),
-            ("roll_deg", 1.0),
-            ("azimuth_minus_yaw_deg", 0.0),
+            ("range_offset_N_m", 300.0),
+            ("range_gain_N", 0.01),
+            ("azimuth_N_deg", 2.0),
+            ("elevation_N_deg", 2.0),
+            ("yaw_N_deg", 2.0),
+            ("pitch_N_deg", 1.0),
+            ("roll_N_deg", 1.0),
+            ("azimuth_minus_yaw_N_deg", 0.0),
         ] {
-            assert_eq!(truth[r][k].as_float(), Some(v), "{r}.{k}");
+            let k = k.replace('N', &n.to_string());
+            assert_eq!(
+                truth[&format!("radar{n}")][&k].as_float(),
+                Some(v),
+                "radar{n}.{k}"
+            );
         }
     }
     let config = toml_file(&rec.join("estimate.toml"));

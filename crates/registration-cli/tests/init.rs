@@ -112,10 +112,10 @@ fn a_logger_recording_through_init_gives_the_estimates_of_plain_csv() {
         &[&logs.join("r1.log.csv"), &logs.join("r2.log.csv")],
         &[&logs.join("ship1.nmea"), &logs.join("ship2.nmea")],
         &[
-            "--time-offset-s",
+            "--clock-offset-s",
             "0",
-            "--time-offset-s",
-            "1.7",
+            "--clock-offset-s",
+            "-1.7",
             "--out",
             p(&cfg),
         ],
@@ -149,7 +149,7 @@ fn a_logger_recording_through_init_gives_the_estimates_of_plain_csv() {
         "plots = \"logs/r1.log.csv\"",
         "columns = { time = \"time\" }\nunits = { time = \"iso8601\" }",
         "# range: `range_km` in km: the header's unit suffix",
-        "time_offset_s = 1.7  # from --time-offset-s",
+        "clock_offset_s = -1.7  # from --clock-offset-s",
         "navigation = \"logs/ship2.nmea\"",
         "sigma_range_m = 50.0",
     ] {
@@ -252,10 +252,16 @@ fn init_on_a_simulated_recording_gives_the_simulators_estimates() {
         stderr(&o)
     );
     assert_eq!(std::fs::read(rec.join("estimate.toml")).unwrap(), before);
-    let o = in_rec(&["--force", "--time-offset-s", "0", "--time-offset-s", "-0.5"]);
+    let o = in_rec(&[
+        "--force",
+        "--clock-offset-s",
+        "0",
+        "--clock-offset-s",
+        "0.5",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let t = toml_file(&rec.join("estimate.toml"));
-    assert_eq!(t["radar2"]["time_offset_s"].as_float(), Some(-0.5));
+    assert_eq!(t["radar2"]["clock_offset_s"].as_float(), Some(0.5));
     assert!(
         !listing(&rec).iter().any(|f| f.contains("partial")),
         "{:?}",
@@ -403,14 +409,14 @@ fn bad_inputs_are_refused_and_nothing_is_written() {
         &n,
         "--navigation",
         &n,
-        "--time-offset-s",
+        "--clock-offset-s",
         "1",
         "--out",
         p(&out),
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        stderr(&o).contains("2 --plots but 1 --time-offset-s"),
+        stderr(&o).contains("2 --plots but 1 --clock-offset-s"),
         "{}",
         stderr(&o)
     );

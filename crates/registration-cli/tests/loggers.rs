@@ -67,7 +67,7 @@ fn a_logger_recording_needs_no_converter() {
             "\"r2.log.csv\"\nfilter = { quality = \"OK\" }\n\
              columns = { time = \"stamp\", range = \"rng\", azimuth = \"az\", elevation = \"el\", track = \"tid\" }\n\
              units = { time = \"iso8601\", range = \"km\", angles = \"deg\" }\n\
-             time_offset_s = 1.7",
+             clock_offset_s = -1.7",
         )
         .replace("ship1_nav.csv", "ship1.log.csv")
         .replace("ship2_nav.csv", "ship2.log.csv");
@@ -115,7 +115,7 @@ fn a_logger_recording_needs_no_converter() {
     let no_offset = write(
         &rec,
         "no-offset.toml",
-        &cfg.replace("time_offset_s = 1.7", ""),
+        &cfg.replace("clock_offset_s = -1.7", ""),
     );
     let o = run_estimate(&no_offset, &dir.path().join("x"));
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
@@ -170,8 +170,14 @@ fn bad_column_maps_are_refused_at_their_keys() {
             "missing column `rng` (columns.range",
         ),
         (
-            "time_offset_s = nan",
+            "clock_offset_s = nan",
             "a clock offset must be a finite number",
+        ),
+        // The old key, a correction of the opposite sign: refused with the new key's value.
+        (
+            "time_offset_s = 1.7",
+            "is now clock_offset_s, the radar's clock minus true time, with the opposite sign \
+             (the sign of every bias): write clock_offset_s = -1.7",
         ),
         (
             "navigation_units = { height = \"km\" }",

@@ -1,6 +1,6 @@
 //! `estimate` with `timing = "own"` (every plot at its own time, the joint smoother) on
 //! recordings `simulate` writes of radars that do not scan together, end to end through the
-//! command line (issue 12's criteria).
+//! command line.
 
 mod common;
 
@@ -344,4 +344,46 @@ fn observability_with_every_plot_at_its_own_time() {
         out.contains("  Δθ1 + Δφ1") && out.contains("  Δθ2 + Δφ2"),
         "{out}"
     );
+}
+
+/// `truth.toml` names every bias as `biases.toml` does: each model's estimates (and the clock
+/// offset) are keys of truth.toml's `[radarN]` tables, and the models together use every one of
+/// them. The values' signs are checked by the tests above, which compare key with key.
+#[test]
+fn truth_toml_keys_are_biases_toml_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(scenario_file("async-three-targets.toml")).unwrap();
+    let scenario = write(
+        dir.path(),
+        "clock.toml",
+        &format!("{text}\nclock_offset_s = 0.8\n"),
+    );
+    let mut used = std::collections::BTreeSet::new();
+    let mut truth_keys = std::collections::BTreeSet::new();
+    for model in ["obem", "merged", "aam"] {
+        let rec = common::simulate(&dir.path().join(model), &scenario, 2, model);
+        let out = dir.path().join(model).join("out");
+        common::estimate(&rec.join("estimate.toml"), &out);
+        let truth = common::toml_file(&rec.join("truth.toml"));
+        let biases = common::toml_file(&out.join("biases.toml"));
+        for n in [1, 2] {
+            let table = truth[&format!("radar{n}")].as_table().unwrap();
+            truth_keys.extend(table.keys().cloned());
+        }
+        for key in biases["estimates"].as_table().unwrap().keys() {
+            let radar = registration_estimators::Component::from_key(key)
+                .map(|c| c.radar)
+                .or_else(|| registration_estimators::clock_offset_radar(key))
+                .unwrap_or_else(|| panic!("{key} is no component"))
+                + 1;
+            let table = truth[&format!("radar{radar}")].as_table().unwrap();
+            assert!(
+                table.contains_key(key),
+                "{model}: {key} not in truth.toml [radar{radar}]"
+            );
+            used.insert(key.clone());
+        }
+    }
+    assert!(used.contains("time_offset_2_s"), "{used:?}");
+    assert_eq!(used, truth_keys);
 }

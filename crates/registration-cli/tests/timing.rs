@@ -99,13 +99,14 @@ fn simulate_writes_asynchronous_radars_and_estimate_reads_them() {
     }
     let truth = toml_file(&rec.join("truth.toml"));
     for (r, period, first) in [("radar1", 4.0, 0.0), ("radar2", 6.0, 1.7)] {
-        let t = &truth[r];
+        let t = &truth["timing"][r];
         assert_eq!(t["period_s"].as_float(), Some(period));
         assert_eq!(t["first_scan_s"].as_float(), Some(first));
         assert_eq!(t["detection_probability"].as_float(), Some(1.0));
         assert_eq!(t["clock_offset_s"].as_float(), Some(0.0));
-        assert_eq!(t["time_offset_s"].as_float(), Some(0.0));
     }
+    assert_eq!(truth["radar2"]["time_offset_2_s"].as_float(), Some(0.0));
+    assert!(truth["radar1"].get("time_offset_1_s").is_none());
     // Paired by nearest time instead (the comment's alternative): every plot of radar 2 finds
     // one of radar 1 within 2 s but the last (799.7 s; radar 1's last is at 796 s).
     let paired = text
@@ -164,7 +165,7 @@ fn simulate_writes_missed_detections_of_three_targets() {
     }
     let truth = toml_file(&rec.join("truth.toml"));
     assert_eq!(
-        truth["radar2"]["detection_probability"].as_float(),
+        truth["timing"]["radar2"]["detection_probability"].as_float(),
         Some(0.7)
     );
 }
@@ -205,11 +206,18 @@ fn simulate_writes_a_clock_offset_into_the_plot_times_and_truth() {
         std::fs::read(shifted.join("radar1_plots.csv")).unwrap()
     );
     let truth = toml_file(&shifted.join("truth.toml"));
-    assert_eq!(truth["radar2"]["time_offset_s"].as_float(), Some(0.8));
-    assert_eq!(truth["radar2"]["clock_offset_s"].as_float(), Some(0.8));
-    assert_eq!(truth["radar1"]["time_offset_s"].as_float(), Some(0.0));
+    // The bias's sign: radar 2's plot times are 0.8 s late, and so its clock offset.
+    assert_eq!(truth["radar2"]["time_offset_2_s"].as_float(), Some(0.8));
+    assert_eq!(
+        truth["timing"]["radar2"]["clock_offset_s"].as_float(),
+        Some(0.8)
+    );
+    assert_eq!(
+        truth["timing"]["radar1"]["clock_offset_s"].as_float(),
+        Some(0.0)
+    );
     let config = std::fs::read_to_string(shifted.join("estimate.toml")).unwrap();
-    assert!(config.contains("# time_offset_s = -0.8"), "{config}");
+    assert!(config.contains("# clock_offset_s = 0.8"), "{config}");
 }
 
 #[test]

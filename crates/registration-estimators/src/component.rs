@@ -370,6 +370,23 @@ impl Component {
     }
 }
 
+/// The key of radar `radar`'s (0-based, at least 1) clock offset, `time_offset_N_s`: its clock
+/// minus radar 1's, seconds, so that its plot times are the true times plus the offset (the sign
+/// of every other bias: measured = true + bias). The joint smoother estimates it as one more
+/// component; `biases.toml` and `truth.toml` key it so.
+pub fn clock_offset_key(radar: usize) -> String {
+    format!("time_offset_{}_s", radar + 1)
+}
+
+/// The radar (0-based) of a key written by [`clock_offset_key`], if it is one.
+pub fn clock_offset_radar(key: &str) -> Option<usize> {
+    let digits = key.strip_prefix("time_offset_")?.strip_suffix("_s")?;
+    if digits.is_empty() || digits.starts_with('0') || !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    digits.parse::<usize>().ok().map(|n| n - 1)
+}
+
 /// The true biases of one radar and its platform (for metrics and tests).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TrueBiases {
@@ -586,6 +603,31 @@ pub fn physical_key(radar: usize, p: Physical) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn clock_offset_keys_read_back_and_are_no_bias_keys() {
+        for radar in [1, 2, 9, 10, 123] {
+            let key = clock_offset_key(radar);
+            assert_eq!(clock_offset_radar(&key), Some(radar), "{key}");
+            assert_eq!(Component::from_key(&key), None, "{key}");
+        }
+        assert_eq!(clock_offset_key(1), "time_offset_2_s");
+        for bad in [
+            "time_offset_s",
+            "time_offset_0_s",
+            "time_offset_02_s",
+            "time_offset_x_s",
+            "time_offset_2",
+        ] {
+            assert_eq!(clock_offset_radar(bad), None, "{bad}");
+        }
+        for spec in KindSpec::all() {
+            assert_eq!(
+                clock_offset_radar(&Component::new(spec.kind, 1).key()),
+                None
+            );
+        }
+    }
 
     proptest::proptest! {
         /// The physical values in lanes are `apply_into`'s biases, and the lanes' validity is

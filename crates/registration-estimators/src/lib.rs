@@ -161,7 +161,8 @@ mod unscented;
 pub use bound::FisherInformation;
 pub use component::{
     Component, ComponentKind, Corrections, KindSpec, PHYSICAL_PER_RADAR, Physical, TrueBiases,
-    Unit, biases_of, corrections_of, merged_chart, physical_key, physical_valid_lanes,
+    Unit, biases_of, clock_offset_key, clock_offset_radar, corrections_of, merged_chart,
+    physical_key, physical_valid_lanes,
 };
 pub use correct::Correction;
 pub use dynamic::{BiasFilter, DynKalmanFilter, Update, nees};

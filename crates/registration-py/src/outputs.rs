@@ -327,15 +327,24 @@ pub fn simulate_result<'py>(
     }
     d.set_item("sigmas", sigmas)?;
     d.set_item("names", names)?;
+    let n = sc.ships.len();
+    // truth.toml's [radarN] tables as they are written: one spelling of every key.
+    let truth_toml = sim::truth_toml(&sc);
     let fields = PyDict::new(py);
-    for (i, ship) in sc.ships.iter().enumerate() {
-        for (k, v) in ship.radar.bias_fields() {
-            fields.set_item(format!("radar{}.{k}", i + 1), v)?;
+    let parsed: toml::Table = truth_toml
+        .parse()
+        .map_err(|e| EstimationError::new_err(format!("truth.toml: {e}")))?;
+    for i in 0..n {
+        if let Some(table) = parsed.get(&format!("radar{}", i + 1)).and_then(|t| t.as_table()) {
+            for (k, v) in table {
+                if let Some(x) = v.as_float() {
+                    fields.set_item(k, x)?;
+                }
+            }
         }
     }
     d.set_item("truth_fields", fields)?;
     let models = PyDict::new(py);
-    let n = sc.ships.len();
     for name in ["offsets", "obem", "merged", "aam"] {
         let model = if name == "offsets" {
             registration_recording::candidate_models(n)
@@ -359,7 +368,7 @@ pub fn simulate_result<'py>(
     d.set_item("prior_angle_deg", e.prior_angle_deg)?;
     d.set_item("seed", sc.seed)?;
     d.set_item("scenario", sc.name.clone())?;
-    d.set_item("truth_toml", sim::truth_toml(&sc))?;
+    d.set_item("truth_toml", truth_toml)?;
     d.set_item("estimate_toml", sim::estimate_toml(&sc, "obem"))?;
     Ok(d)
 }

@@ -278,3 +278,20 @@ def test_own_timing_options_are_checked(recording):
         rr.estimate_arrays(**sim.arrays(), timing="later")
     with pytest.raises(rr.RegistrationInputError, match="clock_offsets must be True or False"):
         rr.estimate_arrays(**sim.arrays(), timing="own", clock_offsets=1)
+
+
+def test_truth_fields_are_keyed_as_the_estimates():
+    """simulate's truth_fields use biases.toml's keys (one spelling of every bias): each model's
+    true values are among them, with the same first-order value where the model is linear in
+    them, and the clock offset of radar 2 is radar 2's clock minus radar 1's."""
+    sim = rr.simulate(str(SCENARIOS / "async-two-ships.toml"), seed=1)
+    fields = sim.truth_fields
+    assert fields["range_offset_1_m"] == 300.0
+    assert fields["azimuth_minus_yaw_2_deg"] == fields["azimuth_2_deg"] - fields["yaw_2_deg"]
+    assert fields["time_offset_2_s"] == 0.0 and "time_offset_1_s" not in fields
+    for model, values in sim.true_values.items():
+        assert set(values) <= set(fields), (model, set(values) - set(fields))
+    for k, v in sim.true_values["obem"].items():
+        assert abs(v - fields[k]) <= 1e-12 * max(1.0, abs(v)), k
+    used = set().union(*(set(v) for v in sim.true_values.values()))
+    assert used | {"time_offset_2_s"} == set(fields)

@@ -1,7 +1,7 @@
 //! Helpers shared by the integration tests: run the binary, write scenarios, read results.
 #![allow(dead_code)]
 
-use registration_estimators::{Component, ComponentKind};
+use registration_estimators::{Component, ComponentKind, clock_offset_radar};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -101,74 +101,47 @@ impl Check {
     }
 }
 
-fn truth_key(c: &Component) -> &'static str {
-    match c.kind {
-        ComponentKind::RangeOffset => "range_offset_m",
-        ComponentKind::RangeGain => "range_gain",
-        ComponentKind::Azimuth => "azimuth_offset_deg",
-        ComponentKind::Elevation => "elevation_offset_deg",
-        ComponentKind::AzimuthMinusYaw => "azimuth_minus_yaw_deg",
-        ComponentKind::Yaw => "yaw_deg",
-        ComponentKind::Pitch => "pitch_deg",
-        ComponentKind::Roll => "roll_deg",
-    }
-}
-
-/// Compares `biases.toml` in `result` with `truth.toml` in `rec` (a clock offset
-/// `time_offset_N_s` with radar N's `clock_offset_s` less radar 1's).
+/// Compares `biases.toml` in `result` with `truth.toml` in `rec`, key by key: `truth.toml`
+/// keys its `[radarN]` tables as `biases.toml` keys its estimates (a radar with merged azimuth,
+/// pitch and roll is compared with the exact merged form, `[merged.radarN]`).
 pub fn checks(rec: &Path, result: &Path) -> Vec<Check> {
     let truth = toml_file(&rec.join("truth.toml"));
     let biases = toml_file(&result.join("biases.toml"));
     let est = biases["estimates"].as_table().expect("[estimates]");
-    let clock = |k: &str| -> Option<String> {
-        let n = k.strip_prefix("time_offset_")?.strip_suffix("_s")?;
-        n.parse::<usize>().ok().map(|n| format!("radar{n}"))
-    };
-    let comps: Vec<Component> = est
-        .keys()
-        .filter(|k| clock(k).is_none())
-        .map(|k| Component::from_key(k).unwrap_or_else(|| panic!("component {k}")))
-        .collect();
+    let comps: Vec<Component> = est.keys().filter_map(|k| Component::from_key(k)).collect();
     est.iter()
         .map(|(key, v)| {
-            if let Some(radar) = clock(key) {
-                let offset = |r: &str| {
-                    truth[r]["clock_offset_s"]
-                        .as_float()
-                        .expect("clock_offset_s")
-                };
-                return Check {
-                    key: key.clone(),
-                    value: v["value"].as_float().unwrap(),
-                    sigma: v["sigma"].as_float().unwrap(),
-                    truth: offset(&radar) - offset("radar1"),
-                };
-            }
-            let c = Component::from_key(key).unwrap_or_else(|| panic!("component {key}"));
-            let radar = format!("radar{}", c.radar + 1);
-            // A radar with merged azimuth, pitch and roll is stated in the exact merged form.
-            let merged = [
-                ComponentKind::AzimuthMinusYaw,
-                ComponentKind::Pitch,
-                ComponentKind::Roll,
-            ]
-            .iter()
-            .all(|k| comps.contains(&Component::new(*k, c.radar)));
-            let table = if merged
-                && matches!(
-                    c.kind,
-                    ComponentKind::AzimuthMinusYaw | ComponentKind::Pitch | ComponentKind::Roll
-                ) {
-                &truth[&radar]["merged"]
-            } else {
-                &truth[&radar]
+            let (radar, table) = match Component::from_key(key) {
+                Some(c) => {
+                    let merged = [
+                        ComponentKind::AzimuthMinusYaw,
+                        ComponentKind::Pitch,
+                        ComponentKind::Roll,
+                    ];
+                    let exact = merged.contains(&c.kind)
+                        && merged
+                            .iter()
+                            .all(|k| comps.contains(&Component::new(*k, c.radar)));
+                    (c.radar, if exact { "merged" } else { "" })
+                }
+                None => (
+                    clock_offset_radar(key).unwrap_or_else(|| panic!("component {key}")),
+                    "",
+                ),
             };
-            let t = table[truth_key(&c)].as_float().expect("true value");
+            let name = format!("radar{}", radar + 1);
+            let table = if table.is_empty() {
+                &truth[&name]
+            } else {
+                &truth[table][&name]
+            };
             Check {
                 key: key.clone(),
                 value: v["value"].as_float().unwrap(),
                 sigma: v["sigma"].as_float().unwrap(),
-                truth: t,
+                truth: table[key.as_str()]
+                    .as_float()
+                    .unwrap_or_else(|| panic!("truth.toml [{name}] has no {key}")),
             }
         })
         .collect()

@@ -352,8 +352,9 @@ class Simulation:
             ``time_s, lat_deg, lon_deg, height_m``; sigmas: per radar ``(range_m, azimuth_deg,
             elevation_deg)``; names: the ships; true_values: model name (``offsets``, ``obem``,
             ``merged``, ``aam``) -> component key -> true value in the key's unit (the merged
-            model's angles stated exactly); truth_fields: ``radarN.field`` -> the scenario's
-            biases; pairing_tolerance_s and the priors the simulator writes into its
+            model's angles stated exactly); truth_fields: every bias of every radar under
+            the key of ``biases.toml`` (``range_offset_1_m``, ..., ``time_offset_2_s``: the
+            values of ``truth.toml``'s ``[radarN]`` tables); pairing_tolerance_s and the priors the simulator writes into its
             ``estimate.toml``; truth_toml, estimate_toml: the texts ``simulate`` writes.
     """
 

@@ -166,9 +166,9 @@ pub struct TableFormat {
     /// Rows are kept only when every one of these columns holds its value (compared as text,
     /// spaces around it trimmed); the others are skipped and counted.
     pub filter: Vec<(String, String)>,
-    /// Added to every time, seconds (a known clock offset: the plots' clock minus true time is
-    /// `−time_offset_s`).
-    pub time_offset_s: f64,
+    /// A known clock offset, seconds: the file's clock minus true time (the sign of every bias:
+    /// recorded = true + offset), subtracted from every time.
+    pub clock_offset_s: f64,
 }
 
 impl TableFormat {

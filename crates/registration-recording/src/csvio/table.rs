@@ -297,7 +297,7 @@ impl<const N: usize> TableReader<N> {
             optional_value: None,
             filter,
             filtered: 0,
-            offset_s: format.time_offset_s,
+            offset_s: -format.clock_offset_s,
             rows: 0,
             order: TimeOrder::default(),
             header_line,

@@ -290,7 +290,7 @@ fn a_column_map_with_units_filter_and_clock_offset() {
             (Quantity::Track, choose("tid", None)),
         ],
         filter: vec![("quality".into(), "OK".into())],
-        time_offset_s: 1.7,
+        clock_offset_s: -1.7,
     };
     let text = "stamp,rng,az,el,tid,quality\n\
                 2026-12-15T08:30:00Z,10,45,1,3,OK\n\
