@@ -6,7 +6,7 @@ use crate::output;
 use crate::reporter::Reporter;
 use crate::text::toml_float;
 use registration_estimators::{Component, ComponentKind, KindSpec, clock_offset_key};
-use registration_sim::{Scenario, ScenarioError, SimError};
+use registration_sim::{Scenario, SimError};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -32,20 +32,9 @@ pub struct Simulated {
     pub plots: Vec<usize>,
 }
 
-/// A scenario error as an input error (file, line, column, key).
-pub fn scenario_error(e: ScenarioError) -> InputError {
-    InputError {
-        file: e.file,
-        line: e.line_col.map(|(l, _)| l as u64),
-        col: e.line_col.map(|(_, c)| c as u64),
-        subject: (!e.key.is_empty()).then_some(crate::error::Subject::Key(e.key)),
-        message: e.message,
-    }
-}
-
 fn sim_error(file: &str, e: SimError) -> Error {
     match e {
-        SimError::Scenario(s) => scenario_error(s).into(),
+        SimError::Scenario(s) => s.into(),
         SimError::Filter { .. } => Error::Failure(format!("{file}: {e}")),
         other => {
             InputError::file(file, format!("the scenario cannot be simulated: {other}")).into()
@@ -62,7 +51,7 @@ pub fn run(
     ui: &dyn Reporter,
 ) -> Result<Simulated, Error> {
     let file = scenario.display().to_string();
-    let mut sc = Scenario::load(scenario).map_err(scenario_error)?;
+    let mut sc = Scenario::load(scenario)?;
     if let Some(s) = seed {
         sc.seed = s;
     }

@@ -37,8 +37,8 @@ pub struct Sighting<'a> {
 }
 
 /// One target (track) seen by two or more radars at one epoch: the unit of data of every
-/// estimator. Issue-level note: asynchronous plots will arrive as epochs of one sighting each,
-/// with the target's state as a nuisance (see `docs/README.md`).
+/// estimator. Plots at their own times are not epochs: the joint filter and smoother
+/// ([`crate::JointSmoother`]) take them one by one, with the target's state as a nuisance.
 #[derive(Debug, Clone, Copy)]
 pub struct Epoch<'a> {
     /// The target's track id (observations of different tracks are independent).

@@ -277,7 +277,7 @@ pub fn simulate_result<'py>(
     out: Option<&str>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let path = Path::new(scenario);
-    let mut sc = Scenario::load(path).map_err(|e| input_error(sim::scenario_error(e)))?;
+    let mut sc = Scenario::load(path).map_err(input_error)?;
     if let Some(s) = seed {
         sc.seed = s;
     }
@@ -335,7 +335,10 @@ pub fn simulate_result<'py>(
         .parse()
         .map_err(|e| EstimationError::new_err(format!("truth.toml: {e}")))?;
     for i in 0..n {
-        if let Some(table) = parsed.get(&format!("radar{}", i + 1)).and_then(|t| t.as_table()) {
+        if let Some(table) = parsed
+            .get(&format!("radar{}", i + 1))
+            .and_then(|t| t.as_table())
+        {
             for (k, v) in table {
                 if let Some(x) = v.as_float() {
                     fields.set_item(k, x)?;

@@ -60,6 +60,35 @@ impl InputError {
         self.subject = Some(Subject::Key(key.to_string()));
         self
     }
+
+    /// An error in a TOML file at `position` (1-based line and character column, when known)
+    /// about the dotted key path `key` (none when empty).
+    pub fn in_toml(
+        file: impl Into<String>,
+        position: Option<(u64, u64)>,
+        key: &str,
+        message: impl Into<String>,
+    ) -> Self {
+        let mut e = Self::file(file, message);
+        (e.line, e.col) = (position.map(|p| p.0), position.map(|p| p.1));
+        if !key.is_empty() {
+            e = e.key(key);
+        }
+        e
+    }
+
+    /// The key concerned (a dotted path such as `ships[0].radar.sigma_range_m`), or `""`.
+    pub fn key_name(&self) -> &str {
+        match &self.subject {
+            Some(Subject::Key(k)) => k,
+            _ => "",
+        }
+    }
+
+    /// The line and column, when both are known.
+    pub fn position(&self) -> Option<(u64, u64)> {
+        self.line.zip(self.col)
+    }
 }
 
 impl fmt::Display for InputError {

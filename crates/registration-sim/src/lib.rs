@@ -48,8 +48,8 @@
 mod scenario;
 
 pub use scenario::{
-    AngleUnit, EstimatorSpec, GeodeticDeg, RadarSpec, RadarTiming, Scenario, ScenarioError,
-    ShipSpec, TargetSpec,
+    AngleUnit, EstimatorSpec, GeodeticDeg, InputError, RadarSpec, RadarTiming, Scenario, ShipSpec,
+    TargetSpec,
 };
 
 mod engine;
@@ -102,7 +102,7 @@ pub type Sightings<'a> = SmallVec<[Sighting<'a>; 4]>;
 pub enum SimError {
     /// The scenario is invalid.
     #[error("{0}")]
-    Scenario(#[from] ScenarioError),
+    Scenario(#[from] InputError),
     /// A geodetic conversion failed.
     #[error("run {run}, scan {scan}: {source}")]
     Frame {
@@ -137,12 +137,7 @@ pub enum SimError {
 
 /// An error the validation should have prevented, reported rather than a panic.
 fn unexpected(message: String) -> SimError {
-    SimError::Scenario(ScenarioError {
-        file: "<memory>".into(),
-        key: String::new(),
-        line_col: None,
-        message,
-    })
+    SimError::Scenario(InputError::file("<memory>", message))
 }
 
 /// The sensor models and frames of a validated scenario.

@@ -21,7 +21,6 @@ use registration_estimators::{BiasModel, Component, Linearisation, PriorSigmas};
 use registration_frames::{FrameError, Geodetic};
 use registration_sensor::{AttitudeBiases, MeasurementNoise, OffsetBiases, Radar, SensorError};
 use serde::{Deserialize, Serialize};
-use std::fmt;
 
 /// A geodetic position in degrees and metres, as written in scenario files.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -366,83 +365,47 @@ impl EstimatorEntry {
     }
 }
 
-/// Where in a scenario file something is wrong.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ScenarioError {
-    /// The file name as given.
-    pub file: String,
-    /// Dotted key path, e.g. `ships[0].radar.sigma_range_m` (empty for whole-file problems).
-    pub key: String,
-    /// 1-based line and column, when known.
-    pub line_col: Option<(usize, usize)>,
-    /// What is wrong and what is allowed.
-    pub message: String,
-}
-
-impl fmt::Display for ScenarioError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        use registration_recording::printable;
-        write!(f, "{}", printable(&self.file))?;
-        if let Some((l, c)) = self.line_col {
-            write!(f, ":{l}:{c}")?;
-        }
-        if !self.key.is_empty() {
-            write!(f, ": key `{}`", printable(&self.key))?;
-        }
-        write!(f, ": {}", printable(&self.message))
-    }
-}
-
-impl std::error::Error for ScenarioError {}
+/// Where in a scenario file something is wrong: the workspace's one located error, its key the
+/// dotted path (`ships[0].radar.sigma_range_m`).
+pub use registration_recording::InputError;
 
 mod locate;
 mod validate;
 
 /// A problem located in the scenario's text.
-fn located(text: &str, file: &str, p: locate::Problem) -> ScenarioError {
-    ScenarioError {
-        file: file.into(),
-        key: path_string(&p.path),
-        line_col: span_of(text, &p.path).map(|o| line_col(text, o)),
+fn located(text: &str, file: &str, p: locate::Problem) -> InputError {
+    InputError::in_toml(
+        file,
+        span_of(text, &p.path).map(|o| registration_recording::line_col(text, o)),
+        &path_string(&p.path),
         // Problems quote names from the file (models, methods): cut them.
-        message: registration_recording::shortened(&p.message),
-    }
+        registration_recording::shortened(&p.message),
+    )
 }
 
 /// A scenario file's text and its name in errors.
-fn read(path: &std::path::Path) -> Result<(String, String), ScenarioError> {
+fn read(path: &std::path::Path) -> Result<(String, String), InputError> {
     let file = path.display().to_string();
-    let text = registration_recording::read_text_file(path).map_err(|e| ScenarioError {
-        file: file.clone(),
-        key: String::new(),
-        line_col: e.line_col.map(|(l, c)| (l as usize, c as usize)),
-        message: e.message,
-    })?;
+    let text = registration_recording::read_text_file(path)
+        .map_err(|e| InputError::in_toml(file.clone(), e.line_col, "", e.message))?;
     Ok((text, file))
 }
 
-use locate::{line_col, path_string, span_of};
+use locate::{path_string, span_of};
 pub use locate::{toml_error_parts, toml_key_at};
 
 impl Scenario {
     /// Parses and validates a scenario from TOML text; `file` names it in errors.
-    pub fn from_toml_str(text: &str, file: &str) -> Result<Self, ScenarioError> {
+    pub fn from_toml_str(text: &str, file: &str) -> Result<Self, InputError> {
         if text.trim().is_empty() {
-            return Err(ScenarioError {
-                file: file.into(),
-                key: String::new(),
-                line_col: None,
-                message: "the file is empty; a scenario needs name, seed, runs, scans, period_s, target (or targets) and ships".into(),
-            });
+            return Err(InputError::file(
+                file,
+                "the file is empty; a scenario needs name, seed, runs, scans, period_s, target (or targets) and ships",
+            ));
         }
         let scenario: Scenario = toml::from_str(text).map_err(|e| {
             let (at, key, message) = toml_error_parts(text, &e);
-            ScenarioError {
-                file: file.into(),
-                key: key.unwrap_or_default(),
-                line_col: at.map(|(l, c)| (l as usize, c as usize)),
-                message,
-            }
+            InputError::in_toml(file, at, &key.unwrap_or_default(), message)
         })?;
         if let Some(p) = scenario.problems().into_iter().next() {
             return Err(located(text, file, p));
@@ -452,7 +415,7 @@ impl Scenario {
 
     /// Parses and validates a scenario for the Monte Carlo study, which also needs synchronous
     /// radars ([`Scenario::check_synchronous`]); the error names file, line and key.
-    pub fn from_toml_str_for_study(text: &str, file: &str) -> Result<Self, ScenarioError> {
+    pub fn from_toml_str_for_study(text: &str, file: &str) -> Result<Self, InputError> {
         let scenario = Self::from_toml_str(text, file)?;
         match scenario.study_problems().into_iter().next() {
             Some(p) => Err(located(text, file, p)),
@@ -461,13 +424,13 @@ impl Scenario {
     }
 
     /// Reads, parses and validates a scenario file.
-    pub fn load(path: &std::path::Path) -> Result<Self, ScenarioError> {
+    pub fn load(path: &std::path::Path) -> Result<Self, InputError> {
         let (text, file) = read(path)?;
         Self::from_toml_str(&text, &file)
     }
 
     /// Reads a scenario file for the Monte Carlo study ([`Scenario::from_toml_str_for_study`]).
-    pub fn load_for_study(path: &std::path::Path) -> Result<Self, ScenarioError> {
+    pub fn load_for_study(path: &std::path::Path) -> Result<Self, InputError> {
         let (text, file) = read(path)?;
         Self::from_toml_str_for_study(&text, &file)
     }
@@ -476,7 +439,7 @@ impl Scenario {
     /// (its `period_s`, from 0 s), reports every plot and keeps true time. The error names the
     /// first radar key that differs (file `<memory>`); [`Study::new`](crate::Study::new) calls
     /// it. `radar-registration simulate` writes recordings of any timing ([`crate::record`]).
-    pub fn check_synchronous(&self) -> Result<(), ScenarioError> {
+    pub fn check_synchronous(&self) -> Result<(), InputError> {
         first_problem(self.study_problems())
     }
 
@@ -495,7 +458,7 @@ impl Scenario {
     }
 
     /// Validates a scenario built in code; the error names the key (file `<memory>`).
-    pub fn validate(&self) -> Result<(), ScenarioError> {
+    pub fn validate(&self) -> Result<(), InputError> {
         first_problem(self.problems())
     }
 
@@ -530,14 +493,14 @@ impl Scenario {
 }
 
 /// The first of `problems` as the error of a scenario built in code (file `<memory>`).
-fn first_problem(problems: Vec<locate::Problem>) -> Result<(), ScenarioError> {
+fn first_problem(problems: Vec<locate::Problem>) -> Result<(), InputError> {
     match problems.into_iter().next() {
         None => Ok(()),
-        Some(p) => Err(ScenarioError {
-            file: "<memory>".into(),
-            key: path_string(&p.path),
-            line_col: None,
-            message: p.message,
-        }),
+        Some(p) => Err(InputError::in_toml(
+            "<memory>",
+            None,
+            &path_string(&p.path),
+            p.message,
+        )),
     }
 }

@@ -10,7 +10,7 @@
 
 use crate::shard::Partial;
 use crate::{AngleUnit, Scenario};
-use crate::{ScenarioError, SimError, Study};
+use crate::{InputError, SimError, Study};
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
 
@@ -48,7 +48,7 @@ pub enum SweepError {
     },
     /// A value makes the scenario invalid (the scenario's own message and key).
     #[error("{0}")]
-    Value(ScenarioError),
+    Value(InputError),
 }
 
 /// Parses `0.1,0.2,0.5`: finite numbers, strictly increasing; `option` names it in errors.
@@ -304,12 +304,12 @@ impl SweepSpec {
     ) -> Result<Scenario, SweepError> {
         let sc = self.apply(scenario, value)?;
         sc.validate().map_err(|e| {
-            SweepError::Value(ScenarioError {
-                file: file.into(),
-                line_col: None,
-                message: format!("{} (with {} = {value})", e.message, self.parameter),
-                ..e
-            })
+            SweepError::Value(InputError::in_toml(
+                file,
+                None,
+                e.key_name(),
+                format!("{} (with {} = {value})", e.message, self.parameter),
+            ))
         })?;
         Ok(sc)
     }
@@ -388,16 +388,16 @@ impl Sweep {
         for &v in &spec.values {
             let sc = spec.scenario_at(&base, v, file)?;
             studies.push(Study::new(sc).map_err(|e| match e {
-                SimError::Scenario(e) => SweepError::Value(ScenarioError {
+                SimError::Scenario(e) => SweepError::Value(InputError {
                     file: file.into(),
                     ..e
                 }),
-                other => SweepError::Value(ScenarioError {
-                    file: file.into(),
-                    key: spec.parameter.clone(),
-                    line_col: None,
-                    message: format!("{other} (at {v})"),
-                }),
+                other => SweepError::Value(InputError::in_toml(
+                    file,
+                    None,
+                    &spec.parameter,
+                    format!("{other} (at {v})"),
+                )),
             })?);
         }
         Ok(Self {

@@ -154,34 +154,36 @@ fn bad_scenarios_name_the_key_and_line() {
     .unwrap();
     let neg = text.replacen("sigma_range_m = 50.0", "sigma_range_m = -5.0", 1);
     let e = Scenario::from_toml_str(&neg, "s.toml").unwrap_err();
-    assert_eq!(e.key, "ships[0].radar.sigma_range_m");
+    assert_eq!(e.key_name(), "ships[0].radar.sigma_range_m");
     let line = text
         .lines()
         .position(|l| l.starts_with("sigma_range_m"))
         .unwrap()
         + 1;
-    assert_eq!(e.line_col.map(|x| x.0), Some(line), "{e}");
+    assert_eq!(e.position().map(|x| x.0 as usize), Some(line), "{e}");
     let lat = text.replacen("lat_deg = 40.75", "lat_deg = 95.0", 1);
     let e = Scenario::from_toml_str(&lat, "s.toml").unwrap_err();
-    assert_eq!(e.key, "ships[1].start.lat_deg");
+    assert_eq!(e.key_name(), "ships[1].start.lat_deg");
     assert!(e.to_string().contains("[-90, 90]"), "{e}");
     let unknown = text.replacen("seed = 1", "seed = 1\nsede = 2", 1);
     let e = Scenario::from_toml_str(&unknown, "s.toml").unwrap_err();
     assert!(e.message.contains("sede"), "{e}");
     assert_eq!(
-        e.line_col.map(|x| x.0),
+        e.position().map(|x| x.0 as usize),
         Some(text.lines().position(|l| l.starts_with("seed")).unwrap() + 2)
     );
     let wrong = text.replacen("runs = 100", "runs = \"many\"", 1);
     assert!(
         Scenario::from_toml_str(&wrong, "s.toml")
             .unwrap_err()
-            .line_col
+            .position()
             .is_some()
     );
     let zero = text.replacen("scans = 200", "scans = 0", 1);
     assert_eq!(
-        Scenario::from_toml_str(&zero, "s.toml").unwrap_err().key,
+        Scenario::from_toml_str(&zero, "s.toml")
+            .unwrap_err()
+            .key_name(),
         "scans"
     );
     assert!(
@@ -192,14 +194,16 @@ fn bad_scenarios_name_the_key_and_line() {
     );
     let nan = text.replacen("period_s = 5.0", "period_s = nan", 1);
     assert_eq!(
-        Scenario::from_toml_str(&nan, "s.toml").unwrap_err().key,
+        Scenario::from_toml_str(&nan, "s.toml")
+            .unwrap_err()
+            .key_name(),
         "period_s"
     );
     // Two or more ships: one is refused, three are accepted.
     let second = text.find("[[ships]]\nname = \"ship 2\"").unwrap();
     let one = &text[..second];
     let e = Scenario::from_toml_str(one, "s.toml").unwrap_err();
-    assert_eq!(e.key, "ships");
+    assert_eq!(e.key_name(), "ships");
     assert!(e.message.contains("two or more"), "{e}");
     let three = format!("{text}\n{}", text[second..].replacen("ship 2", "ship 3", 1));
     let sc = Scenario::from_toml_str(&three, "s.toml").unwrap();
@@ -212,7 +216,7 @@ fn bad_scenarios_name_the_key_and_line() {
     );
     let e = Scenario::from_toml_str(&custom, "s.toml").unwrap_err();
     let listed = text.matches("[[estimators]]").count();
-    assert_eq!(e.key, format!("estimators[{listed}].model"), "{e}");
+    assert_eq!(e.key_name(), format!("estimators[{listed}].model"), "{e}");
 }
 
 #[test]
@@ -265,8 +269,8 @@ fn toml_type_errors_name_the_key() {
     ] {
         assert!(text.contains(from), "{from}");
         let e = Scenario::from_toml_str(&text.replacen(from, to, 1), "s.toml").unwrap_err();
-        assert_eq!(e.key, key, "{e}");
-        assert!(e.line_col.is_some(), "{e}");
+        assert_eq!(e.key_name(), key, "{e}");
+        assert!(e.position().is_some(), "{e}");
     }
 }
 

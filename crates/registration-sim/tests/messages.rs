@@ -19,9 +19,9 @@ fn a_duplicate_key_or_table_is_named() {
         "s",
     )
     .unwrap_err();
-    assert_eq!(e.key, "scans", "{e}");
+    assert_eq!(e.key_name(), "scans", "{e}");
     let line = text[..text.find("scans = 200").unwrap()].lines().count() + 2;
-    assert_eq!(e.line_col.map(|(l, _)| l), Some(line), "{e}");
+    assert_eq!(e.position().map(|(l, _)| l as usize), Some(line), "{e}");
     assert!(e.message.contains("given once"), "{e}");
     let e = Scenario::from_toml_str(
         &text.replacen(
@@ -32,7 +32,7 @@ fn a_duplicate_key_or_table_is_named() {
         "s",
     )
     .unwrap_err();
-    assert!(e.key.starts_with("estimator"), "{e}");
+    assert!(e.key_name().starts_with("estimator"), "{e}");
     let e = Scenario::from_toml_str(
         &text.replacen(
             "sigma_range_m = 50.0",
@@ -42,7 +42,7 @@ fn a_duplicate_key_or_table_is_named() {
         "s",
     )
     .unwrap_err();
-    assert_eq!(e.key, "ships[0].radar.sigma_range_m", "{e}");
+    assert_eq!(e.key_name(), "ships[0].radar.sigma_range_m", "{e}");
 }
 
 #[test]
@@ -62,7 +62,7 @@ fn a_latin1_file_is_refused_at_its_line() {
             .rposition(|&b| b == b'\n')
             .map_or(0, |i| i + 1)
         + 2;
-    assert_eq!(e.line_col, Some((line, col)), "{e}");
+    assert_eq!(e.position(), Some((line as u64, col as u64)), "{e}");
     assert!(e.to_string().contains("`\\xE9ng"), "{e}");
     assert!(e.message.contains("not UTF-8"), "{e}");
 }
@@ -81,7 +81,7 @@ fn control_characters_are_escaped_and_long_names_cut() {
     assert!(e.len() < 600 && e.contains("(5000 characters)"), "{e}");
     let e = Scenario::from_toml_str(&paper().replacen("scans = 200", "scans = \"many\"", 1), "s")
         .unwrap_err();
-    assert_eq!(e.key, "scans", "{e}");
+    assert_eq!(e.key_name(), "scans", "{e}");
 }
 
 #[test]

@@ -287,7 +287,7 @@ fn a_clock_offset_shifts_the_times_only() {
 }
 
 /// A key of radar 2 set to `value` in the async scenario's text: the error's key and line.
-fn refused(key: &str, value: &str) -> registration_sim::ScenarioError {
+fn refused(key: &str, value: &str) -> registration_sim::InputError {
     let path = format!(
         "{}/../../scenarios/async-two-ships.toml",
         env!("CARGO_MANIFEST_DIR")
@@ -312,8 +312,8 @@ fn refused(key: &str, value: &str) -> registration_sim::ScenarioError {
     };
     let e = Scenario::from_toml_str(&(lines.join("\n") + "\n"), "async.toml").unwrap_err();
     assert_eq!(e.file, "async.toml");
-    assert_eq!(e.key, format!("ships[1].radar.{key}"), "{e}");
-    assert_eq!(e.line_col.map(|(l, _)| l), Some(line), "{e}");
+    assert_eq!(e.key_name(), format!("ships[1].radar.{key}"), "{e}");
+    assert_eq!(e.position().map(|(l, _)| l as usize), Some(line), "{e}");
     e
 }
 
@@ -390,7 +390,7 @@ fn the_study_refuses_asynchronous_radars_naming_the_key() {
         env!("CARGO_MANIFEST_DIR")
     );
     let e = Scenario::load_for_study(std::path::Path::new(&path)).unwrap_err();
-    assert_eq!(e.key, "ships[1].radar.period_s");
+    assert_eq!(e.key_name(), "ships[1].radar.period_s");
     let text = std::fs::read_to_string(&path).unwrap();
     let line = text
         .lines()
@@ -398,7 +398,7 @@ fn the_study_refuses_asynchronous_radars_naming_the_key() {
         .filter(|(_, l)| l.starts_with("period_s = 6.0"))
         .map(|(n, _)| n + 1)
         .next();
-    assert_eq!(e.line_col.map(|(l, _)| l), line);
+    assert_eq!(e.position().map(|(l, _)| l as usize), line);
     assert!(e.file.ends_with("async-two-ships.toml"));
     assert!(
         Scenario::load_for_study(std::path::Path::new(

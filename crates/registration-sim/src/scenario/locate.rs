@@ -29,13 +29,6 @@ pub(super) fn path_string(path: &[Step]) -> String {
     s
 }
 
-pub(super) fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, col)
-}
-
 /// Span of a key path in the document, by walking the spanned parse tree.
 pub(super) fn span_of(text: &str, path: &[Step]) -> Option<usize> {
     use toml::de::{DeTable, DeValue};

@@ -211,7 +211,7 @@ fn values_go_through_the_scenarios_validation() {
         panic!("{e:?}")
     };
     assert_eq!(e.file, "scenarios/paper-2013.toml");
-    assert_eq!(e.key, "ships[0].radar.sigma_range_m");
+    assert_eq!(e.key_name(), "ships[0].radar.sigma_range_m");
     assert_eq!(
         e.to_string(),
         "scenarios/paper-2013.toml: key `ships[0].radar.sigma_range_m`: standard deviations must be >= 0, got -1 (with ships.radar.sigma_range_m = -1)"
