@@ -142,8 +142,7 @@ Bad input (a file missing or unreadable, no header, a column that cannot be iden
 written through a temporary and renamed; an existing --out is replaced only with --force.
 
 Example:
-  radar-registration init --plots r1.csv --plots r2.csv --navigation ship1.nmea \\
-      --navigation ship2.nmea --clock-offset-s 0 --clock-offset-s 1.7 --out estimate.toml
+  radar-registration init --plots r1.csv --plots r2.csv --navigation ship1.nmea --navigation ship2.nmea --clock-offset-s 0 --clock-offset-s 1.7 --out estimate.toml
   radar-registration estimate --config estimate.toml --out result --compare";
 
 const OBSERVABILITY_HELP: &str = "\

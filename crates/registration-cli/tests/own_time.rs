@@ -126,13 +126,8 @@ fn maximum_likelihood_of_an_unobservable_model_falls_back_to_map() {
 #[test]
 fn a_clock_offset_is_estimated_through_the_cli() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(scenario_file("async-three-targets.toml")).unwrap();
-    // Radar 2's section is the file's last: its clock 0.8 s ahead.
-    let scenario = write(
-        dir.path(),
-        "clock.toml",
-        &format!("{text}\nclock_offset_s = 0.8\n"),
-    );
+    // async-three-targets with radar 2's clock 0.8 s ahead.
+    let scenario = scenario_file("async-clock.toml");
     let all: Vec<_> = (1..=20)
         .map(|seed| simulated_and_estimated(dir.path(), &scenario, seed))
         .collect();
@@ -352,12 +347,7 @@ fn observability_with_every_plot_at_its_own_time() {
 #[test]
 fn truth_toml_keys_are_biases_toml_keys() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(scenario_file("async-three-targets.toml")).unwrap();
-    let scenario = write(
-        dir.path(),
-        "clock.toml",
-        &format!("{text}\nclock_offset_s = 0.8\n"),
-    );
+    let scenario = scenario_file("async-clock.toml");
     let mut used = std::collections::BTreeSet::new();
     let mut truth_keys = std::collections::BTreeSet::new();
     for model in ["obem", "merged", "aam"] {
