@@ -510,21 +510,13 @@ impl Config {
         }
         let linearisation = match &raw.linearisation {
             None => None,
-            Some(l) => Some(match l.get_ref().as_str() {
-                "fused" => Linearisation::Fused,
-                "measured" => Linearisation::Measured,
-                "iterated" => Linearisation::Iterated,
-                other => {
-                    return Err(bad(
-                        l.span(),
-                        "linearisation",
-                        format!(
-                            "unknown linearisation `{}`: use \"fused\", \"iterated\" or \"measured\"",
-                            quoted(other)
-                        ),
-                    ));
-                }
-            }),
+            Some(l) => Some(Linearisation::parse(l.get_ref()).map_err(|m| {
+                bad(
+                    l.span(),
+                    "linearisation",
+                    registration_recording::shortened(&m),
+                )
+            })?),
         };
         let method = match &raw.estimator {
             None if linearisation.is_some() => Method::Kalman(linearisation.unwrap_or_default()),

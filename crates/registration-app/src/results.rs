@@ -35,12 +35,7 @@ pub fn biases_toml(cfg: &Config, o: &Outcome) -> String {
     }
     s.push('\n');
     if let Some(l) = o.method.linearisation() {
-        let name = match l {
-            registration_estimators::Linearisation::Measured => "measured",
-            registration_estimators::Linearisation::Iterated => "iterated",
-            _ => "fused",
-        };
-        let _ = writeln!(s, "linearisation = \"{name}\"");
+        let _ = writeln!(s, "linearisation = \"{}\"", l.name());
     }
     let per = if let Some(own) = &o.own_time {
         let used = own.plots_used;

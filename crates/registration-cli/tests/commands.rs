@@ -218,7 +218,23 @@ fn every_estimator_by_name() {
     let rec = recording(dir.path(), "obem");
     let cfg = std::fs::read_to_string(rec.join("estimate.toml")).unwrap();
     let mut values = Vec::new();
-    for name in ["map", "ml", "ukf", "srukf", "kalman"] {
+    // The catalogue's every name, each documented in `estimate --help`.
+    let help = ok(&["estimate", "--help"]);
+    for name in registration_estimators::Method::NAMES {
+        assert!(
+            help.contains(&format!("\"{name}\"")),
+            "{name} not in estimate --help"
+        );
+    }
+    let names = ["map", "ml", "ukf", "srukf", "kalman"];
+    let mut catalogue = registration_estimators::Method::NAMES.to_vec();
+    catalogue.sort_unstable();
+    assert_eq!(catalogue, {
+        let mut n = names.to_vec();
+        n.sort_unstable();
+        n
+    });
+    for name in names {
         std::fs::write(
             rec.join("estimate.toml"),
             cfg.replacen("estimator = \"map\"", &format!("estimator = \"{name}\""), 1),

@@ -1,7 +1,8 @@
-//! The command-line sessions the book shows, run as written: each `tests/sessions/NAME.md` is
-//! included into a chapter of `docs/book` and run here by trycmd, in a scratch folder holding a
-//! copy of the repository's `scenarios/` (what the sessions' paths name). In an output, `...`
-//! on its own line elides lines and `[..]` part of a line.
+//! The command-line sessions the book and the README show, run as written: each
+//! `tests/sessions/NAME.md` is included into a chapter of `docs/book` and run here by trycmd, in
+//! a scratch folder holding a copy of the repository's `scenarios/` (what the sessions' paths
+//! name); the README's in an empty folder. In an output, `...` on its own line elides lines and
+//! `[..]` part of a line.
 
 use std::path::Path;
 
@@ -31,6 +32,15 @@ fn the_books_sessions_run_as_written() {
         sessions += 1;
     }
     assert!(sessions >= 3, "{sessions} sessions in tests/sessions");
+    // The README's session, in an empty folder: it names a built-in scenario, no file.
+    std::fs::copy(
+        root.join("../../README.md"),
+        scratch.path().join("readme.md"),
+    )
+    .unwrap();
+    std::fs::create_dir_all(scratch.path().join("readme.in")).unwrap();
+    std::fs::create_dir_all(scratch.path().join("readme.out")).unwrap();
+    std::fs::write(scratch.path().join("readme.out/.keep"), "").unwrap();
     trycmd::TestCases::new()
         .register_bin(
             "radar-registration",

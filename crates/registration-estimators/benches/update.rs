@@ -3,10 +3,11 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Vector3;
+use registration_estimators::lanes::BiasFilterLanes;
 use registration_estimators::{
-    BiasFilter, BiasFilterLanes, BiasModel, Epoch, Linearisation, Observation, PairBlocks,
-    PriorSigmas, RadarObservation, RecursiveEstimator, RegistrationFilter, Sighting,
-    UnscentedFilter, UnscentedForm, UnscentedOptions,
+    BiasFilter, BiasModel, Epoch, Linearisation, Observation, PairBlocks, PriorSigmas,
+    RadarObservation, RecursiveEstimator, RegistrationFilter, Sighting, UnscentedFilter,
+    UnscentedForm, UnscentedOptions,
 };
 use registration_frames::{EnuFrame, Geodetic};
 use registration_sensor::{AttitudeBiases, Measurement, MeasurementNoise, OffsetBiases, Radar};

@@ -13,10 +13,17 @@
 //!
 //! Matrices are stored as nalgebra stores them, column-major: `p[j][i]` is `P(i, j)`, `h[k][c]`
 //! is `H(c, k)`, so that [`crate::KalmanFilter`] passes its own storage without copying.
+//!
+//! The Monte Carlo study's filters in lanes (`BiasFilterLanes`, `PairLanes`, ...) are here too,
+//! not among the crate's estimators: they are the study's machinery, tested lane for lane against
+//! the scalar filters, not an API for estimating biases.
 
 // Matrix code indexes by row and column, as the formulas do.
 #![allow(clippy::needless_range_loop)]
 
+pub use crate::component::physical_valid_lanes;
+pub use crate::lane_filter::{BiasFilterLanes, KalmanLanes, LinearisedPair, PairLanes};
+pub use crate::observation::{BlockLanes, measured_block_lanes};
 pub use registration_frames::lanes::{F64x4, LANES, M64x4, Real};
 
 /// The `LDLᵀ` factors of a symmetric `N×N` matrix: `l[i][k] = L(i,k)·D(k)` below the diagonal,

@@ -162,7 +162,7 @@ pub use bound::FisherInformation;
 pub use component::{
     Component, ComponentKind, Corrections, KindSpec, PHYSICAL_PER_RADAR, Physical, TrueBiases,
     Unit, biases_of, clock_offset_key, clock_offset_radar, corrections_of, merged_chart,
-    physical_key, physical_valid_lanes,
+    physical_key,
 };
 pub use correct::Correction;
 pub use dynamic::{BiasFilter, DynKalmanFilter, Update, nees};
@@ -179,17 +179,13 @@ pub use joint::{
     JointFilter, JointForm, JointSettings, JointSmoother, JointSolution, JointUpdate, PlotSource,
     Progress, TimedPlot, TrackFits, TrackSizes,
 };
-pub use lane_filter::{BiasFilterLanes, KalmanLanes, LinearisedPair, PairLanes};
 pub use method::{AnyBatch, Method};
 pub use ml::{GaussNewton, MaximumLikelihood, WarmStart};
 pub use model::{BiasModel, PriorSigmas};
 pub use observability::{
     Gramian, NULL_COEFFICIENT_TOLERANCE, NullDirection, ObservabilityReport, RANK_TOLERANCE,
 };
-pub use observation::{
-    BlockLanes, Epoch, Linearisation, Observation, RadarBlock, Sighting, fused_points,
-    measured_block_lanes,
-};
+pub use observation::{Epoch, Linearisation, Observation, RadarBlock, Sighting, fused_points};
 pub use registration::{FULL_COLUMNS, PairBlocks, RadarObservation};
 pub use unscented::{
     Kappa, NoiseCentre, PlotModel, SigmaScaling, UnscentedBatch, UnscentedFilter, UnscentedForm,

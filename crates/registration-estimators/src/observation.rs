@@ -69,6 +69,34 @@ pub enum Linearisation {
     At(Vec<TrueBiases>),
 }
 
+impl Linearisation {
+    /// The names a file gives the linearisations (`At` has none: it is made in code).
+    pub const NAMES: [&'static str; 3] = ["measured", "fused", "iterated"];
+
+    /// The linearisation called `name`; the error says what is allowed.
+    pub fn parse(name: &str) -> Result<Self, String> {
+        match name {
+            "measured" => Ok(Linearisation::Measured),
+            "fused" => Ok(Linearisation::Fused),
+            "iterated" => Ok(Linearisation::Iterated),
+            other => Err(format!(
+                "unknown linearisation `{other}`: use \"measured\" (the paper's), \"fused\" or \
+                 \"iterated\""
+            )),
+        }
+    }
+
+    /// Its name in files (`"at"` for [`Linearisation::At`], which no file names).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Linearisation::Measured => "measured",
+            Linearisation::Fused => "fused",
+            Linearisation::Iterated => "iterated",
+            Linearisation::At(_) => "at",
+        }
+    }
+}
+
 /// One radar's part of an [`Observation`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RadarBlock {

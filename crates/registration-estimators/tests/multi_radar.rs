@@ -394,7 +394,7 @@ fn measured_blocks_are_nalgebras_first_order_blocks_bit_for_bit() {
 // Steps and lanes index several tables at once.
 #[allow(clippy::needless_range_loop)]
 fn epochs_linearised_in_lanes_update_the_lane_filters_as_observations_do() {
-    use registration_estimators::{BiasFilterLanes, PairLanes, lanes::LANES};
+    use registration_estimators::lanes::{BiasFilterLanes, LANES, PairLanes};
     let (o, a) = paper_biases();
     // One scene per lane; lane 2 has no epoch at every third step.
     let scenes: Vec<_> = (0..LANES as u64)

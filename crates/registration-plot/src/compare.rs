@@ -1,7 +1,7 @@
 //! Comparison grids: panels of several curves each (estimators against a bound), one legend.
 
 use crate::axis::{extent, linear_range, log_range, log_ticks, tick_label};
-use crate::legend::{Legend, Look, PALETTE, REFERENCE, draw_line, draw_marker, look};
+use crate::legend::{Legend, Look, REFERENCE, draw_line, draw_marker, look};
 use crate::panels::grid;
 use crate::{Error, register_font};
 use plotters::coord::Shift;
@@ -14,9 +14,6 @@ const PANEL_W: u32 = 560;
 const PANEL_H: u32 = 300;
 const TITLE_H: u32 = 44;
 const MAX_TICKS: usize = 6;
-
-/// The most curve labels a [`draw_comparison`] figure tells apart: one per colour.
-pub const MAX_CURVES: usize = PALETTE.len();
 
 /// One curve of a [`ComparisonPanel`].
 #[derive(Debug, Clone, Copy)]
@@ -63,9 +60,10 @@ pub struct ComparisonStyle {
 /// labels make 1680 × 1284 pixels.
 ///
 /// Curves are told apart by their label, in order of first appearance over all panels, so a
-/// label keeps its colour from panel to panel: each gets a Tableau 10 colour, and from the
-/// sixth on a dashed line with a marker (circle, triangle, square, diamond, cross), which keeps
-/// them apart in grey print. The legend lists each label once, then the reference line.
+/// label keeps its look from panel to panel: each gets a Tableau 10 colour, from the sixth on a
+/// dashed line with a marker (circle, triangle, square, diamond, cross), which keeps them apart
+/// in grey print, and past the tenth the colours again with other dash patterns; any number of
+/// labels is drawn. The legend lists each label once, then the reference line.
 ///
 /// A panel's x range is that of its finite x (on a log axis, `style.log_x`, of its positive x,
 /// padded); its y range covers every value it shows and the reference, padded; on a log axis
@@ -76,7 +74,6 @@ pub struct ComparisonStyle {
 ///
 /// # Errors
 ///
-/// [`Error::TooManyCurves`] beyond [`MAX_CURVES`] labels (before any file is written),
 /// [`Error::Font`], or [`Error::Draw`] naming the file that could not be written.
 pub fn draw_comparison(
     svg: &Path,
@@ -86,12 +83,6 @@ pub fn draw_comparison(
     panels: &[ComparisonPanel<'_>],
 ) -> Result<(), Error> {
     let labels = labels(panels);
-    if labels.len() > MAX_CURVES {
-        return Err(Error::TooManyCurves {
-            count: labels.len(),
-            max: MAX_CURVES,
-        });
-    }
     register_font()?;
     let reference = style
         .reference

@@ -48,7 +48,14 @@ pub(crate) struct Look {
     pub(crate) band: bool,
 }
 
-/// The look of the `i`-th label: solid for the first five, dashed with a marker after.
+/// Dash and gap lengths of the labels past the first ten, ten labels each: dotted, long-dashed,
+/// short-dashed, then these again (with other markers).
+const LATER_DASHES: [(u32, u32); 3] = [(3, 3), (14, 7), (6, 3)];
+
+/// The look of the `i`-th label (any number of them): the first ten each a Tableau 10 colour,
+/// solid for the first five and dashed with a marker after; each later ten the ten colours again,
+/// with a dash pattern of their own ([`LATER_DASHES`]) and a marker, so that no two of the first
+/// forty look alike and every label from the sixth on carries a marker (for grey print).
 pub(crate) fn look(i: usize) -> Look {
     const MARKERS: [Marker; 5] = [
         Marker::Circle,
@@ -57,11 +64,19 @@ pub(crate) fn look(i: usize) -> Look {
         Marker::Diamond,
         Marker::Cross,
     ];
-    let second = i.checked_sub(5);
+    let (ten, within) = (i / PALETTE.len(), i % PALETTE.len());
+    let (dash, marker) = match (ten, within.checked_sub(5)) {
+        (0, None) => (None, None),
+        (0, Some(j)) => (Some((10, 5)), Some(MARKERS[j])),
+        (t, _) => (
+            Some(LATER_DASHES[(t - 1) % LATER_DASHES.len()]),
+            Some(MARKERS[(within + t) % MARKERS.len()]),
+        ),
+    };
     Look {
-        colour: PALETTE[i % PALETTE.len()],
-        dash: second.map(|_| (10, 5)),
-        marker: second.map(|j| MARKERS[j % MARKERS.len()]),
+        colour: PALETTE[within],
+        dash,
+        marker,
         width: 2,
         band: false,
     }
@@ -236,6 +251,23 @@ mod tests {
             }
         }
         assert!(outline(Marker::Cross).len() > 4 && outline(Marker::Triangle).len() == 3);
+    }
+
+    #[test]
+    fn forty_looks_are_apart() {
+        let key = |l: &Look| (l.colour, l.dash);
+        for i in 0..40 {
+            let a = look(i);
+            assert_eq!(
+                a.marker.is_some(),
+                i % 10 >= 5 || i >= 10,
+                "curve {}",
+                i + 1
+            );
+            for j in i + 1..40 {
+                assert_ne!(key(&a), key(&look(j)), "curves {} and {}", i + 1, j + 1);
+            }
+        }
     }
 
     #[test]

@@ -31,7 +31,7 @@ mod legend;
 mod line;
 mod panels;
 
-pub use compare::{ComparisonPanel, ComparisonStyle, Curve, MAX_CURVES, draw_comparison};
+pub use compare::{ComparisonPanel, ComparisonStyle, Curve, draw_comparison};
 pub use line::{Series, Style, draw, draw_with_band_label};
 pub use panels::{Band, Panel, TimeAxis, draw_panels};
 
@@ -58,14 +58,6 @@ pub enum Error {
         path: PathBuf,
         /// What plotters reported.
         message: String,
-    },
-    /// A comparison has more curve labels than it can tell apart.
-    #[error("{count} curve labels, but a comparison tells at most {max} apart")]
-    TooManyCurves {
-        /// The distinct labels given.
-        count: usize,
-        /// [`MAX_CURVES`].
-        max: usize,
     },
 }
 

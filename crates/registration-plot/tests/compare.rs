@@ -1,6 +1,6 @@
 //! Comparison grids written as SVG and PNG to a temporary folder.
 
-use registration_plot::{ComparisonPanel, ComparisonStyle, Curve, Error, draw_comparison};
+use registration_plot::{ComparisonPanel, ComparisonStyle, Curve, draw_comparison};
 use std::path::Path;
 
 const NAMES: [&str; 9] = [
@@ -201,32 +201,36 @@ fn all_nan_curves_leave_a_note_and_their_legend() {
     }
 }
 
+/// Any number of labels: 23 curves in two panels are drawn, each label once in the legend.
 #[test]
-fn eleven_labels_are_refused_before_writing() {
+fn twenty_three_labels_are_drawn() {
     let dir = tempfile::tempdir().unwrap();
     let (svg, png) = (dir.path().join("t.svg"), dir.path().join("t.png"));
     let x = [0.0, 1.0];
-    let labels: Vec<String> = (0..11).map(|i| format!("c{i}")).collect();
+    let labels: Vec<String> = (0..23).map(|i| format!("curve-{i}")).collect();
+    let values: Vec<[f64; 2]> = (0..23).map(|i| [1.0 + i as f64, 2.0 + i as f64]).collect();
     let curves: Vec<Curve<'_>> = labels
         .iter()
-        .map(|label| Curve {
-            label,
-            values: &[1.0, 2.0],
-        })
+        .zip(&values)
+        .map(|(label, v)| Curve { label, values: v })
         .collect();
-    let e = draw_comparison(
+    draw_comparison(
         &svg,
         &png,
         "t",
         &ComparisonStyle::default(),
         &panels(&x, &curves, 2),
     )
-    .unwrap_err();
-    assert!(
-        matches!(e, Error::TooManyCurves { count: 11, max: 10 }),
-        "{e}"
-    );
-    assert!(!svg.exists() && !png.exists());
+    .unwrap();
+    let (_, texts) = svg_texts(&svg);
+    for l in &labels {
+        assert_eq!(
+            texts.iter().filter(|t| *t == l).count(),
+            1,
+            "{l} in the legend once"
+        );
+    }
+    assert!(png.exists());
 }
 
 #[test]

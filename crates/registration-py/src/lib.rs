@@ -300,6 +300,11 @@ fn simulate<'py>(
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // The estimators' names as the configuration spells them: the one catalogue's.
+    m.add(
+        "ESTIMATORS",
+        registration_estimators::Method::NAMES.to_vec(),
+    )?;
     m.add(
         "RegistrationInputError",
         m.py().get_type::<RegistrationInputError>(),

@@ -295,3 +295,21 @@ def test_truth_fields_are_keyed_as_the_estimates():
         assert abs(v - fields[k]) <= 1e-12 * max(1.0, abs(v)), k
     used = set().union(*(set(v) for v in sim.true_values.values()))
     assert used | {"time_offset_2_s"} == set(fields)
+
+
+def test_the_readme_example_runs_in_any_folder(tmp_path, monkeypatch):
+    """The README's Python block, as written, in an empty folder (it names a built-in scenario)."""
+    readme = (pathlib.Path(__file__).resolve().parents[3] / "README.md").read_text()
+    block = readme.split("```python\n", 1)[1].split("```", 1)[0]
+    monkeypatch.chdir(tmp_path)
+    exec(compile(block, "README.md", "exec"), {})
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_every_estimator_of_the_catalogue_runs():
+    """ESTIMATORS is the library's list, and each name estimates the recording."""
+    assert set(rr.ESTIMATORS) == {"map", "ml", "ukf", "srukf", "kalman"}
+    sim = rr.simulate(str(SCENARIOS / "paper-2013.toml"), seed=2)
+    for name in rr.ESTIMATORS:
+        r = rr.estimate_arrays(**sim.arrays(), model="obem", estimator=name)
+        assert r.estimator == name, (name, r.estimator)

@@ -14,10 +14,10 @@ use crate::{ScanRecord, SimError, Study};
 use nalgebra::{Matrix3, Vector3};
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
-use registration_estimators::lanes::LANES;
+use registration_estimators::lanes::{BiasFilterLanes, LANES, PairLanes};
 use registration_estimators::{
-    BiasFilter, BiasFilterLanes, Epoch, Estimator, FilterError, Linearisation, Observation,
-    PairLanes, RecursiveEstimator, TrueBiases,
+    BiasFilter, Epoch, Estimator, FilterError, Linearisation, Observation, RecursiveEstimator,
+    TrueBiases,
 };
 use registration_frames::{Ecef, EnuFrame};
 use registration_sensor::SensorError;

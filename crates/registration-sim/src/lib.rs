@@ -48,8 +48,8 @@
 mod scenario;
 
 pub use scenario::{
-    AngleUnit, EstimatorSpec, GeodeticDeg, InputError, RadarSpec, RadarTiming, Scenario, ShipSpec,
-    TargetSpec,
+    AngleUnit, BUILT_IN, EstimatorSpec, GeodeticDeg, InputError, RadarSpec, RadarTiming, Scenario,
+    ShipSpec, TargetSpec,
 };
 
 mod engine;

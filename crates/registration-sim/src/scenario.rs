@@ -354,14 +354,7 @@ impl EstimatorEntry {
     }
     /// The linearisation.
     pub fn linearisation(&self) -> Result<Linearisation, String> {
-        match self.linearisation.as_str() {
-            "measured" => Ok(Linearisation::Measured),
-            "fused" => Ok(Linearisation::Fused),
-            "iterated" => Ok(Linearisation::Iterated),
-            o => Err(format!(
-                "unknown linearisation `{o}`: use measured, fused or iterated"
-            )),
-        }
+        Linearisation::parse(&self.linearisation)
     }
 }
 
@@ -383,11 +376,46 @@ fn located(text: &str, file: &str, p: locate::Problem) -> InputError {
     )
 }
 
-/// A scenario file's text and its name in errors.
+/// The scenarios shipped with the crate (the repository's `scenarios/`), by name: what
+/// [`Scenario::load`] reads for a path that names no file but one of these.
+pub const BUILT_IN: [(&str, &str); 6] = [
+    ("paper-2013", include_str!("../scenarios/paper-2013.toml")),
+    (
+        "paper-2013-arcmin",
+        include_str!("../scenarios/paper-2013-arcmin.toml"),
+    ),
+    ("three-ships", include_str!("../scenarios/three-ships.toml")),
+    (
+        "async-two-ships",
+        include_str!("../scenarios/async-two-ships.toml"),
+    ),
+    (
+        "async-three-targets",
+        include_str!("../scenarios/async-three-targets.toml"),
+    ),
+    ("async-clock", include_str!("../scenarios/async-clock.toml")),
+];
+
+/// A scenario file's text and its name in errors; a path that names no file but a built-in
+/// scenario ([`BUILT_IN`]) gives that scenario, named `built-in scenario NAME`.
 fn read(path: &std::path::Path) -> Result<(String, String), InputError> {
     let file = path.display().to_string();
-    let text = registration_recording::read_text_file(path)
-        .map_err(|e| InputError::in_toml(file.clone(), e.line_col, "", e.message))?;
+    if !path.exists()
+        && let Some((name, text)) = BUILT_IN.iter().find(|(n, _)| path.as_os_str() == *n)
+    {
+        return Ok((text.to_string(), format!("built-in scenario {name}")));
+    }
+    let text = registration_recording::read_text_file(path).map_err(|e| {
+        let mut message = e.message;
+        if !path.exists() {
+            let names: Vec<&str> = BUILT_IN.iter().map(|(n, _)| *n).collect();
+            message.push_str(&format!(
+                "; give a scenario file, or the name of a built-in scenario: {}",
+                names.join(", ")
+            ));
+        }
+        InputError::in_toml(file.clone(), e.line_col, "", message)
+    })?;
     Ok((text, file))
 }
 
@@ -423,7 +451,8 @@ impl Scenario {
         }
     }
 
-    /// Reads, parses and validates a scenario file.
+    /// Reads, parses and validates a scenario file, or a built-in scenario by name
+    /// ([`BUILT_IN`]: `paper-2013`, ...) when no file has that path.
     pub fn load(path: &std::path::Path) -> Result<Self, InputError> {
         let (text, file) = read(path)?;
         Self::from_toml_str(&text, &file)

@@ -1,7 +1,7 @@
 //! Scenario errors quote the file safely and name the key: duplicates, encodings, control
 //! characters, long values.
 
-use registration_sim::Scenario;
+use registration_sim::{BUILT_IN, Scenario};
 
 fn paper() -> String {
     std::fs::read_to_string(concat!(
@@ -102,4 +102,33 @@ fn keys_after_wide_characters_are_found() {
         Some("scans")
     );
     assert!(Scenario::from_toml_str(text, "s").is_err());
+}
+
+/// A built-in scenario by name is the repository's file of that name; every one of them loads;
+/// a path that is neither a file nor a built-in name is refused naming the built-in ones.
+#[test]
+fn built_in_scenarios_are_the_repositorys_files() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    assert_eq!(
+        files.len(),
+        BUILT_IN.len(),
+        "every scenario file is built in"
+    );
+    for (name, text) in BUILT_IN {
+        let file = dir.join(format!("{name}.toml"));
+        assert_eq!(std::fs::read_to_string(&file).unwrap(), text, "{name}");
+        let by_name = Scenario::load(std::path::Path::new(name)).unwrap();
+        assert_eq!(by_name, Scenario::load(&file).unwrap(), "{name}");
+    }
+    let e = Scenario::load(std::path::Path::new("paper-2014")).unwrap_err();
+    assert_eq!(e.file, "paper-2014");
+    assert!(
+        e.message.contains("a built-in scenario: paper-2013, "),
+        "{e}"
+    );
 }

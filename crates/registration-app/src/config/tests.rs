@@ -143,3 +143,31 @@ fn bad_keys_and_values_are_located() {
         "{e}"
     );
 }
+
+#[test]
+fn linearisation_names_are_the_catalogues() {
+    for name in registration_estimators::Linearisation::NAMES {
+        let l = registration_estimators::Linearisation::parse(name).unwrap();
+        assert_eq!(l.name(), name);
+    }
+    let e = registration_estimators::Linearisation::parse("exact").unwrap_err();
+    assert!(e.contains("`exact`") && e.contains("\"fused\""), "{e}");
+}
+
+#[test]
+fn a_bad_linearisation_is_refused_at_its_key_with_the_names() {
+    let text = GOOD.replace(
+        "model = \"obem\"",
+        "model = \"obem\"\nestimator = \"kalman\"\nlinearisation = \"exact\"",
+    );
+    let e = parse(&text).unwrap_err();
+    assert_eq!(e.key_name(), "linearisation");
+    assert_eq!(e.line, Some(4));
+    assert!(
+        e.message
+            .contains("use \"measured\" (the paper's), \"fused\" or \"iterated\""),
+        "{e}"
+    );
+    let ok = parse(&text.replace("\"exact\"", "\"iterated\"")).unwrap();
+    assert_eq!(ok.method.linearisation(), Some(&Linearisation::Iterated));
+}

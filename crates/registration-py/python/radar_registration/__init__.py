@@ -53,7 +53,8 @@ __all__ = [
 ]
 
 #: The estimators by name (``estimator=``).
-ESTIMATORS = ("map", "ml", "ukf", "srukf", "kalman")
+#: The estimators' names, as ``estimate.toml`` spells them (the library's catalogue).
+ESTIMATORS = tuple(_core.ESTIMATORS)
 
 ArrayLike = Any
 

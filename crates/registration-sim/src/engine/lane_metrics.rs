@@ -5,8 +5,9 @@
 use super::{Filters, Lane, Mode};
 use crate::{ScanRecord, SimError, Study};
 use nalgebra::Vector3;
+use registration_estimators::lanes::physical_valid_lanes;
 use registration_estimators::lanes::{F64x4, LANES, M64x4, Real};
-use registration_estimators::{FilterError, PHYSICAL_PER_RADAR, TrueBiases, physical_valid_lanes};
+use registration_estimators::{FilterError, PHYSICAL_PER_RADAR, TrueBiases};
 use registration_frames::lanes::norm3;
 use registration_frames::polar_to_cartesian_lanes;
 use registration_sensor::{
