@@ -74,6 +74,7 @@ The configuration (TOML; unknown keys are refused; paths relative to it):
                               # (plots stamped 1.7 s late), subtracted from every plot time
   navigation_columns = { lat = \"latitude\" }  # the same for the navigation file
   navigation_units = { height = \"ft\" }       # (time, lat, lon, height: m, ft)
+  navigation_filter = { fix = \"1\" }         # keep only the navigation rows holding this value
   [radar2]                    # the same keys
 
 Headers with a unit suffix need no map: range_km, range_nmi, azimuth_rad, elevation_rad,

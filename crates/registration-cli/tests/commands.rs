@@ -2,6 +2,7 @@
 
 mod common;
 use common::*;
+use std::path::Path;
 
 fn recording(dir: &std::path::Path, model: &str) -> std::path::PathBuf {
     let scenario = write(dir, "paper.toml", &paper_scenario());
@@ -264,5 +265,58 @@ fn every_estimator_by_name() {
             (v - v0).abs() < 2.0 * s.max(s0),
             "{name}: {v} ± {s} vs map {v0} ± {s0}"
         );
+    }
+}
+
+/// The keys `estimate.toml` may hold, as its reader knows them: from the reader's own refusal of
+/// an unknown key, which lists every allowed one (top level with `top`, a radar's table
+/// otherwise).
+fn schema_keys(top: bool) -> Vec<String> {
+    let radar = "plots = \"a.csv\"\nnavigation = \"b.csv\"\nsigma_range_m = 50.0\n\
+                 sigma_azimuth_deg = 0.5\nsigma_elevation_deg = 0.5\n";
+    let text = format!(
+        "model = \"obem\"\n{}[radar1]\n{radar}{}[radar2]\n{radar}",
+        if top { "not_a_key = 1\n" } else { "" },
+        if top { "" } else { "not_a_key = 1\n" },
+    );
+    let e = registration_app::Config::from_toml_str(&text, "t.toml", Path::new(""))
+        .expect_err("an unknown key is refused");
+    let list = e
+        .message
+        .split("expected one of ")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no key list in {e}"));
+    list.split(", ")
+        .map(|k| k.trim().trim_matches('`').to_string())
+        .collect()
+}
+
+/// One schema: every key the reader accepts is in `estimate --help`'s key list and in the book's
+/// configuration reference (the old `time_offset_s`, refused with its replacement, in the
+/// reference only).
+#[test]
+fn every_configuration_key_is_documented() {
+    let help = ok(&["estimate", "--help"]);
+    let reference = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../docs/book/src/reference/configuration.md"),
+    )
+    .unwrap();
+    let (top, radar) = (schema_keys(true), schema_keys(false));
+    assert!(top.contains(&"gate".to_string()) && radar.contains(&"clock_offset_s".to_string()));
+    for key in top.iter().chain(&radar) {
+        // The radars' tables are written as tables.
+        let (documented, shown) = match key.as_str() {
+            "radars" => ("[[radars]]".to_string(), "[[radars]]".to_string()),
+            k if k.starts_with("radar") => (format!("[{k}]"), format!("[{k}]")),
+            k => (format!("`{k}`"), format!("{k} ")),
+        };
+        assert!(
+            reference.contains(&documented),
+            "{documented} is not in the book's configuration reference"
+        );
+        if key != "time_offset_s" {
+            assert!(help.contains(&shown), "`{key}` is not in estimate --help");
+        }
     }
 }
