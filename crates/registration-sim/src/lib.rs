@@ -191,6 +191,61 @@ pub struct StudyEstimator {
     pitch_roll: bool,
     /// The model's corrections, prepared for its states of every scan.
     corrections: registration_estimators::Corrections,
+    /// Where its metrics are stored (in [`MetricSet`] order).
+    slots: Slots,
+}
+
+/// Where an estimator's metrics are in a [`MetricSet`], looked up once (the scan's metrics are
+/// written there, so that their order is defined by [`MetricSet::new`] alone).
+#[derive(Debug, Clone, Default)]
+struct Slots {
+    /// Of each bias quantity, in the order of `StudyEstimator::quantities`.
+    bias: Vec<usize>,
+    /// Of each radar's gross range bias, where its offset and gain are estimated.
+    gross: Vec<Option<usize>>,
+    /// Of the rectified errors: per variant (with the estimate, then without its pitch and
+    /// roll, where it has them), radar and axis.
+    rectified: Vec<Vec<[usize; 3]>>,
+    /// Of its NEES.
+    nees: usize,
+}
+
+impl Slots {
+    /// The slots of `e` in `metrics` for `radars` radars.
+    fn of(e: &StudyEstimator, metrics: &MetricSet, radars: usize) -> Option<Self> {
+        let at = |q| metrics.slot(Some(&e.name), q);
+        let variants = if e.pitch_roll { 2 } else { 1 };
+        Some(Self {
+            bias: e
+                .quantities
+                .iter()
+                .map(|(c, _, _)| at(Quantity::Bias(*c)))
+                .collect::<Option<_>>()?,
+            gross: (0..radars)
+                .map(|radar| match e.gross[radar] {
+                    Some(_) => at(Quantity::GrossRange { radar }).map(Some),
+                    None => Some(None),
+                })
+                .collect::<Option<_>>()?,
+            rectified: (0..variants)
+                .map(|v| {
+                    (0..radars)
+                        .map(|radar| {
+                            let slot = |axis| {
+                                at(Quantity::Rectified {
+                                    radar,
+                                    axis,
+                                    without_pitch_roll: v == 1,
+                                })
+                            };
+                            Some([slot(0)?, slot(1)?, slot(2)?])
+                        })
+                        .collect::<Option<_>>()
+                })
+                .collect::<Option<_>>()?,
+            nees: at(Quantity::Nees)?,
+        })
+    }
 }
 
 /// How a reported quantity is read from a state.
@@ -224,6 +279,8 @@ pub struct Study {
     centre: EnuFrame,
     estimators: Vec<StudyEstimator>,
     metrics: Arc<MetricSet>,
+    /// Where the raw plots' metrics are, per radar and axis.
+    raw_slots: Vec<[usize; 3]>,
     /// Whether the paper's filters run several runs in SIMD lanes ([`Study::with_lanes`]).
     lanes: bool,
 }
@@ -332,6 +389,7 @@ impl Study {
                 corrections: registration_estimators::Corrections::new(model.components(), n),
                 model,
                 linearisation: e.linearisation().map_err(bad)?,
+                slots: Slots::default(),
             });
         }
         let named: Vec<(String, BiasModel)> = estimators
@@ -339,6 +397,17 @@ impl Study {
             .map(|e| (e.name.clone(), e.model.clone()))
             .collect();
         let metrics = Arc::new(MetricSet::new(&named, n));
+        for e in &mut estimators {
+            e.slots = Slots::of(e, &metrics, n)
+                .ok_or_else(|| bad(format!("{}: a metric missing from the set", e.name)))?;
+        }
+        let raw_slots = (0..n)
+            .map(|radar| {
+                let slot = |axis| metrics.slot(None, Quantity::Raw { radar, axis });
+                Some([slot(0)?, slot(1)?, slot(2)?])
+            })
+            .collect::<Option<Vec<_>>>()
+            .ok_or_else(|| bad("a raw metric missing from the set".into()))?;
         Ok(Self {
             scenario,
             radars,
@@ -347,6 +416,7 @@ impl Study {
             centre,
             estimators,
             metrics,
+            raw_slots,
             lanes: true,
         })
     }

@@ -182,6 +182,15 @@ impl MetricSet {
     pub fn index(&self, name: &str) -> Option<usize> {
         self.by_name.get(name).copied()
     }
+    /// The storage index of `quantity` of `estimator` (`None`: the raw plots): where code that
+    /// fills the metrics in bulk writes it, so that the order is [`MetricSet::new`]'s alone.
+    pub fn slot(&self, estimator: Option<&str>, quantity: Quantity) -> Option<usize> {
+        let m = Metric {
+            estimator: estimator.map(str::to_string),
+            quantity,
+        };
+        self.index(&m.name())
+    }
     /// The storage index of a metric.
     pub fn index_of(&self, m: &Metric) -> Option<usize> {
         self.index(&m.name())

@@ -181,12 +181,11 @@ impl ScanMetrics<'_> {
         }
         values.clear();
         values.resize(study.metrics.len(), F64x4::splat(0.0));
-        let mut k = 0;
+        // Each value goes to its slot in the metric set (`Slots`, looked up once).
         for (i, e) in study.estimators.iter().enumerate() {
             // Linear corrections are formed four runs at a time from the states (unless the study
             // runs every run on its own, which the tests compare with this).
             let in_lanes = study.lanes && e.corrections.is_linear();
-            let (quantities, rest) = values[k..].split_at_mut(e.quantities.len());
             if in_lanes {
                 // The lane filter's own states, or each lane's gathered.
                 let x = match &filters[i] {
@@ -204,20 +203,18 @@ impl ScanMetrics<'_> {
                         states.as_slice()
                     }
                 };
-                for (o, (_, read, truth)) in quantities.iter_mut().zip(&e.quantities) {
+                for (&slot, (_, read, truth)) in e.slots.bias.iter().zip(&e.quantities) {
                     let d = read.value(x) - F64x4::splat(*truth);
-                    *o = d * d;
+                    values[slot] = d * d;
                 }
-                let mut q = 0;
-                for (r, g) in e.gross.iter().enumerate() {
-                    if let Some((dr, kr)) = g {
+                for (r, (g, slot)) in e.gross.iter().zip(&e.slots.gross).enumerate() {
+                    if let (Some((dr, kr)), Some(slot)) = (g, slot) {
                         let mut s = F64x4::splat(0.0);
                         for ti in 0..targets {
                             let (m, enu) = &plots[ti * n + r];
                             s += gross_term(&study.truth[r], x[*dr], x[*kr], m[0], *enu);
                         }
-                        rest[q] = mean(s);
-                        q += 1;
+                        values[*slot] = mean(s);
                     }
                 }
                 study.corrections_lanes(lanes, active, (i, scan), x, fixes);
@@ -227,21 +224,19 @@ impl ScanMetrics<'_> {
                         continue;
                     }
                     let (x, rec) = (lane.states[i].as_slice(), &lane.record);
-                    for (o, (_, read, truth)) in quantities.iter_mut().zip(&e.quantities) {
+                    for (&slot, (_, read, truth)) in e.slots.bias.iter().zip(&e.quantities) {
                         let d = read.value(x) - truth;
-                        o.0[l] = d * d;
+                        values[slot].0[l] = d * d;
                     }
-                    let mut q = 0;
-                    for (r, g) in e.gross.iter().enumerate() {
-                        if let Some((dr, kr)) = g {
+                    for (r, (g, slot)) in e.gross.iter().zip(&e.slots.gross).enumerate() {
+                        if let (Some((dr, kr)), Some(slot)) = (g, slot) {
                             let mut s = 0.0;
                             for (ti, enu) in rec.target_enu_m.iter().enumerate() {
                                 let p = plot(rec, ti, r).range_m();
                                 let enu = [enu[r].x, enu[r].y, enu[r].z];
                                 s += gross_term(&study.truth[r], x[*dr], x[*kr], p, enu);
                             }
-                            rest[q].0[l] = s / count;
-                            q += 1;
+                            values[*slot].0[l] = s / count;
                         }
                     }
                     if let Err(source) = e.corrections.apply_into(x, &mut lane.fixes) {
@@ -254,10 +249,8 @@ impl ScanMetrics<'_> {
                     }
                 }
             }
-            k += e.quantities.len() + e.gross.iter().flatten().count();
-            // Rectified with the estimate, and (where it has them) without its pitch and roll
-            // (metrics in that order: variant, radar, axis).
-            let variants = if e.pitch_roll { 2 } else { 1 };
+            // Rectified with the estimate, and (where it has them) without its pitch and roll.
+            let variants = e.slots.rectified.len();
             for r in 0..n {
                 let merged = || {
                     (0..lanes.len()).any(|l| {
@@ -277,17 +270,15 @@ impl ScanMetrics<'_> {
                 };
                 for (v, sv) in s.iter().enumerate().take(variants) {
                     for axis in 0..3 {
-                        values[k + (v * n + r) * 3 + axis] = mean(sv[axis]);
+                        values[e.slots.rectified[v][r][axis]] = mean(sv[axis]);
                     }
                 }
             }
-            k += variants * n * 3;
             for (l, lane) in lanes.iter().enumerate() {
                 if active[l] {
-                    values[k].0[l] = lane.nees[i];
+                    values[e.slots.nees].0[l] = lane.nees[i];
                 }
             }
-            k += 1;
         }
         // The plots as measured.
         for r in 0..n {
@@ -301,11 +292,9 @@ impl ScanMetrics<'_> {
                 }
             }
             for axis in 0..3 {
-                values[k + axis] = mean(s[axis]);
+                values[study.raw_slots[r][axis]] = mean(s[axis]);
             }
-            k += 3;
         }
-        debug_assert_eq!(k, study.metrics.len());
         for (l, out) in outs.iter_mut().enumerate() {
             if active[l] {
                 for (o, v) in out.iter_mut().zip(values.iter()) {
