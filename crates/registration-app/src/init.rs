@@ -119,6 +119,55 @@ fn relative_to(path: &Path, base: &Path) -> PathBuf {
 /// Runs `init`: looks at the files, writes the configuration (atomically; an existing one only
 /// with `force`), and says what it inferred. Warnings go to stderr through `ui`.
 pub fn run(args: &InitArgs, ui: &dyn Reporter) -> Result<Initialised, Error> {
+    let (out_name, dir) = checked_args(args)?;
+    let looked = look(args)?;
+    let (tolerance, tolerance_why) = tolerance_of(&looked.plots);
+    let own = own_timing(args, &looked.plots, tolerance);
+    let mut s = top_level_keys(own, tolerance, &tolerance_why);
+    let mut summary = String::new();
+    for i in 0..args.plots.len() {
+        radar_table(&mut s, &mut summary, i, args, &dir, &looked)?;
+    }
+    for w in &looked.warnings {
+        ui.warn(w);
+    }
+    ui.warn(&format!(
+        "sigma_range_m, sigma_azimuth_deg, sigma_elevation_deg are placeholders ({} m, {}°, {}°): \
+         set them in {out_name} from each radar's specification",
+        PLACEHOLDER_SIGMAS.0, PLACEHOLDER_SIGMAS.1, PLACEHOLDER_SIGMAS.2
+    ));
+    match own {
+        Some(d) => {
+            let _ = writeln!(
+                summary,
+                "timing = \"own\": {}; every plot is used at its own time",
+                mismatch_words(d)
+            );
+        }
+        None => {
+            let _ = writeln!(
+                summary,
+                "pairing_tolerance_s = {} ({tolerance_why})",
+                toml_float(tolerance)
+            );
+        }
+    }
+    what_estimate_reads(
+        &s,
+        &out_name,
+        &dir,
+        own.is_some(),
+        &looked,
+        ui,
+        &mut summary,
+    )?;
+    write_atomically(&args.out, &dir, &s, args.force)?;
+    Ok(Initialised { config: s, summary })
+}
+
+/// The arguments checked before any file is opened: the name of `--out` in messages and the
+/// folder the configuration's paths are relative to.
+fn checked_args(args: &InitArgs) -> Result<(String, PathBuf), Error> {
     let n = args.plots.len();
     if n < 2 {
         return Err(InputError::file(
@@ -186,6 +235,24 @@ pub fn run(args: &InitArgs, ui: &dyn Reporter) -> Result<Initialised, Error> {
         .into());
     }
 
+    Ok((out_name, dir))
+}
+
+/// What `init` saw in the radars' files.
+struct Looked {
+    /// Each radar's plot file, inferred.
+    plots: Vec<infer::InferredTable>,
+    /// Where each radar is: a navigation file or a fixed site.
+    places: Vec<Place>,
+    /// Each navigation file, inferred (`None` for a fixed site).
+    navs: Vec<Option<InferredNavigation>>,
+    /// What the inference warns about, in order.
+    warnings: Vec<String>,
+}
+
+/// Opens and infers every radar's plot and navigation files.
+fn look(args: &InitArgs) -> Result<Looked, Error> {
+    let n = args.plots.len();
     let open = |p: &Path| {
         let name = p.display().to_string();
         if p.as_os_str() == registration_recording::csvio::STDIN {
@@ -232,8 +299,19 @@ pub fn run(args: &InitArgs, ui: &dyn Reporter) -> Result<Initialised, Error> {
             }
         }
     }
+    Ok(Looked {
+        plots,
+        places,
+        navs,
+        warnings,
+    })
+}
+
+/// The pairing tolerance and why: a quarter of the shortest median interval between a track's
+/// plots.
+fn tolerance_of(plots: &[infer::InferredTable]) -> (f64, String) {
     let intervals: Vec<f64> = plots.iter().filter_map(|p| p.median_interval_s).collect();
-    let (tolerance, tolerance_why) = match infer::pairing_tolerance_s(&intervals) {
+    match infer::pairing_tolerance_s(&intervals) {
         Some(t) => {
             let from = plots
                 .iter()
@@ -254,20 +332,27 @@ pub fn run(args: &InitArgs, ui: &dyn Reporter) -> Result<Initialised, Error> {
             "no interval between plots seen: a guess, set it to a quarter of the scan period"
                 .to_string(),
         ),
-    };
-    // Radars whose plots are not at radar 1's times (within a small share of the tolerance,
-    // the median over the plots looked at, known clock offsets applied): every plot at its
-    // own time. `Some(the mismatch)` then.
+    }
+}
+
+/// Radars whose plots are not at radar 1's times (within a small share of the tolerance, the
+/// median over the plots looked at, known clock offsets applied): every plot at its own time.
+/// `Some(the largest mismatch)` then.
+fn own_timing(args: &InitArgs, plots: &[infer::InferredTable], tolerance: f64) -> Option<f64> {
+    let n = plots.len();
     let shifted = |i: usize| -> Vec<f64> {
         let clock_s = args.clock_offsets_s.get(i).copied().unwrap_or(0.0);
         plots[i].times_s.iter().map(|t| t - clock_s).collect()
     };
     let reference = shifted(0);
-    let own = (1..n)
+    (1..n)
         .filter_map(|i| infer::median_time_mismatch_s(&reference, &shifted(i)))
         .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.max(d))))
-        .filter(|d| *d > SIMULTANEOUS_SHARE * tolerance);
+        .filter(|d| *d > SIMULTANEOUS_SHARE * tolerance)
+}
 
+/// The configuration's top-level keys, each with why.
+fn top_level_keys(own: Option<f64>, tolerance: f64, tolerance_why: &str) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -312,126 +397,129 @@ pub fn run(args: &InitArgs, ui: &dyn Reporter) -> Result<Initialised, Error> {
         toml_float(DEFAULT_PRIOR_RANGE_GAIN),
         toml_float(DEFAULT_PRIOR_ANGLE_DEG)
     );
-    let mut summary = String::new();
-    for i in 0..n {
-        if n > 2 {
-            let _ = writeln!(s, "\n[[radars]]  # radar {}", i + 1);
-        } else {
-            let _ = writeln!(s, "\n[radar{}]", i + 1);
-        }
-        let _ = writeln!(
-            s,
-            "plots = {}",
-            toml_path(&relative_to(&args.plots[i], &dir))?
-        );
-        table_keys(&mut s, &plots[i], "");
-        match args.clock_offsets_s.get(i) {
-            Some(t) => {
-                let _ = writeln!(
-                    s,
-                    "clock_offset_s = {}  # from --clock-offset-s: the radar's clock minus true \
-                     time, subtracted from every plot time",
-                    toml_float(*t)
-                );
-            }
-            None => {
-                let _ = writeln!(
-                    s,
-                    "# clock_offset_s = 0.0  # a known clock offset, seconds: the radar's clock \
-                     minus true time (plots stamped 1.7 s after the truth: 1.7), subtracted from \
-                     every plot time"
-                );
-            }
-        }
-        let _ = writeln!(summary, "radar {}:", i + 1);
-        summary_table(&mut summary, "plots", &plots[i]);
-        match (&places[i], &navs[i]) {
-            (
-                Place::Site {
-                    lat_deg,
-                    lon_deg,
-                    height_m,
-                },
-                _,
-            ) => {
-                let _ = writeln!(
-                    s,
-                    "site = {{ lat_deg = {}, lon_deg = {}, height_m = {} }}  # fixed, from \
-                     --navigation (ellipsoidal height)",
-                    toml_float(*lat_deg),
-                    toml_float(*lon_deg),
-                    toml_float(*height_m)
-                );
-                let _ = writeln!(
-                    summary,
-                    "  fixed site: {lat_deg}° {lon_deg}°, {height_m} m (ellipsoidal)"
-                );
-            }
-            (Place::File { path, .. }, Some(InferredNavigation::Nmea(nm))) => {
-                let _ = writeln!(
-                    s,
-                    "navigation = {}\n# {}",
-                    toml_path(&relative_to(path, &dir))?,
-                    one_line(&nmea_line(nm))
-                );
-                let _ = writeln!(summary, "  navigation {}: {}", nm.file, nmea_line(nm));
-            }
-            (Place::File { path, .. }, Some(InferredNavigation::Table(t))) => {
-                let _ = writeln!(
-                    s,
-                    "navigation = {}  # heights are read as WGS-84 ellipsoidal",
-                    toml_path(&relative_to(path, &dir))?
-                );
-                table_keys(&mut s, t, "navigation_");
-                summary_table(&mut summary, "navigation", t);
-            }
-            (Place::File { .. }, None) => unreachable!("a navigation file is inferred"),
-        }
-        let (r, a, e) = PLACEHOLDER_SIGMAS;
-        let _ = writeln!(
-            s,
-            "# The noise 1σ below are PLACEHOLDERS (the paper's radars): set them from this \
-             radar's specification.\nsigma_range_m = {}\nsigma_azimuth_deg = {}\n\
-             sigma_elevation_deg = {}",
-            toml_float(r),
-            toml_float(a),
-            toml_float(e)
-        );
-    }
-    for w in &warnings {
-        ui.warn(w);
-    }
-    ui.warn(&format!(
-        "sigma_range_m, sigma_azimuth_deg, sigma_elevation_deg are placeholders ({} m, {}°, {}°): \
-         set them in {out_name} from each radar's specification",
-        PLACEHOLDER_SIGMAS.0, PLACEHOLDER_SIGMAS.1, PLACEHOLDER_SIGMAS.2
-    ));
+    s
+}
 
-    // What `estimate` will make of it: the configuration must load; the recording is checked
-    // as `estimate` checks it (its findings printed as warnings).
-    match own {
-        Some(d) => {
+/// Radar `i`'s table of the configuration into `s`, and what was inferred of it into `summary`.
+fn radar_table(
+    s: &mut String,
+    summary: &mut String,
+    i: usize,
+    args: &InitArgs,
+    dir: &Path,
+    looked: &Looked,
+) -> Result<(), Error> {
+    let n = args.plots.len();
+    let Looked {
+        plots,
+        places,
+        navs,
+        ..
+    } = looked;
+    if n > 2 {
+        let _ = writeln!(s, "\n[[radars]]  # radar {}", i + 1);
+    } else {
+        let _ = writeln!(s, "\n[radar{}]", i + 1);
+    }
+    let _ = writeln!(
+        s,
+        "plots = {}",
+        toml_path(&relative_to(&args.plots[i], dir))?
+    );
+    table_keys(s, &plots[i], "");
+    match args.clock_offsets_s.get(i) {
+        Some(t) => {
             let _ = writeln!(
-                summary,
-                "timing = \"own\": {}; every plot is used at its own time",
-                mismatch_words(d)
+                s,
+                "clock_offset_s = {}  # from --clock-offset-s: the radar's clock minus true \
+                     time, subtracted from every plot time",
+                toml_float(*t)
             );
         }
         None => {
             let _ = writeln!(
-                summary,
-                "pairing_tolerance_s = {} ({tolerance_why})",
-                toml_float(tolerance)
+                s,
+                "# clock_offset_s = 0.0  # a known clock offset, seconds: the radar's clock \
+                     minus true time (plots stamped 1.7 s after the truth: 1.7), subtracted from \
+                     every plot time"
             );
         }
     }
-    let cfg = Config::from_toml_str(&s, &out_name, &dir).map_err(|e| {
+    let _ = writeln!(summary, "radar {}:", i + 1);
+    summary_table(summary, "plots", &plots[i]);
+    match (&places[i], &navs[i]) {
+        (
+            Place::Site {
+                lat_deg,
+                lon_deg,
+                height_m,
+            },
+            _,
+        ) => {
+            let _ = writeln!(
+                s,
+                "site = {{ lat_deg = {}, lon_deg = {}, height_m = {} }}  # fixed, from \
+                     --navigation (ellipsoidal height)",
+                toml_float(*lat_deg),
+                toml_float(*lon_deg),
+                toml_float(*height_m)
+            );
+            let _ = writeln!(
+                summary,
+                "  fixed site: {lat_deg}° {lon_deg}°, {height_m} m (ellipsoidal)"
+            );
+        }
+        (Place::File { path, .. }, Some(InferredNavigation::Nmea(nm))) => {
+            let _ = writeln!(
+                s,
+                "navigation = {}\n# {}",
+                toml_path(&relative_to(path, dir))?,
+                one_line(&nmea_line(nm))
+            );
+            let _ = writeln!(summary, "  navigation {}: {}", nm.file, nmea_line(nm));
+        }
+        (Place::File { path, .. }, Some(InferredNavigation::Table(t))) => {
+            let _ = writeln!(
+                s,
+                "navigation = {}  # heights are read as WGS-84 ellipsoidal",
+                toml_path(&relative_to(path, dir))?
+            );
+            table_keys(s, t, "navigation_");
+            summary_table(summary, "navigation", t);
+        }
+        (Place::File { .. }, None) => unreachable!("a navigation file is inferred"),
+    }
+    let (r, a, e) = PLACEHOLDER_SIGMAS;
+    let _ = writeln!(
+        s,
+        "# The noise 1σ below are PLACEHOLDERS (the paper's radars): set them from this \
+             radar's specification.\nsigma_range_m = {}\nsigma_azimuth_deg = {}\n\
+             sigma_elevation_deg = {}",
+        toml_float(r),
+        toml_float(a),
+        toml_float(e)
+    );
+    Ok(())
+}
+
+/// What `estimate` will make of the configuration `s`: it must load (else a bug); the recording
+/// is checked as `estimate` checks it, its findings warnings, its counts in `summary`.
+fn what_estimate_reads(
+    s: &str,
+    out_name: &str,
+    dir: &Path,
+    own: bool,
+    looked: &Looked,
+    ui: &dyn Reporter,
+    summary: &mut String,
+) -> Result<(), Error> {
+    let cfg = Config::from_toml_str(s, out_name, dir).map_err(|e| {
         Error::Failure(format!(
             "init wrote a configuration that estimate refuses (a bug; please report it): {e}"
         ))
     })?;
     match crate::recording::survey(&cfg, ui) {
-        Ok(sv) if own.is_some() => {
+        Ok(sv) if own => {
             let counts: Vec<String> = sv.plots.iter().map(u64::to_string).collect();
             let _ = writeln!(
                 summary,
@@ -449,7 +537,7 @@ pub fn run(args: &InitArgs, ui: &dyn Reporter) -> Result<Initialised, Error> {
             );
         }
         Err(e) => {
-            let flagged = plots.iter().any(|p| !p.flags.is_empty());
+            let flagged = looked.plots.iter().any(|p| !p.flags.is_empty());
             ui.warn(&format!(
                 "estimate refuses the recording as configured: {e}{}",
                 if flagged {
@@ -460,9 +548,7 @@ pub fn run(args: &InitArgs, ui: &dyn Reporter) -> Result<Initialised, Error> {
             ));
         }
     }
-
-    write_atomically(&args.out, &dir, &s, args.force)?;
-    Ok(Initialised { config: s, summary })
+    Ok(())
 }
 
 /// What a median time mismatch `mismatch_s` between radars' plots means, in words.
