@@ -360,153 +360,9 @@ impl Config {
             .to_radians(),
         };
 
-        let radar = |r: &RawRadar, name: &str, number: usize| -> Result<RadarInput, InputError> {
-            let resolve = |s: &Spanned<String>, key: &str| {
-                if s.get_ref().trim().is_empty() {
-                    return Err(bad(
-                        s.span(),
-                        &format!("{name}.{key}"),
-                        "empty file name".into(),
-                    ));
-                }
-                if s.get_ref() == registration_recording::csvio::STDIN {
-                    return Ok((PathBuf::from(s.get_ref()), "<stdin>".to_string()));
-                }
-                let p = dir.join(s.get_ref());
-                Ok((p.clone(), p.display().to_string()))
-            };
-            let (plots, plots_file) = resolve(&r.plots, "plots")?;
-            let site = match (&r.navigation, &r.site) {
-                (Some(n), None) => {
-                    let (path, file) = resolve(n, "navigation")?;
-                    SiteInput::Navigation { path, file }
-                }
-                (None, Some(s)) => {
-                    let g = s.get_ref();
-                    let geo =
-                        Geodetic::from_degrees(g.lat_deg, g.lon_deg, g.height_m).map_err(|e| {
-                            bad(
-                                s.span(),
-                                &format!("{name}.site"),
-                                format!("invalid site: {e}"),
-                            )
-                        })?;
-                    SiteInput::Fixed(geo)
-                }
-                (Some(n), Some(_)) => {
-                    return Err(bad(
-                        n.span(),
-                        &format!("{name}.navigation"),
-                        "give either `navigation` (a ship's navigation file) or `site` (a fixed \
-                         site), not both"
-                            .into(),
-                    ));
-                }
-                (None, None) => {
-                    return Err(bad(
-                        r.plots.span(),
-                        name,
-                        format!(
-                            "[{name}] needs `navigation = \"FILE.csv\"` (a ship) or \
-                             `site = {{ lat_deg = .., lon_deg = .., height_m = .. }}` (a fixed site)"
-                        ),
-                    ));
-                }
-            };
-            let mut sig = [0.0; 3];
-            for (k, (key, v)) in [
-                ("sigma_range_m", &r.sigma_range_m),
-                ("sigma_azimuth_deg", &r.sigma_azimuth_deg),
-                ("sigma_elevation_deg", &r.sigma_elevation_deg),
-            ]
-            .into_iter()
-            .enumerate()
-            {
-                let x = *v.get_ref();
-                if !(x.is_finite() && x > 0.0) {
-                    return Err(bad(
-                        v.span(),
-                        &format!("{name}.{key}"),
-                        format!("a noise σ must be finite and > 0, got {x}"),
-                    ));
-                }
-                sig[k] = x;
-            }
-            let noise = MeasurementNoise::from_degrees(sig[0], sig[1], sig[2])
-                .map_err(|e| bad(r.sigma_range_m.span(), name, e.to_string()))?;
-            let table = |columns: &Option<Spanned<TextMap>>,
-                         units: &Option<Spanned<TextMap>>,
-                         filter: &Option<Spanned<TextMap>>,
-                         prefix: &str,
-                         quantities: &[Quantity]| {
-                let maps = format::Maps {
-                    columns,
-                    units,
-                    filter,
-                };
-                format::table_format(
-                    &|span, key, m| bad(span, key, m),
-                    name,
-                    prefix,
-                    maps,
-                    quantities,
-                )
-            };
-            let mut plot_format = table(
-                &r.columns,
-                &r.units,
-                &r.filter,
-                "",
-                &registration_recording::csvio::PLOT_QUANTITIES
-                    .into_iter()
-                    .chain([Quantity::Track])
-                    .collect::<Vec<_>>(),
-            )?;
-            if let Some(t) = &r.time_offset_s {
-                return Err(bad(
-                    t.span(),
-                    &format!("{name}.time_offset_s"),
-                    format!(
-                        "time_offset_s (a correction added to the plot times) is now \
-                         clock_offset_s, the radar's clock minus true time, with the opposite \
-                         sign (the sign of every bias): write clock_offset_s = {}",
-                        crate::text::toml_float(-t.get_ref())
-                    ),
-                ));
-            }
-            if let Some(t) = &r.clock_offset_s {
-                if !t.get_ref().is_finite() {
-                    return Err(bad(
-                        t.span(),
-                        &format!("{name}.clock_offset_s"),
-                        format!(
-                            "a clock offset must be a finite number of seconds, got {}",
-                            t.get_ref()
-                        ),
-                    ));
-                }
-                plot_format.clock_offset_s = *t.get_ref();
-            }
-            let nav_format = table(
-                &r.navigation_columns,
-                &r.navigation_units,
-                &r.navigation_filter,
-                "navigation_",
-                &registration_recording::csvio::NAV_QUANTITIES,
-            )?;
-            Ok(RadarInput {
-                name: r.name.clone().unwrap_or_else(|| format!("radar {number}")),
-                plots,
-                plots_file,
-                site,
-                noise,
-                plot_format,
-                nav_format,
-            })
-        };
         let mut radars = Vec::with_capacity(n_radars);
         for (i, (name, r)) in raw_radars.iter().enumerate() {
-            radars.push(radar(r, name, i + 1)?);
+            radars.push(radar_input(r, name, i + 1, file, text, dir)?);
         }
         let linearisation = match &raw.linearisation {
             None => None,
@@ -562,6 +418,162 @@ impl Config {
             None => InputError::file(&self.file, message).key("pairing_tolerance_s"),
         }
     }
+}
+
+/// One radar's table (`name` in messages, radar `number` from 1) of the configuration `text`
+/// (`file` in messages), validated; its paths resolved against `dir`.
+fn radar_input(
+    r: &RawRadar,
+    name: &str,
+    number: usize,
+    file: &str,
+    text: &str,
+    dir: &Path,
+) -> Result<RadarInput, InputError> {
+    let bad = |span: std::ops::Range<usize>, key: &str, message: String| {
+        at(file, text, span, key, message)
+    };
+    let resolve = |s: &Spanned<String>, key: &str| {
+        if s.get_ref().trim().is_empty() {
+            return Err(bad(
+                s.span(),
+                &format!("{name}.{key}"),
+                "empty file name".into(),
+            ));
+        }
+        if s.get_ref() == registration_recording::csvio::STDIN {
+            return Ok((PathBuf::from(s.get_ref()), "<stdin>".to_string()));
+        }
+        let p = dir.join(s.get_ref());
+        Ok((p.clone(), p.display().to_string()))
+    };
+    let (plots, plots_file) = resolve(&r.plots, "plots")?;
+    let site = match (&r.navigation, &r.site) {
+        (Some(n), None) => {
+            let (path, file) = resolve(n, "navigation")?;
+            SiteInput::Navigation { path, file }
+        }
+        (None, Some(s)) => {
+            let g = s.get_ref();
+            let geo = Geodetic::from_degrees(g.lat_deg, g.lon_deg, g.height_m).map_err(|e| {
+                bad(
+                    s.span(),
+                    &format!("{name}.site"),
+                    format!("invalid site: {e}"),
+                )
+            })?;
+            SiteInput::Fixed(geo)
+        }
+        (Some(n), Some(_)) => {
+            return Err(bad(
+                n.span(),
+                &format!("{name}.navigation"),
+                "give either `navigation` (a ship's navigation file) or `site` (a fixed \
+                     site), not both"
+                    .into(),
+            ));
+        }
+        (None, None) => {
+            return Err(bad(
+                r.plots.span(),
+                name,
+                format!(
+                    "[{name}] needs `navigation = \"FILE.csv\"` (a ship) or \
+                         `site = {{ lat_deg = .., lon_deg = .., height_m = .. }}` (a fixed site)"
+                ),
+            ));
+        }
+    };
+    let mut sig = [0.0; 3];
+    for (k, (key, v)) in [
+        ("sigma_range_m", &r.sigma_range_m),
+        ("sigma_azimuth_deg", &r.sigma_azimuth_deg),
+        ("sigma_elevation_deg", &r.sigma_elevation_deg),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let x = *v.get_ref();
+        if !(x.is_finite() && x > 0.0) {
+            return Err(bad(
+                v.span(),
+                &format!("{name}.{key}"),
+                format!("a noise σ must be finite and > 0, got {x}"),
+            ));
+        }
+        sig[k] = x;
+    }
+    let noise = MeasurementNoise::from_degrees(sig[0], sig[1], sig[2])
+        .map_err(|e| bad(r.sigma_range_m.span(), name, e.to_string()))?;
+    let table = |columns: &Option<Spanned<TextMap>>,
+                 units: &Option<Spanned<TextMap>>,
+                 filter: &Option<Spanned<TextMap>>,
+                 prefix: &str,
+                 quantities: &[Quantity]| {
+        let maps = format::Maps {
+            columns,
+            units,
+            filter,
+        };
+        format::table_format(
+            &|span, key, m| bad(span, key, m),
+            name,
+            prefix,
+            maps,
+            quantities,
+        )
+    };
+    let mut plot_format = table(
+        &r.columns,
+        &r.units,
+        &r.filter,
+        "",
+        &registration_recording::csvio::PLOT_QUANTITIES
+            .into_iter()
+            .chain([Quantity::Track])
+            .collect::<Vec<_>>(),
+    )?;
+    if let Some(t) = &r.time_offset_s {
+        return Err(bad(
+            t.span(),
+            &format!("{name}.time_offset_s"),
+            format!(
+                "time_offset_s (a correction added to the plot times) is now \
+                     clock_offset_s, the radar's clock minus true time, with the opposite \
+                     sign (the sign of every bias): write clock_offset_s = {}",
+                crate::text::toml_float(-t.get_ref())
+            ),
+        ));
+    }
+    if let Some(t) = &r.clock_offset_s {
+        if !t.get_ref().is_finite() {
+            return Err(bad(
+                t.span(),
+                &format!("{name}.clock_offset_s"),
+                format!(
+                    "a clock offset must be a finite number of seconds, got {}",
+                    t.get_ref()
+                ),
+            ));
+        }
+        plot_format.clock_offset_s = *t.get_ref();
+    }
+    let nav_format = table(
+        &r.navigation_columns,
+        &r.navigation_units,
+        &r.navigation_filter,
+        "navigation_",
+        &registration_recording::csvio::NAV_QUANTITIES,
+    )?;
+    Ok(RadarInput {
+        name: r.name.clone().unwrap_or_else(|| format!("radar {number}")),
+        plots,
+        plots_file,
+        site,
+        noise,
+        plot_format,
+        nav_format,
+    })
 }
 
 /// A prior 1σ from `v` (finite and > 0), `default` when absent.
