@@ -19,11 +19,12 @@
 //! ```
 //! # fn main() -> Result<(), registration_app::Error> {
 //! # let dir = tempfile::tempdir().unwrap();
-//! # let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/paper-2013.toml");
-//! # registration_app::simulate::run(scenario.as_ref(), &dir.path().join("rec"), Some(1), "obem",
-//! #     &registration_app::Quiet)?;
-//! # let path = dir.path().join("rec/estimate.toml");
-//! use registration_app::{Collect, Config};
+//! use registration_app::{Collect, Config, Quiet};
+//!
+//! // A recording of the built-in scenario `paper-2013`, with its `estimate.toml`.
+//! let rec = dir.path().join("rec");
+//! registration_app::simulate::run("paper-2013".as_ref(), &rec, Some(1), "obem", &Quiet)?;
+//! let path = rec.join("estimate.toml");
 //!
 //! let reporter = Collect::new(); // or your own `Reporter`
 //! let outcome = registration_app::estimate(&Config::from_file(&path)?, &reporter)?;
