@@ -540,8 +540,9 @@ def crlb(
 
 def simulate(scenario_path: str, seed: Optional[int] = None,
              out: Optional[str] = None) -> Simulation:
-    """Run 0 of a scenario file (the ``scenarios/*.toml`` format) as arrays with the true
-    biases; ``seed`` replaces the scenario's. ``out``: also write the recording there as
+    """Run 0 of a scenario file (the ``scenarios/*.toml`` format), or of a built-in scenario by
+    name (``"paper-2013"``, ``"async-clock"``, ... when no file has that path), as arrays with the
+    true biases; ``seed`` replaces the scenario's. ``out``: also write the recording there as
     ``radar-registration simulate`` does (CSV files, ``estimate.toml``, ``truth.toml``)."""
     return _of(Simulation, _core.simulate(str(scenario_path), seed,
                                           None if out is None else str(out)))
